@@ -1,0 +1,238 @@
+"""The action file (thesis Appendix I, Tabela I.2; SPEC §2), parsed into
+immutable definitions.
+
+    ActionGroup name [alpha] [defaultAction]
+    Action name tin tdur tout [micro-action on the same line]
+    expression tstart tin tdur tout curve params… [triggered_by curve params…]
+
+``#`` starts a comment line; blank lines are ignored; keywords and curve names
+are case-insensitive, expression and action names are not. A file with any
+mistake is rejected whole, with one ``path:line: message`` per mistake."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from aria.actions.curves import Curve, make_curve
+from aria.errors import FileError, Problem
+
+ALL_GROUP = "All"   # the group the system adds, holding every action (thesis 3.3.2 item 6)
+TRIGGER_WORDS = ("triggered_by", "trigged_by")   # the thesis spells it both ways
+
+
+@dataclass(frozen=True)
+class MicroActionDef:
+    expression: str
+    tstart: float
+    tin: float
+    tdur: float
+    tout: float
+    curve: Curve
+    trigger: Curve | None = None
+    line: int = 0
+
+
+@dataclass(frozen=True)
+class ActionDef:
+    name: str
+    group: str
+    tin: float
+    tdur: float
+    tout: float
+    micro: tuple[MicroActionDef, ...]
+    line: int = 0
+
+    @property
+    def expressions(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(m.expression for m in self.micro))
+
+
+@dataclass(frozen=True)
+class GroupDef:
+    name: str
+    alpha: float
+    default: str | None
+    actions: tuple[ActionDef, ...]
+    line: int = 0
+
+    def action(self, name: str) -> ActionDef | None:
+        for action in self.actions:
+            if action.name == name:
+                return action
+        return None
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self.actions)
+
+
+@dataclass(frozen=True)
+class ActionFile:
+    path: str
+    groups: tuple[GroupDef, ...]
+
+    def group(self, name: str) -> GroupDef | None:
+        for group in self.groups:
+            if group.name == name:
+                return group
+        return None
+
+    def all_actions(self) -> Iterator[ActionDef]:
+        for group in self.groups:
+            yield from group.actions
+
+    def find_action(self, name: str) -> ActionDef | None:
+        """An action by name in any group (first in file order), for the All group."""
+        return next((a for a in self.all_actions() if a.name == name), None)
+
+    @property
+    def expressions(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(e for a in self.all_actions() for e in a.expressions))
+
+
+def _number(token: str, what: str) -> float:
+    try:
+        value = float(token)
+    except ValueError:
+        raise ValueError(f"{what} must be a number, got {token!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{what} must be finite, got {token!r}")
+    return value
+
+
+def _is_number(token: str) -> bool:
+    try:
+        return math.isfinite(float(token))
+    except ValueError:
+        return False
+
+
+def _times(tokens: list[str], names: tuple[str, ...]) -> list[float]:
+    if len(tokens) < len(names):
+        missing = " ".join(names[len(tokens):])
+        raise ValueError(f"missing {missing} (expected {' '.join(names)})")
+    values = [_number(tok, name) for tok, name in zip(tokens, names)]
+    for value, name in zip(values, names):
+        if value < 0:
+            raise ValueError(f"{name} must not be negative, got {value:g}")
+    return values
+
+
+def _curve(tokens: list[str], where: str) -> Curve:
+    if not tokens:
+        raise ValueError(f"missing {where} curve name")
+    params = [_number(tok, f"{tokens[0]} parameter {i + 1}") for i, tok in enumerate(tokens[1:])]
+    return make_curve(tokens[0], params)
+
+
+def parse_micro_action(tokens: list[str], line: int = 0) -> MicroActionDef:
+    """``expression tstart tin tdur tout curve params… [triggered_by curve params…]``."""
+    if not tokens:
+        raise ValueError("empty micro-action")
+    expression = tokens[0]
+    tstart, tin, tdur, tout = _times(tokens[1:5], ("tstart", "tin", "tdur", "tout"))
+    rest = tokens[5:]
+    if not rest:
+        raise ValueError(f"micro-action {expression!r} has no curve")
+    split = next((i for i, tok in enumerate(rest) if tok.casefold() in TRIGGER_WORDS), None)
+    curve = _curve(rest if split is None else rest[:split], "micro-action")
+    trigger = None if split is None else _curve(rest[split + 1:], "trigger")
+    return MicroActionDef(expression, tstart, tin, tdur, tout, curve, trigger, line)
+
+
+def parse_action_file(text: str, path: str | Path = "<actions>",
+                      known_expression: Callable[[str], bool] | None = None) -> ActionFile:
+    """Parse a whole file; raise :class:`FileError` listing every mistake.
+
+    ``known_expression`` checks micro-action expression names against an actor
+    (created expressions and basic-library channels); without it only syntax is
+    checked."""
+    path = str(path)
+    problems: list[Problem] = []
+    groups: list[dict] = []
+    current_action: dict | None = None
+
+    def problem(line: int, message: str) -> None:
+        problems.append(Problem(path, line, message))
+
+    def add_micro(tokens: list[str], number: int) -> None:
+        micro = parse_micro_action(tokens, number)
+        if known_expression is not None and not known_expression(micro.expression):
+            raise ValueError(f"unknown expression {micro.expression!r}")
+        current_action["micro"].append(micro)
+
+    for number, raw in enumerate(text.splitlines(), start=1):
+        stripped = raw.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        tokens = stripped.split()
+        keyword = tokens[0].casefold()
+        try:
+            if keyword == "actiongroup":
+                current_action = None
+                if len(tokens) < 2:
+                    raise ValueError("ActionGroup needs a name")
+                name = tokens[1]
+                if name == ALL_GROUP:
+                    raise ValueError(f"group name {ALL_GROUP!r} is reserved for the group of all actions")
+                if any(g["name"] == name for g in groups):
+                    raise ValueError(f"group {name!r} defined twice")
+                args = tokens[2:]
+                alpha = 0.0
+                if args and _is_number(args[0]):
+                    alpha = float(args.pop(0))
+                    if not 0.0 <= alpha <= 1.0:
+                        raise ValueError(f"alpha (transparency) must be in [0, 1], got {alpha:g}")
+                if len(args) > 1:
+                    raise ValueError(f"unexpected {' '.join(args[1:])!r} after the default action")
+                groups.append({"name": name, "alpha": alpha, "default": args[0] if args else None,
+                               "actions": [], "line": number})
+            elif keyword == "action":
+                current_action = None
+                if not groups:
+                    raise ValueError("Action before any ActionGroup")
+                if len(tokens) < 2:
+                    raise ValueError("Action needs a name and tin tdur tout")
+                name = tokens[1]
+                group = groups[-1]
+                if any(a["name"] == name for a in group["actions"]):
+                    raise ValueError(f"action {name!r} defined twice in group {group['name']!r}")
+                tin, tdur, tout = _times(tokens[2:5], ("tin", "tdur", "tout"))
+                action = {"name": name, "tin": tin, "tdur": tdur, "tout": tout, "micro": [], "line": number}
+                group["actions"].append(action)
+                current_action = action
+                if len(tokens) > 5:          # Tabela 4.2: the micro-action on the same line
+                    add_micro(tokens[5:], number)
+            else:
+                if current_action is None:
+                    raise ValueError(f"micro-action {tokens[0]!r} outside an Action"
+                                     if groups else f"{tokens[0]!r} before any ActionGroup")
+                add_micro(tokens, number)
+        except ValueError as exc:
+            problem(number, str(exc))
+
+    for group in groups:
+        default = group["default"]
+        if default is not None and not any(a["name"] == default for a in group["actions"]):
+            problem(group["line"], f"default action {default!r} is not an action of group {group['name']!r}")
+    if problems:
+        raise FileError(problems)
+    return ActionFile(path, tuple(
+        GroupDef(g["name"], g["alpha"], g["default"],
+                 tuple(ActionDef(a["name"], g["name"], a["tin"], a["tdur"], a["tout"], tuple(a["micro"]), a["line"])
+                       for a in g["actions"]),
+                 g["line"])
+        for g in groups))
+
+
+def load_action_file(path: str | Path, known_expression: Callable[[str], bool] | None = None) -> ActionFile:
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise FileError.single(path, 0, f"cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise FileError.single(path, 1, "not UTF-8 text") from None
+    return parse_action_file(text, path, known_expression)

@@ -1,0 +1,741 @@
+"""The compositor (thesis 3.3, 4.4; SPEC §2): action instances in groups, for
+every actor, turned into one basic-library vector per actor per frame.
+
+Commands may come from any thread. They are queued, time-stamped and applied
+at the start of the next :meth:`Compositor.evaluate`, in time order together
+with the instances' own events (an action entering its fall, ending), so every
+channel of every actor changes in the same frame and the result never depends
+on when frames happen to be taken.
+
+Evaluation is vectorised across actors: the micro-actions of all running
+instances live in flat arrays, and each distinct micro-action definition (all
+actors running breathing share one) is evaluated with one call of its curve.
+Instances are touched one by one only when they start, stop or end."""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import random
+import threading
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
+from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
+from aria.actions.envelopes import action_envelope, envelope, envelope_length, micro_envelope
+from aria.errors import FileError, Problem
+from aria.expressions.created import ExpressionTable
+from aria.expressions.library import ChannelSet
+
+# Instance ids are unique for the whole process (IFP clients quote them), so
+# the counter is shared by every compositor; itertools.count is atomic.
+_INSTANCE_IDS = itertools.count(100001)
+
+
+class UnknownActor(KeyError):
+    pass
+
+
+class UnknownGroup(KeyError):
+    pass
+
+
+class UnknownAction(KeyError):
+    pass
+
+
+@dataclass(frozen=True)
+class ActionEvent:
+    """An instance started or ended (``kind`` is "started" or "ended")."""
+
+    kind: str
+    instance: int
+    actor: str
+    group: str
+    action: str
+    time: float
+
+
+@dataclass(frozen=True)
+class Overrides:
+    """Appendix II's optional ExecuteAction parameters."""
+
+    intensity: float = 1.0
+    time_start: float = 0.0
+    time_in: float | None = None
+    time_dur: float | None = None
+    time_out: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("intensity", "time_start", "time_in", "time_dur", "time_out"):
+            value = getattr(self, name)
+            if value is not None and not math.isfinite(value):
+                raise ValueError(f"{name} must be finite")
+        for name in ("time_start", "time_in", "time_dur", "time_out"):
+            value = getattr(self, name)
+            if value is not None and value < 0:
+                raise ValueError(f"{name} must not be negative")
+
+
+@dataclass(frozen=True)
+class RunningAction:
+    instance: int
+    action: str
+    level: float          # action envelope at the last frame
+    active: bool          # False while it falls after a stop or a switch
+
+
+@dataclass(frozen=True)
+class GroupState:
+    name: str
+    transparency: float
+    mode: str
+    default: str | None
+    active: str | None
+    running: tuple[RunningAction, ...]
+
+
+@dataclass(eq=False)
+class _Instance:
+    id: int
+    actor: "_Actor"
+    group: "_Group"
+    action: ActionDef
+    start: float
+    tin: float
+    tdur: float
+    tout: float
+    intensity: float
+    row: int = -1
+    micro_rows: list[int] = field(default_factory=list)
+    stopped_at: float = math.inf
+    version: int = 0     # bumps on stop so stale events are ignored
+    ended: bool = False
+
+    @property
+    def forever(self) -> bool:
+        return self.tin == 0 and self.tdur == 0 and self.tout == 0
+
+    def natural_level(self, t: float) -> float:
+        return float(envelope(t - self.start, self.tin, self.tdur, self.tout))
+
+
+@dataclass(eq=False)
+class _Group:
+    name: str
+    actor: "_Actor"
+    slot: int
+    transparency: float
+    mode: str = OVER
+    definition: GroupDef | None = None     # None for the All group
+    active: _Instance | None = None
+    instances: set = field(default_factory=set)
+    orphan: bool = False                   # removed from the file by a reload
+
+    @property
+    def default(self) -> str | None:
+        return None if self.definition is None or self.orphan else self.definition.default
+
+
+@dataclass(eq=False)
+class _Actor:
+    index: int
+    name: str
+    channels: ChannelSet
+    expressions: ExpressionTable
+    actions: ActionFile
+    groups: dict[str, _Group]
+    order: list[_Group]
+    columns: np.ndarray          # global channel index of each of the actor's channels
+
+    def action(self, group: _Group, name: str) -> ActionDef | None:
+        if group.definition is None:
+            return self.actions.find_action(name)
+        if group.orphan:
+            return None
+        return group.definition.action(name)
+
+
+class _Rows:
+    """Rows of a flat table: indices handed out and taken back, arrays grown ×2."""
+
+    def __init__(self, columns: dict[str, tuple[tuple[int, ...], np.dtype, object]]):
+        self._spec = columns
+        self.capacity = 0
+        self._free: list[int] = []
+        self.arrays: dict[str, np.ndarray] = {}
+        self._grow(64)
+
+    def _grow(self, capacity: int) -> None:
+        for name, (shape, dtype, fill) in self._spec.items():
+            new = np.full((capacity,) + shape, fill, dtype=dtype)
+            if name in self.arrays:
+                old = self.arrays[name]
+                new[: len(old), ...] = old
+            self.arrays[name] = new
+        self._free.extend(range(capacity - 1, self.capacity - 1, -1))
+        self.capacity = capacity
+
+    def take(self) -> int:
+        if not self._free:
+            self._grow(self.capacity * 2)
+        return self._free.pop()
+
+    def give(self, row: int) -> None:
+        for name, (shape, dtype, fill) in self._spec.items():
+            self.arrays[name][row] = fill
+        self._free.append(row)
+
+    def widen(self, name: str, width: int, fill: object) -> None:
+        """Grow the second axis of a 2-D column (more channels per expression)."""
+        old = self.arrays[name]
+        if old.shape[1] >= width:
+            return
+        new = np.full((old.shape[0], width), fill, dtype=old.dtype)
+        new[:, : old.shape[1]] = old
+        self.arrays[name] = new
+        shape, dtype, f = self._spec[name]
+        self._spec[name] = ((width,), dtype, f)
+
+
+class Compositor:
+    """Every actor's action groups, composited once per frame.
+
+    ``seed`` makes everything random reproducible: the seeds that noise and
+    impulse curves draw per started action, and random action choices."""
+
+    def __init__(self, seed: int | None = None):
+        self._lock = threading.RLock()
+        self._pending: list[tuple[float | None, float, int, Callable[[float], None]]] = []
+        self._events: list[tuple[float, int, Callable[[float], None]]] = []
+        self._order_counter = itertools.count()
+        seeds = np.random.SeedSequence(seed)
+        curve_seq, choice_seq = seeds.spawn(2)
+        self._seed_rng = np.random.default_rng(curve_seq)
+        self._choice_rng = random.Random(int(choice_seq.generate_state(1)[0]))
+        self._listeners: list[Callable[[ActionEvent], None]] = []
+        self._fired: list[ActionEvent] = []
+        self.channels = ChannelSet()
+        self._actors: list[_Actor] = []
+        self._by_name: dict[str, _Actor] = {}
+        self._instances: dict[int, _Instance] = {}
+        self._slots = 0
+        self._slot_transparency = np.zeros(0)
+        self._slot_additive = np.zeros(0, dtype=bool)
+        self._time = -math.inf
+        self._inst = _Rows({
+            "start": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
+            "tout": ((), np.float64, 0.0), "intensity": ((), np.float64, 0.0),
+            "stop_age": ((), np.float64, np.inf), "stop_level": ((), np.float64, 0.0),
+            "slot": ((), np.int64, 0), "alive": ((), bool, False), "level": ((), np.float64, 0.0),
+        })
+        self._micro = _Rows({
+            "inst": ((), np.int64, 0), "seed": ((), np.uint64, 0), "trigger_seed": ((), np.uint64, 0),
+            "trigger_last": ((), np.float64, np.nan), "trigger_scanned": ((), np.float64, -1e-9),
+            "channel": ((1,), np.int64, 0), "weight": ((1,), np.float64, 0.0),
+            "env": ((), np.float64, 0.0), "val": ((), np.float64, 0.0),
+        })
+        self._by_definition: dict[MicroActionDef, set[int]] = {}
+        self._definition_rows: dict[MicroActionDef, np.ndarray] | None = None
+        self._live_micro: np.ndarray | None = None
+        self._live_inst: np.ndarray | None = None
+        self._order_matrix: np.ndarray | None = None
+        self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
+        self.compositions = 0
+
+    # -- actors -------------------------------------------------------------
+    def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
+                  start_defaults: bool = True) -> int:
+        """Register an actor; its group defaults start at the next frame. The
+        action file's expressions are checked against the actor's."""
+        _check_expressions(actions, expressions)
+        with self._lock:
+            if name in self._by_name:
+                raise ValueError(f"actor {name!r} added twice")
+            channels = expressions.channels
+            new = [c for c in channels if c not in self.channels]
+            if new:
+                self.channels = ChannelSet(self.channels.extras + tuple(new))
+            actor = _Actor(len(self._actors), name, channels, expressions, actions, {}, [],
+                           np.array([self.channels.index(c) for c in channels], dtype=np.int64))
+            for group in actions.groups:
+                self._new_group(actor, group.name, group.alpha, group)
+            self._new_group(actor, ALL_GROUP, 0.0, None)
+            self._actors.append(actor)
+            self._by_name[name] = actor
+            self._order_matrix = None
+            if start_defaults:
+                self._enqueue(None, lambda t, a=actor: self._start_defaults(a, t))
+            return actor.index
+
+    def _new_group(self, actor: _Actor, name: str, transparency: float, definition: GroupDef | None) -> _Group:
+        group = _Group(name, actor, self._slots, transparency, OVER, definition)
+        self._slots += 1
+        self._slot_transparency = np.append(self._slot_transparency, transparency)
+        self._slot_additive = np.append(self._slot_additive, False)
+        actor.groups[name] = group
+        if definition is None or not actor.order or actor.order[-1].name != ALL_GROUP:
+            actor.order.append(group)
+        else:
+            actor.order.insert(len(actor.order) - 1, group)
+        return group
+
+    @property
+    def actor_names(self) -> tuple[str, ...]:
+        return tuple(a.name for a in self._actors)
+
+    def actor_index(self, name: str) -> int:
+        return self._actor(name).index
+
+    def actor_channels(self, actor: int | str) -> ChannelSet:
+        return self._actor(actor).channels
+
+    def actor_actions(self, actor: int | str) -> ActionFile:
+        return self._actor(actor).actions
+
+    def actor_expressions(self, actor: int | str) -> ExpressionTable:
+        return self._actor(actor).expressions
+
+    def _actor(self, actor: int | str) -> _Actor:
+        if isinstance(actor, str):
+            try:
+                return self._by_name[actor]
+            except KeyError:
+                raise UnknownActor(actor) from None
+        if not 0 <= actor < len(self._actors):
+            raise UnknownActor(actor)
+        return self._actors[actor]
+
+    def _group(self, actor: _Actor, name: str) -> _Group:
+        group = actor.groups.get(name)
+        if group is None or group.orphan:
+            raise UnknownGroup(name)
+        return group
+
+    # -- listeners ----------------------------------------------------------
+    def add_listener(self, listener: Callable[[ActionEvent], None]) -> None:
+        """Called after each frame for every instance that started or ended in it."""
+        with self._lock:
+            self._listeners.append(listener)
+
+    def remove_listener(self, listener: Callable[[ActionEvent], None]) -> None:
+        with self._lock:
+            if listener in self._listeners:
+                self._listeners.remove(listener)
+
+    # -- commands (any thread) -----------------------------------------------
+    def _enqueue(self, at: float | None, apply: Callable[[float], None], delay: float = 0.0) -> None:
+        """Queue ``apply(time)`` for time ``at`` (None: the next frame) plus ``delay``."""
+        with self._lock:
+            self._pending.append((at, delay, next(self._order_counter), apply))
+
+    def execute(self, actor: int | str, group: str, action: str, overrides: Overrides = Overrides(),
+                at: float | None = None) -> int:
+        """Start ``group/action`` at the next frame (or at time ``at``) plus the
+        override TimeStart; returns the instance id at once."""
+        a = self._actor(actor)
+        g = self._group(a, group)
+        definition = a.action(g, action)
+        if definition is None:
+            raise UnknownAction(action)
+        instance_id = next(_INSTANCE_IDS)
+        self._enqueue(at, lambda t: self._start(a, g, definition, overrides, instance_id, t),
+                      delay=overrides.time_start)
+        return instance_id
+
+    def execute_random(self, actor: int | str, group: str, overrides: Overrides = Overrides(),
+                       at: float | None = None) -> tuple[int, str]:
+        """Start a random action of ``group`` (seeded); returns (id, action name)."""
+        a = self._actor(actor)
+        g = self._group(a, group)
+        names = (a.actions.group(g.name).action_names if g.definition is not None
+                 else tuple(x.name for x in a.actions.all_actions()))
+        if not names:
+            raise UnknownAction(f"group {group!r} has no actions")
+        with self._lock:
+            name = self._choice_rng.choice(names)
+        return self.execute(actor, group, name, overrides, at), name
+
+    def stop(self, instance_id: int, at: float | None = None) -> None:
+        """Send an instance into its fall (from its current level over its tout)."""
+        def apply(t: float) -> None:
+            instance = self._instances.get(instance_id)
+            if instance is not None:
+                self._stop(instance, t, restart_default=True)
+        self._enqueue(at, apply)
+
+    def stop_action(self, actor: int | str, group: str, action: str, at: float | None = None) -> None:
+        a = self._actor(actor)
+        g = self._group(a, group)
+
+        def apply(t: float) -> None:
+            for instance in list(g.instances):
+                if instance.action.name == action:
+                    self._stop(instance, t, restart_default=True)
+        self._enqueue(at, apply)
+
+    def stop_group(self, actor: int | str, group: str, at: float | None = None) -> None:
+        """Stop every instance of a group; its default does not restart."""
+        a = self._actor(actor)
+        g = self._group(a, group)
+
+        def apply(t: float) -> None:
+            for instance in list(g.instances):
+                self._stop(instance, t, restart_default=False)
+        self._enqueue(at, apply)
+
+    def stop_all(self, actor: int | str, at: float | None = None) -> None:
+        """Stop every action of an actor (no defaults restart)."""
+        a = self._actor(actor)
+
+        def apply(t: float) -> None:
+            for group in a.order:
+                for instance in list(group.instances):
+                    self._stop(instance, t, restart_default=False)
+        self._enqueue(at, apply)
+
+    def start_defaults(self, actor: int | str, at: float | None = None) -> None:
+        a = self._actor(actor)
+        self._enqueue(at, lambda t: self._start_defaults(a, t))
+
+    def set_transparency(self, actor: int | str, group: str, transparency: float,
+                         at: float | None = None) -> None:
+        if not 0.0 <= transparency <= 1.0:
+            raise ValueError(f"transparency must be in [0, 1], got {transparency}")
+        g = self._group(self._actor(actor), group)
+
+        def apply(t: float) -> None:
+            g.transparency = float(transparency)
+            self._slot_transparency[g.slot] = g.transparency
+        self._enqueue(at, apply)
+
+    def set_mode(self, actor: int | str, group: str, mode: str, at: float | None = None) -> None:
+        if mode not in BLEND_MODES:
+            raise ValueError(f"blend mode must be one of {', '.join(BLEND_MODES)}, got {mode!r}")
+        g = self._group(self._actor(actor), group)
+
+        def apply(t: float) -> None:
+            g.mode = mode
+            self._slot_additive[g.slot] = mode == ADD
+        self._enqueue(at, apply)
+
+    def set_order(self, actor: int | str, names: Iterable[str], at: float | None = None) -> None:
+        """Composition order, lowest priority first; it must name every group once."""
+        a = self._actor(actor)
+        names = list(names)
+        current = {g.name for g in a.order if not g.orphan}
+        if sorted(names) != sorted(current):
+            raise ValueError(f"order must name each group once: {' '.join(sorted(current))}")
+
+        def apply(t: float) -> None:
+            orphans = [g for g in a.order if g.orphan]
+            a.order = [a.groups[n] for n in names] + orphans
+            self._order_matrix = None
+        self._enqueue(at, apply)
+
+    def replace_actions(self, actor: int | str, actions: ActionFile, at: float | None = None) -> None:
+        """Swap in a reloaded action file. Running instances keep the definitions
+        they started with; groups keep their run-time transparency, mode and place;
+        a group the new file lacks stays until its actions end."""
+        a = self._actor(actor)
+        _check_expressions(actions, a.expressions)
+
+        def apply(t: float) -> None:
+            a.actions = actions
+            names = {g.name for g in actions.groups}
+            for group in list(a.order):
+                if group.definition is not None:
+                    group.orphan = group.name not in names
+            for definition in actions.groups:
+                group = a.groups.get(definition.name)
+                if group is None:
+                    group = self._new_group(a, definition.name, definition.alpha, definition)
+                    if definition.default:
+                        self._start_default(group, t)
+                else:
+                    group.definition = definition
+                    group.orphan = False
+            self._drop_idle_orphans(a)
+            self._order_matrix = None
+        self._enqueue(at, apply)
+
+    # -- queries (any thread) --------------------------------------------------
+    def groups(self, actor: int | str) -> tuple[GroupState, ...]:
+        """Groups in composition order with transparency, mode and running actions."""
+        a = self._actor(actor)
+        with self._lock:
+            level = self._inst.arrays["level"]
+            return tuple(GroupState(
+                g.name, g.transparency, g.mode, g.default,
+                g.active.action.name if g.active else None,
+                tuple(RunningAction(i.id, i.action.name, float(level[i.row]), i is g.active)
+                      for i in sorted(g.instances, key=lambda i: i.id)))
+                for g in a.order if not g.orphan)
+
+    def running(self) -> tuple[int, ...]:
+        with self._lock:
+            return tuple(sorted(self._instances))
+
+    @property
+    def time(self) -> float:
+        return self._time
+
+    # -- the frame ----------------------------------------------------------
+    def evaluate(self, t: float) -> np.ndarray:
+        """Apply every command due by ``t``, then composite all actors at ``t``.
+
+        Returns an (actors, channels) array over :attr:`channels`; use
+        :meth:`actor_vector` for one actor's own channel order."""
+        with self._lock:
+            if t < self._time:
+                raise ValueError(f"time runs forward only: {t} after {self._time}")
+            self._advance(t)
+            self._time = t
+            values = self._composite(t)
+            self.compositions += 1
+            fired, self._fired = self._fired, []
+            listeners = list(self._listeners)
+        for event in fired:
+            for listener in listeners:
+                listener(event)
+        return values
+
+    def actor_vector(self, values: np.ndarray, actor: int | str) -> np.ndarray:
+        """One actor's row of :meth:`evaluate`'s result, in its own channel order."""
+        a = self._actor(actor)
+        return values[a.index, a.columns]
+
+    def _schedule(self, when: float, apply: Callable[[float], None]) -> None:
+        heapq.heappush(self._events, (when, next(self._order_counter), apply))
+
+    def _advance(self, t: float) -> None:
+        pending, self._pending = self._pending, []
+        for at, delay, order, apply in pending:
+            # A late time stamp is applied now rather than rewriting frames already shown.
+            when = t if at is None else max(at, self._time)
+            heapq.heappush(self._events, (when + delay, order, apply))
+        while self._events and self._events[0][0] <= t:
+            when, _, apply = heapq.heappop(self._events)
+            apply(when)
+
+    # -- instances ----------------------------------------------------------
+    def _start_defaults(self, actor: _Actor, t: float) -> None:
+        for group in actor.order:
+            if group.active is None:
+                self._start_default(group, t)
+
+    def _start_default(self, group: _Group, t: float) -> None:
+        name = group.default
+        if name is None:
+            return
+        definition = group.actor.action(group, name)
+        if definition is not None:
+            self._start(group.actor, group, definition, Overrides(), next(_INSTANCE_IDS), t)
+
+    def _start(self, actor: _Actor, group: _Group, action: ActionDef, overrides: Overrides,
+               instance_id: int, t: float) -> None:
+        if group.orphan:
+            return
+        if group.active is not None:
+            self._stop(group.active, t, restart_default=False)   # a switch is a crossfade
+        instance = _Instance(
+            instance_id, actor, group, action, t,
+            action.tin if overrides.time_in is None else overrides.time_in,
+            action.tdur if overrides.time_dur is None else overrides.time_dur,
+            action.tout if overrides.time_out is None else overrides.time_out,
+            overrides.intensity)
+        row = self._inst.take()
+        arrays = self._inst.arrays
+        arrays["start"][row] = t
+        arrays["tin"][row] = instance.tin
+        arrays["tdur"][row] = instance.tdur
+        arrays["tout"][row] = instance.tout
+        arrays["intensity"][row] = instance.intensity
+        arrays["stop_age"][row] = np.inf
+        arrays["stop_level"][row] = 0.0
+        arrays["slot"][row] = group.slot
+        arrays["alive"][row] = True
+        instance.row = row
+        seeds = self._seed_rng.integers(0, 2**63, size=(len(action.micro), 2), dtype=np.uint64)
+        for micro, (seed, trigger_seed) in zip(action.micro, seeds):
+            channels, weights = self._weights(actor, micro.expression)
+            mrow = self._micro.take()
+            if len(channels) > self._micro.arrays["channel"].shape[1]:
+                self._micro.widen("channel", len(channels), 0)
+                self._micro.widen("weight", len(channels), 0.0)
+            m = self._micro.arrays
+            m["inst"][mrow] = row
+            m["seed"][mrow] = seed
+            m["trigger_seed"][mrow] = trigger_seed
+            m["trigger_last"][mrow] = np.nan
+            m["trigger_scanned"][mrow] = -1e-9
+            m["channel"][mrow, :] = 0
+            m["weight"][mrow, :] = 0.0
+            m["channel"][mrow, : len(channels)] = channels
+            m["weight"][mrow, : len(channels)] = weights
+            instance.micro_rows.append(mrow)
+            self._by_definition.setdefault(micro, set()).add(mrow)
+        self._structure_changed()
+        self._instances[instance_id] = instance
+        group.instances.add(instance)
+        group.active = instance
+        self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
+        self._schedule_fall_and_end(instance)
+
+    def _schedule_fall_and_end(self, instance: _Instance) -> None:
+        version = instance.version
+        if math.isinf(instance.stopped_at):
+            if instance.forever:
+                return
+            fall = instance.start + instance.tin + instance.tdur
+            end = instance.start + envelope_length(instance.tin, instance.tdur, instance.tout)
+        else:
+            fall = instance.stopped_at
+            natural = (math.inf if instance.forever
+                       else instance.start + envelope_length(instance.tin, instance.tdur, instance.tout))
+            end = min(natural, instance.stopped_at + instance.tout)
+        self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
+        self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
+
+    def _released(self, instance: _Instance, t: float) -> None:
+        """The instance began to fall: its group is idle, so the default returns."""
+        group = instance.group
+        if group.active is instance:
+            group.active = None
+            self._start_default(group, t)
+
+    def _stop(self, instance: _Instance, t: float, restart_default: bool) -> None:
+        if instance.ended or not math.isinf(instance.stopped_at):
+            return
+        level = instance.natural_level(t)
+        instance.stopped_at = t
+        instance.version += 1
+        self._inst.arrays["stop_age"][instance.row] = t - instance.start
+        self._inst.arrays["stop_level"][instance.row] = level
+        group = instance.group
+        if group.active is instance:
+            group.active = None
+            if restart_default and instance.action.name != group.default:
+                self._start_default(group, t)
+        self._schedule_fall_and_end(instance)
+
+    def _end(self, instance: _Instance, t: float) -> None:
+        if instance.ended:
+            return
+        instance.ended = True
+        group = instance.group
+        if group.active is instance:
+            group.active = None
+        group.instances.discard(instance)
+        for mrow in instance.micro_rows:
+            self._micro.give(mrow)
+        for micro, mrow in zip(instance.action.micro, instance.micro_rows):
+            rows = self._by_definition.get(micro)
+            if rows is not None:
+                rows.discard(mrow)
+                if not rows:
+                    del self._by_definition[micro]
+        self._inst.give(instance.row)
+        del self._instances[instance.id]
+        self._structure_changed()
+        self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
+                                       instance.action.name, t))
+        if group.orphan:
+            self._drop_idle_orphans(instance.actor)
+
+    def _drop_idle_orphans(self, actor: _Actor) -> None:
+        for group in [g for g in actor.order if g.orphan and not g.instances]:
+            actor.order.remove(group)
+            del actor.groups[group.name]
+            self._order_matrix = None
+
+    def _weights(self, actor: _Actor, expression: str) -> tuple[np.ndarray, np.ndarray]:
+        key = (id(actor.expressions), expression)
+        cached = self._weights_cache.get(key)
+        if cached is None:
+            created = actor.expressions.resolve(expression)
+            items = [(self.channels.index(c), w) for c, w in created.weights.items() if w != 0] if created else []
+            cached = (np.array([c for c, _ in items], dtype=np.int64), np.array([w for _, w in items]))
+            self._weights_cache[key] = cached
+        return cached
+
+    def _structure_changed(self) -> None:
+        self._definition_rows = None
+        self._live_micro = None
+        self._live_inst = None
+
+    # -- evaluation ---------------------------------------------------------
+    def _composite(self, t: float) -> np.ndarray:
+        nch = len(self.channels)
+        if self._definition_rows is None:
+            self._definition_rows = {d: np.fromiter(sorted(r), np.int64, len(r))
+                                     for d, r in self._by_definition.items()}
+            self._live_micro = (np.concatenate(list(self._definition_rows.values()))
+                                if self._definition_rows else np.zeros(0, np.int64))
+            self._live_inst = np.nonzero(self._inst.arrays["alive"])[0]
+        ia, ma = self._inst.arrays, self._micro.arrays
+        live_inst = self._live_inst
+        age_all = t - ia["start"]
+        ae = np.zeros(self._inst.capacity)
+        ae[live_inst] = action_envelope(age_all[live_inst], ia["tin"][live_inst], ia["tdur"][live_inst],
+                                        ia["tout"][live_inst], ia["stop_age"][live_inst],
+                                        ia["stop_level"][live_inst])
+        ia["level"][live_inst] = ae[live_inst]
+
+        for micro, rows in self._definition_rows.items():
+            age = age_all[ma["inst"][rows]]
+            if micro.trigger is not None:
+                rise = micro.trigger.latest_rise(ma["trigger_scanned"][rows], age, ma["trigger_seed"][rows])
+                seen = ~np.isnan(rise)
+                if seen.any():
+                    ma["trigger_last"][rows[seen]] = rise[seen]
+                ma["trigger_scanned"][rows] = age
+                tau = age - ma["trigger_last"][rows]
+                armed = ~np.isnan(tau)
+                tau = np.where(armed, tau, -1.0)
+                env = np.where(armed, micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout), 0.0)
+            else:
+                tau = age
+                env = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout)
+            ma["env"][rows] = env
+            ma["val"][rows] = env * micro.curve.value(tau - micro.tstart, ma["seed"][rows])
+
+        nslots = self._slots
+        live = self._live_micro
+        inst = ma["inst"][live]
+        channel = ma["channel"][live]
+        weight = ma["weight"][live]
+        scale = ma["val"][live] * ae[inst] * ia["intensity"][inst]
+        flat = (ia["slot"][inst] * nch)[:, None] + channel
+        g = np.bincount(flat.ravel(), (scale[:, None] * weight).ravel(), minlength=(nslots + 1) * nch)
+        # Coverage: per instance min(1, Σ micro envelopes touching c) × its envelope, then per group.
+        cover = ma["env"][live][:, None] * (weight != 0)
+        per_inst = np.bincount(((inst * nch)[:, None] + channel).ravel(), cover.ravel(),
+                               minlength=self._inst.capacity * nch).reshape(self._inst.capacity, nch)
+        per_inst = np.minimum(per_inst[live_inst], 1.0) * ae[live_inst, None]
+        k = np.bincount(((ia["slot"][live_inst] * nch)[:, None] + np.arange(nch)).ravel(), per_inst.ravel(),
+                        minlength=(nslots + 1) * nch)
+        g = g[: (nslots + 1) * nch].reshape(nslots + 1, nch)
+        k = np.minimum(k[: (nslots + 1) * nch].reshape(nslots + 1, nch), 1.0)
+
+        if self._order_matrix is None:
+            width = max((len(a.order) for a in self._actors), default=0)
+            matrix = np.full((len(self._actors), width), nslots, dtype=np.int64)   # nslots: empty slot
+            for a in self._actors:
+                matrix[a.index, : len(a.order)] = [grp.slot for grp in a.order]
+            self._order_matrix = matrix
+        order = self._order_matrix
+        transparency = np.append(self._slot_transparency, 1.0)[order]
+        additive = np.append(self._slot_additive, False)[order]
+        return composite_groups(g[order], k[order], transparency, additive)
+
+
+def _check_expressions(actions: ActionFile, expressions: ExpressionTable) -> None:
+    problems = [Problem(actions.path, m.line, f"unknown expression {m.expression!r}")
+                for a in actions.all_actions() for m in a.micro if expressions.resolve(m.expression) is None]
+    if problems:
+        raise FileError(problems)

@@ -1,0 +1,248 @@
+"""Curves of micro-actions (thesis Tabela 4.3, SPEC §2).
+
+Each curve is one small immutable class with ``value(t, seed)``, vectorised over
+``t`` (seconds since the micro-action (re)started) and, for random curves, over
+per-instance ``seed``s. ``latest_rise`` finds where a curve goes from ≤ 0 to
+> 0, on a grid of its own so the answer never depends on the frame rate; the
+``triggered_by`` modifier and the impulse curve are built on it. Adding a
+curve means writing a class with ``names``, ``defaults`` and ``value`` and
+listing it in ``CURVES``."""
+
+from __future__ import annotations
+
+import math
+import unicodedata
+from collections.abc import Sequence
+from typing import ClassVar
+
+import numpy as np
+
+from aria.actions.noise import perlin
+
+ArrayLike = float | np.ndarray
+
+
+class Curve:
+    """A function of time. Subclasses set ``names`` (Portuguese and English) and
+    ``defaults``; ``random`` curves draw on the instance's seed."""
+
+    names: ClassVar[tuple[str, ...]] = ()
+    defaults: ClassVar[tuple[float, ...]] = ()
+    random: ClassVar[bool] = False
+
+    def __init__(self, *params: float):
+        if len(params) > len(self.defaults):
+            raise ValueError(f"{self.names[0]} takes at most {len(self.defaults)} parameters, got {len(params)}")
+        self.params: tuple[float, ...] = tuple(float(p) for p in params) + self.defaults[len(params):]
+        self._check()
+
+    def _check(self) -> None:
+        """Validate ``self.params``; raise ValueError with a short message."""
+
+    def value(self, t: ArrayLike, seed: ArrayLike = 0) -> np.ndarray:
+        raise NotImplementedError
+
+    # -- rising edges ------------------------------------------------------
+    def grid_step(self) -> float:
+        """Spacing of the samples on which rising edges are looked for."""
+        return 1e-3
+
+    def latest_rise(self, t0: np.ndarray, t1: np.ndarray, seed: ArrayLike = 0) -> np.ndarray:
+        """The latest time in (t0, t1] at which the curve goes from ≤ 0 to > 0
+        (NaN where there is none), vectorised over rows. Samples sit at
+        multiples of ``grid_step``; the edge is placed by linear interpolation
+        between the two samples around it."""
+        t0 = np.asarray(t0, dtype=float)
+        t1 = np.broadcast_to(np.asarray(t1, dtype=float), t0.shape)
+        seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), t0.shape)
+        h = self.grid_step()
+        k_first = np.floor(t0 / h) + 1.0
+        k_last = np.floor(t1 / h)
+        result = np.full(t0.shape, np.nan)
+        todo = k_last >= k_first
+        chunk = 512
+        hi = k_last.copy()
+        while todo.any():
+            rows = np.nonzero(todo)[0]
+            top = hi[rows]
+            k = top[:, None] - np.arange(chunk)[None, :]          # newest first
+            valid = k >= k_first[rows][:, None]
+            s = seed[rows][:, None]
+            now = self.value(k * h, s)
+            before = self.value((k - 1.0) * h, s)
+            rising = valid & (before <= 0.0) & (now > 0.0)
+            found = rising.any(axis=1)
+            first = np.argmax(rising, axis=1)
+            kk = k[np.arange(len(rows)), first]
+            v0 = before[np.arange(len(rows)), first]
+            v1 = now[np.arange(len(rows)), first]
+            frac = np.where(v1 > v0, -v0 / np.where(v1 > v0, v1 - v0, 1.0), 1.0)
+            edge = (kk - 1.0 + frac) * h
+            result[rows[found]] = edge[found]
+            hi[rows] = top - chunk
+            todo[rows] = ~found & (hi[rows] >= k_first[rows])
+        return result
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}{self.params}"
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and other.params == self.params
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.params))
+
+
+class Constant(Curve):
+    names = ("constante", "constant")
+    defaults = (1.0,)
+
+    def value(self, t, seed=0):
+        return np.full(np.shape(t), self.params[0])
+
+
+class _Periodic(Curve):
+    defaults = (1.0, 1.0, 0.0)   # period, amplitude, x offset
+    _fn: ClassVar = staticmethod(np.sin)
+
+    def _check(self):
+        if self.params[0] == 0:
+            raise ValueError(f"{self.names[0]} period must not be 0")
+
+    def value(self, t, seed=0):
+        period, amplitude, offset = self.params
+        return amplitude * self._fn(2.0 * math.pi * (np.asarray(t, dtype=float) + offset) / period)
+
+    def grid_step(self):
+        return min(1e-3, abs(self.params[0]) / 256.0)
+
+
+class Sine(_Periodic):
+    names = ("seno", "sin", "sine")
+    _fn = staticmethod(np.sin)
+
+
+class Cosine(_Periodic):
+    names = ("coseno", "cosseno", "cos", "cosine")
+    _fn = staticmethod(np.cos)
+
+
+class _Points(Curve):
+    """x1 y1 … xn yn, x strictly increasing; held at the end values outside."""
+
+    def __init__(self, *params: float):
+        if len(params) < 2 or len(params) % 2:
+            raise ValueError(f"{self.names[0]} needs pairs of x y values, got {len(params)} numbers")
+        self.params = tuple(float(p) for p in params)
+        self.x = np.array(self.params[0::2])
+        self.y = np.array(self.params[1::2])
+        if np.any(np.diff(self.x) <= 0):
+            raise ValueError(f"{self.names[0]} x values must increase")
+
+
+class Linear(_Points):
+    names = ("linear",)
+
+    def value(self, t, seed=0):
+        return np.interp(np.asarray(t, dtype=float), self.x, self.y)
+
+
+class Spline(_Points):
+    """Interpolating cubic Hermite through every point (Perlin's spline passes
+    through its keys): inner tangents (y[i+1] − y[i−1]) / (x[i+1] − x[i−1]),
+    end tangents the chord to the neighbour."""
+
+    names = ("spline",)
+
+    def __init__(self, *params: float):
+        super().__init__(*params)
+        x, y = self.x, self.y
+        m = np.zeros_like(y)
+        if len(x) > 1:
+            m[1:-1] = (y[2:] - y[:-2]) / (x[2:] - x[:-2])
+            m[0] = (y[1] - y[0]) / (x[1] - x[0])
+            m[-1] = (y[-1] - y[-2]) / (x[-1] - x[-2])
+        self.m = m
+
+    def value(self, t, seed=0):
+        t = np.asarray(t, dtype=float)
+        x, y, m = self.x, self.y, self.m
+        if len(x) == 1:
+            return np.full(t.shape, y[0])
+        i = np.clip(np.searchsorted(x, t, side="right") - 1, 0, len(x) - 2)
+        h = x[i + 1] - x[i]
+        s = np.clip((t - x[i]) / h, 0.0, 1.0)
+        s2, s3 = s * s, s * s * s
+        return ((2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * h * m[i]
+                + (-2 * s3 + 3 * s2) * y[i + 1] + (s3 - s2) * h * m[i + 1])
+
+
+class Noise(Curve):
+    """O + A·n(t/P) with n seeded 1-D Perlin noise in [−1, 1]."""
+
+    names = ("ruido", "noise")
+    defaults = (1.0, 1.0, 0.0)   # period, amplitude, offset
+    random = True
+
+    def _check(self):
+        if self.params[0] <= 0:
+            raise ValueError("noise period must be positive")
+
+    def value(self, t, seed=0):
+        period, amplitude, offset = self.params
+        return offset + amplitude * perlin(np.asarray(t, dtype=float) / period, seed)
+
+    def grid_step(self):
+        return min(1e-3, self.params[0] / 256.0)
+
+
+class Impulse(Curve):
+    """1 for d seconds each time noise(P, A) rises above the reference r, else 0."""
+
+    names = ("impulso", "impulse")
+    defaults = (1.0, 1.0, 0.0, 0.0)   # period, amplitude, reference, duration
+    random = True
+
+    def _check(self):
+        if self.params[0] <= 0:
+            raise ValueError("impulse period must be positive")
+        if self.params[3] < 0:
+            raise ValueError("impulse duration must not be negative")
+        self._above = Noise(self.params[0], self.params[1], -self.params[2])
+
+    def rises(self, t0, t1, seed=0):
+        return self._above.latest_rise(t0, t1, seed)
+
+    def latest_rise(self, t0, t1, seed=0):
+        return self.rises(t0, t1, seed)
+
+    def grid_step(self):
+        return self._above.grid_step()
+
+    def value(self, t, seed=0):
+        duration = self.params[3]
+        t = np.asarray(t, dtype=float)
+        if duration <= 0:
+            return np.zeros(t.shape)
+        edge = self.rises(t - duration, t, seed)
+        return np.where(np.isnan(edge), 0.0, 1.0)
+
+
+CURVE_CLASSES: tuple[type[Curve], ...] = (Constant, Sine, Cosine, Linear, Spline, Noise, Impulse)
+
+
+def normalise_name(name: str) -> str:
+    """Case- and accent-insensitive key: 'Ruído' → 'ruido'."""
+    decomposed = unicodedata.normalize("NFKD", name.casefold())
+    return "".join(ch for ch in decomposed if not unicodedata.combining(ch))
+
+
+CURVES: dict[str, type[Curve]] = {normalise_name(n): cls for cls in CURVE_CLASSES for n in cls.names}
+
+
+def make_curve(name: str, params: Sequence[float]) -> Curve:
+    """Build a curve by any of its names; ValueError names what is wrong."""
+    cls = CURVES.get(normalise_name(name))
+    if cls is None:
+        raise ValueError(f"unknown curve {name!r} (known: {', '.join(sorted({c.names[-1] for c in CURVE_CLASSES}))})")
+    return cls(*params)

@@ -1,0 +1,55 @@
+"""Envelopes (thesis 4.4.1.3, SPEC §2) as pure vectorised functions.
+
+A micro-action envelope is 0 during tstart, rises 0→1 over tin, holds over
+tdur, falls 1→0 over tout and is 0 after. An action envelope is the same with
+no tstart. When tin, tdur and tout are all 0 the envelope never ends (Tabela
+I.3's ``Action respirar 0 0 0``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _safe_div(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    den = np.asarray(den, dtype=float)
+    return np.divide(num, den, out=np.full(np.broadcast(num, den).shape, np.inf), where=den > 0)
+
+
+def envelope(u: np.ndarray, tin: np.ndarray, tdur: np.ndarray, tout: np.ndarray) -> np.ndarray:
+    """Level at time ``u`` since the envelope started (negative u → 0)."""
+    u = np.asarray(u, dtype=float)
+    tin = np.asarray(tin, dtype=float)
+    tdur = np.asarray(tdur, dtype=float)
+    tout = np.asarray(tout, dtype=float)
+    forever = (tin == 0) & (tdur == 0) & (tout == 0)
+    # tin = 0 rises at once; tout = 0 falls at once: inf slopes do exactly that.
+    rise = np.where(tin > 0, _safe_div(u, tin), np.where(u >= 0, np.inf, -np.inf))
+    remaining = tin + tdur + tout - u
+    fall = np.where(tout > 0, _safe_div(remaining, tout), np.where(remaining > 0, np.inf, -np.inf))
+    level = np.clip(np.minimum(rise, fall), 0.0, 1.0)
+    return np.where(u < 0, 0.0, np.where(forever, 1.0, level))
+
+
+def micro_envelope(tau: np.ndarray, tstart: float, tin: float, tdur: float, tout: float) -> np.ndarray:
+    """A micro-action's envelope at ``tau`` seconds since it (re)started."""
+    return envelope(np.asarray(tau, dtype=float) - tstart, tin, tdur, tout)
+
+
+def action_envelope(age: np.ndarray, tin: np.ndarray, tdur: np.ndarray, tout: np.ndarray,
+                    stop_age: np.ndarray, stop_level: np.ndarray) -> np.ndarray:
+    """An action's envelope, with its fall after a stop.
+
+    Stopped at ``stop_age`` with level L, it falls as L·(1 − s/tout) — never a
+    jump — and never later than its natural fall would (``inf`` = not stopped)."""
+    natural = envelope(age, tin, tdur, tout)
+    since = np.asarray(age, dtype=float) - stop_age
+    falling = np.where(np.asarray(tout) > 0,
+                       stop_level * np.clip(1.0 - _safe_div(since, tout), 0.0, 1.0),
+                       0.0)
+    return np.where(since >= 0, np.minimum(natural, falling), natural)
+
+
+def envelope_length(tin: float, tdur: float, tout: float) -> float:
+    """Seconds until the envelope is back at 0; ``inf`` for the never-ending one."""
+    total = tin + tdur + tout
+    return float("inf") if total == 0 else total

@@ -1,0 +1,45 @@
+"""Seeded 1-D Perlin gradient noise, vectorised over times and seeds.
+
+Gradients come from a stateless integer hash of (seed, lattice point), so any
+time can be evaluated in any order and a seed reproduces the curve exactly.
+The quintic fade 6f⁵ − 15f⁴ + 10f³ makes the noise C²-continuous."""
+
+from __future__ import annotations
+
+import numpy as np
+
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+
+
+def _mix(x: np.ndarray) -> np.ndarray:
+    """splitmix64 finaliser: a good avalanche on uint64 arrays."""
+    x = x ^ (x >> np.uint64(30))
+    x = x * _M1
+    x = x ^ (x >> np.uint64(27))
+    x = x * _M2
+    return x ^ (x >> np.uint64(31))
+
+
+def gradients(seed: np.ndarray, lattice: np.ndarray) -> np.ndarray:
+    """Gradient in [−1, 1) at integer lattice points for each seed."""
+    with np.errstate(over="ignore"):
+        key = _mix(np.asarray(seed, dtype=np.uint64) * _GOLDEN) ^ lattice.astype(np.int64).view(np.uint64)
+        bits = _mix(key) >> np.uint64(11)
+    return bits.astype(np.float64) * (2.0 / 2.0**53) - 1.0
+
+
+def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
+    """1-D Perlin noise in [−1, 1]; zero at integer x."""
+    x = np.asarray(x, dtype=float)
+    cell = np.floor(x)
+    f = x - cell
+    seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), x.shape)
+    g0 = gradients(seed, cell)
+    g1 = gradients(seed, cell + 1.0)
+    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
+    a = g0 * f
+    b = g1 * (f - 1.0)
+    # The raw lerp stays within ±0.5 for gradients in ±1; scale to ±1.
+    return 2.0 * (a + fade * (b - a))

@@ -1,0 +1,93 @@
+"""Reading and atomically writing the human-editable TOML files of actors,
+expressions, performances and device profiles, with ``path:line`` errors."""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from aria.errors import FileError
+
+_LINE_RE = re.compile(r"at line (\d+)")
+_HEADER_RE = re.compile(r"^\s*\[\[?\s*([^\]]+?)\s*\]\]?\s*(#.*)?$")
+
+
+class TomlDocument:
+    """A parsed TOML file that can tell on which line a table or key stands."""
+
+    def __init__(self, path: str | Path, text: str):
+        self.path = str(path)
+        self.text = text
+        try:
+            self.data: dict[str, Any] = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            found = _LINE_RE.search(str(exc))
+            line = int(found.group(1)) if found else 1
+            message = _LINE_RE.sub("", str(exc)).replace("(, column", "(column").strip()
+            raise FileError.single(self.path, line, f"TOML syntax: {message}") from None
+        self._lines = text.splitlines()
+
+    @classmethod
+    def load(cls, path: str | Path) -> "TomlDocument":
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise FileError.single(path, 0, f"cannot read: {exc.strerror}") from None
+        except UnicodeDecodeError:
+            raise FileError.single(path, 1, "not UTF-8 text") from None
+        return cls(path, text)
+
+    def headers(self, name: str) -> list[int]:
+        """Lines (1-based) of every ``[name]`` or ``[[name]]`` header."""
+        return [i + 1 for i, line in enumerate(self._lines)
+                if (m := _HEADER_RE.match(line)) and m.group(1).strip().strip('"') == name]
+
+    def line_of(self, key: str, table: str | None = None, occurrence: int = 0) -> int:
+        """Best-effort line of ``key`` inside ``table`` (the ``occurrence``-th
+        array-of-tables entry), falling back to the table header, then line 1."""
+        start, end = 0, len(self._lines)
+        if table is not None:
+            heads = self.headers(table)
+            if occurrence < len(heads):
+                start = heads[occurrence]
+                end = len(self._lines)
+                for j in range(start, len(self._lines)):
+                    if _HEADER_RE.match(self._lines[j]):
+                        end = j
+                        break
+            else:
+                return 1
+        key_re = re.compile(r'^\s*"?' + re.escape(key) + r'"?\s*=')
+        for j in range(start, end):
+            if key_re.match(self._lines[j]):
+                return j + 1
+        return start if start else 1
+
+
+def write_atomically(path: str | Path, text: str) -> None:
+    """Write through a temporary file in the same folder and rename it into
+    place, so a crash never leaves a half-written file."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as out:
+            out.write(text)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def dumps(data: dict[str, Any]) -> str:
+    return tomli_w.dumps(data)
