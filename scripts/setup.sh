@@ -5,8 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 APT_PACKAGES=(
-  # (system packages for the stage, video and phonemes join here)
-
+  libegl1 libegl-mesa0 libgl1-mesa-dri libgl1   # headless OpenGL through EGL (llvmpipe)
+  xvfb xauth xdotool                            # a real window in tests
 )
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   missing=()

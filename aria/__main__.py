@@ -1,0 +1,5 @@
+import sys
+
+from aria.cli import main
+
+sys.exit(main())

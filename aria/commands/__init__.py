@@ -1,0 +1,1 @@
+"""Sub-commands of the ``aria`` program (see :mod:`aria.cli`)."""

@@ -1,0 +1,105 @@
+"""The frame loop's core: commands → composite → pose, once per frame, at one time.
+
+A :class:`Show` owns the compositor and the actors on stage. :meth:`Show.step`
+takes the frame's time — read once by whoever drives the loop (a window's
+clock, an offscreen renderer's frame counter, a headless server's ticker) —
+and returns a :class:`Frame` with every actor's basic-library vector and rig
+pose for that time. Drawing reads frames and never decides anything."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from aria.actions.compositor import Compositor
+from aria.actor import ActorDefinition
+from aria.expressions.rig import RigPose
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One frame: the time, each actor's channel vector (its own channel order) and pose."""
+
+    index: int
+    time: float
+    actors: tuple[str, ...]
+    vectors: tuple[np.ndarray, ...]
+    poses: tuple[RigPose, ...]
+
+    def vector(self, actor: str) -> np.ndarray:
+        return self.vectors[self.actors.index(actor)]
+
+    def pose(self, actor: str) -> RigPose:
+        return self.poses[self.actors.index(actor)]
+
+
+class Show:
+    """Actors on stage with one compositor; call :meth:`step` once per frame."""
+
+    def __init__(self, actors: Iterable[ActorDefinition], seed: int | None = None,
+                 start_defaults: bool = True):
+        self.compositor = Compositor(seed=seed)
+        self.actors: tuple[ActorDefinition, ...] = tuple(actors)
+        for actor in self.actors:
+            self.compositor.add_actor(actor.name, actor.actions, actor.expressions, start_defaults)
+        self._frame_index = 0
+        self._before_frame: list[Callable[[float], None]] = []
+
+    def before_frame(self, hook: Callable[[float], None]) -> None:
+        """Run ``hook(t)`` at the start of every step, before compositing (the
+        score player and device adapters queue their commands there)."""
+        self._before_frame.append(hook)
+
+    def actor(self, name: str) -> ActorDefinition:
+        for actor in self.actors:
+            if actor.name == name:
+                return actor
+        raise KeyError(name)
+
+    def step(self, t: float) -> Frame:
+        for hook in self._before_frame:
+            hook(t)
+        values = self.compositor.evaluate(t)
+        vectors = tuple(self.compositor.actor_vector(values, a.name) for a in self.actors)
+        poses = tuple(a.rig.pose(v) for a, v in zip(self.actors, vectors))
+        frame = Frame(self._frame_index, t, tuple(a.name for a in self.actors), vectors, poses)
+        self._frame_index += 1
+        return frame
+
+
+class RealTimeClock:
+    """Seconds since start on the monotonic clock; read once per frame by the loop."""
+
+    def __init__(self) -> None:
+        self._origin = time.perf_counter()
+
+    def now(self) -> float:
+        return time.perf_counter() - self._origin
+
+
+def run_headless(show: Show, fps: float, seconds: float | None = None,
+                 should_stop: Callable[[], bool] = lambda: False,
+                 on_frame: Callable[[Frame], None] | None = None) -> int:
+    """Step ``show`` in real time at ``fps`` until ``seconds`` pass or
+    ``should_stop()``; returns the number of frames. Late frames are not
+    replayed: the next frame simply takes the current time."""
+    clock = RealTimeClock()
+    period = 1.0 / fps
+    frames = 0
+    next_due = 0.0
+    while not should_stop():
+        t = clock.now()
+        if seconds is not None and t > seconds:
+            break
+        frame = show.step(t)
+        frames += 1
+        if on_frame is not None:
+            on_frame(frame)
+        next_due = max(next_due + period, t)
+        delay = next_due - clock.now()
+        if delay > 0:
+            time.sleep(delay)
+    return frames
