@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -36,6 +37,28 @@ class Frame:
         return self.poses[self.actors.index(actor)]
 
 
+class BodyAnimator(Protocol):
+    """Body animations (keyframed clips) of the actors on stage; the stage
+    provides the real one. ``play`` is a command: queued, applied at the next
+    step, never touching drawing state from the caller's thread."""
+
+    def animation_names(self, actor: str) -> tuple[str, ...]: ...
+
+    def play(self, actor: str, name: str, time_scale: float = 1.0, at: float | None = None) -> None:
+        """Start clip ``name`` (KeyError when the actor has no such clip);
+        time_scale 2.0 plays twice as slowly (Appendix II ``ExecuteAnimation``)."""
+
+
+class NoBodyAnimations:
+    """The body animator of a show whose actors have no clips loaded."""
+
+    def animation_names(self, actor: str) -> tuple[str, ...]:
+        return ()
+
+    def play(self, actor: str, name: str, time_scale: float = 1.0, at: float | None = None) -> None:
+        raise KeyError(name)
+
+
 class Show:
     """Actors on stage with one compositor; call :meth:`step` once per frame."""
 
@@ -45,6 +68,7 @@ class Show:
         self.actors: tuple[ActorDefinition, ...] = tuple(actors)
         for actor in self.actors:
             self.compositor.add_actor(actor.name, actor.actions, actor.expressions, start_defaults)
+        self.body: BodyAnimator = NoBodyAnimations()
         self._frame_index = 0
         self._before_frame: list[Callable[[float], None]] = []
 
