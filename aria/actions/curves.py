@@ -60,7 +60,9 @@ class Curve:
         k_last = np.floor(t1 / h)
         result = np.full(t0.shape, np.nan)
         todo = k_last >= k_first
-        chunk = 512
+        if not todo.any():
+            return result
+        chunk = int(min(512.0, np.max(np.where(todo, k_last - k_first, 0.0)) + 1.0))
         hi = k_last.copy()
         while todo.any():
             rows = np.nonzero(todo)[0]
