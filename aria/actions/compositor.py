@@ -597,7 +597,9 @@ class Compositor:
             fall = instance.stopped_at
             natural = (math.inf if instance.forever
                        else instance.start + envelope_length(instance.tin, instance.tdur, instance.tout))
-            end = min(natural, instance.stopped_at + instance.tout)
+            # Stopped at level 0 (e.g. superseded in the frame it started) it has nothing to fade.
+            fade = instance.tout if self._inst.arrays["stop_level"][instance.row] > 0 else 0.0
+            end = min(natural, instance.stopped_at + fade)
         self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
         self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
 
