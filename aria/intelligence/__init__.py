@@ -1,0 +1,1 @@
+"""Intelligence layer: everything that chooses actions (devices, conductor, IFP, score, console)."""

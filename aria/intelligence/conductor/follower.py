@@ -1,0 +1,182 @@
+"""Beat and tempo following: baton samples, taps and external beats in,
+beats out, the musical clock steered (SPEC §6).
+
+A beat's *sound* time is its ictus plus the profile's anticipation
+(conductors lead the sound by 50–150 ms), so a beat is usually known before
+the music must play it and the clock can be on time. After every beat the
+clock is planned to meet the conductor's line ``catch_up`` beats later
+(phase corrections spread over about that many beats); in ``hold`` mode it
+never runs more than ``hold_beats`` past the beat that should follow the last
+conducted one (one missed beat is played through at tempo), so when the beats
+stop the music waits (fermata) and continues with the next ictus."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from aria.intelligence.conductor.clock import MusicalClock
+from aria.intelligence.conductor.ictus import Ictus, IctusDetector, Preparation
+from aria.intelligence.conductor.tempo import TempoEstimator, fold_period
+
+
+@dataclass(frozen=True)
+class Beat:
+    """One conducted beat."""
+
+    time: float          # when it should sound (ictus + anticipation)
+    ictus: float         # when the baton (or tap) marked it
+    detected_at: float   # when it became known
+    index: int           # beat number on the musical clock
+    bpm: float           # tempo estimate after this beat
+    dynamics: float      # 0..1 from the stroke size (taps: the last value)
+
+    def as_dict(self) -> dict:
+        return {"time": self.time, "ictus": self.ictus, "detected_at": self.detected_at,
+                "index": self.index, "bpm": self.bpm, "dynamics": self.dynamics}
+
+
+@dataclass(frozen=True)
+class FollowerSettings:
+    anticipation: float = 0.1
+    min_rise: float = 0.02
+    refractory: float = 0.25
+    fit_window: float = 0.06
+    prep_travel: float = 0.20
+    bpm_range: tuple[float, float] = (30.0, 200.0)
+    max_change: float = 0.3
+    initial_bpm: float = 90.0
+    catch_up: float = 1.0
+    on_stop: str = "hold"          # or "continue"
+    hold_beats: float = 1.0
+    dynamics_scale: float = 0.4    # stroke height (m) that is full dynamics
+
+    def __post_init__(self) -> None:
+        if self.on_stop not in ("hold", "continue"):
+            raise ValueError(f"on_stop must be 'hold' or 'continue', got {self.on_stop!r}")
+        lo, hi = self.bpm_range
+        if not 0 < lo < hi:
+            raise ValueError("bpm_range must be two increasing positive numbers")
+
+
+class BeatFollower:
+    """Turns conductor input into :class:`Beat` objects and drives a clock."""
+
+    def __init__(self, settings: FollowerSettings = FollowerSettings(), clock: MusicalClock | None = None):
+        self.settings = settings
+        self.clock = clock if clock is not None else MusicalClock()
+        s = settings
+        self.detector = IctusDetector(min_rise=s.min_rise, refractory=s.refractory, fit_window=s.fit_window,
+                                      prep_travel=s.prep_travel, prep_bpm=(max(40.0, s.bpm_range[0]),
+                                                                           min(200.0, s.bpm_range[1])))
+        self.tempo = TempoEstimator(bpm_range=s.bpm_range, max_change=s.max_change)
+        self.beats: list[Beat] = []
+        self.preparations: list[Preparation] = []
+        self._index = -1
+        self._dynamics = 0.5
+        self._started = False
+        self.extra_beats = 0   # bottoms ignored as too close to be beats
+
+    @property
+    def period(self) -> float:
+        return self.tempo.period if self.tempo.period is not None else 60.0 / self.settings.initial_bpm
+
+    # -- inputs --------------------------------------------------------------
+    def sample(self, t: float, height: float) -> list[Beat]:
+        """A baton sample: ``height`` is the vertical position in metres."""
+        out: list[Beat] = []
+        for found in self.detector.feed(t, height):
+            if isinstance(found, Preparation):
+                if not self._started:
+                    self.preparations.append(found)
+                    self._prepare(found)
+            else:
+                self._dynamics = min(1.0, found.size / self.settings.dynamics_scale)
+                beat = self._beat(found.time + self.settings.anticipation, found.time, t, self._dynamics)
+                if beat is not None:
+                    out.append(beat)
+        return out
+
+    def tap(self, t: float) -> Beat | None:
+        """A tap (key, pedal, MIDI note) marks a beat at its own time."""
+        return self._beat(t, t, t, self._dynamics)
+
+    def external_beat(self, t: float, now: float, period: float | None = None,
+                      index: int | None = None) -> Beat | None:
+        """A beat from a source that knows its tempo (MIDI clock, OSC /aria/beat)."""
+        if period is not None and period > 0:
+            self.tempo.prime(period)
+        return self._beat(t, t, now, self._dynamics, index=index, trusted_period=period is not None)
+
+    def set_tempo(self, now: float, bpm: float) -> None:
+        period = fold_period(60.0 / bpm, self.tempo.shortest, self.tempo.longest)
+        self.tempo.prime(period)
+        if self.clock.running(now):
+            self.clock.set_tempo(now, period)
+
+    def start(self, now: float, beat: float = 0.0) -> None:
+        """A start command: run from ``beat`` at the current tempo estimate."""
+        self._started = True
+        self._index = math.ceil(beat) - 1
+        self.tempo.reset(self.tempo.period)
+        self.clock.start(now, self.period, beat=beat, at=now)
+
+    def stop(self, now: float) -> None:
+        self.clock.stop(now)
+        self._started = False
+        self.tempo.reset(self.tempo.period)
+
+    def poll(self, now: float) -> None:
+        """Nothing to do between beats: the hold cap is planned with each beat."""
+
+    def set_dynamics(self, value: float) -> None:
+        self._dynamics = min(1.0, max(0.0, float(value)))
+
+    # -- the logic -------------------------------------------------------------
+    def _prepare(self, prep: Preparation) -> None:
+        period = fold_period(prep.period, self.tempo.shortest, self.tempo.longest)
+        self.tempo.prime(period)
+        self._started = True
+        self._index = -1
+        self.clock.start(prep.detected_at, period, beat=0.0, at=prep.downbeat + self.settings.anticipation)
+        self._cap(0)
+
+    def _cap(self, index: int) -> None:
+        if self.settings.on_stop == "hold":
+            self.clock.hold(self.clock._committed, index + 1 + self.settings.hold_beats)
+
+    def _beat(self, sound: float, ictus: float, now: float, dynamics: float,
+              index: int | None = None, trusted_period: bool = False) -> Beat | None:
+        s = self.settings
+        clock = self.clock
+        held = self._started and self._index >= 0 and not clock.running(now) and clock.rate_at(now) == 0.0
+        if not self._started:
+            # no preparation seen: the first beat starts the music at the last tempo known
+            self._started = True
+            self._index = -1
+            self.tempo.reset(self.tempo.period)
+            count = self.tempo.beat(sound)
+            self.clock.start(now, self.period, beat=0.0, at=sound)
+        elif held:
+            # after a fermata the next ictus releases the music; its long
+            # interval says nothing about the tempo
+            self.tempo.reset(self.tempo.period)
+            count = self.tempo.beat(sound)
+        else:
+            count = self.tempo.beat(sound) if not trusted_period else self._trusted(sound)
+        if count == 0:
+            self.extra_beats += 1
+            return None
+        self._index = index if index is not None else self._index + count
+        period = self.period
+        target = self._index + s.catch_up
+        cap = self._index + 1 + s.hold_beats if s.on_stop == "hold" else None
+        clock.plan(now, target, sound + s.catch_up * period, period, cap=cap)
+        beat = Beat(time=sound, ictus=ictus, detected_at=now, index=self._index,
+                    bpm=60.0 / period, dynamics=dynamics)
+        self.beats.append(beat)
+        return beat
+
+    def _trusted(self, sound: float) -> int:
+        self.tempo._last = sound
+        return 1

@@ -1,0 +1,174 @@
+"""Ictus detection from a baton's vertical trajectory (SPEC §6).
+
+The ictus is the bottom of a downward stroke. Extremes are found with
+hysteresis: a bottom is confirmed once the baton has risen ``min_rise`` above
+it (2 cm, as open implementations do), an apex once it has fallen
+``min_rise`` below it. Hysteresis, not a velocity sign, so tracker noise of a
+few millimetres never makes a beat, at any sample rate. A bottom is a beat
+when the stroke that led into it fell at least ``min_rise`` and the previous
+beat is at least ``refractory`` seconds before it. Its time is refined below
+the sample spacing by a least-squares parabola over the samples around the
+lowest one, so 30 Hz trackers place beats as well as 240 Hz ones.
+
+The preparatory gesture (the conductor's "breath" before the first
+downbeat) is a rise of at least ``prep_travel`` from rest to an apex; the
+downbeat is predicted at apex + (apex − bottom), with that doubled duration
+as the first beat period."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Ictus:
+    """One detected beat of the baton (times in the source's seconds)."""
+
+    time: float          # refined time of the bottom of the stroke
+    detected_at: float   # time of the sample that confirmed it
+    size: float          # height of the stroke that led into it, metres
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """A preparatory gesture: the performance may start."""
+
+    bottom: float
+    apex: float
+    detected_at: float
+    size: float
+
+    @property
+    def downbeat(self) -> float:
+        return self.apex + (self.apex - self.bottom)
+
+    @property
+    def period(self) -> float:
+        return 2.0 * (self.apex - self.bottom)
+
+
+def refine_minimum(times: Sequence[float], values: Sequence[float], centre: float,
+                   half_width: float) -> float:
+    """Time of the minimum of a least-squares parabola through the samples
+    within ``half_width`` of ``centre`` (the lowest sample's time).
+
+    Falls back to ``centre`` when fewer than three samples are there, when the
+    parabola opens downwards, or when its vertex leaves the window (a fit
+    that disagrees with the data it was given is not a refinement)."""
+    t = np.asarray(times, dtype=float)
+    y = np.asarray(values, dtype=float)
+    keep = np.abs(t - centre) <= half_width + 1e-12
+    t, y = t[keep], y[keep]
+    if t.size < 3:
+        return float(centre)
+    x = t - centre   # centred so the normal equations stay well conditioned
+    try:
+        a, b, _ = np.polyfit(x, y, 2)
+    except (np.linalg.LinAlgError, ValueError):
+        return float(centre)
+    if not (a > 0 and math.isfinite(a) and math.isfinite(b)):
+        return float(centre)
+    vertex = -b / (2.0 * a)
+    if abs(vertex) > half_width:
+        return float(centre)
+    return float(centre + vertex)
+
+
+class IctusDetector:
+    """Streaming detector: feed ``(t, height)`` samples in time order."""
+
+    def __init__(self, min_rise: float = 0.02, refractory: float = 0.25, fit_window: float = 0.06,
+                 prep_travel: float = 0.20, prep_bpm: tuple[float, float] = (40.0, 200.0)):
+        self.min_rise = float(min_rise)
+        self.refractory = float(refractory)
+        self.fit_window = float(fit_window)
+        self.prep_travel = float(prep_travel)
+        self.prep_bpm = prep_bpm
+        self._history: deque[tuple[float, float]] = deque()
+        self._mode = "unknown"
+        self._low: tuple[float, float] | None = None    # lowest point since the last apex
+        self._high: tuple[float, float] | None = None   # highest point since the last bottom
+        self._last_apex: tuple[float, float] | None = None
+        self._last_bottom: tuple[float, float] | None = None
+        self._last_beat: float = -math.inf
+        self._last_t: float = -math.inf
+        self.ignored = 0   # samples out of time order or not finite
+
+    def feed(self, t: float, y: float) -> list[Ictus | Preparation]:
+        if not (math.isfinite(t) and math.isfinite(y)) or t <= self._last_t:
+            self.ignored += 1
+            return []
+        self._last_t = t
+        self._history.append((t, y))
+        # long enough to see a whole preparatory half-beat at 40 BPM
+        horizon = t - max(2.0, 2.0 * self.fit_window)
+        while self._history and self._history[0][0] < horizon:
+            self._history.popleft()
+        out: list[Ictus | Preparation] = []
+        if self._mode == "unknown":
+            if self._low is None or y < self._low[1]:
+                self._low = (t, y)
+            if self._high is None or y > self._high[1]:
+                self._high = (t, y)
+            if y >= self._low[1] + self.min_rise:
+                # first rise: the start was higher only if the high came before the low
+                self._last_apex = self._high if self._high[0] < self._low[0] else None
+                self._bottom_confirmed(t, out)
+            elif y <= self._high[1] - self.min_rise:
+                self._last_bottom = None
+                self._mode = "down"
+                self._last_apex = self._high
+                self._low = (t, y)
+            return out
+        if self._mode == "down":
+            if y < self._low[1]:
+                self._low = (t, y)
+            elif y >= self._low[1] + self.min_rise:
+                self._bottom_confirmed(t, out)
+        else:
+            if y > self._high[1]:
+                self._high = (t, y)
+            elif y <= self._high[1] - self.min_rise:
+                self._apex_confirmed(t, out)
+        return out
+
+    def _bottom_confirmed(self, t: float, out: list) -> None:
+        low_t, low_y = self._low
+        apex = self._last_apex
+        if apex is not None and apex[1] - low_y >= self.min_rise:
+            times = [s[0] for s in self._history]
+            values = [s[1] for s in self._history]
+            half = max(min(self.fit_window, t - low_t), 1e-9)
+            when = refine_minimum(times, values, low_t, half)
+            if when - self._last_beat >= self.refractory:
+                out.append(Ictus(time=when, detected_at=t, size=apex[1] - low_y))
+                self._last_beat = when
+        self._last_bottom = self._low
+        self._mode = "up"
+        self._high = (t, self._history[-1][1])
+
+    def _apex_confirmed(self, t: float, out: list) -> None:
+        apex = self._high
+        bottom = self._last_bottom
+        if bottom is not None and apex[1] - bottom[1] >= self.prep_travel:
+            # from rest the lowest sample is anywhere in the noise: the
+            # gesture began when the baton last left the bottom's level
+            left = bottom[0]
+            for st, sy in self._history:
+                if bottom[0] <= st <= apex[0] and sy <= bottom[1] + 0.5 * self.min_rise:
+                    left = st
+            bottom = (left, bottom[1])
+            half_period = apex[0] - bottom[0]
+            lo, hi = self.prep_bpm
+            # 15 % slack: a preparation is rarely as exact as the beats after it
+            if half_period > 0 and 30.0 / hi / 1.15 <= half_period <= 1.15 * 30.0 / lo:
+                out.append(Preparation(bottom=bottom[0], apex=apex[0], detected_at=t,
+                                       size=apex[1] - bottom[1]))
+        self._last_apex = apex
+        self._mode = "down"
+        self._low = (t, self._history[-1][1])
