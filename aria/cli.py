@@ -17,6 +17,9 @@ from aria.errors import FileError
 COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.trace",
     "aria.commands.check",
+    "aria.commands.serve",
+    "aria.commands.ifp",
+    "aria.commands.passwd",
 )
 
 

@@ -1,0 +1,108 @@
+"""``aria ifp [--host H] [--port N] [COMMAND…]``: talk IFP/1.0 to a server.
+
+With a command (``aria ifp GET Actors``) it sends that one request, prints
+the response and exits 0 for 200, 1 otherwise; ``--wait`` then waits for the
+actions it started to end. Without one it opens a prompt: each line is a
+request (``IFP/1.0`` is added when missing), and notices such as
+``Action 100042 ended.`` are printed as they arrive between prompts."""
+
+from __future__ import annotations
+
+import argparse
+import getpass
+import os
+import re
+import sys
+
+from aria.intelligence.ifp.client import Client, IFPError, Response
+from aria.intelligence.ifp.protocol import DEFAULT_PORT
+
+NAME = "ifp"
+HELP = "send an IFP/1.0 request and print the response (no command: an interactive prompt)"
+_ACTION_ID = re.compile(r"ActionId: (\d+)")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("command", nargs=argparse.REMAINDER, metavar="COMMAND",
+                        help="the request's words, e.g. GET Actors")
+    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--port", type=int, default=DEFAULT_PORT)
+    parser.add_argument("--user", help="authenticate first (password from $ARIA_IFP_PASSWORD or a prompt)")
+    parser.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for a response")
+    parser.add_argument("--wait", action="store_true",
+                        help="after the response, wait for the actions it started to end")
+
+
+def _print(response: Response) -> None:
+    print(response, flush=True)
+    print(flush=True)
+
+
+def _authenticate(client: Client, user: str) -> bool:
+    secret = os.environ.get("ARIA_IFP_PASSWORD")
+    if secret is None:
+        secret = getpass.getpass(f"IFP password for {user}: ")
+    try:
+        client.auth(user, secret)
+    except IFPError as exc:
+        print(f"aria ifp: AUTH failed: {exc.code} {exc.response.text}", file=sys.stderr)
+        return False
+    except ValueError as exc:
+        print(f"aria ifp: {exc}", file=sys.stderr)
+        return False
+    return True
+
+
+def _interactive(client: Client) -> int:
+    print(f"IFP/1.0 at {client.host}:{client.port}. One request per line; QUIT or end of input leaves.",
+          file=sys.stderr)
+    while True:
+        for notice in client.poll():
+            print(notice, flush=True)
+            print(flush=True)
+        try:
+            line = input("ifp> ")
+        except EOFError:
+            return 0
+        if not line.strip():
+            continue
+        try:
+            response = client.request(line)
+        except ValueError as exc:
+            print(f"aria ifp: {exc}", file=sys.stderr)
+            continue
+        _print(response)
+        if line.split()[0].upper() == "QUIT" and response.ok:
+            return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        client = Client(args.host, args.port, timeout=args.timeout)
+    except OSError as exc:
+        print(f"aria ifp: cannot connect to {args.host}:{args.port}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    with client:
+        try:
+            if args.user and not _authenticate(client, args.user):
+                return 1
+            if not args.command:
+                return _interactive(client)
+            try:
+                response = client.request(" ".join(args.command))
+            except ValueError as exc:
+                print(f"aria ifp: {exc}", file=sys.stderr)
+                return 2
+            _print(response)
+            if args.wait and response.ok:
+                ids = {int(m.group(1)) for line in response.body for m in [_ACTION_ID.search(line)] if m}
+                if ids and not client.wait_ended(ids, timeout=3600):
+                    print("aria ifp: gave up waiting for the actions to end", file=sys.stderr)
+                    return 1
+                for notice in client.notices:
+                    print(notice, flush=True)
+                    print(flush=True)
+            return 0 if response.ok else 1
+        except (ConnectionError, TimeoutError) as exc:
+            print(f"aria ifp: {exc}", file=sys.stderr)
+            return 1

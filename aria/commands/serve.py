@@ -1,0 +1,115 @@
+"""``aria serve [ACTOR…] [--headless] [--port N] [--bind HOST] [--users FILE]``:
+run actors with the IFP/1.0 server.
+
+The frame loop runs in the main thread (``run_headless`` at ``--fps``) and
+the server on its own asyncio loop in a thread, so IFP commands are queued and
+applied at the next frame. Without actors named, the shipped Giggio and
+Valquiria are on stage."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from aria.actor import load_actor
+from aria.intelligence.ifp.auth import Users
+from aria.intelligence.ifp.protocol import DEFAULT_PORT
+from aria.intelligence.ifp.server import IFPServer, Limits, ServerThread, is_loopback
+from aria.show import Show, run_headless
+
+NAME = "serve"
+HELP = "run actors with the IFP/1.0 server (other programs drive them over TCP)"
+DEFAULT_ACTORS = ("giggio", "valquiria")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("actors", nargs="*", metavar="ACTOR",
+                        help="actor names or folders (default: giggio valquiria); performances come with the "
+                             "score player")
+    parser.add_argument("--actor", action="append", default=[], metavar="ACTOR",
+                        help="add an actor (repeatable)")
+    parser.add_argument("--headless", action="store_true", help="no window: step the show in real time")
+    parser.add_argument("--port", type=int, default=DEFAULT_PORT,
+                        help=f"TCP port (default {DEFAULT_PORT}; 0 picks a free one)")
+    parser.add_argument("--bind", default="127.0.0.1", metavar="HOST",
+                        help="address to listen on (default 127.0.0.1; beyond loopback --users is required)")
+    parser.add_argument("--users", type=Path, metavar="FILE",
+                        help="users file (aria passwd): turns authentication on")
+    parser.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    parser.add_argument("--seed", type=int, default=None, help="seed for everything random")
+    parser.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
+    parser.add_argument("--max-clients", type=int, default=Limits.max_clients, help="connections at once")
+    parser.add_argument("--idle-timeout", type=float, default=Limits.idle_timeout,
+                        help="close a connection after this many seconds without a request")
+
+
+def _stage_runner():
+    """The stage's windowed frame loop, once the stage provides one."""
+    try:
+        stage = importlib.import_module("aria.stage")
+    except Exception:
+        return None
+    return getattr(stage, "run_window", None)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not 1 <= args.fps <= 1000:
+        print(f"aria serve: --fps must be between 1 and 1000, got {args.fps:g}", file=sys.stderr)
+        return 2
+    if not 0 <= args.port <= 65535:
+        print(f"aria serve: --port must be between 0 and 65535, got {args.port}", file=sys.stderr)
+        return 2
+    if args.max_clients < 1 or args.idle_timeout <= 0:
+        print("aria serve: --max-clients and --idle-timeout must be positive", file=sys.stderr)
+        return 2
+    if args.users is None and not is_loopback(args.bind):
+        print(f"aria serve: refusing to listen on {args.bind} without --users FILE: beyond loopback IFP "
+              "requires authentication (create users with `aria passwd USER --users FILE`)", file=sys.stderr)
+        return 2
+    names = list(args.actors) + list(args.actor) or list(DEFAULT_ACTORS)
+    for name in names:
+        folder = Path(name)
+        if folder.is_dir() and not (folder / "actor.toml").is_file():
+            print(f"aria serve: {name}: not an actor folder (performances are not supported yet: "
+                  "name actors instead)", file=sys.stderr)
+            return 2
+    actors = [load_actor(name) for name in names]      # FileError → path:line: message (aria.cli)
+    duplicate = {a.name for a in actors if sum(b.name == a.name for b in actors) > 1}
+    if duplicate:
+        print(f"aria serve: actor {sorted(duplicate)[0]!r} named twice", file=sys.stderr)
+        return 2
+    show = Show(actors, seed=args.seed)
+    users = Users(args.users) if args.users is not None else None
+    limits = Limits(max_clients=args.max_clients, idle_timeout=args.idle_timeout)
+    server = ServerThread(IFPServer(show, host=args.bind, port=args.port, users=users, limits=limits))
+    try:
+        server.start()
+    except OSError as exc:
+        print(f"aria serve: cannot listen on {args.bind}:{args.port}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+    auth = f"auth on ({len(users.names())} users)" if users else "auth off (loopback)"
+    print(f"aria serve: IFP/1.0 on {args.bind}:{server.port}, {auth}; actors "
+          f"{' '.join(a.name for a in actors)}; {args.fps:g} fps", file=sys.stderr, flush=True)
+
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        window = None if args.headless else _stage_runner()
+        if not args.headless and window is None:
+            print("aria serve: no stage window yet (aria.stage has no run_window); running headless",
+                  file=sys.stderr, flush=True)
+        if window is not None:
+            window(show, fps=args.fps, seconds=args.seconds, should_stop=stop.is_set)
+        else:
+            run_headless(show, args.fps, args.seconds, should_stop=stop.is_set)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        server.stop()
+    print("aria serve: stopped", file=sys.stderr)
+    return 0

@@ -1,0 +1,668 @@
+"""The IFP/1.0 server: asyncio over TCP, driving a show's compositor and body
+animator through their thread-safe command APIs only.
+
+Commands are queued in the compositor and applied at the show's next frame;
+the server never touches compositor internals. When an action ends, the
+compositor tells its listeners from the frame thread; the server hops onto
+its own loop (``call_soon_threadsafe``) and pushes ``Action <id> ended.`` to
+the connection that started the action.
+
+Defences, all configurable in :class:`Limits`: a line longer than
+``max_line`` or a request longer than ``max_request`` is answered 400 and the
+connection closed (its framing can no longer be trusted); a request must be
+finished within ``request_timeout`` of its first line; a connection idle for
+``idle_timeout`` is closed; at most ``max_clients`` at once; a client that
+stops reading is dropped once ``max_output`` bytes wait for it. Any exception
+inside a command is answered 400 and logged: the server keeps serving."""
+
+from __future__ import annotations
+
+import asyncio
+import ipaddress
+import logging
+import socket
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from aria.actions.actionfile import ALL_GROUP
+from aria.actions.compositor import (ActionEvent, Compositor, Overrides, UnknownAction, UnknownActor,
+                                     UnknownGroup)
+from aria.intelligence.ifp.auth import Throttle, Users
+from aria.intelligence.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, ANIMATION_NOT_FOUND,
+                                            BAD_REQUEST, DEFAULT_PORT, GROUP_NOT_FOUND, NOT_IMPLEMENTED, OK,
+                                            UNAUTHORIZED, ProtocolError, Request, bad, decode_line,
+                                            format_notice, format_number, format_response, parse_id,
+                                            parse_number, parse_overrides, parse_request, shorten)
+
+log = logging.getLogger("aria.ifp")
+
+
+class ShowLike(Protocol):
+    """What the server needs of a :class:`aria.show.Show`. ``body`` is read at
+    each request, so a stage that installs its animator later is seen."""
+
+    compositor: Compositor
+    body: Any
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds that keep one client from hurting the others."""
+
+    max_line: int = 4096            # bytes in one line
+    max_request: int = 16384        # bytes in one request
+    idle_timeout: float = 300.0     # seconds without a request before closing
+    request_timeout: float = 10.0   # seconds from a request's first line to its blank line
+    write_timeout: float = 10.0     # seconds a response may wait for the client to read
+    max_clients: int = 512
+    max_output: int = 1 << 20       # bytes queued for a client that does not read
+    max_auth_waiting: int = 4       # AUTH checks queued per address before refusing
+
+
+def is_loopback(host: str) -> bool:
+    """True when every address ``host`` names is a loopback address."""
+    if host in ("", "*"):
+        return False
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        pass
+    try:
+        infos = socket.getaddrinfo(host, None)
+    except OSError:
+        return False
+    return bool(infos) and all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
+
+
+class _Response(Exception):
+    """Raised by a handler to answer at once (used for 401 from deep inside)."""
+
+
+@dataclass(eq=False)
+class _Connection:
+    writer: asyncio.StreamWriter
+    address: str
+    authed: bool
+    user: str | None = None
+    ids: set[int] = field(default_factory=set)
+    closed: bool = False
+    quit: bool = False
+
+    def send(self, data: bytes, limit: int) -> None:
+        """Queue bytes without waiting; drop a client that reads nothing."""
+        if self.closed:
+            return
+        transport = self.writer.transport
+        if transport.is_closing():
+            self.closed = True
+            return
+        if transport.get_write_buffer_size() + len(data) > limit:
+            log.warning("ifp: %s does not read its responses; closing", self.address)
+            self.closed = True
+            transport.abort()
+            return
+        self.writer.write(data)
+
+
+class IFPServer:
+    """IFP/1.0 for the actors of ``show``.
+
+    ``users`` (a :class:`Users` or a path) turns authentication on; without
+    it every client is authorized, which is allowed on loopback only."""
+
+    def __init__(self, show: ShowLike, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
+                 users: Users | str | Path | None = None, limits: Limits = Limits(),
+                 throttle: Throttle | None = None):
+        if isinstance(users, (str, Path)):
+            users = Users(users)
+        if users is None and not is_loopback(host):
+            raise ValueError(f"refusing to listen on {host!r} without a users file: beyond loopback "
+                             "IFP needs authentication (create one with `aria passwd USER`, pass --users)")
+        self.show = show
+        self.host = host
+        self.requested_port = port
+        self.users = users
+        self.limits = limits
+        self.throttle = throttle or Throttle()
+        self._server: asyncio.base_events.Server | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._connections: set[_Connection] = set()
+        self._tasks: set[asyncio.Task] = set()
+        self._owners: dict[int, tuple[_Connection, str]] = {}   # id → (starter, actor)
+        self._auth_locks: dict[str, asyncio.Lock] = {}
+        self._auth_waiting: dict[str, int] = {}
+        self.requests = 0
+
+    @property
+    def auth_required(self) -> bool:
+        return self.users is not None
+
+    @property
+    def compositor(self) -> Compositor:
+        return self.show.compositor
+
+    @property
+    def port(self) -> int:
+        """The bound port (useful with port 0)."""
+        if self._server is None or not self._server.sockets:
+            raise RuntimeError("server not started")
+        return self._server.sockets[0].getsockname()[1]
+
+    @property
+    def client_count(self) -> int:
+        return len(self._connections)
+
+    # -- life cycle ---------------------------------------------------------
+    async def start(self) -> None:
+        self._loop = asyncio.get_running_loop()
+        # +2 so a max_line line still fits with its CR LF.
+        self._server = await asyncio.start_server(self._client, self.host, self.requested_port,
+                                                  limit=self.limits.max_line + 2, reuse_address=True,
+                                                  backlog=max(128, self.limits.max_clients))
+        self.compositor.add_listener(self._on_event)
+
+    async def stop(self) -> None:
+        self.compositor.remove_listener(self._on_event)
+        if self._server is not None:
+            self._server.close()
+        for conn in list(self._connections):
+            conn.closed = True
+            conn.writer.transport.abort()
+        for task in list(self._tasks):
+            task.cancel()
+        if self._tasks:
+            await asyncio.gather(*self._tasks, return_exceptions=True)
+        if self._server is not None:
+            await self._server.wait_closed()
+
+    async def serve_forever(self) -> None:
+        await self.start()
+        try:
+            await asyncio.Event().wait()
+        finally:
+            await self.stop()
+
+    # -- action events (frame thread → loop) ---------------------------------
+    def _on_event(self, event: ActionEvent) -> None:
+        # Called from the thread running Show.step; only hop threads here. The
+        # owner lookup happens on the loop, where ExecuteAction registered the
+        # id before this callback can run (both run on the loop, in order).
+        if event.kind != "ended":
+            return
+        loop = self._loop
+        if loop is None:
+            return
+        try:
+            loop.call_soon_threadsafe(self._ended, event.instance)
+        except RuntimeError:
+            pass   # loop closed: the server is shutting down
+
+    def _ended(self, instance: int) -> None:
+        owner = self._owners.pop(instance, None)
+        if owner is None:
+            return
+        conn = owner[0]
+        conn.ids.discard(instance)
+        conn.send(format_notice([f"Action {instance} ended."]), self.limits.max_output)
+
+    # -- connections ----------------------------------------------------------
+    async def _client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        task = asyncio.current_task()
+        if task is not None:
+            self._tasks.add(task)
+        peer = writer.get_extra_info("peername")
+        address = str(peer[0]) if isinstance(peer, tuple) and peer else "?"
+        conn = _Connection(writer, address, authed=not self.auth_required)
+        try:
+            if len(self._connections) >= self.limits.max_clients:
+                writer.write(format_response(BAD_REQUEST, error=f"too many clients ({self.limits.max_clients}); "
+                                                                "try again later"))
+                await self._drain(conn)
+                return
+            self._connections.add(conn)
+            await self._serve(conn, reader)
+        except (ConnectionError, asyncio.IncompleteReadError):
+            pass
+        except asyncio.CancelledError:
+            raise
+        except Exception:   # never let one client take the server down
+            log.exception("ifp: connection %s failed", address)
+        finally:
+            self._connections.discard(conn)
+            for instance in conn.ids:
+                self._owners.pop(instance, None)
+            conn.ids.clear()
+            conn.closed = True
+            try:
+                writer.close()
+            except Exception:
+                pass
+            if task is not None:
+                self._tasks.discard(task)
+
+    async def _serve(self, conn: _Connection, reader: asyncio.StreamReader) -> None:
+        limits = self.limits
+        while not conn.closed:
+            lines: list[str] = []
+            error: ProtocolError | None = None
+            size = 0
+            deadline: float | None = None
+            while True:
+                timeout = (limits.idle_timeout if deadline is None
+                           else max(0.0, deadline - time.monotonic()))
+                try:
+                    raw = await asyncio.wait_for(reader.readline(), timeout)
+                except asyncio.TimeoutError:
+                    if deadline is None:
+                        return            # idle: nothing to answer
+                    await self._answer(conn, format_response(
+                        BAD_REQUEST, error=f"incomplete request: no blank line within "
+                                           f"{format_number(limits.request_timeout)} s"))
+                    return
+                except ValueError:       # the stream's line limit
+                    await self._answer(conn, format_response(
+                        BAD_REQUEST, error=f"line longer than {limits.max_line} bytes"))
+                    return
+                eof = not raw.endswith(b"\n")
+                size += len(raw)
+                if size > limits.max_request:
+                    await self._answer(conn, format_response(
+                        BAD_REQUEST, error=f"request longer than {limits.max_request} bytes"))
+                    return
+                text = raw.rstrip(b"\r\n")
+                if text.strip(b" \t"):
+                    if deadline is None:
+                        deadline = time.monotonic() + limits.request_timeout
+                    if error is None:
+                        try:
+                            lines.append(decode_line(text))
+                        except ProtocolError as exc:
+                            error = exc
+                    if not eof:
+                        continue
+                if lines or error is not None:
+                    break                 # a blank line (or the end) closes the request
+                if eof:
+                    return                # the client left between requests
+            # A request cut short by the end of the stream is still answered
+            # (``printf 'GET Actors IFP/1.0\n' | nc`` works), then we close.
+            response = await self._respond(conn, lines, error)
+            await self._answer(conn, response)
+            if conn.quit or eof:
+                return
+
+    async def _answer(self, conn: _Connection, data: bytes) -> None:
+        conn.send(data, self.limits.max_output + len(data))
+        await self._drain(conn)
+
+    async def _drain(self, conn: _Connection) -> None:
+        try:
+            await asyncio.wait_for(conn.writer.drain(), self.limits.write_timeout)
+        except (asyncio.TimeoutError, ConnectionError):
+            conn.closed = True
+            conn.writer.transport.abort()
+
+    # -- requests -------------------------------------------------------------
+    async def _respond(self, conn: _Connection, lines: Sequence[str], error: ProtocolError | None) -> bytes:
+        self.requests += 1
+        try:
+            if error is not None:
+                raise error
+            request = parse_request(lines)
+        except ProtocolError as exc:
+            if not conn.authed:
+                return format_response(UNAUTHORIZED)
+            return format_response(exc.code, error=exc.message)
+        command = request.command
+        if not conn.authed and command not in ("AUTH", "QUIT"):
+            return format_response(UNAUTHORIZED)
+        try:
+            if command == "AUTH":
+                return await self._auth(conn, request)
+            handler = self._COMMANDS.get(command)
+            if handler is None:
+                raise ProtocolError(NOT_IMPLEMENTED, f"unknown command {shorten(request.words[0])!r}")
+            code, body = handler(self, conn, request.words[1:])
+            return format_response(code, body)
+        except ProtocolError as exc:
+            return format_response(exc.code, error=exc.message)
+        except Exception as exc:
+            log.exception("ifp: request %r failed", " ".join(request.words)[:200])
+            return format_response(BAD_REQUEST, error=f"request failed: {shorten(str(exc), 120)}")
+
+    async def _auth(self, conn: _Connection, request: Request) -> bytes:
+        if len(request.words) != 3:
+            raise bad("AUTH needs a login and a secret: AUTH <login> <secret> IFP/1.0")
+        login, secret = request.words[1], request.words[2]
+        if self.users is None:
+            conn.authed = True        # authentication is off: everyone is authorized
+            conn.user = login
+            return format_response(OK)
+        address = conn.address
+        if self._auth_waiting.get(address, 0) >= self.limits.max_auth_waiting:
+            return format_response(UNAUTHORIZED)
+        self._auth_waiting[address] = self._auth_waiting.get(address, 0) + 1
+        try:
+            lock = self._auth_locks.setdefault(address, asyncio.Lock())
+            async with lock:     # one check per address at a time: no parallel guessing
+                wait = self.throttle.delay(address)
+                if wait > 0:
+                    await asyncio.sleep(wait)
+                loop = asyncio.get_running_loop()
+                ok = await loop.run_in_executor(None, self.users.check, login, secret)
+                if ok:
+                    self.throttle.succeeded(address)
+                else:
+                    self.throttle.failed(address)
+                    log.warning("ifp: failed AUTH for %r from %s (%d in a row)", shorten(login), address,
+                                self.throttle.failures(address))
+        finally:
+            self._auth_waiting[address] -= 1
+            if not self._auth_waiting[address]:
+                del self._auth_waiting[address]
+                if not lock.locked():
+                    self._auth_locks.pop(address, None)
+        conn.authed = ok
+        conn.user = login if ok else None
+        return format_response(OK if ok else UNAUTHORIZED)
+
+    def _quit(self, conn: _Connection, args: Sequence[str]) -> tuple[int, list[str]]:
+        if args:
+            raise bad("QUIT takes no arguments: QUIT IFP/1.0")
+        conn.quit = True
+        return OK, []
+
+    # -- GET --------------------------------------------------------------------
+    def _get(self, conn: _Connection, args: Sequence[str]) -> tuple[int, list[str]]:
+        if not args:
+            raise bad("GET needs what to get: Actors, Actions, Expressions, Animations or Groups")
+        what = args[0].lower()
+        rest = args[1:]
+        if what == "actors":
+            if rest:
+                raise bad("GET Actors takes no arguments")
+            names = self.compositor.actor_names
+            return OK, [f"Number of Actors: {len(names)}", "Actor Names: " + " ".join(names)]
+        handler = self._GET.get(what)
+        if handler is None:
+            raise ProtocolError(NOT_IMPLEMENTED, f"unknown GET {shorten(args[0])!r}")
+        if len(rest) != 1:
+            raise bad(f"GET {args[0]} needs one actor name: GET {args[0]} <ActorName> IFP/1.0")
+        actor = self._actor(rest[0])
+        return OK, handler(self, actor)
+
+    def _get_actions(self, actor: str) -> list[str]:
+        groups = self.compositor.actor_actions(actor).groups
+        body = [f"Number of ActionGroups: {len(groups)}"]
+        for group in groups:
+            names = group.action_names
+            body += [f"ActionGroup: {group.name}", f"Number of Actions: {len(names)}",
+                     "Actions: " + " ".join(names)]
+        return body
+
+    def _get_expressions(self, actor: str) -> list[str]:
+        # The basic library's channels first (the appendix' example lists
+        # ahh ohh …), then the actor's created expressions and their aliases.
+        compositor = self.compositor
+        names = list(dict.fromkeys([*compositor.actor_channels(actor), *compositor.actor_expressions(actor)]))
+        return [f"Number of Expressions: {len(names)}", "Expressions: " + " ".join(names)]
+
+    def _get_animations(self, actor: str) -> list[str]:
+        names = tuple(self.show.body.animation_names(actor))
+        return [f"Number of Animations: {len(names)}", "Animations: " + " ".join(names)]
+
+    def _get_groups(self, actor: str) -> list[str]:
+        groups = self.compositor.groups(actor)
+        body = [f"Number of ActionGroups: {len(groups)}"]
+        for g in groups:
+            active = next((r for r in g.running if r.active), None)
+            body += [f"ActionGroup: {g.name}", f"Transparency: {format_number(g.transparency)}",
+                     f"Mode: {g.mode}", f"Default: {g.default or ''}".rstrip(),
+                     (f"Active: {active.action} ActionId: {active.instance}" if active else "Active:")]
+        return body
+
+    _GET: dict[str, Callable[["IFPServer", str], list[str]]] = {
+        "actions": _get_actions, "actionfile": _get_actions,
+        "expressions": _get_expressions, "expressionfile": _get_expressions,
+        "animations": _get_animations, "groups": _get_groups,
+    }
+
+    # -- ACTOR ------------------------------------------------------------------
+    def _actor(self, name: str) -> str:
+        if name not in self.compositor.actor_names:
+            raise ProtocolError(ACTOR_NOT_FOUND, f"no actor {shorten(name)!r}; actors: "
+                                + shorten(" ".join(self.compositor.actor_names), 120))
+        return name
+
+    def _actor_command(self, conn: _Connection, args: Sequence[str]) -> tuple[int, list[str]]:
+        if len(args) < 2:
+            raise bad("ACTOR needs an actor name and a command: ACTOR <ActorName> <Command> … IFP/1.0")
+        handler = self._ACTOR.get(args[1].lower())
+        if handler is None:
+            raise ProtocolError(NOT_IMPLEMENTED, f"unknown ACTOR command {shorten(args[1])!r}")
+        actor = self._actor(args[0])
+        try:
+            return handler(self, conn, actor, list(args[2:]))
+        except UnknownActor:
+            raise ProtocolError(ACTOR_NOT_FOUND, f"no actor {shorten(actor)!r}") from None
+        except UnknownGroup as exc:
+            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {_key(exc)!r}") from None
+        except UnknownAction as exc:
+            raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: no action {_key(exc)!r}") from None
+        except ValueError as exc:
+            raise bad(shorten(str(exc), 200)) from None
+
+    def _started(self, conn: _Connection, actor: str, group: str, action: str, instance: int) -> list[str]:
+        # Registered before the response is written and before any frame's
+        # event can be delivered on this loop, so ``ended`` always follows it.
+        self._owners[instance] = (conn, actor)
+        conn.ids.add(instance)
+        return [f"Action {group} {action} ActionId: {instance}", f"Action {instance} started."]
+
+    def _execute(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if len(args) < 2:
+            raise bad("ExecuteAction needs a group and an action: "
+                      "ExecuteAction <ActionGroup> <ActionName> [Intensity v] [TimeStart v] … IFP/1.0")
+        group, action = args[0], args[1]
+        overrides = Overrides(**parse_overrides(args[2:]))
+        instance = self.compositor.execute(actor, group, action, overrides)
+        return OK, self._started(conn, actor, group, action, instance)
+
+    def _execute_random(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if not args:
+            raise bad("ExecuteActionFromActionGroup needs a group: "
+                      "ExecuteActionFromActionGroup <ActionGroup> IFP/1.0")
+        group = args[0]
+        overrides = Overrides(**parse_overrides(args[1:]))
+        instance, action = self.compositor.execute_random(actor, group, overrides)
+        return OK, self._started(conn, actor, group, action, instance)
+
+    def _stop_action(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if len(args) == 1:
+            instance = parse_id(args[0])
+            if instance is None:
+                raise bad(f"StopAction takes an ActionId or a group and an action, got {shorten(args[0])!r}")
+            owner = self._owners.get(instance)
+            running = {r.instance for g in self.compositor.groups(actor) for r in g.running}
+            # An id this server handed out may still wait for its TimeStart.
+            mine = owner is not None and owner[1] == actor
+            if instance not in running and not mine:
+                raise ProtocolError(ACTION_NOT_FOUND, f"{actor} runs no action with ActionId {instance}")
+            self.compositor.stop(instance)
+            return OK, []
+        if len(args) == 2:
+            group, action = self._group(actor, args[0]), args[1]
+            actions = self.compositor.actor_actions(actor)
+            definition = actions.group(group)
+            known = (actions.find_action(action) if group == ALL_GROUP
+                     else definition.action(action) if definition is not None else None)
+            if known is None:
+                raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: group {group} has no action {shorten(action)!r}")
+            self.compositor.stop_action(actor, group, action)
+            return OK, []
+        raise bad("StopAction takes an ActionId, or a group and an action")
+
+    def _stop_group(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if len(args) != 1:
+            raise bad("StopActionGroup needs one group: StopActionGroup <ActionGroup> IFP/1.0")
+        self.compositor.stop_group(actor, args[0])
+        return OK, []
+
+    def _stop_all(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if args:
+            raise bad("StopAll takes no arguments")
+        self.compositor.stop_all(actor)
+        return OK, []
+
+    def _execute_animation(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if len(args) == 2 and args[1].lower() != "timescale":
+            name, scale_text = args
+        elif len(args) == 3 and args[1].lower() == "timescale":
+            name, scale_text = args[0], args[2]
+        elif len(args) == 1:
+            name, scale_text = args[0], None
+        else:
+            raise bad("ExecuteAnimation takes a name and an optional scale: "
+                      "ExecuteAnimation <AnimationName> [TimeScale <factor>] IFP/1.0")
+        scale = 1.0 if scale_text is None else parse_number(scale_text, "TimeScale")
+        if scale <= 0:
+            raise bad("TimeScale must be greater than 0")
+        body = self.show.body
+        if name not in tuple(body.animation_names(actor)):
+            raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}")
+        try:
+            body.play(actor, name, time_scale=scale)
+        except KeyError:
+            raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}") from None
+        return OK, [f"Animation {name} TimeScale: {format_number(scale)}"]
+
+    def _set_transparency(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if len(args) != 2:
+            raise bad("SetTransparency needs a group and a value: SetTransparency <ActionGroup> <0..1> IFP/1.0")
+        group = self._group(actor, args[0])
+        value = parse_number(args[1], "transparency")
+        if not 0.0 <= value <= 1.0:
+            raise bad(f"transparency must be between 0 (opaque) and 1 (no influence), got {args[1]}")
+        self.compositor.set_transparency(actor, group, value)
+        return OK, []
+
+    def _set_mode(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        if len(args) != 2:
+            raise bad("SetMode needs a group and a mode: SetMode <ActionGroup> over|add IFP/1.0")
+        group = self._group(actor, args[0])
+        mode = args[1].lower()
+        if mode not in ("over", "add"):
+            raise bad(f"blend mode must be over or add, got {shorten(args[1])!r}")
+        self.compositor.set_mode(actor, group, mode)
+        return OK, []
+
+    def _set_order(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
+        current = [g.name for g in self.compositor.groups(actor)]
+        for name in args:
+            if name not in current:
+                raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}")
+        if len(set(args)) != len(args):
+            raise bad("SetOrder names a group twice")
+        order = list(args)
+        if ALL_GROUP not in order:
+            order.append(ALL_GROUP)   # the automatic group of all actions stays on top unless placed
+        missing = [g for g in current if g not in order]
+        if missing:
+            raise bad("SetOrder must name every group, lowest priority first; missing: " + " ".join(missing))
+        self.compositor.set_order(actor, order)
+        return OK, []
+
+    def _group(self, actor: str, name: str) -> str:
+        if name not in {g.name for g in self.compositor.groups(actor)}:
+            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}")
+        return name
+
+    _ACTOR: dict[str, Callable[..., tuple[int, list[str]]]] = {
+        "executeaction": _execute,
+        "executeactionfromactiongroup": _execute_random,
+        "stopaction": _stop_action,
+        "stopactiongroup": _stop_group,
+        "executeanimation": _execute_animation,
+        "settransparency": _set_transparency,
+        "setmode": _set_mode,
+        "setorder": _set_order,
+        "stopall": _stop_all,
+    }
+
+    _COMMANDS: dict[str, Callable[..., tuple[int, list[str]]]] = {
+        "GET": _get,
+        "ACTOR": _actor_command,
+        "QUIT": _quit,
+    }
+
+
+def _key(exc: KeyError) -> str:
+    return shorten(str(exc.args[0]) if exc.args else "?")
+
+
+class ServerThread:
+    """An :class:`IFPServer` on its own event loop in a daemon thread, for a
+    program whose main thread runs the frame loop (``aria serve``, tests).
+
+    ``start()`` returns once the socket is bound (or raises the bind error
+    in the caller's thread); ``stop()`` closes every connection."""
+
+    def __init__(self, server: IFPServer):
+        self.server = server
+        self._thread: threading.Thread | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._ready = threading.Event()
+        self._error: BaseException | None = None
+        self._stop: asyncio.Event | None = None
+
+    @property
+    def port(self) -> int:
+        return self.server.port
+
+    def start(self, timeout: float = 10.0) -> "ServerThread":
+        self._thread = threading.Thread(target=self._run, name="ifp-server", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(timeout):
+            raise RuntimeError("the IFP server did not start in time")
+        if self._error is not None:
+            raise self._error
+        return self
+
+    def _run(self) -> None:
+        try:
+            asyncio.run(self._main())
+        except BaseException as exc:   # reported to start() when it happens before ready
+            if not self._ready.is_set():
+                self._error = exc
+                self._ready.set()
+            else:
+                log.exception("ifp: server loop failed")
+
+    async def _main(self) -> None:
+        self._loop = asyncio.get_running_loop()
+        self._stop = asyncio.Event()
+        await self.server.start()
+        self._ready.set()
+        try:
+            await self._stop.wait()
+        finally:
+            await self.server.stop()
+
+    def stop(self, timeout: float = 5.0) -> None:
+        if self._loop is not None and self._stop is not None and not self._loop.is_closed():
+            try:
+                self._loop.call_soon_threadsafe(self._stop.set)
+            except RuntimeError:
+                pass
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def __enter__(self) -> "ServerThread":
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
