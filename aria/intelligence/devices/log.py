@@ -1,0 +1,117 @@
+"""JSON-lines device logs: ``--record FILE`` writes them, ``log:FILE`` replays.
+
+The first line is a header object ``{"aria_log": 1, ...}`` (what made the
+log; bundled logs say ``"simulated": true`` there), then one event per line
+(:meth:`Event.to_json`). Times are seconds on the recording's clock.
+Reading never raises for a bad line: it is counted and skipped."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+from aria.intelligence.devices.events import BadEvent, Event
+
+LOG_VERSION = 1
+
+
+class LogWriter:
+    """Appends events from any thread; each line is flushed as written so a
+    crash loses at most the line being written."""
+
+    def __init__(self, path: str | Path, header: dict[str, Any] | None = None):
+        self.path = Path(path)
+        self._lock = threading.Lock()
+        self._out: IO[str] = open(self.path, "w", encoding="utf-8")
+        head = {"aria_log": LOG_VERSION}
+        head.update(header or {})
+        self._out.write(json.dumps(head) + "\n")
+        self._out.flush()
+        self.count = 0
+
+    def write(self, event: Event) -> None:
+        line = event.to_json()
+        with self._lock:
+            if self._out.closed:
+                return
+            self._out.write(line + "\n")
+            self._out.flush()
+            self.count += 1
+
+    __call__ = write
+
+    def close(self) -> None:
+        with self._lock:
+            self._out.close()
+
+    def __enter__(self) -> "LogWriter":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass
+class DeviceLog:
+    header: dict[str, Any]
+    events: list[Event]
+    malformed: int = 0
+    problems: list[str] = field(default_factory=list)   # "line N: why", the first few
+
+
+def parse_log(lines: Iterable[str], name: str = "<log>") -> DeviceLog:
+    header: dict[str, Any] = {}
+    events: list[Event] = []
+    malformed = 0
+    problems: list[str] = []
+    for number, line in enumerate(lines, 1):
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            record = json.loads(line)
+            if number == 1 and isinstance(record, dict) and "aria_log" in record:
+                header = record
+                continue
+            events.append(Event.from_record(record))
+        except (json.JSONDecodeError, BadEvent, TypeError, ValueError) as exc:
+            malformed += 1
+            if len(problems) < 10:
+                problems.append(f"{name}:{number}: {exc}")
+    return DeviceLog(header, events, malformed, problems)
+
+
+def read_log(path: str | Path) -> DeviceLog:
+    with open(path, encoding="utf-8", errors="replace") as f:
+        return parse_log(f, str(path))
+
+
+def replay(events: Iterable[Event], sink: Callable[[Event], Any], speed: float | None = None,
+           clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> int:
+    """Send ``events`` to ``sink`` in order. ``speed`` None: as fast as
+    possible (the events' own times are the virtual clock); 1.0: live speed;
+    2.0 twice as fast. Returns how many were sent."""
+    sent = 0
+    origin_wall: float | None = None
+    origin_t = 0.0
+    for event in events:
+        if speed is not None:
+            if origin_wall is None:
+                origin_wall, origin_t = clock(), event.t
+            due = origin_wall + (event.t - origin_t) / speed
+            delay = due - clock()
+            if delay > 0:
+                sleep(delay)
+        sink(event)
+        sent += 1
+    return sent
+
+
+def iter_events(log: DeviceLog, kinds: Iterable[str] | None = None) -> Iterator[Event]:
+    wanted = None if kinds is None else set(kinds)
+    return (e for e in log.events if wanted is None or e.kind in wanted)
