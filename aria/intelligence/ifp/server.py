@@ -60,6 +60,7 @@ class Limits:
     write_timeout: float = 10.0     # seconds a response may wait for the client to read
     max_clients: int = 512
     max_output: int = 1 << 20       # bytes queued for a client that does not read
+    socket_buffer: int = 256 * 1024  # kernel send buffer per client (fixed, so a silent reader is noticed)
     max_auth_waiting: int = 4       # AUTH checks queued per address before refusing
 
 
@@ -217,6 +218,13 @@ class IFPServer:
         peer = writer.get_extra_info("peername")
         address = str(peer[0]) if isinstance(peer, tuple) and peer else "?"
         conn = _Connection(writer, address, authed=not self.auth_required)
+        sock = writer.get_extra_info("socket")
+        if sock is not None and self.limits.socket_buffer:
+            try:
+                sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, self.limits.socket_buffer)
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            except OSError:
+                pass
         try:
             if len(self._connections) >= self.limits.max_clients:
                 writer.write(format_response(BAD_REQUEST, error=f"too many clients ({self.limits.max_clients}); "

@@ -1,0 +1,166 @@
+"""MIDI input through mido: clock and transport as a tempo source, notes and
+control changes mapped to events by the profile, and MIDI-learn.
+
+Every message is stamped on arrival (rtmidi drops timestamps). Clock (F8),
+Start, Continue, Stop and Song Position become ``clock``, ``start``,
+``continue``, ``stop`` and ``position`` events; notes and control changes
+become raw ``note``/``cc`` events (kept in logs, used by MIDI-learn) plus
+whatever the profile's mappings make of them."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import mido
+
+from aria.intelligence.devices.base import Adapter, DeviceLost
+from aria.intelligence.devices.events import Event
+from aria.intelligence.devices.mapping import apply_mapping, matches, validate_mapping
+from aria.tomlfile import TomlDocument, dumps, write_atomically
+
+
+class MidiInput(Adapter):
+    kind = "midi"
+
+    def __init__(self, port: str | None, mappings: Iterable[dict[str, Any]] = (),
+                 opener: Callable[[str | None], Any] | None = None, name: str | None = None,
+                 clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep):
+        super().__init__(name or f"midi:{port or 'default'}", clock)
+        self.port_name = port
+        self.mappings = [dict(m) for m in mappings]
+        self.opener = opener or (lambda n: mido.open_input(n))
+        self.sleep = sleep
+        self._port = None
+        self._cc: dict[tuple[int, int], int] = {}
+
+    def open(self) -> None:
+        try:
+            self._port = self.opener(self.port_name)
+        except (OSError, IOError, ValueError, RuntimeError, SystemError) as exc:
+            self._port = None
+            raise DeviceLost(f"cannot open MIDI input {self.port_name!r}: {exc}") from None
+
+    def read(self, timeout: float) -> list[Event]:
+        port = self._port
+        if port is None:
+            raise DeviceLost("not open")
+        out: list[Event] = []
+        end = self.clock() + timeout
+        while True:
+            try:
+                if getattr(port, "closed", False):
+                    raise DeviceLost("port closed")
+                msg = port.poll()
+            except DeviceLost:
+                raise
+            except (OSError, IOError, RuntimeError) as exc:
+                raise DeviceLost(str(exc)) from None
+            if msg is None:
+                if out or self.clock() >= end:
+                    return out
+                self.sleep(0.001)
+                continue
+            out += self.message(msg, self.clock())
+
+    def message(self, msg: Any, t: float) -> list[Event]:
+        """One mido message → events; anything odd is counted, never raised."""
+        try:
+            return self._message(msg, t)
+        except (AttributeError, TypeError, ValueError, KeyError) as exc:
+            self.stats.malformed += 1
+            self.stats.last_error = f"bad message: {exc}"
+            return []
+
+    def _message(self, msg: Any, t: float) -> list[Event]:
+        kind = msg.type
+        ev = lambda k, d=None: Event(t, self.name, k, d or {})   # noqa: E731
+        if kind == "clock":
+            self.stats.records += 1
+            return [ev("clock")]
+        if kind in ("start", "continue", "stop"):
+            self.stats.records += 1
+            return [ev(kind)]
+        if kind == "songpos":
+            self.stats.records += 1
+            return [ev("position", {"sixteenths": int(msg.pos)})]
+        if kind in ("note_on", "note_off"):
+            on = kind == "note_on" and msg.velocity > 0
+            channel = msg.channel + 1
+            out = [ev("note", {"channel": channel, "number": msg.note, "value": msg.velocity if on else 0})]
+            for m in self.mappings:
+                if matches(m, "note", channel, msg.note):
+                    out += apply_mapping(m, "note", msg.velocity, on, t, self.name)
+            self.stats.records += 1
+            return out
+        if kind == "control_change":
+            channel = msg.channel + 1
+            key = (channel, msg.control)
+            previous = self._cc.get(key)
+            self._cc[key] = msg.value
+            out = [ev("cc", {"channel": channel, "number": msg.control, "value": msg.value})]
+            for m in self.mappings:
+                if matches(m, "cc", channel, msg.control):
+                    out += apply_mapping(m, "cc", msg.value, True, t, self.name, previous)
+            self.stats.records += 1
+            return out
+        return []   # other messages (pitch bend, sysex …) mean nothing here
+
+    def decode_bytes(self, data: bytes, t: float) -> list[Event]:
+        """Raw MIDI bytes (e.g. from a serial MIDI interface) → events; bytes
+        that make no message are counted as malformed."""
+        parser = mido.Parser()
+        try:
+            parser.feed(data)
+        except (ValueError, TypeError):
+            self.stats.malformed += 1
+            return []
+        out: list[Event] = []
+        for msg in parser:
+            out += self.message(msg, t)
+        return out
+
+    def close(self) -> None:
+        port, self._port = self._port, None
+        if port is not None:
+            try:
+                port.close()
+            except Exception:
+                pass
+
+
+class MidiLearn:
+    """Waits for the next note or control change and makes a mapping of it:
+    the controller (a Buchla Lightning, a pad) is moved, Aria learns it."""
+
+    def __init__(self, target: dict[str, Any]):
+        self.target = dict(target)
+        self.learned: dict[str, Any] | None = None
+
+    def feed(self, event: Event) -> dict[str, Any] | None:
+        if self.learned is not None or event.kind not in ("note", "cc"):
+            return None
+        if event.kind == "note" and event.data.get("value", 0) == 0:
+            return None   # learn on the press, not the release
+        mapping = {"input": event.kind, "channel": int(event.data["channel"]),
+                   "number": int(event.data["number"]), **self.target}
+        why = validate_mapping(mapping)
+        if why:
+            raise ValueError(why)
+        self.learned = mapping
+        return mapping
+
+
+def add_mapping_to_profile(path: str | Path, mapping: dict[str, Any]) -> None:
+    """Append a learned mapping to a profile, replacing one for the same
+    input, and write it atomically (comments in the file are not kept: it
+    is rewritten from its data)."""
+    doc = TomlDocument.load(path)
+    data = doc.data
+    kept = [m for m in data.get("mapping", [])
+            if not (m.get("input") == mapping["input"] and m.get("number") == mapping["number"]
+                    and m.get("channel") == mapping.get("channel"))]
+    data["mapping"] = kept + [mapping]
+    write_atomically(path, dumps(data))
