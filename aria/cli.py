@@ -20,6 +20,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.serve",
     "aria.commands.ifp",
     "aria.commands.passwd",
+    "aria.commands.beats",
+    "aria.commands.devices",
 )
 
 

@@ -1,0 +1,73 @@
+"""``aria beats``: beat and tempo following over a source, printed."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+
+from aria.intelligence.conductor.follower import FollowerSettings
+from aria.intelligence.conductor.session import Conductor
+from aria.intelligence.devices.base import DeviceRunner
+from aria.intelligence.devices.log import LogWriter
+from aria.intelligence.devices.profile import load_profile
+from aria.intelligence.devices.sources import FileSource, SourceError, open_source
+
+NAME = "beats"
+HELP = "follow the conductor's beats and tempo from a baton, MIDI clock, OSC or a log, and print them"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--baton", required=True, metavar="SOURCE",
+                        help="csv:FILE, log:FILE, serial:URL, midi:PORT or osc:PORT")
+    parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
+    parser.add_argument("--anticipation", type=float, metavar="S",
+                        help="seconds the conductor leads the sound (overrides the profile)")
+    parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
+    parser.add_argument("--seconds", type=float, metavar="S", help="live sources: stop after S seconds")
+    parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")
+
+
+def run(args: argparse.Namespace) -> int:
+    profile = load_profile(args.profile) if args.profile else None
+    settings = profile.conductor if profile is not None else FollowerSettings()
+    if args.anticipation is not None:
+        settings = dataclasses.replace(settings, anticipation=args.anticipation)
+    try:
+        source = open_source(args.baton, profile)
+    except SourceError as exc:
+        print(f"aria beats: {exc}", file=sys.stderr)
+        return 2
+    conductor = Conductor(settings)
+    writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"}) if args.record else None
+    sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))
+    malformed = 0
+    try:
+        if isinstance(source, FileSource):
+            for event in source.events:
+                sink(event)
+            malformed = source.malformed
+        else:
+            runner = DeviceRunner(source, sink)
+            end = None if args.seconds is None else time.monotonic() + args.seconds
+            try:
+                runner.run(until=lambda: end is not None and time.monotonic() >= end)
+            except KeyboardInterrupt:
+                pass
+            malformed = source.stats.malformed
+    finally:
+        if writer is not None:
+            writer.close()
+    summary = conductor.summary()
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{'beat':>5} {'time (s)':>10} {'tempo':>8} {'dynamics':>8}")
+        for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
+            print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
+        print(f"{len(conductor.beats)} beats", file=sys.stderr)
+    if malformed or conductor.errors:
+        print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
+    return 0

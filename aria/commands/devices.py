@@ -1,0 +1,141 @@
+"""``aria devices``: list serial ports, HID devices, MIDI ports and the
+device profiles in ``devices/``; ``--learn`` maps the next MIDI note or
+control change onto an event in a profile (MIDI-learn)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from aria.errors import FileError
+
+NAME = "devices"
+HELP = "list serial ports, HID devices, MIDI ports and device profiles; MIDI-learn a control"
+
+PROFILES = Path(__file__).resolve().parents[2] / "devices"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--profiles", default=str(PROFILES), metavar="DIR", help="where device profiles are")
+    parser.add_argument("--learn", metavar="PROFILE",
+                        help="wait for a MIDI note or control change and add a mapping for it to PROFILE")
+    parser.add_argument("--port", metavar="NAME", help="MIDI input port for --learn (default: the first)")
+    parser.add_argument("--map", metavar="KEY=VALUE", nargs="+", default=[],
+                        help="what the learned control does, e.g. event=action actor=Giggio group=emocoes action=feliz")
+    parser.add_argument("--timeout", type=float, default=30.0, help="seconds to wait when learning")
+
+
+def serial_ports() -> list[dict]:
+    from serial.tools import list_ports
+    return [{"device": p.device, "description": p.description, "hwid": p.hwid} for p in list_ports.comports()]
+
+
+def hid_devices() -> list[dict]:
+    try:
+        import hid
+        found = hid.enumerate()
+    except (ImportError, OSError) as exc:
+        return [{"error": str(exc)}]
+    return [{"vendor_id": f"{d.get('vendor_id', 0):04X}", "product_id": f"{d.get('product_id', 0):04X}",
+             "product": d.get("product_string") or "", "manufacturer": d.get("manufacturer_string") or "",
+             "path": (d.get("path") or b"").decode("utf-8", "replace")} for d in found]
+
+
+def midi_ports() -> dict:
+    import mido
+    out: dict = {}
+    for kind, get in (("inputs", mido.get_input_names), ("outputs", mido.get_output_names)):
+        try:
+            out[kind] = list(get())
+        except Exception as exc:   # rtmidi raises SystemError without an ALSA sequencer
+            out[kind] = []
+            out["error"] = f"{type(exc).__name__}: {exc}".strip()
+    return out
+
+
+def profiles(folder: str | Path) -> list[dict]:
+    from aria.intelligence.devices.profile import load_profile
+    out = []
+    for path in sorted(Path(folder).glob("*.toml")):
+        try:
+            p = load_profile(path)
+            out.append({"file": str(path), "name": p.name, "adapter": p.adapter,
+                        "where": p.device.get("url") or p.device.get("port") or p.device.get("path") or ""})
+        except FileError as exc:
+            out.append({"file": str(path), "error": str(exc)})
+    return out
+
+
+def _learn(args: argparse.Namespace) -> int:
+    from aria.intelligence.devices.midi_input import MidiInput, MidiLearn, add_mapping_to_profile
+    from aria.intelligence.devices.base import DeviceLost
+    target = {}
+    for item in args.map:
+        key, sep, value = item.partition("=")
+        if not sep:
+            print(f"aria devices: --map wants KEY=VALUE, got {item!r}", file=sys.stderr)
+            return 2
+        target[key] = int(value) if value.isdigit() else value
+    learn = MidiLearn(target)
+    midi = MidiInput(args.port)
+    try:
+        midi.open()
+    except DeviceLost as exc:
+        print(f"aria devices: {exc}", file=sys.stderr)
+        return 1
+    print("move the control to learn …", file=sys.stderr)
+    end = time.monotonic() + args.timeout
+    try:
+        while time.monotonic() < end:
+            for event in midi.read(0.05):
+                mapping = learn.feed(event)
+                if mapping:
+                    add_mapping_to_profile(args.learn, mapping)
+                    print(json.dumps(mapping))
+                    return 0
+    except ValueError as exc:
+        print(f"aria devices: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        midi.close()
+    print("aria devices: nothing learned before the timeout", file=sys.stderr)
+    return 1
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.learn:
+        return _learn(args)
+    report = {"serial": serial_ports(), "hid": hid_devices(), "midi": midi_ports(),
+              "profiles": profiles(args.profiles)}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print("Serial ports:")
+    for p in report["serial"] or [{"device": "(none)", "description": ""}]:
+        print(f"  {p['device']:<20} {p.get('description', '')}")
+    print("HID devices:")
+    for d in report["hid"] or [{"vendor_id": "(none)"}]:
+        if "error" in d:
+            print(f"  (hidapi: {d['error']})")
+        elif d["vendor_id"] == "(none)":
+            print("  (none)")
+        else:
+            print(f"  {d['vendor_id']}:{d['product_id']}  {d['manufacturer']} {d['product']}  {d['path']}")
+    midi = report["midi"]
+    print("MIDI inputs:  " + (", ".join(midi["inputs"]) or "(none)"))
+    print("MIDI outputs: " + (", ".join(midi["outputs"]) or "(none)"))
+    if midi.get("error"):
+        print(f"  ({midi['error']})")
+    print("Device profiles:")
+    for p in report["profiles"] or [{"file": "(none)"}]:
+        if "error" in p:
+            print(f"  {p['file']}: {p['error']}")
+        elif "name" in p:
+            print(f"  {Path(p['file']).name:<24} {p['adapter']:<7} {p['name']}  {p['where']}")
+        else:
+            print("  (none)")
+    return 0
