@@ -23,7 +23,8 @@ _ACTION_ID = re.compile(r"ActionId: (\d+)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("command", nargs=argparse.REMAINDER, metavar="COMMAND",
+    # dest is not "command": aria.cli keeps the sub-command name there.
+    parser.add_argument("request", nargs=argparse.REMAINDER, metavar="COMMAND",
                         help="the request's words, e.g. GET Actors")
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--port", type=int, default=DEFAULT_PORT)
@@ -86,10 +87,10 @@ def run(args: argparse.Namespace) -> int:
         try:
             if args.user and not _authenticate(client, args.user):
                 return 1
-            if not args.command:
+            if not args.request:
                 return _interactive(client)
             try:
-                response = client.request(" ".join(args.command))
+                response = client.request(" ".join(args.request))
             except ValueError as exc:
                 print(f"aria ifp: {exc}", file=sys.stderr)
                 return 2
