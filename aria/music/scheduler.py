@@ -60,6 +60,8 @@ class Accompaniment:
     def tick(self, now: float) -> int:
         """Send everything due at ``now``; returns how many messages went out."""
         with self._lock:
+            if not self.clock.started(now):
+                return 0   # waiting for the conductor: beat 0 sounds when the clock sets off
             beat = self.clock.beat_at(now)
             sent = 0
             while self.position < len(self.events) and self.events[self.position].beat <= beat + 1e-9:

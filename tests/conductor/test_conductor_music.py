@@ -49,6 +49,7 @@ def test_accompaniment_follows_a_tempo_step_within_two_beats(factor):
     n = min(len(ons), len(perf.sound_beats))
     err = ons[:n] - perf.sound_beats[:n]
     assert n >= 26
+    assert abs(err[0]) <= 0.070      # the first note waits for the downbeat the preparation announced
     assert np.all(np.abs(err[4:step + 1]) <= 0.030), np.round(err * 1000)
     assert np.all(np.abs(err[step + 3:n]) <= 0.030), np.round(err * 1000)
 

@@ -78,6 +78,11 @@ class MusicalClock:
     def bpm_at(self, t: float) -> float:
         return 60.0 * self.rate_at(t)
 
+    def started(self, t: float) -> bool:
+        """Has the clock moved by ``t`` (it stands still before the first beat)?"""
+        with self._lock:
+            return any(s.rate > 0.0 for s in self._seg[1:self._index(t) + 1])
+
     def running(self, t: float) -> bool:
         return self.rate_at(t) > 0.0
 
@@ -86,6 +91,7 @@ class MusicalClock:
         for the past, the current plan for the future); ``inf`` if the plan
         never gets there (stopped or holding before it)."""
         with self._lock:
+            moved = False   # before the first beat the clock waits: that is not "being at" a beat
             for i, s in enumerate(self._seg):
                 end_t = self._seg[i + 1].t0 if i + 1 < len(self._seg) else math.inf
                 if s.rate > 0.0:
@@ -94,7 +100,8 @@ class MusicalClock:
                         return s.t0
                     if s.b0 <= beat <= end_b:
                         return s.t0 + (beat - s.b0) / s.rate
-                elif beat <= s.b0 and i > 0:
+                    moved = True
+                elif moved and beat <= s.b0:
                     return s.t0
             return math.inf
 
@@ -174,7 +181,8 @@ class MusicalClock:
     def hold(self, now: float, beat: float) -> None:
         """Stop at ``beat`` when the plan reaches it (now, if already past)."""
         with self._lock:
-            now = self._commit(now)
+            # freeze history but keep the plan: the cap only cuts it short
+            self._committed = max(float(now), self._committed)
             self._cap(beat)
 
     def _cap(self, beat: float) -> None:

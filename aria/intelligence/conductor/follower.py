@@ -171,7 +171,13 @@ class BeatFollower:
         period = self.period
         target = self._index + s.catch_up
         cap = self._index + 1 + s.hold_beats if s.on_stop == "hold" else None
-        clock.plan(now, target, sound + s.catch_up * period, period, cap=cap)
+        if not clock.started(now) and clock.beat_at(now) <= self._index:
+            # still waiting for the downbeat: set off on it, not at once
+            clock.start(now, period, beat=self._index, at=sound)
+            if cap is not None:
+                clock.hold(now, cap)
+        else:
+            clock.plan(now, target, sound + s.catch_up * period, period, cap=cap)
         beat = Beat(time=sound, ictus=ictus, detected_at=now, index=self._index,
                     bpm=60.0 / period, dynamics=dynamics)
         self.beats.append(beat)

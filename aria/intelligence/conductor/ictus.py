@@ -163,6 +163,14 @@ class IctusDetector:
                 if bottom[0] <= st <= apex[0] and sy <= bottom[1] + 0.5 * self.min_rise:
                     left = st
             bottom = (left, bottom[1])
+            # the top of the arc is flat, so its highest noisy sample may be
+            # tens of ms off: fit a parabola to the top quarter instead
+            top = [(st, sy) for st, sy in self._history
+                   if st >= bottom[0] and sy >= apex[1] - 0.25 * (apex[1] - bottom[1])]
+            if len(top) >= 3:
+                span = max(abs(top[0][0] - apex[0]), abs(top[-1][0] - apex[0]))
+                when = refine_minimum([st for st, _ in top], [-sy for _, sy in top], apex[0], span)
+                apex = (when, apex[1])
             half_period = apex[0] - bottom[0]
             lo, hi = self.prep_bpm
             # 15 % slack: a preparation is rarely as exact as the beats after it
