@@ -4,7 +4,7 @@ import pytest
 from aria.actions.compositing import composite_groups
 from aria.actions.compositor import Compositor
 
-from conftest import actions
+from core_fixtures import actions
 
 TWO_GROUPS = """
 ActionGroup Low 0 a

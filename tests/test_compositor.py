@@ -7,7 +7,7 @@ from aria.actions.curves import Spline
 from aria.actions.compositor import Compositor, Overrides, UnknownAction, UnknownActor, UnknownGroup
 from aria.expressions import BASIC_CHANNELS
 
-from conftest import actions
+from core_fixtures import actions
 
 C = {name: i for i, name in enumerate(BASIC_CHANNELS)}
 

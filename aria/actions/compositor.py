@@ -240,9 +240,7 @@ class Compositor:
             "env": ((), np.float64, 0.0), "val": ((), np.float64, 0.0),
         })
         self._by_definition: dict[MicroActionDef, set[int]] = {}
-        self._definition_rows: dict[MicroActionDef, np.ndarray] | None = None
-        self._live_micro: np.ndarray | None = None
-        self._live_inst: np.ndarray | None = None
+        self._layout: _Layout | None = None       # rebuilt when instances start or end
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
         self.compositions = 0
@@ -666,63 +664,52 @@ class Compositor:
         return cached
 
     def _structure_changed(self) -> None:
-        self._definition_rows = None
-        self._live_micro = None
-        self._live_inst = None
+        self._layout = None
 
     # -- evaluation ---------------------------------------------------------
     def _composite(self, t: float) -> np.ndarray:
         nch = len(self.channels)
-        if self._definition_rows is None:
-            self._definition_rows = {d: np.fromiter(sorted(r), np.int64, len(r))
-                                     for d, r in self._by_definition.items()}
-            self._live_micro = (np.concatenate(list(self._definition_rows.values()))
-                                if self._definition_rows else np.zeros(0, np.int64))
-            self._live_inst = np.nonzero(self._inst.arrays["alive"])[0]
+        nslots = self._slots
+        if self._layout is None:
+            self._layout = _Layout.build(self._by_definition, self._inst.arrays, self._micro.arrays, nch)
+        lay = self._layout
         ia, ma = self._inst.arrays, self._micro.arrays
-        live_inst = self._live_inst
-        age_all = t - ia["start"]
-        ae = np.zeros(self._inst.capacity)
-        ae[live_inst] = action_envelope(age_all[live_inst], ia["tin"][live_inst], ia["tdur"][live_inst],
-                                        ia["tout"][live_inst], ia["stop_age"][live_inst],
-                                        ia["stop_level"][live_inst])
-        ia["level"][live_inst] = ae[live_inst]
+        inst = lay.instances
+        age = t - ia["start"][inst]
+        ae = action_envelope(age, ia["tin"][inst], ia["tdur"][inst], ia["tout"][inst],
+                             ia["stop_age"][inst], ia["stop_level"][inst])
+        ia["level"][inst] = ae
+        strength = ae * ia["intensity"][inst]
 
-        for micro, rows in self._definition_rows.items():
-            age = age_all[ma["inst"][rows]]
+        # One curve call per distinct micro-action definition, over all its rows.
+        env = np.empty(len(lay.rows))
+        val = np.empty(len(lay.rows))
+        for micro, span in lay.definitions:
+            rows = lay.rows[span]
+            age_rows = age[lay.row_instance[span]]
             if micro.trigger is not None:
-                rise = micro.trigger.latest_rise(ma["trigger_scanned"][rows], age, ma["trigger_seed"][rows])
+                rise = micro.trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
                 seen = ~np.isnan(rise)
                 if seen.any():
                     ma["trigger_last"][rows[seen]] = rise[seen]
-                ma["trigger_scanned"][rows] = age
-                tau = age - ma["trigger_last"][rows]
-                armed = ~np.isnan(tau)
+                ma["trigger_scanned"][rows] = age_rows
+                tau = age_rows - ma["trigger_last"][rows]
+                armed = ~np.isnan(tau)         # no trigger yet: no influence
                 tau = np.where(armed, tau, -1.0)
-                env = np.where(armed, micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout), 0.0)
+                e = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout) * armed
             else:
-                tau = age
-                env = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout)
-            ma["env"][rows] = env
-            ma["val"][rows] = env * micro.curve.value(tau - micro.tstart, ma["seed"][rows])
+                tau = age_rows
+                e = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout)
+            env[span] = e
+            val[span] = e * micro.curve.value(tau - micro.tstart, ma["seed"][rows])
 
-        nslots = self._slots
-        live = self._live_micro
-        inst = ma["inst"][live]
-        channel = ma["channel"][live]
-        weight = ma["weight"][live]
-        scale = ma["val"][live] * ae[inst] * ia["intensity"][inst]
-        flat = (ia["slot"][inst] * nch)[:, None] + channel
-        g = np.bincount(flat.ravel(), (scale[:, None] * weight).ravel(), minlength=(nslots + 1) * nch)
-        # Coverage: per instance min(1, Σ micro envelopes touching c) × its envelope, then per group.
-        cover = ma["env"][live][:, None] * (weight != 0)
-        per_inst = np.bincount(((inst * nch)[:, None] + channel).ravel(), cover.ravel(),
-                               minlength=self._inst.capacity * nch).reshape(self._inst.capacity, nch)
-        per_inst = np.minimum(per_inst[live_inst], 1.0) * ae[live_inst, None]
-        k = np.bincount(((ia["slot"][live_inst] * nch)[:, None] + np.arange(nch)).ravel(), per_inst.ravel(),
-                        minlength=(nslots + 1) * nch)
-        g = g[: (nslots + 1) * nch].reshape(nslots + 1, nch)
-        k = np.minimum(k[: (nslots + 1) * nch].reshape(nslots + 1, nch), 1.0)
+        # Scatter the (row, channel, weight) entries into groups (g) and coverage (k).
+        g = np.bincount(lay.entry_slot_channel, (val * strength[lay.row_instance])[lay.entry_row] * lay.entry_weight,
+                        minlength=(nslots + 1) * nch)[: (nslots + 1) * nch].reshape(nslots + 1, nch)
+        per_pair = np.minimum(np.bincount(lay.entry_pair, env[lay.entry_row], minlength=len(lay.pair_instance)), 1.0)
+        k = np.bincount(lay.pair_slot_channel, per_pair * ae[lay.pair_instance],
+                        minlength=(nslots + 1) * nch)[: (nslots + 1) * nch].reshape(nslots + 1, nch)
+        k = np.minimum(k, 1.0)
 
         if self._order_matrix is None:
             width = max((len(a.order) for a in self._actors), default=0)
@@ -734,6 +721,51 @@ class Compositor:
         transparency = np.append(self._slot_transparency, 1.0)[order]
         additive = np.append(self._slot_additive, False)[order]
         return composite_groups(g[order], k[order], transparency, additive)
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Index arrays over the live rows, rebuilt only when instances start or end.
+
+    Rows are grouped by definition (``definitions`` holds each one's slice);
+    ``instances`` are the live instance rows and ``row_instance`` maps each
+    micro row to its position there. Entries are the non-zero (row, channel,
+    weight) triples of the rows' expressions; pairs are the distinct
+    (instance, channel) an instance covers."""
+
+    definitions: tuple[tuple[MicroActionDef, slice], ...]
+    rows: np.ndarray
+    instances: np.ndarray
+    row_instance: np.ndarray
+    entry_row: np.ndarray
+    entry_weight: np.ndarray
+    entry_slot_channel: np.ndarray
+    entry_pair: np.ndarray
+    pair_instance: np.ndarray
+    pair_slot_channel: np.ndarray
+
+    @classmethod
+    def build(cls, by_definition: dict, inst_arrays: dict, micro_arrays: dict, nch: int) -> "_Layout":
+        definitions, chunks, start = [], [], 0
+        for micro, rows in by_definition.items():
+            chunks.append(np.fromiter(sorted(rows), np.int64, len(rows)))
+            definitions.append((micro, slice(start, start + len(rows))))
+            start += len(rows)
+        rows = np.concatenate(chunks) if chunks else np.zeros(0, np.int64)
+        inst_of_row = micro_arrays["inst"][rows]
+        instances, row_instance = np.unique(inst_of_row, return_inverse=True)
+        weight = micro_arrays["weight"][rows]
+        entry_row, column = np.nonzero(weight)
+        channel = micro_arrays["channel"][rows][entry_row, column]
+        entry_weight = weight[entry_row, column]
+        slot = inst_arrays["slot"][instances]
+        entry_inst = row_instance[entry_row]
+        pair_key = entry_inst * nch + channel
+        pairs, entry_pair = np.unique(pair_key, return_inverse=True)
+        pair_instance = pairs // nch
+        return cls(tuple(definitions), rows, instances, row_instance, entry_row, entry_weight,
+                   slot[entry_inst] * nch + channel, entry_pair, pair_instance,
+                   slot[pair_instance] * nch + pairs % nch)
 
 
 def _check_expressions(actions: ActionFile, expressions: ExpressionTable) -> None:

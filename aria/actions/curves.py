@@ -67,19 +67,18 @@ class Curve:
         while todo.any():
             rows = np.nonzero(todo)[0]
             top = hi[rows]
-            k = top[:, None] - np.arange(chunk)[None, :]          # newest first
+            # Samples k = top, top-1, …, top-chunk: each column's predecessor is the next one.
+            k = top[:, None] - np.arange(chunk + 1)[None, :]
+            samples = self.value(k * h, seed[rows][:, None])
+            now, before, k = samples[:, :-1], samples[:, 1:], k[:, :-1]
             valid = k >= k_first[rows][:, None]
-            s = seed[rows][:, None]
-            now = self.value(k * h, s)
-            before = self.value((k - 1.0) * h, s)
             rising = valid & (before <= 0.0) & (now > 0.0)
             found = rising.any(axis=1)
-            first = np.argmax(rising, axis=1)
-            kk = k[np.arange(len(rows)), first]
-            v0 = before[np.arange(len(rows)), first]
-            v1 = now[np.arange(len(rows)), first]
-            frac = np.where(v1 > v0, -v0 / np.where(v1 > v0, v1 - v0, 1.0), 1.0)
-            edge = (kk - 1.0 + frac) * h
+            first = np.argmax(rising, axis=1)            # newest rising sample
+            pick = np.arange(len(rows))
+            v0, v1 = before[pick, first], now[pick, first]
+            frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
+            edge = (k[pick, first] - 1.0 + frac) * h
             result[rows[found]] = edge[found]
             hi[rows] = top - chunk
             todo[rows] = ~found & (hi[rows] >= k_first[rows])

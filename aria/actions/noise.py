@@ -25,7 +25,7 @@ def _mix(x: np.ndarray) -> np.ndarray:
 def gradients(seed: np.ndarray, lattice: np.ndarray) -> np.ndarray:
     """Gradient in [−1, 1) at integer lattice points for each seed."""
     with np.errstate(over="ignore"):
-        key = _mix(np.asarray(seed, dtype=np.uint64) * _GOLDEN) ^ lattice.astype(np.int64).view(np.uint64)
+        key = np.asarray(seed, dtype=np.uint64) ^ (lattice.astype(np.int64).view(np.uint64) * _GOLDEN)
         bits = _mix(key) >> np.uint64(11)
     return bits.astype(np.float64) * (2.0 / 2.0**53) - 1.0
 
@@ -35,7 +35,7 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     cell = np.floor(x)
     f = x - cell
-    seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), x.shape)
+    seed = np.asarray(seed, dtype=np.uint64)
     g0 = gradients(seed, cell)
     g1 = gradients(seed, cell + 1.0)
     fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)

@@ -83,6 +83,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"aria serve: actor {sorted(duplicate)[0]!r} named twice", file=sys.stderr)
         return 2
     show = Show(actors, seed=args.seed)
+    # The frame loop holds the GIL for a few milliseconds per frame; a shorter
+    # switch interval lets the IFP thread answer in between (p99 latency).
+    sys.setswitchinterval(0.001)
     users = Users(args.users) if args.users is not None else None
     limits = Limits(max_clients=args.max_clients, idle_timeout=args.idle_timeout)
     server = ServerThread(IFPServer(show, host=args.bind, port=args.port, users=users, limits=limits))
