@@ -1,0 +1,86 @@
+import numpy as np
+import pytest
+
+from aria.actions.compositor import Compositor
+from aria.actor import load_actor
+from aria.errors import FileError
+from aria.expressions import BASIC_CHANNELS
+
+from core_fixtures import DATA, PROJECT
+
+THESIS_NAMES = ("pisca", "rotx", "roty", "rotz", "olho_hor", "bocejo", "assobio", "triste", "feliz", "medo")
+ENGLISH = ("blink", "look_side", "yawn", "whistle", "sad", "happy", "fear")
+BLAIR = ("AI", "E", "O", "U", "etc", "L", "WQ", "MBP", "FV", "rest")
+MOUTH = {"ahh", "ohh", "doubt_left", "doubt_right", "smile_left", "smile_right"}
+
+
+@pytest.fixture(params=["giggio", "valquiria"])
+def actor(request):
+    return load_actor(request.param)
+
+
+def test_every_basic_expression_moves_something(actor):
+    covered = {m.expression for m in actor.rig.micro}
+    assert covered >= set(BASIC_CHANNELS)
+    rest = actor.rig.pose(np.zeros(len(actor.channels)))
+    for i, name in enumerate(BASIC_CHANNELS):
+        v = np.zeros(len(actor.channels))
+        v[i] = 1.0
+        pose = actor.rig.pose(v)
+        moved = (not np.allclose(pose.local, rest.local)) or (not np.allclose(pose.morph_weights, rest.morph_weights))
+        assert moved, name
+
+
+def test_created_expressions_cover_the_thesis_and_blair(actor):
+    for name in THESIS_NAMES + ENGLISH + BLAIR + ("rotY",):
+        assert name in actor.expressions, name
+    for name in BLAIR:
+        assert set(actor.expressions[name].weights) <= MOUTH, name      # built from ahh/ohh/smile/doubt
+    assert actor.expressions["triste"].weights["smile_left"] == -1.0     # thesis Figura 3.3
+
+
+def test_action_file_holds_tabela_i3_verbatim(actor):
+    text = actor.actions_path.read_text(encoding="utf-8")
+    printed = (DATA / "tabela_I3.txt").read_text(encoding="utf-8")
+    body = printed[printed.index("ActionGroup NaoIntencionais"):]
+    assert body.strip() in text
+    groups = [g.name for g in actor.actions.groups]
+    assert groups[:2] == ["NaoIntencionais", "Emocoes"] and {"Labial", "Olhos", "Cabeca"} <= set(groups)
+    cabeca = actor.actions.group("Cabeca")
+    assert {"sim", "nao", "olhar_em_volta"} <= set(cabeca.action_names)
+
+
+def test_breathing_and_blinking_run_by_default(actor):
+    comp = Compositor(seed=7)
+    comp.add_actor(actor.name, actor.actions, actor.expressions)
+    values = np.array([comp.actor_vector(comp.evaluate(k / 30), actor.name) for k in range(30 * 30)])
+    blink = values[:, BASIC_CHANNELS.index("blink_left")]
+    closes = np.count_nonzero(np.diff((blink > 0.5).astype(int)) == 1)
+    assert 5 <= closes <= 40                          # blinks every few seconds over 30 s
+    assert np.ptp(values[:, BASIC_CHANNELS.index("head_x")]) > 0.01     # breathing nods the head a little
+    assert {g.name: g.active for g in comp.groups(actor.name)}["NaoIntencionais"] == "respirar"
+
+
+def test_the_two_singers_differ():
+    giggio, valquiria = load_actor("giggio"), load_actor("valquiria")
+    assert (giggio.name, valquiria.name) == ("Giggio", "Valquiria")
+    assert (giggio.voice, valquiria.voice) == ("tenor", "soprano")
+    assert giggio.expressions["triste"].weights != valquiria.expressions["triste"].weights
+
+
+def test_a_broken_actor_names_the_line(tmp_path):
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    source = (PROJECT / "actors" / "giggio" / "actor.toml").read_text(encoding="utf-8")
+    lines = source.splitlines()
+    target = next(i for i, line in enumerate(lines) if line.startswith('object = "jaw"'))
+    lines[target] = 'object = "chin"'
+    (folder / "actor.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(FileError) as caught:
+        load_actor(folder)
+    problem = caught.value.problems[0]
+    assert problem.path.endswith("actor.toml") and "unknown node 'chin'" in problem.message
+    assert lines[problem.line - 1].startswith("expression =")       # the micro-expression's own line
+    assert abs(problem.line - 1 - target) <= 2
+    with pytest.raises(FileError, match="no such actor"):
+        load_actor(tmp_path / "nobody")
