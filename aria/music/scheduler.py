@@ -44,13 +44,14 @@ def note_events(notes: Iterable[Note]) -> list[Due]:
 
 class Accompaniment:
     def __init__(self, notes: Iterable[Note], clock: MusicalClock, output, max_sleep: float = 0.002,
-                 on_send: Callable[[mido.Message, float, float], object] | None = None):
+                 on_send: Callable[[mido.Message, float, float], object] | None = None, spin: float = 0.0015):
         self.clock = clock
         self.output = output
         self.events = note_events(notes)
         self._beats = [e.beat for e in self.events]
         self.position = 0
         self.max_sleep = max_sleep
+        self.spin = spin
         self.on_send = on_send
         self.sounding: set[tuple[int, int]] = set()
         self.sent = 0
@@ -132,7 +133,14 @@ class Accompaniment:
             t = now()
             self.tick(t)
             wait = self.next_due() - now()
-            sleep(min(self.max_sleep, wait) if wait > 0 else 0.0005 if math.isinf(wait) else 0)
+            if math.isinf(wait):
+                sleep(self.max_sleep)          # held or stopped: look again soon
+            elif wait > self.spin:
+                # sleep short of the due time (the OS wakes us late by up to
+                # a millisecond or more), then yield in a tight loop
+                sleep(min(self.max_sleep, wait - self.spin))
+            elif wait > 0:
+                sleep(0)
 
 
 class CaptureOutput(mido.ports.BaseOutput):

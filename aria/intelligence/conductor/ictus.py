@@ -144,7 +144,9 @@ class IctusDetector:
             times = [s[0] for s in self._history]
             values = [s[1] for s in self._history]
             half = max(min(self.fit_window, t - low_t), 1e-9)
-            when = refine_minimum(times, values, low_t, half)
+            # at low rates the falling side needs at least two samples
+            spacing = (times[-1] - times[-5]) / 4.0 if len(times) >= 5 else 0.0
+            when = refine_corner(times, values, low_t, max(self.fit_window, 2.5 * spacing), after=t - low_t)
             if when - self._last_beat >= self.refractory:
                 out.append(Ictus(time=when, detected_at=t, size=apex[1] - low_y))
                 self._last_beat = when
@@ -180,3 +182,52 @@ class IctusDetector:
         self._last_apex = apex
         self._mode = "down"
         self._low = (t, self._history[-1][1])
+
+
+def refine_corner(times: Sequence[float], values: Sequence[float], centre: float, half_width: float,
+                  after: float | None = None) -> float:
+    """Time of a stroke's bottom as the corner of a V: a line fitted to the
+    falling samples and one to the rising samples, intersected.
+
+    A baton bounces off the ictus (its velocity flips within a few
+    milliseconds), so the bottom is a corner, not a parabola, and the two
+    sides have different slopes; a parabola's vertex leans towards the
+    gentler side. The lowest sample may belong to either side: both
+    assignments are tried and the one with the smaller residual kept. The
+    corner also lands inside a dropout that swallowed the bottom. Falls back
+    to :func:`refine_minimum` when a side has under two samples or the lines
+    do not make a V. ``after`` widens the rising side's window (at
+    confirmation only the samples up to now exist, so the falling side may
+    look further back than the rising side looks forward)."""
+    t = np.asarray(times, dtype=float)
+    y = np.asarray(values, dtype=float)
+    after = half_width if after is None else after
+    keep = (t >= centre - half_width - 1e-12) & (t <= centre + after + 1e-12)
+    t, y = t[keep], y[keep]
+    best: tuple[float, float] | None = None
+    for split in (0, 1):   # the lowest sample on the falling side (0) or the rising side (1)
+        left = t < centre + (0 if split else 1e-12)
+        right = ~left
+        if left.sum() < 2 or right.sum() < 2:
+            continue
+        (a1, b1), r1 = _line(t[left] - centre, y[left])
+        (a2, b2), r2 = _line(t[right] - centre, y[right])
+        if not (a1 < 0 < a2):
+            continue
+        x = (b2 - b1) / (a1 - a2)
+        if not -half_width <= x <= after:
+            continue
+        residual = r1 + r2
+        if best is None or residual < best[0]:
+            best = (residual, centre + x)
+    if best is None:
+        return refine_minimum(times, values, centre, half_width)
+    return float(best[1])
+
+
+def _line(x: np.ndarray, y: np.ndarray) -> tuple[tuple[float, float], float]:
+    if x.size == 2:
+        a = (y[1] - y[0]) / (x[1] - x[0])
+        return (float(a), float(y[0] - a * x[0])), 0.0
+    a, b = np.polyfit(x, y, 1)
+    return (float(a), float(b)), float(np.sum((a * x + b - y) ** 2))

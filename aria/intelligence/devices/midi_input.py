@@ -29,7 +29,7 @@ class MidiInput(Adapter):
                  opener: Callable[[str | None], Any] | None = None, name: str | None = None,
                  clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep):
         super().__init__(name or f"midi:{port or 'default'}", clock)
-        self.port_name = port
+        self.port_name = None if port == "default" else port
         self.mappings = [dict(m) for m in mappings]
         self.opener = opener or (lambda n: mido.open_input(n))
         self.sleep = sleep

@@ -236,7 +236,7 @@ class IFPServer:
         except (ConnectionError, asyncio.IncompleteReadError):
             pass
         except asyncio.CancelledError:
-            raise
+            pass     # stop(): end quietly (asyncio's stream callback logs a cancelled handler)
         except Exception:   # never let one client take the server down
             log.exception("ifp: connection %s failed", address)
         finally:
@@ -254,48 +254,51 @@ class IFPServer:
 
     async def _serve(self, conn: _Connection, reader: asyncio.StreamReader) -> None:
         limits = self.limits
+        loop = asyncio.get_running_loop()
         while not conn.closed:
             lines: list[str] = []
             error: ProtocolError | None = None
             size = 0
-            deadline: float | None = None
-            while True:
-                timeout = (limits.idle_timeout if deadline is None
-                           else max(0.0, deadline - time.monotonic()))
-                try:
-                    raw = await asyncio.wait_for(reader.readline(), timeout)
-                except asyncio.TimeoutError:
-                    if deadline is None:
-                        return            # idle: nothing to answer
+            started = False
+            eof = False
+            # One timer per request, moved when its first line arrives (cheaper
+            # than a wait_for task per line): idle_timeout before, request_timeout after.
+            try:
+                async with asyncio.timeout(limits.idle_timeout) as deadline:
+                    while True:
+                        raw = await reader.readline()
+                        eof = not raw.endswith(b"\n")
+                        size += len(raw)
+                        if size > limits.max_request:
+                            await self._answer(conn, format_response(
+                                BAD_REQUEST, error=f"request longer than {limits.max_request} bytes"))
+                            return
+                        text = raw.rstrip(b"\r\n")
+                        if text.strip(b" \t"):
+                            if not started:
+                                started = True
+                                deadline.reschedule(loop.time() + limits.request_timeout)
+                            if error is None:
+                                try:
+                                    lines.append(decode_line(text))
+                                except ProtocolError as exc:
+                                    error = exc
+                            if not eof:
+                                continue
+                        if lines or error is not None:
+                            break         # a blank line (or the end) closes the request
+                        if eof:
+                            return        # the client left between requests
+            except TimeoutError:
+                if started:
                     await self._answer(conn, format_response(
                         BAD_REQUEST, error=f"incomplete request: no blank line within "
                                            f"{format_number(limits.request_timeout)} s"))
-                    return
-                except ValueError:       # the stream's line limit
-                    await self._answer(conn, format_response(
-                        BAD_REQUEST, error=f"line longer than {limits.max_line} bytes"))
-                    return
-                eof = not raw.endswith(b"\n")
-                size += len(raw)
-                if size > limits.max_request:
-                    await self._answer(conn, format_response(
-                        BAD_REQUEST, error=f"request longer than {limits.max_request} bytes"))
-                    return
-                text = raw.rstrip(b"\r\n")
-                if text.strip(b" \t"):
-                    if deadline is None:
-                        deadline = time.monotonic() + limits.request_timeout
-                    if error is None:
-                        try:
-                            lines.append(decode_line(text))
-                        except ProtocolError as exc:
-                            error = exc
-                    if not eof:
-                        continue
-                if lines or error is not None:
-                    break                 # a blank line (or the end) closes the request
-                if eof:
-                    return                # the client left between requests
+                return                    # idle: nothing to answer, just close
+            except ValueError:            # the stream's line limit
+                await self._answer(conn, format_response(
+                    BAD_REQUEST, error=f"line longer than {limits.max_line} bytes"))
+                return
             # A request cut short by the end of the stream is still answered
             # (``printf 'GET Actors IFP/1.0\n' | nc`` works), then we close.
             response = await self._respond(conn, lines, error)
@@ -305,12 +308,16 @@ class IFPServer:
 
     async def _answer(self, conn: _Connection, data: bytes) -> None:
         conn.send(data, self.limits.max_output + len(data))
-        await self._drain(conn)
+        # drain() only waits above the transport's high-water mark; skip the
+        # timer when there is nothing to wait for.
+        if not conn.closed and conn.writer.transport.get_write_buffer_size() > 0:
+            await self._drain(conn)
 
     async def _drain(self, conn: _Connection) -> None:
         try:
-            await asyncio.wait_for(conn.writer.drain(), self.limits.write_timeout)
-        except (asyncio.TimeoutError, ConnectionError):
+            async with asyncio.timeout(self.limits.write_timeout):
+                await conn.writer.drain()
+        except (TimeoutError, ConnectionError):
             conn.closed = True
             conn.writer.transport.abort()
 

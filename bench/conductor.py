@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Conductor benchmark: beat F-measure (±70 ms, anticipation compensated)
+and median ictus-to-event delay per condition on simulated conductors, and
+MIDI scheduling jitter against the musical clock in real time.
+
+    .venv/bin/python bench/conductor.py [--quick]
+
+Goals: F ≥ 0.98 in every condition; median delay ≤ 30 ms at 100 Hz;
+jitter ≤ 2 ms. The last line is ``conductor beat F-measure: X`` with X the
+worst condition's F."""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+
+from aria.intelligence.conductor.clock import MusicalClock  # noqa: E402
+from aria.intelligence.conductor.fmeasure import f_measure  # noqa: E402
+from aria.intelligence.conductor.follower import BeatFollower, FollowerSettings  # noqa: E402
+from aria.intelligence.conductor.simulate import Conducting, simulate  # noqa: E402
+from aria.music.notes import Note  # noqa: E402
+from aria.music.scheduler import Accompaniment, CaptureOutput  # noqa: E402
+
+STYLES = {
+    # name: (lead, jitter, rubato, noise, dropout, burst)
+    "clean": (0.10, 0.008, 0.0, 0.001, 0.0, 0.0),
+    "trained+rubato": (0.15, 0.012, 0.12, 0.002, 0.0, 0.0),
+    "untrained": (0.05, 0.018, 0.05, 0.002, 0.0, 0.0),
+    "dropouts": (0.10, 0.012, 0.08, 0.002, 0.05, 0.12),
+}
+
+
+def condition(bpm: float, meter: str, rate: float, style: str, seed: int) -> tuple[float, float, float]:
+    lead, jitter, rubato, noise, dropout, burst = STYLES[style]
+    c = Conducting(bpm=bpm, meter=meter, rate_hz=rate, lead=lead, jitter=jitter, rubato=rubato, noise=noise,
+                   dropout=dropout, burst=burst, bars=max(6, int(bpm / 8)), seed=seed)
+    perf = simulate(c)
+    f = BeatFollower(FollowerSettings(anticipation=lead))
+    t0 = time.perf_counter()
+    for t, pos in zip(perf.t, perf.pos):
+        f.sample(float(t), float(pos[1]))
+    per_sample = (time.perf_counter() - t0) / max(1, len(perf.t))
+    score = f_measure(perf.sound_beats, [b.time for b in f.beats])
+    delay = statistics.median(b.detected_at - b.ictus for b in f.beats) if f.beats else float("nan")
+    return score, delay, per_sample
+
+
+def scheduling_jitter(seconds: float = 3.0) -> tuple[float, float, float]:
+    """Sixteenth notes at 132 BPM in real time; lateness of each send against
+    the time the clock says its beat is."""
+    clock = MusicalClock()
+    start = time.perf_counter() + 0.05
+    clock.start(start - 0.05, period=60.0 / 132, at=start)
+    beats = int(seconds * 132 / 60 * 4)
+    out = CaptureOutput()
+    acc = Accompaniment([Note(k / 4, 0.2, 60 + k % 7) for k in range(beats)], clock, out)
+    acc.run()
+    ons = [t for t, m in out.messages if m.type == "note_on"]
+    late = np.array([t - clock.time_of(k / 4) for k, t in enumerate(ons)]) * 1000
+    return float(np.median(np.abs(late))), float(np.percentile(np.abs(late), 99)), float(np.max(np.abs(late)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="conductor benchmark")
+    parser.add_argument("--quick", action="store_true", help="fewer conditions")
+    args = parser.parse_args(argv)
+    tempi = (40, 90, 140, 180) if args.quick else (40, 60, 90, 120, 150, 180)
+    meters = ("2/4", "3/4", "4/4", "6/8")
+    rates = (30, 100, 240) if args.quick else (30, 60, 100, 240)
+    print(f"{'condition':<34} {'F':>6} {'delay ms':>9}")
+    worst = 1.0
+    rows = []
+    per_sample = []
+    seed = 0
+    for style in STYLES:
+        for rate in rates:
+            scores, delays = [], []
+            for bpm, meter in itertools.product(tempi, meters):
+                seed += 1
+                score, delay, cost = condition(bpm, meter, rate, style, seed)
+                scores.append(score)
+                delays.append(delay)
+                per_sample.append(cost)
+                worst = min(worst, score)
+                if score < 0.98:
+                    print(f"  below goal: {style} {rate} Hz {bpm} BPM {meter}: F={score:.3f}")
+            name = f"{style} @ {rate} Hz ({len(scores)} runs)"
+            rows.append((style, rate, min(scores), statistics.median(delays)))
+            print(f"{name:<34} {min(scores):>6.3f} {1000 * statistics.median(delays):>9.1f}")
+    at100 = [d for s, r, f, d in rows if r == 100]
+    print(f"median ictus-to-event delay at 100 Hz: {1000 * statistics.median(at100):.1f} ms (goal ≤ 30)")
+    print(f"follower cost: {1e6 * statistics.median(per_sample):.1f} µs per sample")
+    med, p99, worst_late = scheduling_jitter()
+    print(f"MIDI scheduling jitter against the clock: median {med:.2f} ms, p99 {p99:.2f} ms, max {worst_late:.2f} ms "
+          f"(goal ≤ 2)")
+    print(f"conductor beat F-measure: {worst:.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
