@@ -7,6 +7,7 @@ cd "$(dirname "$0")/.."
 APT_PACKAGES=(
   libegl1 libegl-mesa0 libgl1-mesa-dri libgl1   # headless OpenGL through EGL (llvmpipe)
   xvfb xauth xdotool                            # a real window in tests
+  espeak-ng                                     # phonemes for lyrics other than Italian (run as a program)
 )
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   missing=()
