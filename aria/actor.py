@@ -5,7 +5,7 @@ nothing: a mistake anywhere is reported as ``path:line: message``."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -173,3 +173,11 @@ def load_actor(actor: str | Path, actions_path: str | Path | None = None) -> Act
         name=str(name), folder=folder, voice=str(data.get("voice", "")), channels=channels, rig=rig,
         expressions=expressions, actions=actions, expressions_path=expressions_path, actions_path=actions_file,
         model_path=folder / model if model else None, animation_default=data.get("animation_default"), data=data)
+
+
+def reload_actions(actor: ActorDefinition) -> ActorDefinition:
+    """Read the actor's action file again. Returns a new definition with the new
+    actions; on any mistake raises :class:`FileError` and the caller keeps the old
+    one (hand it to ``Compositor.replace_actions`` only on success)."""
+    actions = load_action_file(actor.actions_path, lambda e: actor.expressions.resolve(e) is not None)
+    return replace(actor, actions=actions)

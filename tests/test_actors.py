@@ -84,3 +84,33 @@ def test_a_broken_actor_names_the_line(tmp_path):
     assert abs(problem.line - 1 - target) <= 2
     with pytest.raises(FileError, match="no such actor"):
         load_actor(tmp_path / "nobody")
+
+
+def test_reloading_a_changed_action_file_while_running(tmp_path):
+    from aria.actor import reload_actions
+    import shutil
+    folder = tmp_path / "giggio"
+    shutil.copytree(PROJECT / "actors" / "giggio", folder, ignore=shutil.ignore_patterns("*.glb"))
+    actor = load_actor(folder)
+    comp = Compositor(seed=1)
+    comp.add_actor(actor.name, actor.actions, actor.expressions, start_defaults=False)
+    running = comp.execute(actor.name, "Emocoes", "feliz", at=0.0)
+    comp.evaluate(0.5)
+    path = folder / "actions.txt"
+    original = path.read_text(encoding="utf-8")
+    # A broken edit is refused whole; the old definitions stay in force.
+    path.write_text(original.replace("Action feliz 1 5 1", "Action feliz 1 five 1"), encoding="utf-8")
+    with pytest.raises(FileError) as caught:
+        reload_actions(actor)
+    assert "tdur must be a number, got 'five'" in str(caught.value)
+    # A good edit replaces the definitions; the running instance carries on.
+    path.write_text(original + "\nActionGroup Novo\n  Action aceno 0.2 1 0.2\n    rotz 0 0 0 0 constante 0.5\n",
+                    encoding="utf-8")
+    actor = reload_actions(actor)
+    comp.replace_actions(actor.name, actor.actions)
+    comp.evaluate(1.0)
+    assert running in comp.running()
+    comp.execute(actor.name, "Novo", "aceno", at=1.0)
+    v = comp.actor_vector(comp.evaluate(1.5), actor.name)
+    assert v[BASIC_CHANNELS.index("head_z")] == pytest.approx(0.5)
+    assert v[BASIC_CHANNELS.index("smile_left")] != 0
