@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.passwd",
     "aria.commands.beats",
     "aria.commands.devices",
+    "aria.commands.show",
 )
 
 

@@ -39,14 +39,20 @@ class Frame:
 
 class BodyAnimator(Protocol):
     """Body animations (keyframed clips) of the actors on stage; the stage
-    provides the real one. ``play`` is a command: queued, applied at the next
-    step, never touching drawing state from the caller's thread."""
+    provides the real one (:class:`aria.stage.clips.ClipPlayer`). ``play`` is
+    a command: queued, applied at the next step, never touching drawing state
+    from the caller's thread. ``advance`` and ``pose`` are called by
+    :meth:`Show.step` only, with the frame's one time."""
 
     def animation_names(self, actor: str) -> tuple[str, ...]: ...
 
     def play(self, actor: str, name: str, time_scale: float = 1.0, at: float | None = None) -> None:
         """Start clip ``name`` (KeyError when the actor has no such clip);
         time_scale 2.0 plays twice as slowly (Appendix II ``ExecuteAnimation``)."""
+
+    # Optional (Show.step skips them when absent):
+    # advance(t) applies the queued commands due by t;
+    # pose(actor, t, pose) returns the face rig's pose combined with the clips at t.
 
 
 class NoBodyAnimations:
@@ -58,17 +64,41 @@ class NoBodyAnimations:
     def play(self, actor: str, name: str, time_scale: float = 1.0, at: float | None = None) -> None:
         raise KeyError(name)
 
+    def advance(self, t: float) -> None:
+        pass
+
+    def pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
+        return pose
+
+
+def clip_player_for(actors: Iterable[ActorDefinition], start_default: bool = True) -> BodyAnimator:
+    """A clip player with every actor's clips (model animations and clips
+    file); :class:`NoBodyAnimations` when no actor has any. Numpy only: the
+    show stays free of OpenGL."""
+    from aria.stage.clips import ClipPlayer, load_actor_clips
+    player = ClipPlayer()
+    found = False
+    for actor in actors:
+        clips = load_actor_clips(actor)
+        found = found or bool(clips)
+        player.add_actor(actor.name, actor.rig, clips, actor.animation_default if start_default else None)
+    return player if found else NoBodyAnimations()
+
 
 class Show:
     """Actors on stage with one compositor; call :meth:`step` once per frame."""
 
     def __init__(self, actors: Iterable[ActorDefinition], seed: int | None = None,
-                 start_defaults: bool = True):
+                 start_defaults: bool = True, body: BodyAnimator | None = None):
+        """``body`` defaults to a clip player over the actors' own clips; their
+        default clips start with the group defaults (``start_defaults``)."""
         self.compositor = Compositor(seed=seed)
         self.actors: tuple[ActorDefinition, ...] = tuple(actors)
         for actor in self.actors:
             self.compositor.add_actor(actor.name, actor.actions, actor.expressions, start_defaults)
-        self.body: BodyAnimator = NoBodyAnimations()
+        self.body: BodyAnimator = body if body is not None else clip_player_for(self.actors, start_defaults)
+        # milliseconds of the last step's phases, for the HUD and the benchmark
+        self.timings: dict[str, float] = {}
         self._frame_index = 0
         self._before_frame: list[Callable[[float], None]] = []
 
@@ -84,11 +114,23 @@ class Show:
         raise KeyError(name)
 
     def step(self, t: float) -> Frame:
+        """Commands, compositing, the face rigs and the body clips, all at ``t``."""
+        t0 = time.perf_counter()
         for hook in self._before_frame:
             hook(t)
         values = self.compositor.evaluate(t)
         vectors = tuple(self.compositor.actor_vector(values, a.name) for a in self.actors)
+        t1 = time.perf_counter()
+        # advance/pose are optional: an animator that only records commands
+        # (a test double, a remote stage) leaves the rig's poses as they are
+        advance = getattr(self.body, "advance", None)
+        if advance is not None:
+            advance(t)
+        body_pose = getattr(self.body, "pose", None)
         poses = tuple(a.rig.pose(v) for a, v in zip(self.actors, vectors))
+        if body_pose is not None:
+            poses = tuple(body_pose(a.name, t, p) for a, p in zip(self.actors, poses))
+        self.timings = {"compositing": (t1 - t0) * 1e3, "rig": (time.perf_counter() - t1) * 1e3}
         frame = Frame(self._frame_index, t, tuple(a.name for a in self.actors), vectors, poses)
         self._frame_index += 1
         return frame

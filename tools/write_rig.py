@@ -11,11 +11,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
+# Cartoon proportions (about four and a half heads tall, big heads and eyes)
+# so faces read from the back of a hall and on a kiosk screen; the stage's
+# geometry (tools/make_actors.py) is built around these numbers.
 SINGERS = {
-    "giggio": dict(title="Giggio", voice="tenor", hips=0.95, torso=0.55, head=0.125, shoulder=0.19,
-                   upper_arm=0.27, lower_arm=0.25, leg=0.46, eye_x=0.046),
-    "valquiria": dict(title="Valquiria", voice="soprano", hips=0.9, torso=0.5, head=0.118, shoulder=0.165,
-                      upper_arm=0.25, lower_arm=0.23, leg=0.44, eye_x=0.043),
+    "giggio": dict(title="Giggio", voice="tenor", hips=0.78, torso=0.46, head=0.19, shoulder=0.2,
+                   upper_arm=0.25, lower_arm=0.22, leg=0.38, eye_x=0.068),
+    "valquiria": dict(title="Valquiria", voice="soprano", hips=0.76, torso=0.44, head=0.18, shoulder=0.175,
+                      upper_arm=0.23, lower_arm=0.21, leg=0.37, eye_x=0.064),
 }
 
 

@@ -1,0 +1,432 @@
+"""Body animations: keyframed clips on the actor's nodes, and the player that
+runs them (the show's :class:`aria.show.BodyAnimator`).
+
+A clip is immutable data: tracks of translation, rotation or scale keys on
+rig nodes, interpolated LINEAR (rotations slerp), STEP or CUBICSPLINE, as in
+glTF. Clips come from the actor model's glTF animations and, optionally, an
+``actors/<name>/clips.toml`` file (same name: the file wins), so an artist
+can key a clip by hand without a 3-D package.
+
+How a clip and the face rig share a node: the clip sets the node's local
+transform (glTF semantics: absolute translation, rotation and scale), and
+the face rig's change from the neutral pose is applied on top of it, in the
+node's own frame — local = clip · neutral⁻¹ · rig. A node no clip touches
+keeps the rig's transform exactly; a node the rig does not move gets the
+clip's. So a bow bends the torso and the head still turns by ``head_y``.
+
+The player is a command queue like the compositor: ``play`` may be called
+from any thread and takes effect at the next frame's ``advance(t)``."""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aria.errors import FileError, Problem
+from aria.expressions.rig import Rig, RigPose
+from aria.expressions.transforms import quaternion_matrix, rotation_x, rotation_y, rotation_z
+from aria.tomlfile import TomlDocument
+
+CLIPS_FILE = "clips.toml"
+PATHS = ("translation", "rotation", "scale")
+DEFAULT_FADE = 0.3
+
+
+@dataclass(frozen=True)
+class Track:
+    node: str
+    path: str                  # translation | rotation | scale
+    interpolation: str         # LINEAR | STEP | CUBICSPLINE
+    times: np.ndarray          # (k,)
+    values: np.ndarray         # (k, w); CUBICSPLINE: (k, 3, w) in-tangent, value, out-tangent
+
+    def sample(self, t: float) -> np.ndarray:
+        times, values = self.times, self.values
+        cubic = self.interpolation == "CUBICSPLINE"
+        if t <= times[0]:
+            return _normalised(self.path, values[0, 1] if cubic else values[0])
+        if t >= times[-1]:
+            return _normalised(self.path, values[-1, 1] if cubic else values[-1])
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        t0, t1 = times[i], times[i + 1]
+        dt = t1 - t0
+        s = (t - t0) / dt
+        if self.interpolation == "STEP":
+            return _normalised(self.path, values[i])
+        if cubic:
+            p0, m0 = values[i, 1], values[i, 2] * dt
+            p1, m1 = values[i + 1, 1], values[i + 1, 0] * dt
+            s2, s3 = s * s, s * s * s
+            out = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * m1
+            return _normalised(self.path, out)
+        a, b = values[i], values[i + 1]
+        if self.path == "rotation":
+            return slerp(a, b, s)
+        return a + (b - a) * s
+
+
+def _normalised(path: str, value: np.ndarray) -> np.ndarray:
+    if path == "rotation":
+        n = np.linalg.norm(value)
+        return value / n if n > 0 else np.array([0.0, 0.0, 0.0, 1.0])
+    return np.asarray(value, float)
+
+
+def slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    """Spherical interpolation of unit quaternions along the shorter arc."""
+    d = float(a @ b)
+    if d < 0:
+        b, d = -b, -d
+    if d > 0.9995:
+        q = a + (b - a) * s
+        return q / np.linalg.norm(q)
+    theta = math.acos(min(1.0, d))
+    sin = math.sin(theta)
+    return (math.sin((1 - s) * theta) * a + math.sin(s * theta) * b) / sin
+
+
+@dataclass(frozen=True)
+class Clip:
+    """A named body animation. ``loop`` clips repeat; the others play once and
+    hand back to the actor's default clip. ``fade`` is the crossfade into it."""
+
+    name: str
+    tracks: tuple[Track, ...]
+    loop: bool = False
+    fade: float = DEFAULT_FADE
+    duration: float = field(default=0.0)
+
+    def __post_init__(self) -> None:
+        if not self.duration:
+            object.__setattr__(self, "duration", max((float(t.times[-1]) for t in self.tracks), default=0.0))
+
+    @property
+    def nodes(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(t.node for t in self.tracks))
+
+
+# ---------------------------------------------------------------------------
+# loading
+
+
+def clips_from_gltf(model, rig: Rig | None = None) -> dict[str, Clip]:
+    """The model's animations as clips. Tracks on nodes the rig lacks, and
+    morph-weight tracks (the face rig owns the morph targets), are left out."""
+    out: dict[str, Clip] = {}
+    for anim in model.animations:
+        tracks = []
+        for ch in anim.channels:
+            node = model.nodes[ch.node].name
+            if ch.path not in PATHS or (rig is not None and node not in rig.node_names):
+                continue
+            tracks.append(Track(node, ch.path, ch.interpolation, ch.times, ch.values))
+        extras = anim.extras or {}
+        loop = bool(extras.get("loop", False))
+        fade = float(extras.get("fade", DEFAULT_FADE))
+        out[anim.name] = Clip(anim.name, tuple(tracks), loop, fade)
+    return out
+
+
+def euler_quaternion(rx: float, ry: float, rz: float) -> np.ndarray:
+    """Y · X · Z rotation (the rig's order, thesis 4.3.2.1) as (x, y, z, w)."""
+    m = rotation_y(ry) @ rotation_x(rx) @ rotation_z(rz)
+    return matrix_quaternion(m)
+
+
+def matrix_quaternion(m: np.ndarray) -> np.ndarray:
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        q = [(m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
+    q = np.array(q)
+    return q / np.linalg.norm(q)
+
+
+def _catmull_rom_tangents(times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Tangents per unit time through every key; flat at the ends (ease in and out)."""
+    tangents = np.zeros_like(values)
+    for i in range(1, len(times) - 1):
+        tangents[i] = (values[i + 1] - values[i - 1]) / (times[i + 1] - times[i - 1])
+    return tangents
+
+
+def load_clips_file(path: str | Path, rig: Rig) -> dict[str, Clip]:
+    """Read a ``clips.toml`` (format in docs/stage.md); errors are ``path:line: message``."""
+    doc = TomlDocument.load(path)
+    problems: list[Problem] = []
+    out: dict[str, Clip] = {}
+    neutral = {n.name: n for n in rig.nodes}
+    for key in doc.data:
+        if key != "clip":
+            problems.append(Problem(doc.path, doc.line_of(key), f"unknown field {key!r} (expected [[clip]] tables)"))
+    for i, entry in enumerate(doc.data.get("clip", [])):
+        line = doc.line_of("name", "clip", i)
+        try:
+            unknown = sorted(set(entry) - {"name", "loop", "fade", "interpolation", "track"})
+            if unknown:
+                raise ValueError(f"unknown clip field {unknown[0]!r}")
+            name = entry.get("name")
+            if not isinstance(name, str) or not name:
+                raise ValueError("a clip needs a name")
+            interpolation = str(entry.get("interpolation", "linear")).lower()
+            if interpolation not in ("linear", "step", "cubic"):
+                raise ValueError(f"interpolation must be linear, step or cubic, not {interpolation!r}")
+            fade = entry.get("fade", DEFAULT_FADE)
+            if isinstance(fade, bool) or not isinstance(fade, (int, float)) or fade < 0:
+                raise ValueError("fade must be a number of seconds ≥ 0")
+            tracks = []
+            for track in entry.get("track", []):
+                tracks += _toml_track(track, neutral, interpolation)
+            if not tracks:
+                raise ValueError(f"clip {name!r} has no tracks")
+            out[name] = Clip(name, tuple(tracks), bool(entry.get("loop", False)), float(fade))
+        except ValueError as exc:
+            problems.append(Problem(doc.path, line, str(exc)))
+    if problems:
+        raise FileError(problems)
+    return out
+
+
+def _toml_track(track: dict[str, Any], neutral: dict, interpolation: str) -> list[Track]:
+    unknown = sorted(set(track) - {"node", "rotation", "translation", "scale"})
+    if unknown:
+        raise ValueError(f"unknown track field {unknown[0]!r}")
+    node = track.get("node")
+    if node not in neutral:
+        raise ValueError(f"track for unknown node {node!r}")
+    base = neutral[node]
+    out = []
+    for path in PATHS:
+        keys = track.get(path)
+        if keys is None:
+            continue
+        if (not isinstance(keys, list) or not keys
+                or not all(isinstance(k, list) and len(k) == 4 and all(isinstance(v, (int, float)) and
+                                                                      not isinstance(v, bool) for v in k)
+                           for k in keys)):
+            raise ValueError(f"node {node!r}: {path} keys must be [time, x, y, z] lists")
+        keys = sorted(keys, key=lambda k: k[0])
+        times = np.array([k[0] for k in keys], float)
+        if np.any(np.diff(times) <= 0):
+            raise ValueError(f"node {node!r}: two {path} keys at the same time")
+        xyz = np.array([k[1:] for k in keys], float)
+        if path == "rotation":      # degrees about X, Y, Z, on top of the neutral rotation
+            rest = quaternion_matrix(np.asarray(base.rotation, float))
+            values = np.array([matrix_quaternion(rest @ rotation_y(math.radians(y)) @ rotation_x(math.radians(x))
+                                                 @ rotation_z(math.radians(z))) for x, y, z in xyz])
+            for k in range(1, len(values)):
+                if values[k] @ values[k - 1] < 0:
+                    values[k] = -values[k]
+        elif path == "translation":   # an offset from the neutral position
+            values = xyz + np.asarray(base.translation, float)
+        else:                         # a factor on the neutral scale
+            values = xyz * np.asarray(base.scale, float)
+        if interpolation == "cubic":
+            tangents = _catmull_rom_tangents(times, values)
+            out.append(Track(node, path, "CUBICSPLINE", times, np.stack([tangents, values, tangents], 1)))
+        else:
+            out.append(Track(node, path, interpolation.upper(), times, values))
+    return out
+
+
+def load_actor_clips(actor) -> dict[str, Clip]:
+    """Every clip of an :class:`aria.actor.ActorDefinition`: the model's glTF
+    animations, then its clips file (``clips = "…"`` in actor.toml, default
+    ``clips.toml`` when present), which wins on equal names."""
+    from aria.stage.assets import load_model
+    clips: dict[str, Clip] = {}
+    if actor.model_path is not None and actor.model_path.exists():
+        clips.update(clips_from_gltf(load_model(actor.model_path), actor.rig))
+    named = actor.data.get("clips")
+    path = actor.folder / (named if isinstance(named, str) else CLIPS_FILE)
+    if path.exists():
+        clips.update(load_clips_file(path, actor.rig))
+    elif isinstance(named, str):
+        raise FileError.single(actor.folder / "actor.toml", 1, f"clips file {named!r} does not exist")
+    return clips
+
+
+# ---------------------------------------------------------------------------
+# playing
+
+
+@dataclass
+class _Layer:
+    clip: Clip
+    start: float
+    time_scale: float
+    fade: float
+
+    def local_time(self, t: float) -> float:
+        age = max(0.0, t - self.start) / self.time_scale
+        if self.clip.loop and self.clip.duration > 0:
+            return age % self.clip.duration
+        return min(age, self.clip.duration)
+
+    def finished(self, t: float) -> bool:
+        return not self.clip.loop and (t - self.start) / self.time_scale >= self.clip.duration
+
+
+class _ActorClips:
+    """One actor's clips and what is playing now (runtime state)."""
+
+    def __init__(self, rig: Rig, clips: dict[str, Clip], default: str | None):
+        self.rig = rig
+        self.clips = clips
+        self.default = default if default in clips else None
+        self.layers: list[_Layer] = []      # oldest first; the last one is fading in or playing
+        index = {n: i for i, n in enumerate(rig.node_names)}
+        driven = sorted({index[t.node] for c in clips.values() for t in c.tracks if t.node in index})
+        self.driven = np.array(driven, dtype=int)
+        self.neutral_t = np.array([rig.nodes[i].translation for i in driven]).reshape(-1, 3)
+        self.neutral_r = np.array([rig.nodes[i].rotation for i in driven]).reshape(-1, 4)
+        self.neutral_s = np.array([rig.nodes[i].scale for i in driven]).reshape(-1, 3)
+        self.slot = {rig.node_names[i]: k for k, i in enumerate(driven)}
+        neutral_local = _trs(self.neutral_t, self.neutral_r, self.neutral_s)
+        self.neutral_inv = np.linalg.inv(neutral_local) if len(driven) else np.zeros((0, 4, 4))
+
+    def start(self, clip: Clip, t: float, time_scale: float) -> None:
+        self.layers.append(_Layer(clip, t, time_scale, clip.fade))
+
+    def sample(self, layer: _Layer, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tt, rr, ss = self.neutral_t.copy(), self.neutral_r.copy(), self.neutral_s.copy()
+        lt = layer.local_time(t)
+        for track in layer.clip.tracks:
+            k = self.slot.get(track.node)
+            if k is None:
+                continue
+            v = track.sample(lt)
+            if track.path == "translation":
+                tt[k] = v
+            elif track.path == "rotation":
+                rr[k] = v
+            else:
+                ss[k] = v
+        return tt, rr, ss
+
+    def advance(self, t: float) -> None:
+        # a clip that played once hands over to the default clip
+        if self.layers and self.layers[-1].finished(t) and self.default is not None \
+                and self.layers[-1].clip.name != self.default:
+            last = self.layers[-1]
+            end = last.start + last.clip.duration * last.time_scale
+            self.start(self.clips[self.default], end, 1.0)
+        # layers hidden under a finished crossfade are no longer needed
+        for i in range(len(self.layers) - 1, 0, -1):
+            layer = self.layers[i]
+            if layer.fade <= 0 or t - layer.start >= layer.fade:
+                del self.layers[:i]
+                break
+
+    def local_transforms(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        if not self.layers or not len(self.driven):
+            return None
+        tt, rr, ss = self.sample(self.layers[0], t)
+        for layer in self.layers[1:]:
+            w = 1.0 if layer.fade <= 0 else min(1.0, max(0.0, (t - layer.start) / layer.fade))
+            w = w * w * (3 - 2 * w)       # smoothstep: no kink at either end of a crossfade
+            t2, r2, s2 = self.sample(layer, t)
+            tt = tt + (t2 - tt) * w
+            ss = ss + (s2 - ss) * w
+            rr = np.array([slerp(a, b, w) for a, b in zip(rr, r2)])
+        return tt, rr, ss
+
+
+def _trs(t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+    out = np.zeros((len(t), 4, 4))
+    if len(t):
+        out[:, :3, :3] = quaternion_matrix(r) * s[:, None, :]
+        out[:, :3, 3] = t
+        out[:, 3, 3] = 1.0
+    return out
+
+
+class ClipPlayer:
+    """The stage's body animator: plays each actor's clips, crossfading, and
+    combines them with the face rig's pose in the show's frame step."""
+
+    def __init__(self) -> None:
+        self._actors: dict[str, _ActorClips] = {}
+        self._pending: list[tuple[float | None, str, str, float]] = []
+        self._lock = threading.Lock()
+        self._time = -math.inf
+
+    def add_actor(self, name: str, rig: Rig, clips: dict[str, Clip], default: str | None = None) -> None:
+        """Register an actor's clips; its ``default`` clip (actor.toml
+        ``animation_default``) starts at the next frame and returns after
+        every clip that plays once."""
+        state = _ActorClips(rig, dict(clips), default)
+        with self._lock:
+            self._actors[name] = state
+            if state.default is not None:
+                self._pending.append((None, name, state.default, 1.0))
+
+    # -- the BodyAnimator protocol -------------------------------------------
+    def animation_names(self, actor: str) -> tuple[str, ...]:
+        state = self._actors.get(actor)
+        return tuple(state.clips) if state is not None else ()
+
+    def play(self, actor: str, name: str, time_scale: float = 1.0, at: float | None = None) -> None:
+        state = self._actors.get(actor)
+        if state is None:
+            raise KeyError(actor)
+        if name not in state.clips:
+            raise KeyError(name)
+        if not (time_scale > 0 and math.isfinite(time_scale)):
+            raise ValueError(f"time scale must be a positive number, not {time_scale}")
+        with self._lock:
+            self._pending.append((at, actor, name, float(time_scale)))
+
+    def playing(self, actor: str) -> str | None:
+        """The clip the actor is playing (or fading into), as of the last frame."""
+        state = self._actors[actor]
+        return state.layers[-1].clip.name if state.layers else None
+
+    def clip(self, actor: str, name: str) -> Clip:
+        return self._actors[actor].clips[name]
+
+    # -- the frame -------------------------------------------------------------
+    def advance(self, t: float) -> None:
+        """Apply the commands due by ``t`` (late ones now; future ones wait)."""
+        with self._lock:
+            due = [c for c in self._pending if c[0] is None or c[0] <= t]
+            self._pending = [c for c in self._pending if not (c[0] is None or c[0] <= t)]
+        due.sort(key=lambda c: t if c[0] is None else c[0])
+        for at, actor, name, scale in due:
+            state = self._actors[actor]
+            start = t if at is None else max(at, self._time if math.isfinite(self._time) else at)
+            state.start(state.clips[name], start, scale)
+        for state in self._actors.values():
+            state.advance(t)
+        self._time = t
+
+    def pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
+        """The rig pose with the actor's clips applied (see the module docs)."""
+        state = self._actors.get(actor)
+        if state is None:
+            return pose
+        trs = state.local_transforms(t)
+        if trs is None:
+            return pose
+        clip_local = _trs(*trs)
+        local = pose.local.copy()
+        idx = state.driven
+        local[idx] = clip_local @ state.neutral_inv @ local[idx]
+        world = np.empty_like(local)
+        for i, parent in enumerate(state.rig.parents):
+            world[i] = local[i] if parent < 0 else world[parent] @ local[i]
+        return replace(pose, local=local, world=world)

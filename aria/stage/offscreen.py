@@ -1,0 +1,131 @@
+"""Rendering without a display: frames to numpy images, PNG files and video.
+
+An :class:`OffscreenStage` owns an EGL context, a (multisampled) framebuffer
+and a renderer holding the actors' geometry. ``render(frame)`` returns the
+image as an (height, width, 3) uint8 array, top row first."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import imageio.v3 as iio
+import moderngl
+import numpy as np
+
+from aria.actor import ActorDefinition
+from aria.errors import FileError
+from aria.expressions.rig import RigPose
+from aria.stage.assets import ActorAsset, build_asset, load_model
+from aria.stage.context import headless_context
+from aria.stage.renderer import Renderer
+from aria.stage.scene import Camera, StageLayout, default_layout
+
+
+def load_actor_asset(actor: ActorDefinition) -> ActorAsset:
+    """The actor's drawable model (``actors/<name>/<name>.glb`` as actor.toml names it)."""
+    if actor.model_path is None:
+        raise FileError.single(actor.folder / "actor.toml", 1, "the actor names no model (model = \"<file>.glb\")")
+    return build_asset(actor.name, load_model(actor.model_path), actor.rig)
+
+
+class RenderTarget:
+    """A colour + depth framebuffer, multisampled when asked, with a plain
+    resolve target for reading pixels back."""
+
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], samples: int = 0):
+        self.ctx = ctx
+        self.size = size
+        self.samples = min(samples, ctx.max_samples) if samples > 1 else 0
+        self.color = ctx.renderbuffer(size, 4, samples=self.samples)
+        self.depth = ctx.depth_renderbuffer(size, samples=self.samples)
+        self.fbo = ctx.framebuffer([self.color], self.depth)
+        if self.samples:
+            self._resolved_rb = ctx.renderbuffer(size, 4)
+            self.resolved = ctx.framebuffer([self._resolved_rb])
+        else:
+            self.resolved = self.fbo
+
+    def use(self) -> None:
+        self.fbo.use()
+        self.ctx.viewport = (0, 0) + self.size
+
+    def read(self) -> np.ndarray:
+        """The image, top row first (GL rows come back bottom-up)."""
+        if self.samples:
+            self.ctx.copy_framebuffer(self.resolved, self.fbo)
+        data = self.resolved.read(components=3, alignment=1)
+        w, h = self.size
+        return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
+
+    def release(self) -> None:
+        for obj in (self.fbo, self.color, self.depth):
+            obj.release()
+        if self.samples:
+            self.resolved.release()
+            self._resolved_rb.release()
+
+
+class OffscreenStage:
+    """Actors on the set, drawn through EGL. ``samples`` sets multisampling
+    (4 is smooth; 0 is what a CPU renderer affords at high resolutions)."""
+
+    def __init__(self, actors: Sequence[ActorDefinition], size: tuple[int, int] = (640, 480),
+                 layout: StageLayout | None = None, samples: int = 4, ctx: moderngl.Context | None = None,
+                 scenery: bool = True):
+        self.ctx = ctx or headless_context()
+        self.layout = layout or default_layout([a.name for a in actors])
+        self.renderer = Renderer(self.ctx, self.layout, scenery=scenery)
+        for actor in actors:
+            self.renderer.add_actor(load_actor_asset(actor))
+        self.target = RenderTarget(self.ctx, size, samples)
+        self.timings: dict[str, float] = {}
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self.target.size
+
+    def camera(self, camera: str | Camera) -> Camera:
+        return camera if isinstance(camera, Camera) else self.layout.camera(camera)
+
+    def render_poses(self, actors: Sequence[str], poses: Sequence[RigPose],
+                     camera: str | Camera = "stage", overlay=None) -> np.ndarray:
+        """Draw the given poses and read the image back; ``timings`` gets the
+        milliseconds of each phase (rig palette, morph, draw, readback)."""
+        cam = self.camera(camera)
+        t0 = time.perf_counter()
+        for name, pose in zip(actors, poses):
+            self.renderer.prepare_pose(name, pose)
+        t1 = time.perf_counter()
+        for name in actors:
+            self.renderer.prepare_morphs(name)
+        t2 = time.perf_counter()
+        self.renderer.draw(cam, self.target.fbo)
+        if overlay is not None:
+            overlay.draw(self.size)
+        self.ctx.finish()
+        t3 = time.perf_counter()
+        image = self.target.read()
+        t4 = time.perf_counter()
+        self.timings = {"palette": (t1 - t0) * 1e3, "morph": (t2 - t1) * 1e3, "draw": (t3 - t2) * 1e3,
+                        "readback": (t4 - t3) * 1e3}
+        return image
+
+    def render(self, frame, camera: str | Camera = "stage", overlay=None) -> np.ndarray:
+        """Draw a :class:`aria.show.Frame`."""
+        return self.render_poses(frame.actors, frame.poses, camera, overlay)
+
+    def release(self) -> None:
+        self.renderer.release()
+        self.target.release()
+
+    def __enter__(self) -> "OffscreenStage":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+def save_png(path: str | Path, image: np.ndarray) -> None:
+    iio.imwrite(path, image)

@@ -1,0 +1,327 @@
+"""The moderngl renderer: the scenery and every actor of a frame, lit with a
+key, fill and rim light.
+
+Per frame the renderer only uploads each actor's matrix palette (uniforms)
+and its morphing vertices (one buffer write per actor); the rest of the
+geometry lives on the GPU from the start. :meth:`Renderer.prepare` does the
+CPU side (palettes, morph blending) and :meth:`Renderer.draw` the GL side, so
+a benchmark can time them apart."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from aria.expressions.rig import RigPose
+from aria.stage.assets import MAX_PALETTE, ActorAsset
+from aria.stage.scene import Camera, Lights, Placement, StageLayout
+from aria.stage.scenery import build_scenery
+
+MAX_SHADOWS = 16
+
+# Soft blob shadows: one floor quad per actor, blended over the cached set.
+SHADOW_VERTEX = """
+#version 330
+uniform mat4 view_proj;
+uniform vec3 center;      // x, z, radius
+in vec2 in_corner;
+out vec2 v_uv;
+void main() {
+    v_uv = in_corner;
+    gl_Position = view_proj * vec4(center.x + in_corner.x * center.z, 0.004, center.y + in_corner.y * center.z, 1.0);
+}
+"""
+SHADOW_FRAGMENT = """
+#version 330
+uniform float strength;
+in vec2 v_uv;
+out vec4 frag;
+void main() {
+    float a = strength * exp(-2.8 * dot(v_uv, v_uv));
+    frag = vec4(0.0, 0.0, 0.0, a);
+}
+"""
+
+VERTEX_SHADER = """
+#version 330
+uniform mat4 view_proj;
+uniform mat4 palette[MAX_PALETTE];
+uniform mat3 normal_palette[MAX_PALETTE];   // inverse-transposes, computed on the CPU once per frame
+in vec3 in_position;
+in vec3 in_normal;
+in vec3 in_color;
+in vec2 in_material;
+in ivec4 in_joints;
+in vec4 in_weights;
+out vec3 v_position;
+out vec3 v_normal;
+out vec3 v_color;
+out vec2 v_material;
+out float v_spot;
+uniform vec3 spot_position; uniform vec3 spot_axis; uniform vec2 spot_cos;
+void main() {
+    vec4 world;
+    if (in_weights.x >= 1.0) {          // a rigid part: one node's matrix (nearly every vertex)
+        world = palette[in_joints.x] * vec4(in_position, 1.0);
+        v_normal = normal_palette[in_joints.x] * in_normal;
+    } else {                            // a skinned vertex: blend up to four joints
+        mat4 m = palette[in_joints.x] * in_weights.x + palette[in_joints.y] * in_weights.y
+               + palette[in_joints.z] * in_weights.z + palette[in_joints.w] * in_weights.w;
+        mat3 nm = normal_palette[in_joints.x] * in_weights.x + normal_palette[in_joints.y] * in_weights.y
+                + normal_palette[in_joints.z] * in_weights.z + normal_palette[in_joints.w] * in_weights.w;
+        world = m * vec4(in_position, 1.0);
+        v_normal = nm * in_normal;
+    }
+    v_position = world.xyz;
+    // the key is a theatre spot with a soft edge; per vertex is smooth enough
+    // and saves the fragment shader (the bottleneck on a CPU rasteriser)
+    vec3 to_vertex = normalize(world.xyz - spot_position);
+    v_spot = 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(to_vertex, spot_axis));
+    v_color = in_color;
+    v_material = in_material;
+    gl_Position = view_proj * world;
+}
+""".replace("MAX_PALETTE", str(MAX_PALETTE))
+
+FRAGMENT_SHADER = """
+#version 330
+uniform vec3 eye;
+uniform vec3 key_dir; uniform vec3 key_color;
+uniform vec3 fill_dir; uniform vec3 fill_color;
+uniform vec3 rim_dir; uniform vec3 rim_color;
+uniform vec3 sky; uniform vec3 ground;
+in vec3 v_position;
+in float v_spot;
+in vec3 v_normal;
+in vec3 v_color;
+in vec2 v_material;
+out vec4 frag;
+
+float wrap(vec3 n, vec3 l, float w) { return max((dot(n, l) + w) / (1.0 + w), 0.0); }
+
+void main() {
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) n = -n;          // thin shells (lids, hair, curtains) are two-sided
+    vec3 v = normalize(eye - v_position);
+    float gloss = v_material.x;
+    float emission = v_material.y;
+    vec3 albedo = v_color;
+    float spot = v_spot;
+    vec3 key = key_color * wrap(n, key_dir, 0.25) * spot;
+    vec3 fill = fill_color * wrap(n, fill_dir, 0.5);
+    vec3 hemi = mix(ground, sky, n.y * 0.5 + 0.5);
+    vec3 lit = albedo * (key + fill + hemi);
+    vec3 h = normalize(key_dir + v);
+    float power = mix(12.0, 120.0, gloss);
+    lit += key_color * spot * gloss * 0.45 * pow(max(dot(n, h), 0.0), power) * (power + 8.0) / 64.0;
+    float facing = 1.0 - max(dot(n, v), 0.0);
+    lit += rim_color * albedo * 0.35 * (facing * facing * facing) * max(dot(n, rim_dir) + 0.4, 0.0);
+    lit = mix(lit, albedo, emission);
+    lit = lit / (1.0 + 0.18 * lit);        // soft shoulder instead of clipping highlights
+    frag = vec4(sqrt(lit), 1.0);          // gamma 2.0: close to sRGB, far cheaper than pow
+
+}
+"""
+
+
+@dataclass
+class _GpuActor:
+    asset: ActorAsset
+    placement: Placement
+    dynamic: moderngl.Buffer          # position + normal, written for morphing vertices
+    static: moderngl.Buffer
+    index: moderngl.Buffer
+    joints: moderngl.Buffer
+    vao: moderngl.VertexArray
+    shadow_node: int
+    palette: np.ndarray | None = None
+    pose: RigPose | None = None
+
+
+class Renderer:
+    """Draws frames into a framebuffer of ``ctx``.
+
+    The set never moves, so it is drawn once per camera and size into a
+    cached colour + depth image; a frame starts by copying that (half a
+    millisecond at 1280×720 on llvmpipe, against tens of milliseconds to
+    shade the backdrop again) and then draws only shadows and actors."""
+
+    def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True):
+        self.ctx = ctx
+        self.layout = layout
+        self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
+        self.shadow_program = ctx.program(vertex_shader=SHADOW_VERTEX, fragment_shader=SHADOW_FRAGMENT)
+        corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4") * 1.6
+        self._shadow_vbo = ctx.buffer(corners.tobytes())
+        self._shadow_vao = ctx.vertex_array(self.shadow_program, [(self._shadow_vbo, "2f", "in_corner")])
+        self._actors: dict[str, _GpuActor] = {}
+        self._scenery: _GpuActor | None = None
+        self._backgrounds: dict[tuple, tuple] = {}
+        if scenery:
+            half = max([abs(pl.x) for pl in layout.placements.values()] or [0.0])
+            self._scenery = self._upload(build_scenery(half), Placement())
+            self._scenery.palette = np.eye(4)[None]
+        self.clear_color = (0.02, 0.02, 0.035)
+        self._set_lights(layout.lights)
+
+    def _set_lights(self, lights: Lights) -> None:
+        p = self.program
+        for name in ("key", "fill", "rim"):
+            light = getattr(lights, name)
+            d = np.asarray(light.direction, float)
+            p[f"{name}_dir"].value = tuple(d / np.linalg.norm(d))
+            p[f"{name}_color"].value = tuple(light.color)
+        p["sky"].value = tuple(lights.sky)
+        p["ground"].value = tuple(lights.ground)
+        axis = np.asarray(lights.spot_target, float) - np.asarray(lights.spot_position, float)
+        p["spot_position"].value = tuple(lights.spot_position)
+        p["spot_axis"].value = tuple(axis / np.linalg.norm(axis))
+        a = np.radians(lights.spot_angle)
+        p["spot_cos"].value = (float(np.cos(a)), float(np.cos(a * 1.9)))
+
+    def _upload(self, asset: ActorAsset, placement: Placement) -> _GpuActor:
+        dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
+        static = self.ctx.buffer(np.hstack([asset.colors, asset.material, asset.weights]).astype("f4").tobytes())
+        joints = self.ctx.buffer(asset.joints.astype("i4").tobytes())
+        index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
+        vao = self.ctx.vertex_array(self.program, [
+            (dynamic, "3f 3f", "in_position", "in_normal"),
+            (static, "3f 2f 4f", "in_color", "in_material", "in_weights"),
+            (joints, "4i", "in_joints"),
+        ], index_buffer=index, index_element_size=4)
+        names = [n.name for n in asset.model.nodes] if asset.model is not None else []
+        shadow_node = names.index("hips") if "hips" in names else 0
+        return _GpuActor(asset, placement, dynamic, static, index, joints, vao, shadow_node)
+
+    def add_actor(self, asset: ActorAsset, placement: Placement | None = None) -> None:
+        if asset.name in self._actors:
+            raise ValueError(f"actor {asset.name!r} is already on stage")
+        placement = placement or self.layout.placements.get(asset.name, Placement())
+        self._actors[asset.name] = self._upload(asset, placement)
+
+    @property
+    def actor_names(self) -> tuple[str, ...]:
+        return tuple(self._actors)
+
+    def placement(self, name: str) -> Placement:
+        return self._actors[name].placement
+
+    def place(self, name: str, placement: Placement) -> None:
+        self._actors[name].placement = placement
+
+    # -- per frame -----------------------------------------------------------
+    def prepare_pose(self, name: str, pose: RigPose) -> None:
+        """The matrix palette of one actor for its pose (stage space)."""
+        gpu = self._actors[name]
+        gpu.palette = gpu.asset.palette(pose, gpu.placement.matrix())
+        gpu.pose = pose
+
+    def prepare_morphs(self, name: str) -> None:
+        """CPU morph blending and one buffer write for the actor's morphing vertices."""
+        gpu = self._actors[name]
+        asset = gpu.asset
+        if not asset.morphs or gpu.pose is None:
+            return
+        parts = []
+        for block in asset.morphs:
+            pos, nrm = asset.morphed(gpu.pose, block)
+            parts.append(np.hstack([pos, nrm]))
+        gpu.dynamic.write(np.concatenate(parts).astype("f4").tobytes(), offset=0)
+
+    def prepare(self, actors: tuple[str, ...], poses: tuple[RigPose, ...]) -> None:
+        for name, pose in zip(actors, poses):
+            if name in self._actors:
+                self.prepare_pose(name, pose)
+                self.prepare_morphs(name)
+
+    def world_position(self, actor: str, node: str) -> np.ndarray:
+        """Where a node of a prepared actor is on stage (for tests, cameras that follow)."""
+        gpu = self._actors[actor]
+        names = [n.name for n in gpu.asset.model.nodes]
+        return gpu.palette[names.index(node)][:3, 3].copy()
+
+    def draw(self, camera: Camera, fbo: moderngl.Framebuffer) -> None:
+        """Draw the set, shadows and every prepared actor into ``fbo``."""
+        ctx = self.ctx
+        size = fbo.size
+        view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
+        self.program["view_proj"].write(view_proj)
+        self.program["eye"].value = tuple(float(v) for v in camera.eye)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+        if self._scenery is not None:
+            background = self._background(camera, fbo)
+            ctx.copy_framebuffer(fbo, background)
+            fbo.use()
+            ctx.viewport = (0, 0) + size
+        else:
+            fbo.use()
+            ctx.viewport = (0, 0) + size
+            ctx.clear(*self.clear_color, 1.0)
+        placed = [g for g in self._actors.values() if g.palette is not None]
+        if self._scenery is not None and placed:
+            self.shadow_program["view_proj"].write(view_proj)
+            self.shadow_program["strength"].value = 0.55
+            ctx.enable(moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            ctx.depth_mask = False
+            for gpu in placed:
+                hips = gpu.palette[gpu.shadow_node][:3, 3]
+                self.shadow_program["center"].value = (float(hips[0]), float(hips[2]), 0.42)
+                self._shadow_vao.render(moderngl.TRIANGLES)
+            ctx.depth_mask = True
+            ctx.disable(moderngl.BLEND)
+        for gpu in placed:
+            self._draw(gpu)
+
+    def _background(self, camera: Camera, fbo: moderngl.Framebuffer) -> moderngl.Framebuffer:
+        key = (camera, fbo.size, fbo.samples)
+        cached = self._backgrounds.get(key)
+        if cached is None:
+            ctx = self.ctx
+            color = ctx.renderbuffer(fbo.size, 4, samples=fbo.samples)
+            depth = ctx.depth_renderbuffer(fbo.size, samples=fbo.samples)
+            bg = ctx.framebuffer([color], depth)
+            bg.use()
+            ctx.viewport = (0, 0) + fbo.size
+            ctx.clear(*self.clear_color, 1.0)
+            self._draw(self._scenery)
+            if len(self._backgrounds) > 8:      # cameras and window sizes come and go
+                for old in self._backgrounds.pop(next(iter(self._backgrounds))):
+                    old.release()
+            cached = self._backgrounds[key] = (bg, color, depth)
+        return cached[0]
+
+    def _draw(self, gpu: _GpuActor) -> None:
+        n = len(gpu.palette)
+        palette = np.zeros((MAX_PALETTE, 4, 4), np.float32)
+        palette[:n] = gpu.palette.transpose(0, 2, 1)   # GL is column-major
+        normals = np.zeros((MAX_PALETTE, 3, 3), np.float32)
+        # inverse-transpose keeps normals right under non-uniform scales; GL's
+        # column-major order turns the transpose back into a plain inverse
+        normals[:n] = np.linalg.inv(gpu.palette[:, :3, :3])
+        self.program["palette"].write(palette.tobytes())
+        self.program["normal_palette"].write(normals.tobytes())
+        # Closed surfaces with back faces culled: on a CPU rasteriser the
+        # hidden half of every mesh is most of the cost of a frame.
+        total, one = len(gpu.asset.indices), gpu.asset.one_sided
+        if one:
+            self.ctx.enable(moderngl.CULL_FACE)
+            gpu.vao.render(moderngl.TRIANGLES, vertices=one, first=0)
+            self.ctx.disable(moderngl.CULL_FACE)
+        if total > one:
+            gpu.vao.render(moderngl.TRIANGLES, vertices=total - one, first=one)
+
+    def release(self) -> None:
+        for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
+            for obj in (gpu.vao, gpu.dynamic, gpu.static, gpu.index, gpu.joints):
+                obj.release()
+        for objs in self._backgrounds.values():
+            for obj in objs:
+                obj.release()
+        self._backgrounds.clear()
+        self._actors.clear()
+        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program):
+            obj.release()

@@ -1,0 +1,161 @@
+"""The stage in a glfw window: resizable, vsync, optional fullscreen for
+kiosks, keys to switch cameras and toggle the HUD.
+
+Keys: C or Tab next camera, 1–9 a camera by number, H the HUD, F
+fullscreen, Esc or Q quit. Each frame reads the clock once, steps the show
+at that time and draws the result — the one-time-per-frame rule."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import glfw
+import moderngl
+
+from aria.show import Frame, RealTimeClock, Show
+from aria.stage.context import pin_blas
+from aria.stage.hud import Hud
+from aria.stage.offscreen import RenderTarget, load_actor_asset
+from aria.stage.renderer import Renderer
+from aria.stage.scene import StageLayout, default_layout
+
+
+class WindowError(RuntimeError):
+    """No window could be opened (no display, no OpenGL 3.3)."""
+
+
+class StageWindow:
+    def __init__(self, show: Show, size: tuple[int, int] = (1280, 720), fullscreen: bool = False,
+                 vsync: bool = True, samples: int = 4, layout: StageLayout | None = None,
+                 camera: str = "stage", title: str = "Aria", hud: bool = True):
+        pin_blas()
+        if not glfw.init():
+            raise WindowError("cannot start glfw (is there a display? try DISPLAY=:0 or Xvfb)")
+        self.show = show
+        self.layout = layout or default_layout([a.name for a in show.actors])
+        self.camera_names = tuple(c.name for c in self.layout.cameras)
+        if camera not in self.camera_names:
+            raise KeyError(camera)
+        self.camera = camera
+        self.samples = samples
+        self._windowed_size = size
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.RESIZABLE, True)
+        glfw.window_hint(glfw.SAMPLES, 0)     # we draw multisampled offscreen and resolve onto the window
+        monitor = glfw.get_primary_monitor() if fullscreen else None
+        w, h = size
+        if monitor is not None:
+            mode = glfw.get_video_mode(monitor)
+            w, h = mode.size.width, mode.size.height
+        self.window = glfw.create_window(w, h, title, monitor, None)
+        if not self.window:
+            glfw.terminate()
+            raise WindowError("cannot open an OpenGL 3.3 window")
+        glfw.make_context_current(self.window)
+        glfw.swap_interval(1 if vsync else 0)
+        self.ctx = moderngl.create_context()
+        self.renderer = Renderer(self.ctx, self.layout)
+        for actor in show.actors:
+            self.renderer.add_actor(load_actor_asset(actor))
+        self.hud = Hud(self.ctx)
+        self.hud.visible = hud
+        self.target: RenderTarget | None = None
+        self.frames = 0
+        self.clock = RealTimeClock()
+        self._fullscreen = monitor is not None
+        glfw.set_key_callback(self.window, self._on_key)
+        self.on_frame: Callable[[Frame], None] | None = None
+
+    # -- input ---------------------------------------------------------------
+    def _on_key(self, window, key: int, scancode: int, action: int, mods: int) -> None:
+        if action != glfw.PRESS:
+            return
+        if key in (glfw.KEY_ESCAPE, glfw.KEY_Q):
+            glfw.set_window_should_close(window, True)
+        elif key in (glfw.KEY_C, glfw.KEY_TAB):
+            self.next_camera()
+        elif glfw.KEY_1 <= key <= glfw.KEY_9 and key - glfw.KEY_1 < len(self.camera_names):
+            self.camera = self.camera_names[key - glfw.KEY_1]
+        elif key == glfw.KEY_H:
+            self.hud.visible = not self.hud.visible
+        elif key == glfw.KEY_F:
+            self.toggle_fullscreen()
+
+    def next_camera(self) -> None:
+        i = self.camera_names.index(self.camera)
+        self.camera = self.camera_names[(i + 1) % len(self.camera_names)]
+
+    def toggle_fullscreen(self) -> None:
+        monitor = glfw.get_primary_monitor()
+        if self._fullscreen or not monitor:
+            w, h = self._windowed_size
+            glfw.set_window_monitor(self.window, None, 60, 60, w, h, 0)
+            self._fullscreen = False
+        else:
+            self._windowed_size = glfw.get_window_size(self.window)
+            mode = glfw.get_video_mode(monitor)
+            glfw.set_window_monitor(self.window, monitor, 0, 0, mode.size.width, mode.size.height,
+                                    mode.refresh_rate)
+            self._fullscreen = True
+
+    # -- frames ----------------------------------------------------------------
+    @property
+    def should_close(self) -> bool:
+        return bool(glfw.window_should_close(self.window))
+
+    def draw_frame(self) -> Frame:
+        """Read the clock once, step the show, draw, swap, poll input."""
+        t = self.clock.now()
+        frame = self.show.step(t)
+        size = glfw.get_framebuffer_size(self.window)
+        size = (max(1, size[0]), max(1, size[1]))
+        if self.target is None or self.target.size != size:    # the window was resized
+            if self.target is not None:
+                self.target.release()
+            self.target = RenderTarget(self.ctx, size, self.samples)
+        self.renderer.prepare(frame.actors, frame.poses)
+        self.renderer.draw(self.layout.camera(self.camera), self.target.fbo)
+        screen = self.ctx.screen
+        self.ctx.copy_framebuffer(screen, self.target.fbo)    # resolves multisampling too
+        screen.use()
+        self.ctx.viewport = (0, 0) + size
+        self.hud.tick(t, self.show.compositor.compositions, self.camera)
+        self.hud.draw(size)
+        glfw.swap_buffers(self.window)
+        glfw.poll_events()
+        self.frames += 1
+        if self.on_frame is not None:
+            self.on_frame(frame)
+        return frame
+
+    def run(self, frames: int | None = None, seconds: float | None = None) -> int:
+        """Draw until the window closes (or ``frames``/``seconds`` pass); returns frames drawn."""
+        start = self.frames
+        while not self.should_close:
+            if frames is not None and self.frames - start >= frames:
+                break
+            if seconds is not None and self.clock.now() >= seconds:
+                break
+            self.draw_frame()
+        return self.frames - start
+
+    def close(self) -> None:
+        if self.window is None:
+            return
+        if self.target is not None:
+            self.target.release()
+        self.hud.release()
+        self.renderer.release()
+        self.ctx.release()
+        glfw.destroy_window(self.window)
+        self.window = None
+        glfw.terminate()
+
+    def __enter__(self) -> "StageWindow":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
