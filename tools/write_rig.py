@@ -55,6 +55,7 @@ voice = "{p["voice"]}"
 expressions = "expressions.toml"
 actions = "actions.txt"
 model = "{key}.glb"
+clips = "clips.toml"
 animation_default = "idle"
 extra_channels = []
 

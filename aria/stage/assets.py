@@ -61,7 +61,7 @@ class ActorAsset:
         world_rig = pose.world
         n = len(self.parents)
         world = np.empty((n, 4, 4))
-        for i in range(n):
+        for i in self.model.order:
             r = self.rig_index[i]
             if r >= 0:
                 world[i] = world_rig[r]

@@ -104,6 +104,7 @@ class GltfModel:
     meshes: tuple[GltfMesh, ...]
     skins: tuple[GltfSkin, ...]
     animations: tuple[GltfAnimation, ...]
+    order: tuple[int, ...] = ()      # node indices, parents before children
 
     @property
     def node_names(self) -> tuple[str, ...]:
@@ -342,6 +343,16 @@ def load_gltf(path: str | Path) -> GltfModel:
             if not 0 <= child < len(gltf.nodes) or parents[child] != -1 or child == i:
                 raise reader.fail(f"node {i}: bad child {child} (nodes must form a tree)")
             parents[child] = i
+    order: list[int] = []          # parents before children
+    depth = [0] * len(gltf.nodes)
+    for i in range(len(gltf.nodes)):
+        j, steps = i, 0
+        while parents[j] != -1:
+            j, steps = parents[j], steps + 1
+            if steps > len(gltf.nodes):
+                raise reader.fail(f"node {i} is its own ancestor (nodes must form a tree)")
+        depth[i] = steps
+    order = sorted(range(len(gltf.nodes)), key=lambda k: (depth[k], k))
     names: list[str] = []
     for i, node in enumerate(gltf.nodes):
         name = node.name or f"node_{i}"
@@ -427,7 +438,7 @@ def load_gltf(path: str | Path) -> GltfModel:
         extras = anim.extras if isinstance(anim.extras, dict) else {}
         animations.append(GltfAnimation(name, tuple(channels), dict(extras)))
 
-    return GltfModel(path, tuple(nodes), tuple(meshes), tuple(skins), tuple(animations))
+    return GltfModel(path, tuple(nodes), tuple(meshes), tuple(skins), tuple(animations), tuple(order))
 
 
 # ---------------------------------------------------------------------------
