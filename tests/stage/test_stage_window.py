@@ -1,0 +1,99 @@
+"""The glfw window on a real X server (Xvfb, GLX on llvmpipe), driven with
+real key presses through xdotool. Skipped only when Xvfb is not installed."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from aria.show import Show
+
+pytestmark = pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed")
+
+
+@pytest.fixture(scope="module")
+def display():
+    for number in range(91, 140):
+        if not Path(f"/tmp/.X11-unix/X{number}").exists() and not Path(f"/tmp/.X{number}-lock").exists():
+            break
+    proc = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 10
+    while not Path(f"/tmp/.X11-unix/X{number}").exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            pytest.fail("Xvfb did not start")
+        time.sleep(0.05)
+    old = os.environ.get("DISPLAY")
+    os.environ["DISPLAY"] = f":{number}"
+    yield f":{number}"
+    if old is None:
+        os.environ.pop("DISPLAY", None)
+    else:
+        os.environ["DISPLAY"] = old
+    proc.terminate()
+    proc.wait(5)
+
+
+def _key(display: str, title: str, key: str) -> None:
+    if shutil.which("xdotool") is None:
+        pytest.skip("xdotool is not installed")
+    subprocess.run(["xdotool", "search", "--sync", "--name", title, "windowfocus", "--sync", "key", key],
+                   env={**os.environ, "DISPLAY": display}, check=True, timeout=20, capture_output=True)
+
+
+def _screen(window) -> np.ndarray:
+    w, h = window.target.size
+    return np.frombuffer(window.ctx.screen.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)[::-1]
+
+
+def test_window_opens_draws_takes_keys_and_closes(display, giggio, valquiria):
+    import glfw
+
+    from aria.stage.window import StageWindow
+    show = Show([giggio, valquiria], seed=5)
+    title = f"Aria test {os.getpid()}"
+    window = StageWindow(show, size=(320, 200), vsync=False, samples=0, title=title)
+    try:
+        assert window.run(frames=6) == 6
+        image = _screen(window)
+        assert image.shape == (200, 320, 3) and image.std() > 20, "the stage is on screen"
+        assert (image[:40, :120] > 200).all(axis=2).sum() > 30, "the HUD's white text, top left"
+        assert window.show.compositor.compositions >= 6, "one composition per frame"
+
+        _key(display, title, "c")
+        window.run(frames=2)
+        assert window.camera == window.camera_names[1], "C switches to the next camera"
+        _key(display, title, "h")
+        window.run(frames=2)
+        assert not window.hud.visible, "H hides the HUD"
+
+        glfw.set_window_size(window.window, 400, 260)
+        for _ in range(20):
+            window.run(frames=1)
+            if window.target.size == (400, 260):
+                break
+        assert window.target.size == (400, 260), "the picture follows a resize"
+
+        _key(display, title, "Escape")
+        drawn = window.run(frames=50)
+        assert window.should_close and drawn < 50, "Esc ends the loop"
+    finally:
+        window.close()
+    assert window.window is None
+    window.close()      # closing twice is harmless
+
+
+def test_aria_show_in_a_window(display):
+    result = subprocess.run([sys.executable, "-m", "aria", "show", "giggio", "valquiria", "--frames", "4",
+                             "--size", "320x200", "--no-vsync", "--samples", "0"],
+                            capture_output=True, text=True, timeout=120, env={**os.environ, "DISPLAY": display})
+    assert result.returncode == 0, result.stderr
+    assert "4 frames" in result.stdout
