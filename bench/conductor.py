@@ -68,6 +68,34 @@ def scheduling_jitter(seconds: float = 3.0) -> tuple[float, float, float]:
     return float(np.median(np.abs(late))), float(np.percentile(np.abs(late), 99)), float(np.max(np.abs(late)))
 
 
+def clock_accuracy(seeds: int = 6) -> tuple[float, float, float]:
+    """How close the accompaniment's beats (the clock) land to the sound
+    beats of a trained conductor with rubato: median, p95, max in ms."""
+    errors = []
+    for seed in range(seeds):
+        c = Conducting(bpm=92, meter="4/4", bars=16, rate_hz=100, lead=0.12, jitter=0.012, rubato=0.08, seed=seed)
+        perf = simulate(c)
+        f = BeatFollower(FollowerSettings(anticipation=c.lead))
+        for t, pos in zip(perf.t, perf.pos):
+            f.sample(float(t), float(pos[1]))
+        errors += [f.clock.time_of(k) - perf.sound_beats[k] for k in range(4, len(perf.sound_beats) - 1)]
+    e = np.abs(errors) * 1000
+    return float(np.median(e)), float(np.percentile(e, 95)), float(np.max(e))
+
+
+def tempo_step_error() -> float:
+    """Worst |clock − conductor| from the third beat after a ±20 % step, ms."""
+    worst = 0.0
+    for factor in (1.2, 0.8):
+        c = Conducting(bpm=100, rate_hz=100, bars=10, jitter=0.003, noise=0.001, steps=((16, factor),), seed=3)
+        perf = simulate(c)
+        f = BeatFollower(FollowerSettings(anticipation=c.lead))
+        for t, pos in zip(perf.t, perf.pos):
+            f.sample(float(t), float(pos[1]))
+        worst = max(worst, max(abs(f.clock.time_of(k) - perf.sound_beats[k]) for k in range(19, len(perf.sound_beats) - 1)))
+    return 1000 * worst
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="conductor benchmark")
     parser.add_argument("--quick", action="store_true", help="fewer conditions")
@@ -98,6 +126,10 @@ def main(argv: list[str] | None = None) -> int:
     at100 = [d for s, r, f, d in rows if r == 100]
     print(f"median ictus-to-event delay at 100 Hz: {1000 * statistics.median(at100):.1f} ms (goal ≤ 30)")
     print(f"follower cost: {1e6 * statistics.median(per_sample):.1f} µs per sample")
+    med_c, p95_c, max_c = clock_accuracy()
+    print(f"clock vs sound beats, trained conductor with rubato: median {med_c:.1f} ms, p95 {p95_c:.1f} ms, "
+          f"max {max_c:.1f} ms")
+    print(f"±20 % tempo step: worst clock error from two beats after the change: {tempo_step_error():.1f} ms (goal ≤ 30)")
     med, p99, worst_late = scheduling_jitter()
     print(f"MIDI scheduling jitter against the clock: median {med:.2f} ms, p99 {p99:.2f} ms, max {worst_late:.2f} ms "
           f"(goal ≤ 2)")

@@ -107,3 +107,23 @@ def write_wav(path: str | Path, samples: np.ndarray, rate: int = 44100) -> None:
         w.setsampwidth(2)
         w.setframerate(rate)
         w.writeframes(pcm.tobytes())
+
+
+def accompaniment_messages(notes, clock) -> list[tuple[float, mido.Message]]:
+    """Where every note-on and note-off fell on a (finished) clock: the
+    offline path for a conducted performance (a replayed log), with the
+    same note-off-before-note-on order as the live scheduler."""
+    from aria.music.scheduler import note_events
+    out: list[tuple[float, mido.Message]] = []
+    for e in note_events(notes):
+        t = clock.time_of(e.beat)
+        if not np.isfinite(t):
+            continue   # the performance held or ended before this beat
+        out.append((t, mido.Message(e.kind, note=e.pitch, velocity=e.velocity, channel=e.channel)))
+    out.sort(key=lambda x: x[0])
+    return out
+
+
+def render_accompaniment(notes, clock, rate: int = 44100, start: float = 0.0) -> np.ndarray:
+    """Samples of ``notes`` played on ``clock``'s timeline from ``start`` seconds."""
+    return render(accompaniment_messages(notes, clock), rate, start=start)

@@ -147,3 +147,28 @@ def test_synth_pitch_envelope_and_wav(tmp_path):
     write_wav(path, samples, rate)
     with wave.open(str(path)) as w:
         assert (w.getnchannels(), w.getsampwidth(), w.getframerate(), w.getnframes()) == (1, 2, rate, samples.size)
+
+
+def test_a_conducted_log_renders_offline_with_notes_on_the_beats(tmp_path):
+    from aria.intelligence.devices.log import read_log, replay
+    from aria.music.synth import render_accompaniment
+    from pathlib import Path
+    log = read_log(Path(__file__).resolve().parents[2] / "devices" / "logs" / "baton-default.jsonl")
+    conductor = Conductor(FollowerSettings(anticipation=log.header["anticipation"]))
+    replay(log.events, conductor.handle)
+    rate = 8000
+    notes = [Note(k, 0.25, 72) for k in range(0, 60, 4)]      # one note per bar
+    samples = render_accompaniment(notes, conductor.clock, rate)
+    write_wav(tmp_path / "acc.wav", samples, rate)
+    # onsets: where the 10 ms energy first rises after silence
+    frame = rate // 100
+    energy = np.add.reduceat(samples.astype(float) ** 2, np.arange(0, samples.size, frame))
+    loud = energy > 0.1 * energy.max()
+    onsets = np.flatnonzero(loud[1:] & ~loud[:-1]) + 1
+    reference = np.array(log.header["reference_beats"])[0:60:4]
+    got = onsets[: len(reference)] * frame / rate
+    assert len(onsets) == len(reference)
+    # the clock under rubato and a conductor's 12 ms jitter, phase errors
+    # spread over a beat: measured median ~15 ms, worst ~90 ms
+    err = np.abs(got - reference)
+    assert np.median(err) < 0.030 and np.max(err) < 0.100

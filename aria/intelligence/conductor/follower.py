@@ -45,6 +45,7 @@ class FollowerSettings:
     prep_travel: float = 0.20
     bpm_range: tuple[float, float] = (30.0, 200.0)
     max_change: float = 0.3
+    tempo_trend: float = 0.5       # 0: plain median; 1: follow the recent intervals' trend fully
     initial_bpm: float = 90.0
     catch_up: float = 1.0
     on_stop: str = "hold"          # or "continue"
@@ -69,7 +70,7 @@ class BeatFollower:
         self.detector = IctusDetector(min_rise=s.min_rise, refractory=s.refractory, fit_window=s.fit_window,
                                       prep_travel=s.prep_travel, prep_bpm=(max(40.0, s.bpm_range[0]),
                                                                            min(200.0, s.bpm_range[1])))
-        self.tempo = TempoEstimator(bpm_range=s.bpm_range, max_change=s.max_change)
+        self.tempo = TempoEstimator(bpm_range=s.bpm_range, max_change=s.max_change, trend=s.tempo_trend)
         self.beats: list[Beat] = []
         self.preparations: list[Preparation] = []
         self._index = -1

@@ -56,11 +56,13 @@ class TempoEstimator:
     """Beat period in seconds from successive beat times."""
 
     def __init__(self, bpm_range: tuple[float, float] = (30.0, 200.0), history: int = 4,
-                 max_change: float = 0.3, agree: float = 0.08, initial_bpm: float | None = None):
+                 max_change: float = 0.3, agree: float = 0.08, initial_bpm: float | None = None,
+                 trend: float = 0.0):
         self.shortest = 60.0 / bpm_range[1]
         self.longest = 60.0 / bpm_range[0]
         self.max_change = max_change
         self.agree = agree
+        self.trend = trend
         self._intervals: deque[float] = deque(maxlen=history)
         self.period: float | None = None if initial_bpm is None else 60.0 / initial_bpm
         self._last: float | None = None
@@ -126,6 +128,15 @@ class TempoEstimator:
                 # forget what came before the change so the median follows
                 self._intervals.clear()
                 self._intervals.extend((a, b))
+        if self.trend > 0 and len(self._intervals) >= 4:
+            # rubato: intervals that grow (or shrink) beat after beat are a
+            # ritardando (accelerando); a median lags it by a beat or two, so
+            # lean towards the line through the recent intervals, one beat on
+            recent = list(self._intervals)[-4:]
+            x = [0.0, 1.0, 2.0, 3.0]
+            mean = sum(recent) / 4.0
+            slope = sum((xi - 1.5) * (yi - mean) for xi, yi in zip(x, recent)) / 5.0
+            estimate += self.trend * (mean + slope * 2.5 - estimate)
         estimate = limit_change(estimate, self.period, self.max_change)
         self.period = fold_period(estimate, self.shortest, self.longest)
         return n
