@@ -43,8 +43,6 @@ def display():
 
 
 def _key(display: str, title: str, key: str) -> None:
-    if shutil.which("xdotool") is None:
-        pytest.skip("xdotool is not installed")
     subprocess.run(["xdotool", "search", "--sync", "--name", title, "windowfocus", "--sync", "key", key],
                    env={**os.environ, "DISPLAY": display}, check=True, timeout=20, capture_output=True)
 
@@ -54,11 +52,14 @@ def _screen(window) -> np.ndarray:
     return np.frombuffer(window.ctx.screen.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)[::-1]
 
 
-def test_window_opens_draws_takes_keys_and_closes(display, giggio, valquiria):
+def window_checks(display: str) -> None:
+    """Run in a child process: a GLX window cannot share a process with the
+    EGL contexts the other stage tests create (Mesa exits when both load)."""
     import glfw
 
+    from aria.actor import load_actor
     from aria.stage.window import StageWindow
-    show = Show([giggio, valquiria], seed=5)
+    show = Show([load_actor("giggio"), load_actor("valquiria")], seed=5)
     title = f"Aria test {os.getpid()}"
     window = StageWindow(show, size=(320, 200), vsync=False, samples=0, title=title)
     try:
@@ -89,6 +90,16 @@ def test_window_opens_draws_takes_keys_and_closes(display, giggio, valquiria):
         window.close()
     assert window.window is None
     window.close()      # closing twice is harmless
+    print("window checks passed")
+
+
+def test_window_opens_draws_takes_keys_and_closes(display):
+    if shutil.which("xdotool") is None:
+        pytest.skip("xdotool is not installed")
+    result = subprocess.run([sys.executable, __file__, display], capture_output=True, text=True, timeout=120,
+                            env={**os.environ, "DISPLAY": display})
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "window checks passed" in result.stdout
 
 
 def test_aria_show_in_a_window(display):
@@ -97,3 +108,8 @@ def test_aria_show_in_a_window(display):
                             capture_output=True, text=True, timeout=120, env={**os.environ, "DISPLAY": display})
     assert result.returncode == 0, result.stderr
     assert "4 frames" in result.stdout
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    window_checks(sys.argv[1])
