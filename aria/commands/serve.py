@@ -9,10 +9,10 @@ Valquiria are on stage."""
 from __future__ import annotations
 
 import argparse
-import importlib
 import signal
 import sys
 import threading
+import warnings
 from pathlib import Path
 
 from aria.actor import load_actor
@@ -32,14 +32,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "score player")
     parser.add_argument("--actor", action="append", default=[], metavar="ACTOR",
                         help="add an actor (repeatable)")
-    parser.add_argument("--headless", action="store_true", help="no window: step the show in real time")
+    parser.add_argument("--headless", action="store_true",
+                        help="no window: step the show in real time at --fps (kiosk controllers, tests)")
     parser.add_argument("--port", type=int, default=DEFAULT_PORT,
                         help=f"TCP port (default {DEFAULT_PORT}; 0 picks a free one)")
     parser.add_argument("--bind", default="127.0.0.1", metavar="HOST",
                         help="address to listen on (default 127.0.0.1; beyond loopback --users is required)")
     parser.add_argument("--users", type=Path, metavar="FILE",
                         help="users file (aria passwd): turns authentication on")
-    parser.add_argument("--fps", type=float, default=60.0, help="frames per second (default 60)")
+    parser.add_argument("--fps", type=float, default=60.0,
+                        help="frames per second headless (default 60; a window follows its display)")
     parser.add_argument("--seed", type=int, default=None, help="seed for everything random")
     parser.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
     parser.add_argument("--max-clients", type=int, default=Limits.max_clients, help="connections at once")
@@ -47,13 +49,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="close a connection after this many seconds without a request")
 
 
-def _stage_runner():
-    """The stage's windowed frame loop, once the stage provides one."""
+def _open_window(show: Show) -> tuple[object | None, str]:
+    """The stage's window on ``show``, or None and why not (no display, no
+    OpenGL, the stage not installed): then the show runs headless."""
     try:
-        stage = importlib.import_module("aria.stage")
-    except Exception:
-        return None
-    return getattr(stage, "run_window", None)
+        from aria.stage.window import StageWindow, WindowError
+    except Exception as exc:      # glfw/moderngl missing or broken
+        return None, f"the stage cannot load ({exc})"
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")     # glfw warns before it fails; the reason is printed below
+            return StageWindow(show, title="Aria — IFP " + " ".join(a.name for a in show.actors)), ""
+    except WindowError as exc:
+        return None, str(exc)
+
+
+def _run_window(window, seconds: float | None, should_stop) -> None:
+    # StageWindow.run has no stop hook; SIGTERM must end the show too.
+    with window:
+        while not window.should_close and not should_stop():
+            if seconds is not None and window.clock.now() >= seconds:
+                break
+            window.draw_frame()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -101,12 +118,13 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
-        window = None if args.headless else _stage_runner()
-        if not args.headless and window is None:
-            print("aria serve: no stage window yet (aria.stage has no run_window); running headless",
-                  file=sys.stderr, flush=True)
+        window = None
+        if not args.headless:
+            window, reason = _open_window(show)
+            if window is None:
+                print(f"aria serve: no window: {reason}; running headless", file=sys.stderr, flush=True)
         if window is not None:
-            window(show, fps=args.fps, seconds=args.seconds, should_stop=stop.is_set)
+            _run_window(window, args.seconds, stop.is_set)
         else:
             run_headless(show, args.fps, args.seconds, should_stop=stop.is_set)
     except KeyboardInterrupt:

@@ -114,6 +114,20 @@ def show() -> Show:
 
 
 @pytest.fixture
+def make_stepper():
+    """``make_stepper(show)`` → a started Stepper, stopped after the test."""
+    steppers: list[Stepper] = []
+
+    def make(show: Show) -> Stepper:
+        steppers.append(Stepper(show).start())
+        return steppers[-1]
+
+    yield make
+    for stepper in steppers:
+        stepper.stop()
+
+
+@pytest.fixture
 def stepper(show: Show) -> Iterator[Stepper]:
     stepper = Stepper(show).start()
     yield stepper

@@ -95,13 +95,38 @@ class _free_port:
         pass
 
 
-def test_serve_without_a_stage_window_says_so_and_runs_headless(monkeypatch, capsys):
-    monkeypatch.setattr(serve, "_stage_runner", lambda: None)
+def test_serve_without_a_window_says_why_and_runs_headless(monkeypatch, capsys):
+    monkeypatch.setattr(serve, "_open_window", lambda show: (None, "cannot start glfw (no display)"))
     t0 = time.monotonic()
     assert cli.main(["serve", "--port", "0", "--seconds", "0.3", "--actor", "valquiria"]) == 0
     err = capsys.readouterr().err
-    assert "actors Valquiria" in err and "no stage window yet" in err and "running headless" in err
+    assert "actors Valquiria" in err and "no window: cannot start glfw (no display); running headless" in err
     assert time.monotonic() - t0 < 5
+
+
+def test_serve_in_a_window_steps_through_the_stage(monkeypatch, capsys):
+    class FakeWindow:
+        """Stands in for StageWindow (no display here): same loop interface."""
+
+        def __init__(self, show):
+            from aria.show import RealTimeClock
+            self.show, self.clock, self.frames, self.should_close = show, RealTimeClock(), 0, False
+
+        def draw_frame(self):
+            self.show.step(self.clock.now())
+            self.frames += 1
+            time.sleep(0.01)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            windows.append(self)
+
+    windows = []
+    monkeypatch.setattr(serve, "_open_window", lambda show: (FakeWindow(show), ""))
+    assert cli.main(["serve", "--port", "0", "--seconds", "0.2"]) == 0
+    assert windows and windows[0].frames > 5 and "no window" not in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("args, message", [

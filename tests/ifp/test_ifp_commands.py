@@ -128,6 +128,7 @@ def test_intensity_half_moves_the_smile_channels(client, stepper):
     since = stepper.frames[-1].time
     action_id = client.execute("Giggio", "Emocoes", "feliz", intensity=0.5, time_in=0.05, time_dur=0.5, time_out=0.05)
     assert client.wait_ended(action_id, timeout=3)
+    stepper.wait_frames(2)      # the notice may overtake the frame's on_frame callback
     smile = stepper.history("Giggio", "smile_left", since)
     assert abs(smile).max() > 0.05
     assert smile[-1] == 0.0                       # and settle back once it ended
@@ -343,3 +344,21 @@ def test_client_library_raises_ifp_error(client):
     assert err.value.code == 402 and "giggio" in str(err.value)
     with pytest.raises(ValueError):
         client.execute("Giggio", "Emocoes", "feliz IFP/1.0\r\n\r\nQUIT")
+
+
+def test_the_stage_clip_player_behind_get_animations_and_execute_animation(make_stepper):
+    # The Show's own body animator (aria.stage.clips.ClipPlayer), not a test double.
+    from aria.actor import load_actor
+    from aria.intelligence.ifp import IFPServer, ServerThread
+    from aria.show import Show
+
+    show = Show([load_actor("giggio")], seed=3)
+    names = show.body.animation_names("Giggio")
+    assert names
+    stepper = make_stepper(show)
+    with ServerThread(IFPServer(show, port=0)) as server, Client("127.0.0.1", server.port) as c:
+        assert c.animations("Giggio") == list(names)
+        clip = names[-1]
+        assert c.request(f"ACTOR Giggio ExecuteAnimation {clip} TimeScale 2").code == 200
+        assert stepper.wait_for(lambda: show.body.playing("Giggio") == clip)
+        assert c.request("ACTOR Giggio ExecuteAnimation Voa").code == 405
