@@ -33,8 +33,8 @@ def exchange(port: int, data: bytes, timeout: float = 5.0, half_close: bool = Tr
             s.sendall(data)
             if half_close:
                 s.shutdown(socket.SHUT_WR)
-        except (BrokenPipeError, ConnectionResetError):
-            pass    # the server already answered 400 and closed
+        except OSError:
+            pass    # the server already answered 400 and closed (EPIPE, ECONNRESET, ENOTCONN)
         chunks = []
         if not half_close:
             s.settimeout(1.0)      # junk may leave a request open: take what came
