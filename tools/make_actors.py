@@ -125,7 +125,7 @@ def make_head(b: Builder, look: dict) -> HeadSurface:
         return out
 
     center = b.world["head"]
-    b.add("head", ellipsoid(center, radii, skin, rows=24, cols=36, shape=factor, color_fn=colors), 0.7)
+    b.add("head", ellipsoid(center, radii, skin, rows=20, cols=30, shape=factor, color_fn=colors), 0.7)
     surface = HeadSurface(radii, factor)
     # ears
     for side in (1, -1):
@@ -160,7 +160,7 @@ def cap(radius: float, max_angle: float, color, rows: int = 6, cols: int = 24, c
     return m if np.mean(np.einsum("ij,ij->i", m.normals, m.positions)) > 0 else m.flipped()
 
 
-def lid_shell(radius: float, phi0: float, phi1: float, color, edge_color, rows: int = 12, cols: int = 18) -> Mesh:
+def lid_shell(radius: float, phi0: float, phi1: float, color, edge_color, rows: int = 9, cols: int = 14) -> Mesh:
     """A lid: the part of a sphere between two half-planes through the X axis
     (angles φ from +Z towards +Y); its edge at φ0 is the lid margin. Rotating
     about X (the rig's blink) sweeps the margin over the eye."""
@@ -181,7 +181,7 @@ def make_eyes(b: Builder, look: dict, surface: HeadSurface, ex: float) -> None:
     lash = srgb((0.08, 0.05, 0.05))
     for side in ("left", "right"):
         c = b.world[f"eye_{side}"]
-        b.add(f"eye_{side}", ellipsoid(c, (r, r, r), srgb(look["eyewhite"]), rows=16, cols=24), 0.15)
+        b.add(f"eye_{side}", ellipsoid(c, (r, r, r), srgb(look["eyewhite"]), rows=12, cols=18), 0.15)
         # iris, pupil and a highlight, as thin caps on the eyeball (on the pupil node)
         iris_fn = (lambda t, ir=iris: ir[None, None, :] * (1.0 - 0.45 * (t[..., None] / 0.5) ** 3))
         pupil_parts = [cap(r * 1.004, 0.52, iris, color_fn=iris_fn), cap(r * 1.008, 0.25, srgb((0.02, 0.02, 0.03)))]
@@ -229,7 +229,7 @@ def make_brows(b: Builder, look: dict, surface: HeadSurface) -> None:
         b.add(f"brow_{side}", tube(path, radii, srgb(look["brow"]), segs=10, flat=0.55), 0.6)
 
 
-MOUTH_RINGS, MOUTH_COLS, U_IN = 14, 56, 0.55
+MOUTH_RINGS, MOUTH_COLS, U_IN = 14, 44, 0.55
 
 
 def mouth_points(h: float, surface: HeadSurface, center_y: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -327,7 +327,7 @@ def make_mouth(b: Builder, look: dict, surface: HeadSurface) -> None:
 # hair and headgear
 
 
-def hair_cap(center, radius: float, hairline, color, bumps: float, rows: int = 16, cols: int = 42) -> Mesh:
+def hair_cap(center, radius: float, hairline, color, bumps: float, rows: int = 13, cols: int = 34) -> Mesh:
     """Hair as a shell over the head down to a hairline: ``hairline(azimuth)`` is
     the polar angle (from the top) where the hair ends, so the edge is smooth."""
     f = np.linspace(0, 2 * np.pi, cols, endpoint=False) + np.pi    # the seam at the back
@@ -441,11 +441,11 @@ def make_limbs(b: Builder, upper, lower, hand, thigh, shin, shoe, cuff=None, han
             b.add(f"elbow_{side}", tube([w + [0, 0.045, 0], w + [0, 0.005, 0]], r_arm * 0.85, cuff, caps=False), 0.6,
                   two_sided=True)
         hc = hand_color if hand_color is not None else hand
-        palm = ellipsoid(w + [0, -0.06, 0.005], (0.034, 0.062, 0.05), hc, rows=10, cols=14)
+        palm = ellipsoid(w + [0, -0.06, 0.005], (0.034, 0.062, 0.05), hc, rows=8, cols=12)
         fingers = [tube([w + [0, -0.09, z], w + [sx * -0.004, -0.125, z * 1.1], w + [sx * -0.012, -0.145, z * 1.1]],
-                        0.0135, hc, segs=6) for z in (-0.03, -0.01, 0.01, 0.03)]
+                        0.0135, hc, segs=5) for z in (-0.03, -0.01, 0.01, 0.03)]
         thumb = tube([w + [sx * -0.012, -0.045, 0.035], w + [sx * -0.025, -0.07, 0.06], w + [sx * -0.03, -0.09, 0.065]],
-                     0.014, hc, segs=6)
+                     0.014, hc, segs=5)
         b.add(f"hand_{side}", combine([palm, thumb] + fingers), 0.6)
         hip, knee, foot = b.world[f"leg_{side}"], b.world[f"knee_{side}"], b.world[f"foot_{side}"]
         if thigh is not None:
@@ -469,27 +469,33 @@ def make_giggio_body(b: Builder, look: dict) -> None:
     profile = [(0.49, 0.03), (0.47, 0.09), (0.44, 0.15), (0.40, 0.2), (0.33, 0.235), (0.24, 0.255), (0.13, 0.275),
                (0.03, 0.28), (-0.05, 0.265), (-0.12, 0.22), (-0.16, 0.16)]
 
-    def colors(p, f):
-        y = p[..., 1] - t[1]
-        front = np.cos(f)
-        shirt_w = np.clip(0.22 + 0.35 * (y - 0.08) / 0.4, 0, 1)
-        out = np.broadcast_to(jacket, p.shape).copy()
-        is_shirt = (np.abs(np.sin(f)) < shirt_w) & (front > 0) & (y > 0.09)
-        out[is_shirt] = shirt
-        band = (y > -0.02) & (y < 0.09)
-        out[band] = accent
-        return out
+    dense = _dense(profile, 26)
+
+    def radius(y):
+        return np.interp(-np.asarray(y, float), [-p for p, _ in profile], [r for _, r in profile])
 
     def belly(y, f):
         return 0.07 * np.exp(-((y - 0.04) / 0.14) ** 2) * np.clip(np.cos(f), 0, 1) ** 2
 
-    torso = lathe(_dense(profile, 30), jacket, cols=48, scale_z=0.82, center=t, color_fn=colors,
-                  z_shift=lambda y, f: belly(y, f))
-    b.add("torso", torso, 0.75)
+    def surface(y, f, lift):
+        """A point on the torso's surface (torso-local height y, angle f), lifted off it."""
+        r = radius(y) + lift
+        return np.stack([r * np.sin(f), y, r * np.cos(f) * 0.82 + belly(y, f) + lift * 0.2], -1) + t
+
+    b.add("torso", lathe(dense, jacket, cols=40, scale_z=0.82, center=t, z_shift=belly), 0.75)
+    # the shirt front, a V that widens to the collar, and the cummerbund, as
+    # separate skins on the coat so their edges stay crisp at any distance
+    ys = np.linspace(0.085, 0.47, 14)[:, None]
+    half = np.arcsin(np.clip(0.2 + 0.33 * (ys - 0.085) / 0.385, 0, 0.95))
+    f = np.linspace(-1, 1, 9)[None, :] * half
+    b.add("torso", grid(surface(ys * np.ones_like(f), f, 0.004)[::-1], shirt), 0.55)
+    band_y = np.linspace(0.095, -0.025, 5)[:, None]
+    fa = np.linspace(0, 2 * np.pi, 41)[None, :]
+    band = surface(band_y * np.ones_like(fa), fa * np.ones_like(band_y), 0.006)
+    b.add("torso", grid(band, accent), 0.45, two_sided=True)
     for y in (0.18, 0.26, 0.34):
-        z = t[2] + 0.82 * np.interp(-y, [-p for p, _ in profile], [r for _, r in profile]) + 0.004
-        b.add("torso", ellipsoid(t + [0, y, z - t[2] + belly(np.array(y), np.array(0.0))], (0.012,) * 3,
-                                 srgb((0.1, 0.1, 0.1)), rows=6, cols=8), 0.3)
+        b.add("torso", ellipsoid(surface(np.array(y), np.array(0.0), 0.008), (0.012,) * 3, srgb((0.1, 0.1, 0.1)),
+                                 rows=6, cols=8), 0.3)
     # collar and bow tie
     n = b.world["neck"]
     b.add("neck", lathe([(0.1, 0.058), (-0.02, 0.06), (-0.06, 0.05)], srgb(look["skin"]) * 0.95, cols=20,
@@ -526,7 +532,7 @@ def make_valquiria_body(b: Builder, look: dict) -> None:
         out[y > 0.36] = skin
         return out
 
-    b.add("torso", lathe(_dense(profile, 26), gown, cols=36, scale_z=0.8, center=t, color_fn=colors), 0.8)
+    b.add("torso", lathe(_dense(profile, 20), gown, cols=32, scale_z=0.8, center=t, color_fn=colors), 0.8)
     for sx in (1, -1):    # the breastplate
         cup = ellipsoid(t + [sx * 0.075, 0.25, 0.115], (0.075, 0.07, 0.06), gold, rows=10, cols=14,
                         shape=lambda d: 1 + 0.25 * np.clip(d[..., 2], 0, 1) ** 4)
@@ -548,7 +554,7 @@ def make_valquiria_body(b: Builder, look: dict) -> None:
     # the skirt, a bell with folds and a gold hem
     h = b.world["hips"]
     bottom = -h[1] + 0.035
-    ys = np.linspace(0.12, bottom, 22)
+    ys = np.linspace(0.12, bottom, 16)
     prof = [(y, 0.16 + 0.26 * ((0.12 - y) / (0.12 - bottom)) ** 1.4) for y in ys]
 
     def skirt_colors(p, f):
@@ -562,7 +568,7 @@ def make_valquiria_body(b: Builder, look: dict) -> None:
         depth = (0.12 - y) / (0.12 - bottom)
         return 0.0 * f
 
-    skirt = lathe(prof, gown, cols=44, scale_z=0.9, center=h, color_fn=skirt_colors)
+    skirt = lathe(prof, gown, cols=36, scale_z=0.9, center=h, color_fn=skirt_colors)
     pts = skirt.positions.copy()
     rel = pts - h
     ang = np.arctan2(rel[:, 0], rel[:, 2])

@@ -102,7 +102,7 @@ def sphere_points(rows: int, cols: int, theta: tuple[float, float] = (0.0, np.pi
     return np.stack([np.sin(t) * np.sin(f), np.cos(t) * np.ones_like(f), np.sin(t) * np.cos(f)], -1)
 
 
-def ellipsoid(center, radii, color, rows: int = 14, cols: int = 20, rotation: np.ndarray | None = None,
+def ellipsoid(center, radii, color, rows: int = 12, cols: int = 16, rotation: np.ndarray | None = None,
               shape=None, color_fn=None) -> Mesh:
     """An ellipsoid; ``shape(dirs) -> radius factor`` deforms it, ``color_fn(dirs) -> colours``."""
     d = sphere_points(rows, cols)

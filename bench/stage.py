@@ -1,0 +1,100 @@
+"""Stage frame time, split into its phases, offscreen through EGL.
+
+For 1, 2 and 8 actors at 640×480 and 1280×720: compositing (commands and
+the compositor), rig (face rig, body clips, matrix palettes), morph (CPU
+blending and the buffer write), draw (GL commands until finished) and
+readback (pixels to numpy). The actors idle (breathing, blinking, their idle
+clip) and half of them dance, so every phase has work.
+
+Run: .venv/bin/python bench/stage.py [--frames N] [--samples S]
+The last line is ``stage p95 ms 2 actors 1280x720: X`` (goal: ≤ 16.7 on
+llvmpipe, two cores)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from aria.actor import load_actor  # noqa: E402
+from aria.show import Show  # noqa: E402
+from aria.stage.context import headless_context, pin_blas  # noqa: E402
+from aria.stage.offscreen import OffscreenStage  # noqa: E402
+
+PHASES = ("compositing", "rig", "morph", "draw", "readback")
+
+
+def cast(n: int) -> list:
+    base = [load_actor("giggio"), load_actor("valquiria")]
+    if n <= 2:
+        return base[:n]
+    return [replace(base[i % 2], name=f"{base[i % 2].name}{i}") for i in range(n)]
+
+
+def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int) -> dict[str, np.ndarray]:
+    actors = cast(n)
+    show = Show(actors, seed=11)
+    for i, actor in enumerate(actors):
+        if i % 2:
+            show.body.play(actor.name, "dance")
+    with OffscreenStage(actors, size=size, samples=samples, ctx=ctx) as stage:
+        r = stage.renderer
+        names = tuple(a.name for a in actors)
+        out = {k: [] for k in PHASES}
+        for i in range(frames + 10):
+            t = i / 60
+            frame = show.step(t)
+            t0 = time.perf_counter()
+            for name, pose in zip(frame.actors, frame.poses):
+                r.prepare_pose(name, pose)
+            t1 = time.perf_counter()
+            for name in names:
+                r.prepare_morphs(name)
+            t2 = time.perf_counter()
+            r.draw(stage.camera("stage"), stage.target.fbo)
+            stage.ctx.finish()
+            t3 = time.perf_counter()
+            stage.target.read()
+            t4 = time.perf_counter()
+            if i < 10:          # warm-up: shader compilation, the set's cached image
+                continue
+            out["compositing"].append(show.timings["compositing"])
+            out["rig"].append(show.timings["rig"] + (t1 - t0) * 1e3)
+            out["morph"].append((t2 - t1) * 1e3)
+            out["draw"].append((t3 - t2) * 1e3)
+            out["readback"].append((t4 - t3) * 1e3)
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=120)
+    parser.add_argument("--samples", type=int, default=0, help="multisampling (0: none)")
+    args = parser.parse_args(argv)
+    pin_blas()
+    ctx = headless_context()
+    print(f"renderer: {ctx.info['GL_RENDERER']}, samples {args.samples}, {args.frames} frames each")
+    print(f"{'actors':>6} {'size':>9} | " + " | ".join(f"{p:>11}" for p in PHASES) + " |  total med   p95")
+    print(f"{'':>6} {'':>9} | " + " | ".join(f"{'med':>5} {'p95':>5}" for _ in PHASES) + " |")
+    result = {}
+    for size in ((640, 480), (1280, 720)):
+        for n in (1, 2, 8):
+            times = run(ctx, n, size, args.frames, args.samples)
+            total = sum(times[p] for p in PHASES)
+            result[(n, size)] = total
+            cells = " | ".join(f"{np.median(times[p]):5.2f} {np.percentile(times[p], 95):5.2f}" for p in PHASES)
+            print(f"{n:>6} {size[0]:>4}x{size[1]:<4} | {cells} | {np.median(total):9.2f} "
+                  f"{np.percentile(total, 95):5.2f}", flush=True)
+    p95 = float(np.percentile(result[(2, (1280, 720))], 95))
+    print(f"stage p95 ms 2 actors 1280x720: {p95:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
