@@ -253,3 +253,42 @@ def test_osc_port_in_use_is_a_device_loss():
             second.open()
     finally:
         first.close()
+
+
+def test_an_unplugged_midi_port_is_noticed_and_reopened():
+    present = {"Lightning"}
+    ports = []
+
+    def opener(name):
+        ports.append(QueueInput())
+        return ports[-1]
+
+    vt = VirtualTime()
+    midi = MidiInput("Lightning", opener=opener, names=lambda: sorted(present), clock=vt, sleep=vt.sleep,
+                     check_every=0.5)
+    got = []
+    runner = DeviceRunner(midi, got.append, first=0.1, sleep=vt.sleep)
+    runner.step()
+    ports[-1].put(mido.Message("note_on", note=1, velocity=1))
+    runner.step()
+    present.clear()                   # unplugged: the port falls silent
+    for _ in range(40):
+        runner.step()
+    assert midi.stats.losses == 1 and not runner.is_open
+    present.add("Lightning")          # plugged back in
+    for _ in range(10):
+        runner.step()
+    ports[-1].put(mido.Message("note_on", note=2, velocity=1))
+    runner.step()
+    assert [e.data["number"] for e in got] == [1, 2]
+    assert midi.stats.reconnects == 1 and len(ports) == 2
+
+
+def test_beats_from_a_midi_port_that_is_not_there_runs_and_reports(capsys):
+    import argparse
+    import json
+    from aria.commands import beats
+    parser = argparse.ArgumentParser()
+    beats.add_arguments(parser)
+    assert beats.run(parser.parse_args(["--baton", "midi:no such port", "--json", "--seconds", "0.3"])) == 0
+    assert json.loads(capsys.readouterr().out) == {"beats": [], "tempo": [], "dynamics": []}

@@ -27,17 +27,26 @@ class MidiInput(Adapter):
 
     def __init__(self, port: str | None, mappings: Iterable[dict[str, Any]] = (),
                  opener: Callable[[str | None], Any] | None = None, name: str | None = None,
-                 clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep):
+                 clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
+                 names: Callable[[], Iterable[str]] | None = None, check_every: float = 1.0):
         super().__init__(name or f"midi:{port or 'default'}", clock)
         self.port_name = None if port == "default" else port
         self.mappings = [dict(m) for m in mappings]
         self.opener = opener or (lambda n: mido.open_input(n))
+        # rtmidi says nothing when a USB device is unplugged: the port just
+        # falls silent. Looking for its name now and then notices.
+        self.names = names if names is not None else (mido.get_input_names if opener is None else None)
+        self.check_every = check_every
         self.sleep = sleep
         self._port = None
+        self._checked = -float("inf")
         self._cc: dict[tuple[int, int], int] = {}
 
     def open(self) -> None:
+        self._checked = -float("inf")
         try:
+            if self.names is not None and self.port_name is not None and self.port_name not in list(self.names()):
+                raise OSError("no such port")
             self._port = self.opener(self.port_name)
         except (OSError, IOError, ValueError, RuntimeError, SystemError) as exc:
             self._port = None
@@ -48,6 +57,7 @@ class MidiInput(Adapter):
         if port is None:
             raise DeviceLost("not open")
         out: list[Event] = []
+        self._check_present()
         end = self.clock() + timeout
         while True:
             try:
@@ -64,6 +74,20 @@ class MidiInput(Adapter):
                 self.sleep(0.001)
                 continue
             out += self.message(msg, self.clock())
+
+    def _check_present(self) -> None:
+        if self.names is None or self.port_name is None:
+            return
+        now = self.clock()
+        if now - self._checked < self.check_every:
+            return
+        self._checked = now
+        try:
+            present = self.port_name in list(self.names())
+        except Exception:   # the MIDI system itself went away
+            present = False
+        if not present:
+            raise DeviceLost(f"MIDI port {self.port_name!r} is gone")
 
     def message(self, msg: Any, t: float) -> list[Event]:
         """One mido message → events; anything odd is counted, never raised."""
