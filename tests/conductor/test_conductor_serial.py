@@ -10,6 +10,7 @@ import struct
 import threading
 import time
 
+import numpy as np
 import pytest
 import serial
 
@@ -233,3 +234,36 @@ def test_nothing_a_device_sends_raises():
             blob = bytes(rng.randrange(256) for _ in range(rng.randrange(1, 80)))
             tr.decode(blob, 0.0)
         assert tr.stats.errors == 0
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_positions = st.tuples(*[st.floats(-99.0, 99.0, allow_nan=False).map(lambda v: round(v, 2))] * 3)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(_positions, st.binary(max_size=20)), min_size=1, max_size=8), st.integers(1, 50))
+def test_every_record_is_recovered_from_garbage_without_record_starts(items, chunk):
+    for parser_type, make, starts in (
+        (FastrakAscii, lambda p: FastrakAscii.format(1, p, (0.0, 0.0, 0.0)), b"0"),
+        (FastrakBinary, lambda p: FastrakBinary.format(2, p), b"0"),
+        (Liberty, lambda p: Liberty.format(1, p), b"LP"),
+    ):
+        stream = b""
+        for pos, junk in items:
+            junk = bytes(b for b in junk if b not in starts)
+            stream += junk + make(pos)
+        parser = parser_type()
+        got = []
+        for i in range(0, len(stream), chunk):
+            got += parser.feed(stream[i:i + chunk])
+        assert len(got) == len(items), parser_type.name
+        assert np.allclose([r.pos for r in got], [p for p, _ in items], atol=1e-4), parser_type.name
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.binary(max_size=400))
+def test_arbitrary_bytes_never_raise(blob):
+    for parser in (FastrakAscii(), FastrakBinary(), Liberty(), CsvRecords()):
+        parser.feed(blob)
+        parser.feed(blob[::-1])
