@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="csv:FILE, log:FILE, serial:URL, midi:PORT or osc:PORT")
     parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
     parser.add_argument("--anticipation", type=float, metavar="S",
-                        help="seconds the conductor leads the sound (overrides the profile)")
+                        help="seconds the conductor leads the sound (overrides the profile and a log's header)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
     parser.add_argument("--seconds", type=float, metavar="S", help="live sources: stop after S seconds")
     parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")
@@ -40,6 +40,10 @@ def run(args: argparse.Namespace) -> int:
     except SourceError as exc:
         print(f"aria beats: {exc}", file=sys.stderr)
         return 2
+    if (isinstance(source, FileSource) and args.anticipation is None and profile is None
+            and isinstance(source.header.get("anticipation"), (int, float))):
+        # a log that says how far its conductor leads (the bundled ones do)
+        settings = dataclasses.replace(settings, anticipation=float(source.header["anticipation"]))
     conductor = Conductor(settings)
     writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"}) if args.record else None
     sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))

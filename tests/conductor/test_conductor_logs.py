@@ -50,6 +50,8 @@ def test_bundled_baton_log_scores(capsys):
     assert f_measure(log.header["reference_beats"], out["beats"]) >= 0.98
     assert len(out["tempo"]) == len(out["beats"]) == len(out["dynamics"])
     assert all(80 <= bpm <= 105 for bpm in out["tempo"][2:])
+    # without --anticipation the log's header says how far its conductor leads
+    assert run_beats("--baton", f"log:{LOGS / 'baton-default.jsonl'}", capsys=capsys) == out
 
 
 def test_bundled_midi_clock_log(capsys):
