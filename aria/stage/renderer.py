@@ -57,28 +57,47 @@ in ivec4 in_joints;
 in vec4 in_weights;
 out vec3 v_position;
 out vec3 v_normal;
+out vec3 v_front;                       // diffuse light (albedo excluded) for the front face
+out vec3 v_back;                        // and for the back face of a two-sided shell
 out vec3 v_color;
 out vec2 v_material;
 out float v_spot;
 uniform vec3 spot_position; uniform vec3 spot_axis; uniform vec2 spot_cos;
+uniform vec3 key_dir; uniform vec3 key_color;
+uniform vec3 fill_dir; uniform vec3 fill_color;
+uniform vec3 sky; uniform vec3 ground;
+
+float wrap(vec3 n, vec3 l, float w) { return max((dot(n, l) + w) / (1.0 + w), 0.0); }
+
+vec3 diffuse(vec3 n, float spot) {
+    return key_color * wrap(n, key_dir, 0.25) * spot + fill_color * wrap(n, fill_dir, 0.5)
+         + mix(ground, sky, n.y * 0.5 + 0.5);
+}
+
 void main() {
     vec4 world;
+    vec3 normal;
     if (in_weights.x >= 1.0) {          // a rigid part: one node's matrix (nearly every vertex)
         world = palette[in_joints.x] * vec4(in_position, 1.0);
-        v_normal = normal_palette[in_joints.x] * in_normal;
+        normal = normal_palette[in_joints.x] * in_normal;
     } else {                            // a skinned vertex: blend up to four joints
         mat4 m = palette[in_joints.x] * in_weights.x + palette[in_joints.y] * in_weights.y
                + palette[in_joints.z] * in_weights.z + palette[in_joints.w] * in_weights.w;
         mat3 nm = normal_palette[in_joints.x] * in_weights.x + normal_palette[in_joints.y] * in_weights.y
                 + normal_palette[in_joints.z] * in_weights.z + normal_palette[in_joints.w] * in_weights.w;
         world = m * vec4(in_position, 1.0);
-        v_normal = nm * in_normal;
+        normal = nm * in_normal;
     }
+    normal = normalize(normal);
+    v_normal = normal;
     v_position = world.xyz;
-    // the key is a theatre spot with a soft edge; per vertex is smooth enough
-    // and saves the fragment shader (the bottleneck on a CPU rasteriser)
+    // The key is a theatre spot with a soft edge. Diffuse light is smooth, so
+    // it is lit per vertex; highlights and the rim stay per pixel. On a CPU
+    // rasteriser the fragment shader is a third of the frame.
     vec3 to_vertex = normalize(world.xyz - spot_position);
     v_spot = 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(to_vertex, spot_axis));
+    v_front = diffuse(normal, v_spot);
+    v_back = diffuse(-normal, v_spot);
     v_color = in_color;
     v_material = in_material;
     gl_Position = view_proj * world;
@@ -89,39 +108,36 @@ FRAGMENT_SHADER = """
 #version 330
 uniform vec3 eye;
 uniform vec3 key_dir; uniform vec3 key_color;
-uniform vec3 fill_dir; uniform vec3 fill_color;
 uniform vec3 rim_dir; uniform vec3 rim_color;
-uniform vec3 sky; uniform vec3 ground;
 in vec3 v_position;
-in float v_spot;
 in vec3 v_normal;
+in vec3 v_front;
+in vec3 v_back;
 in vec3 v_color;
 in vec2 v_material;
+in float v_spot;
 out vec4 frag;
-
-float wrap(vec3 n, vec3 l, float w) { return max((dot(n, l) + w) / (1.0 + w), 0.0); }
 
 void main() {
     vec3 n = normalize(v_normal);
-    if (!gl_FrontFacing) n = -n;          // thin shells (lids, hair, curtains) are two-sided
+    vec3 light = v_front;
+    if (!gl_FrontFacing) {                // thin shells (lids, the cape) are two-sided
+        n = -n;
+        light = v_back;
+    }
     vec3 v = normalize(eye - v_position);
     float gloss = v_material.x;
-    float emission = v_material.y;
     vec3 albedo = v_color;
-    float spot = v_spot;
-    vec3 key = key_color * wrap(n, key_dir, 0.25) * spot;
-    vec3 fill = fill_color * wrap(n, fill_dir, 0.5);
-    vec3 hemi = mix(ground, sky, n.y * 0.5 + 0.5);
-    vec3 lit = albedo * (key + fill + hemi);
-    vec3 h = normalize(key_dir + v);
+    vec3 lit = albedo * light;
+    // Blinn highlight; exp2 of a line approximates pow(n·h, power) near the peak for one instruction
+    float nh = max(dot(n, normalize(key_dir + v)), 0.0);
     float power = mix(12.0, 120.0, gloss);
-    lit += key_color * spot * gloss * 0.45 * pow(max(dot(n, h), 0.0), power) * (power + 8.0) / 64.0;
+    lit += key_color * (v_spot * gloss * 0.45 * (power + 8.0) / 64.0) * exp2(power * 1.4427 * (nh - 1.0));
     float facing = 1.0 - max(dot(n, v), 0.0);
     lit += rim_color * albedo * 0.35 * (facing * facing * facing) * max(dot(n, rim_dir) + 0.4, 0.0);
-    lit = mix(lit, albedo, emission);
-    lit = lit / (1.0 + 0.18 * lit);        // soft shoulder instead of clipping highlights
+    lit = mix(lit, albedo, v_material.y);  // emission: the painted sky, the moon
+    lit = lit / (1.0 + 0.18 * lit);        // a soft shoulder instead of clipped highlights
     frag = vec4(sqrt(lit), 1.0);          // gamma 2.0: close to sRGB, far cheaper than pow
-
 }
 """
 
