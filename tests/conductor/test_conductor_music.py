@@ -172,3 +172,32 @@ def test_a_conducted_log_renders_offline_with_notes_on_the_beats(tmp_path):
     # spread over a beat: measured median ~15 ms, worst ~90 ms
     err = np.abs(got - reference)
     assert np.median(err) < 0.030 and np.max(err) < 0.100
+
+
+def _notes_messages():
+    return [(0.0, mido.Message("note_on", note=69, velocity=110)), (0.5, mido.Message("note_off", note=69)),
+            (0.6, mido.Message("control_change", control=123, value=0))]
+
+
+def test_fluidsynth_renders_when_installed():
+    pytest.importorskip("fluidsynth")
+    from aria.music.fluid import fluidsynth_available, render_fluidsynth
+    if not fluidsynth_available():
+        pytest.skip("no soundfont installed")
+    rate = 22050
+    samples = render_fluidsynth(_notes_messages(), rate=rate)
+    assert samples.dtype == np.float32 and samples.size == pytest.approx(0.6 * rate + 0.8 * rate, abs=2)
+    note = samples[: rate // 2].astype(float)
+    spectrum = np.abs(np.fft.rfft(note * np.hanning(note.size)))
+    peak = np.fft.rfftfreq(note.size, 1 / rate)[np.argmax(spectrum)]
+    assert min(abs(peak - 440.0 * k) for k in (1, 2, 3)) < 6.0       # A4 or one of its partials
+    assert np.sqrt(np.mean(note ** 2)) > 10 * np.sqrt(np.mean(samples[-rate // 4:].astype(float) ** 2) + 1e-12)
+
+
+def test_render_best_falls_back_to_the_builtin_synth(monkeypatch):
+    import aria.music.fluid as fluid
+    monkeypatch.setattr(fluid, "fluidsynth_available", lambda soundfont=None: False)
+    samples, which = fluid.render_best(_notes_messages(), rate=8000)
+    assert which == "builtin"
+    assert np.array_equal(samples, render(_notes_messages(), 8000))
+    assert fluid.find_soundfont("/no/such/font.sf2") is None

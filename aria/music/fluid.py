@@ -1,0 +1,88 @@
+"""FluidSynth through pyfluidsynth, when it is installed (with Debian's
+``libfluidsynth3`` and a soundfont such as ``timgm6mb-soundfont``), for
+offline rendering; otherwise the built-in synthesizer. The soundfont is the
+``soundfont`` argument, else ``$ARIA_SOUNDFONT``, else the first ``.sf2`` in
+``/usr/share/sounds/sf2``."""
+
+from __future__ import annotations
+
+import glob
+import os
+from collections.abc import Iterable
+
+import mido
+import numpy as np
+
+from aria.music import synth
+
+SOUNDFONT_DIRS = ("/usr/share/sounds/sf2", "/usr/share/soundfonts")
+
+
+def find_soundfont(soundfont: str | None = None) -> str | None:
+    if soundfont:
+        return soundfont if os.path.isfile(soundfont) else None
+    env = os.environ.get("ARIA_SOUNDFONT")
+    if env and os.path.isfile(env):
+        return env
+    for folder in SOUNDFONT_DIRS:
+        found = sorted(glob.glob(os.path.join(folder, "*.sf2")))
+        if found:
+            return found[0]
+    return None
+
+
+def fluidsynth_available(soundfont: str | None = None) -> bool:
+    try:
+        import fluidsynth  # noqa: F401
+    except (ImportError, OSError):   # OSError: the module is there, the C library is not
+        return False
+    return find_soundfont(soundfont) is not None
+
+
+def render_fluidsynth(timed: Iterable[tuple[float, mido.Message]], soundfont: str | None = None,
+                      rate: int = 44100, start: float | None = None, tail: float = 0.8,
+                      gain: float = 0.5) -> np.ndarray:
+    """(time, message) pairs → mono float32 samples, played by FluidSynth."""
+    import fluidsynth
+    path = find_soundfont(soundfont)
+    if path is None:
+        raise FileNotFoundError("no soundfont found (set ARIA_SOUNDFONT)")
+    timed = sorted(timed, key=lambda x: x[0])
+    if not timed:
+        return np.zeros(0, dtype=np.float32)
+    fs = fluidsynth.Synth(gain=gain, samplerate=float(rate))
+    try:
+        sfid = fs.sfload(path)
+        for channel in range(16):
+            if channel != 9:
+                fs.program_select(channel, sfid, 0, 0)
+        origin = timed[0][0] if start is None else start
+        chunks: list[np.ndarray] = []
+        done = 0
+        for t, msg in timed:
+            frame = max(done, int(round((t - origin) * rate)))
+            if frame > done:
+                chunks.append(fs.get_samples(frame - done))
+                done = frame
+            if msg.type == "note_on":
+                fs.noteon(msg.channel, msg.note, msg.velocity)
+            elif msg.type == "note_off":
+                fs.noteoff(msg.channel, msg.note)
+            elif msg.type == "control_change":
+                fs.cc(msg.channel, msg.control, msg.value)
+            elif msg.type == "program_change":
+                fs.program_change(msg.channel, msg.program)
+        chunks.append(fs.get_samples(int(tail * rate)))
+    finally:
+        fs.delete()
+    stereo = np.concatenate(chunks).astype(np.float32).reshape(-1, 2) / 32768.0
+    return stereo.mean(axis=1).astype(np.float32)
+
+
+def render_best(timed: Iterable[tuple[float, mido.Message]], rate: int = 44100, start: float | None = None,
+                soundfont: str | None = None) -> tuple[np.ndarray, str]:
+    """FluidSynth when it is there, else the built-in synth: (samples, which)."""
+    timed = list(timed)
+    if fluidsynth_available(soundfont):
+        return render_fluidsynth(timed, soundfont, rate, start), "fluidsynth"
+    return synth.render(timed, rate, start), "builtin"
