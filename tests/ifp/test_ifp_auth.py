@@ -197,3 +197,20 @@ def test_passwd_command_on_a_terminal_asks_twice(tmp_path, monkeypatch, capsys):
     answers = iter(["same-pass", "same-pass"])
     assert cli.main(["passwd", "maestro", "--users", str(path)]) == 0
     assert Users(path).check("maestro", "same-pass")
+
+
+def test_unknown_login_costs_as_much_as_a_wrong_secret(users_file):
+    # Same scrypt work either way, so timing does not tell which logins exist.
+    users = Users(users_file)
+    users.check("nobody", "x")                      # the dummy hash is made once
+
+    def best(login: str) -> float:
+        times = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            users.check(login, "wrong-secret")
+            times.append(time.perf_counter() - t0)
+        return min(times)
+
+    known, unknown = best("maestro"), best("nobody")
+    assert 0.5 < unknown / known < 2.0

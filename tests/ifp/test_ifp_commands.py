@@ -292,6 +292,13 @@ def test_set_transparency_one_removes_a_group_and_back(client, stepper):
     ("ACTOR Giggio SetOrder Emocoes Emocoes NaoIntencionais Labial Olhos Cabeca", 400),
     ("ACTOR Giggio SetOrder Pernas", 403),
     ("ACTOR valquiria SetOrder All", 402),
+    # values are checked before names (docs/ifp.md, status codes)
+    ("ACTOR Giggio SetTransparency Pernas 2", 400),
+    ("ACTOR Giggio SetMode Pernas multiply", 400),
+    ("ACTOR Giggio ExecuteAction Pernas x Intensity loud", 400),
+    ("ACTOR Giggio ExecuteAnimation Voa TimeScale 0", 400),
+    ("ACTOR nobody ExecuteAction Pernas x Intensity loud", 402),
+    ("ACTOR nobody Dance", 300),
 ])
 def test_configuration_errors(client, command, code):
     r = client.request(command)

@@ -101,10 +101,11 @@ class Users:
         self._lock = threading.Lock()
         self._stamp: tuple[int, int] | None = None
         self._hashes: dict[str, PasswordHash] = {}
+        # Unknown logins are checked against a hash made with the same scrypt
+        # cost as a stored one, so the answer takes as long as for a known
+        # login with a wrong secret.
+        self._dummies: dict[tuple[int, int, int], PasswordHash] = {}
         self._reload(force=True)
-        # Unknown logins are checked against this, so the answer takes as long
-        # as for a known login with a wrong secret.
-        self._dummy = PasswordHash.create(secrets.token_hex(16))
 
     def _reload(self, force: bool = False) -> None:
         try:
@@ -136,9 +137,18 @@ class Users:
             self._reload()
             stored = self._hashes.get(login)
         if stored is None:
-            self._dummy.matches(secret)
+            self._dummy().matches(secret)
             return False
         return stored.matches(secret)
+
+    def _dummy(self) -> PasswordHash:
+        with self._lock:
+            sample = next(iter(self._hashes.values()), None)
+            cost = (sample.n, sample.r, sample.p) if sample else (DEFAULT_N, DEFAULT_R, DEFAULT_P)
+            dummy = self._dummies.get(cost)
+            if dummy is None:
+                dummy = self._dummies[cost] = PasswordHash.create(secrets.token_hex(16), *cost)
+            return dummy
 
 
 def read_users(path: str | Path) -> dict[str, PasswordHash]:

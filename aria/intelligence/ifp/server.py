@@ -558,20 +558,20 @@ class IFPServer:
     def _set_transparency(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
         if len(args) != 2:
             raise bad("SetTransparency needs a group and a value: SetTransparency <ActionGroup> <0..1> IFP/1.0")
-        group = self._group(actor, args[0])
         value = parse_number(args[1], "transparency")
         if not 0.0 <= value <= 1.0:
             raise bad(f"transparency must be between 0 (opaque) and 1 (no influence), got {args[1]}")
+        group = self._group(actor, args[0])
         self.compositor.set_transparency(actor, group, value)
         return OK, []
 
     def _set_mode(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
         if len(args) != 2:
             raise bad("SetMode needs a group and a mode: SetMode <ActionGroup> over|add IFP/1.0")
-        group = self._group(actor, args[0])
         mode = args[1].lower()
         if mode not in ("over", "add"):
             raise bad(f"blend mode must be over or add, got {shorten(args[1])!r}")
+        group = self._group(actor, args[0])
         self.compositor.set_mode(actor, group, mode)
         return OK, []
 
