@@ -28,6 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
     parser.add_argument("--seconds", type=float, metavar="S", help="live sources: stop after S seconds")
     parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")
+    parser.add_argument("--accompany", metavar="MIDI", help="a MIDI file to play on the conducted clock …")
+    parser.add_argument("--wav", metavar="FILE", help="… rendered offline to this WAV (FluidSynth or the built-in synth)")
+    parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,6 +75,18 @@ def run(args: argparse.Namespace) -> int:
         for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
             print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
         print(f"{len(conductor.beats)} beats", file=sys.stderr)
+    if args.accompany and args.wav:
+        from aria.music.fluid import render_best
+        from aria.music.notes import read_midi_file
+        from aria.music.synth import accompaniment_messages, write_wav
+        notes = read_midi_file(args.accompany)
+        samples, which = render_best(accompaniment_messages(notes, conductor.clock), start=conductor.origin or 0.0,
+                                     soundfont=args.soundfont)
+        write_wav(args.wav, samples)
+        print(f"aria beats: {len(notes)} notes on the conducted clock → {args.wav} ({which})", file=sys.stderr)
+    elif args.accompany or args.wav:
+        print("aria beats: --accompany and --wav go together", file=sys.stderr)
+        return 2
     if malformed or conductor.errors:
         print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
     return 0

@@ -158,3 +158,21 @@ def test_beats_cli_bad_source(capsys):
     beats_command.add_arguments(parser)
     assert beats_command.run(parser.parse_args(["--baton", "carrier-pigeon:1"])) == 2
     assert "source must be one of" in capsys.readouterr().err
+
+
+def test_beats_renders_a_midi_file_on_the_conducted_clock(tmp_path, capsys):
+    import mido
+    import wave
+    mid = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack()
+    for k in range(8):
+        track.append(mido.Message("note_on", note=60 + k, velocity=90, time=0 if k == 0 else 240))
+        track.append(mido.Message("note_off", note=60 + k, time=240))
+    mid.tracks.append(track)
+    mid.save(str(tmp_path / "acc.mid"))
+    out = run_beats("--baton", f"log:{LOGS / 'baton-default.jsonl'}", "--accompany", str(tmp_path / "acc.mid"),
+                    "--wav", str(tmp_path / "acc.wav"), capsys=capsys)
+    with wave.open(str(tmp_path / "acc.wav")) as w:
+        seconds = w.getnframes() / w.getframerate()
+    # eight beats of music, starting on the first conducted beat
+    assert out["beats"][8] < seconds < out["beats"][8] + 1.5
