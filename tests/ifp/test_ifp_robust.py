@@ -223,3 +223,29 @@ def test_random_bytes_many_clients_while_a_good_client_keeps_working(guarded):
             assert good.actors() == ["Giggio", "Valquiria"]
         action_id = good.execute("Giggio", "Labial", "AI", time_in=0, time_dur=0.05, time_out=0)
         assert good.wait_ended(action_id, timeout=3)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=junk)
+def test_fuzz_with_authentication_on_nothing_gets_past_401(stepper, make_server, tmp_path_factory, data):
+    server = _auth_server(make_server, tmp_path_factory)
+    out = exchange(server.port, data + b"\r\n\r\n")
+    for code, _ in responses(out):
+        # 200 only for QUIT (and a right AUTH, which junk does not guess); 400 only for the limits.
+        assert code in (200, 400, 401)
+    assert b"Number of Actors" not in out and b"ActionId" not in out
+
+
+_AUTH_SERVERS: dict[int, object] = {}
+
+
+def _auth_server(make_server, tmp_path_factory):
+    # One server for all examples of the test (make_server is per test function).
+    key = id(make_server)
+    if key not in _AUTH_SERVERS:
+        from aria.intelligence.ifp import Throttle, set_password
+        users = tmp_path_factory.mktemp("users") / "users"
+        set_password(users, "maestro", "s3cret", n=2 ** 10)
+        _AUTH_SERVERS.clear()
+        _AUTH_SERVERS[key] = make_server(users=users, limits=LIMITS, throttle=Throttle(base=0.001, ceiling=0.004))
+    return _AUTH_SERVERS[key]
