@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import threading
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -256,7 +257,10 @@ def load_actor_clips(actor) -> dict[str, Clip]:
     if path.exists():
         clips.update(load_clips_file(path, actor.rig))
     elif isinstance(named, str):
-        raise FileError.single(actor.folder / "actor.toml", 1, f"clips file {named!r} does not exist")
+        # Not fatal: an actor folder copied without its clips still performs
+        # (faces, actions); the warning names what is missing.
+        warnings.warn(f"{actor.folder / 'actor.toml'}: clips file {named!r} does not exist; "
+                      f"only the model's clips are available", stacklevel=2)
     return clips
 
 

@@ -15,7 +15,7 @@ import moderngl
 import numpy as np
 
 from aria.expressions.rig import RigPose
-from aria.stage.assets import MAX_PALETTE, ActorAsset
+from aria.stage.assets import ActorAsset
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery
 
@@ -102,7 +102,15 @@ void main() {
     v_material = in_material;
     gl_Position = view_proj * world;
 }
-""".replace("MAX_PALETTE", str(MAX_PALETTE))
+"""
+
+
+def _palette_slots(size: int) -> int:
+    """Palette array length for ``size`` matrices, rounded up to 8: each
+    actor gets a program whose uniform arrays are just big enough, so the
+    per-draw upload stays small (and llvmpipe's indexed loads stay within a
+    small constant buffer)."""
+    return max(8, -(-size // 8) * 8)
 
 FRAGMENT_SHADER = """
 #version 330
@@ -152,6 +160,7 @@ class _GpuActor:
     joints: moderngl.Buffer
     vao: moderngl.VertexArray
     shadow_node: int
+    program: moderngl.Program
     palette: np.ndarray | None = None
     pose: RigPose | None = None
 
@@ -167,7 +176,7 @@ class Renderer:
     def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True):
         self.ctx = ctx
         self.layout = layout
-        self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
+        self._programs: dict[int, moderngl.Program] = {}
         self.shadow_program = ctx.program(vertex_shader=SHADOW_VERTEX, fragment_shader=SHADOW_FRAGMENT)
         corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4") * 1.6
         self._shadow_vbo = ctx.buffer(corners.tobytes())
@@ -182,34 +191,53 @@ class Renderer:
         self.clear_color = (0.02, 0.02, 0.035)
         self._set_lights(layout.lights)
 
-    def _set_lights(self, lights: Lights) -> None:
-        p = self.program
+    def _program(self, size: int) -> moderngl.Program:
+        slots = _palette_slots(size)
+        program = self._programs.get(slots)
+        if program is None:
+            program = self.ctx.program(vertex_shader=VERTEX_SHADER.replace("MAX_PALETTE", str(slots)),
+                                       fragment_shader=FRAGMENT_SHADER)
+            self._programs[slots] = program
+            if hasattr(self, "layout"):
+                self._set_lights(self.layout.lights, program)
+        return program
+
+    def _set_lights(self, lights: Lights, program: moderngl.Program | None = None) -> None:
+        for p in [program] if program is not None else self._programs.values():
+            self._set_program_lights(p, lights)
+
+    @staticmethod
+    def _set_program_lights(p: moderngl.Program, lights: Lights) -> None:
+        def put(name, value):
+            if name in p:          # the compiler drops what a shader does not use
+                p[name].value = value
         for name in ("key", "fill", "rim"):
             light = getattr(lights, name)
             d = np.asarray(light.direction, float)
-            p[f"{name}_dir"].value = tuple(d / np.linalg.norm(d))
-            p[f"{name}_color"].value = tuple(light.color)
-        p["sky"].value = tuple(lights.sky)
-        p["ground"].value = tuple(lights.ground)
+            put(f"{name}_dir", tuple(d / np.linalg.norm(d)))
+            put(f"{name}_color", tuple(light.color))
+        put("sky", tuple(lights.sky))
+        put("ground", tuple(lights.ground))
         axis = np.asarray(lights.spot_target, float) - np.asarray(lights.spot_position, float)
-        p["spot_position"].value = tuple(lights.spot_position)
-        p["spot_axis"].value = tuple(axis / np.linalg.norm(axis))
+        put("spot_position", tuple(lights.spot_position))
+        put("spot_axis", tuple(axis / np.linalg.norm(axis)))
         a = np.radians(lights.spot_angle)
-        p["spot_cos"].value = (float(np.cos(a)), float(np.cos(a * 1.9)))
+        put("spot_cos", (float(np.cos(a)), float(np.cos(a * 1.9))))
 
     def _upload(self, asset: ActorAsset, placement: Placement) -> _GpuActor:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material, asset.weights]).astype("f4").tobytes())
         joints = self.ctx.buffer(asset.joints.astype("i4").tobytes())
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
-        vao = self.ctx.vertex_array(self.program, [
+        program = self._program(asset.palette_size)
+        vao = self.ctx.vertex_array(program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 2f 4f", "in_color", "in_material", "in_weights"),
             (joints, "4i", "in_joints"),
         ], index_buffer=index, index_element_size=4)
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []
         shadow_node = names.index("hips") if "hips" in names else 0
-        return _GpuActor(asset, placement, dynamic, static, index, joints, vao, shadow_node)
+        return _GpuActor(asset, placement, dynamic, static, index, joints, vao, shadow_node, program)
 
     def add_actor(self, asset: ActorAsset, placement: Placement | None = None) -> None:
         if asset.name in self._actors:
@@ -263,8 +291,9 @@ class Renderer:
         ctx = self.ctx
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
-        self.program["view_proj"].write(view_proj)
-        self.program["eye"].value = tuple(float(v) for v in camera.eye)
+        for program in self._programs.values():
+            program["view_proj"].write(view_proj)
+            program["eye"].value = tuple(float(v) for v in camera.eye)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         if self._scenery is not None:
@@ -312,14 +341,15 @@ class Renderer:
 
     def _draw(self, gpu: _GpuActor) -> None:
         n = len(gpu.palette)
-        palette = np.zeros((MAX_PALETTE, 4, 4), np.float32)
+        slots = _palette_slots(n)
+        palette = np.zeros((slots, 4, 4), np.float32)
         palette[:n] = gpu.palette.transpose(0, 2, 1)   # GL is column-major
-        normals = np.zeros((MAX_PALETTE, 3, 3), np.float32)
+        normals = np.zeros((slots, 3, 3), np.float32)
         # inverse-transpose keeps normals right under non-uniform scales; GL's
         # column-major order turns the transpose back into a plain inverse
         normals[:n] = np.linalg.inv(gpu.palette[:, :3, :3])
-        self.program["palette"].write(palette.tobytes())
-        self.program["normal_palette"].write(normals.tobytes())
+        gpu.program["palette"].write(palette.tobytes())
+        gpu.program["normal_palette"].write(normals.tobytes())
         # Closed surfaces with back faces culled: on a CPU rasteriser the
         # hidden half of every mesh is most of the cost of a frame.
         total, one = len(gpu.asset.indices), gpu.asset.one_sided
@@ -339,5 +369,6 @@ class Renderer:
                 obj.release()
         self._backgrounds.clear()
         self._actors.clear()
-        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program):
+        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, *self._programs.values()):
             obj.release()
+        self._programs.clear()
