@@ -123,6 +123,17 @@ def test_idle_connections_are_closed(stepper, make_server):
         assert 0.25 <= time.monotonic() - t0 < 3
 
 
+def test_a_client_waiting_for_its_actions_is_not_idle(stepper, make_server):
+    server = make_server(limits=Limits(idle_timeout=0.3))
+    with Client("127.0.0.1", server.port, timeout=5) as c:
+        t0 = time.monotonic()
+        action_id = c.execute("Giggio", "Labial", "AI", time_in=0, time_dur=0.9, time_out=0)
+        assert c.wait_ended(action_id, timeout=5)
+        assert time.monotonic() - t0 >= 0.85
+        with pytest.raises(ConnectionError):       # then idle again: closed after 0.3 s
+            c.wait_ended(0, timeout=3)
+
+
 def test_max_clients(stepper, make_server):
     server = make_server(limits=Limits(max_clients=3))
     clients = [Client("127.0.0.1", server.port) for _ in range(3)]

@@ -294,6 +294,9 @@ class IFPServer:
                     await self._answer(conn, format_response(
                         BAD_REQUEST, error=f"incomplete request: no blank line within "
                                            f"{format_number(limits.request_timeout)} s"))
+                    return
+                if conn.ids:
+                    continue              # waiting for its actions' ended notices is not idling
                 return                    # idle: nothing to answer, just close
             except ValueError:            # the stream's line limit
                 await self._answer(conn, format_response(
