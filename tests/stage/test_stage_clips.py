@@ -197,3 +197,32 @@ def test_clips_file(tmp_path, giggio):
     with pytest.raises(FileError) as info:
         load_clips_file(bad, giggio.rig)
     assert str(info.value) == f"{bad}:2: track for unknown node 'tail'"
+
+
+def test_show_accepts_a_body_animator_that_only_records(giggio):
+    """advance/pose are optional: a recording double leaves the rig's poses alone."""
+    class Recorder:
+        def __init__(self):
+            self.played = []
+
+        def animation_names(self, actor):
+            return ("x",)
+
+        def play(self, actor, name, time_scale=1.0, at=None):
+            self.played.append((actor, name))
+
+    show = Show([giggio], seed=1, start_defaults=False, body=Recorder())
+    frame = show.step(0.0)
+    assert np.allclose(frame.pose("Giggio").world, giggio.rig.pose(frame.vector("Giggio")).world)
+
+
+def test_a_missing_clips_file_warns_and_the_model_clips_remain(tmp_path, giggio):
+    import shutil
+
+    from aria.actor import load_actor
+    folder = tmp_path / "giggio"
+    shutil.copytree(giggio.folder, folder, ignore=shutil.ignore_patterns("clips.toml"))
+    actor = load_actor(folder)
+    with pytest.warns(UserWarning, match="clips.toml"):
+        clips = load_actor_clips(actor)
+    assert "idle" in clips and "wave" not in clips
