@@ -136,3 +136,21 @@ def test_followers_are_deterministic():
     b, _ = follow(c)
     assert [x.as_dict() for x in a.beats] == [x.as_dict() for x in b.beats]
     assert a.clock.segments() == b.clock.segments()
+
+
+def test_after_a_stop_the_next_beats_continue_from_where_the_clock_stood():
+    f = BeatFollower(FollowerSettings(anticipation=0.0))
+    for k in range(6):
+        f.tap(1.0 + 0.5 * k)
+    f.stop(3.8)
+    stood = f.clock.beat_at(3.8)
+    assert f.clock.beat_at(6.0) == stood
+    for k in range(4):
+        f.tap(7.0 + 0.5 * k)
+    assert f.beats[6].index == math.ceil(stood)
+    # the clock cannot jump to the first beat after the restart: it sets off
+    # from where it stood and is on the taps again two beats later
+    assert f.clock.time_of(f.beats[6].index) < 7.0 + 0.5
+    assert f.clock.time_of(f.beats[8].index) == pytest.approx(f.beats[8].time, abs=0.02)
+    ts = np.arange(3.0, 9.0, 0.001)
+    assert np.all(np.diff([f.clock.beat_at(t) for t in ts]) >= 0)

@@ -10,6 +10,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from pythonosc.udp_client import SimpleUDPClient
 
@@ -41,7 +42,9 @@ def test_beats_from_a_live_serial_tracker(capsys):
             delay = t0 + t - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            conn.sendall(f"{p[0]:.5f},{p[1]:.5f},{p[2]:.5f}\n".encode())   # x,y,z: stamped on arrival
+            # t,x,y,z: the tracker's own times, so a busy machine delaying
+            # delivery does not move the beats (x,y,z lines are tested on a pty)
+            conn.sendall(f"{t:.4f},{p[0]:.5f},{p[1]:.5f},{p[2]:.5f}\n".encode())
         sent_at.append(t0)
         conn.close()
         server.close()
@@ -60,12 +63,14 @@ def test_beats_from_osc_taps_over_udp(capsys):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
+    sent = []
 
     def tap():
         time.sleep(0.3)
         client = SimpleUDPClient("127.0.0.1", port)
         client.send_message("/aria/tempo", 150.0)
         for _ in range(6):
+            sent.append(time.monotonic())
             client.send_message("/aria/tap", [])
             time.sleep(0.4)
 
@@ -73,8 +78,11 @@ def test_beats_from_osc_taps_over_udp(capsys):
     assert run_command(beats_command, ["--baton", f"osc:{port}", "--json", "--seconds", "3.2"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert len(out["beats"]) == 6
-    assert out["tempo"][-1] == pytest.approx(150.0, rel=0.05)
-    assert [round(b - a, 1) for a, b in zip(out["beats"], out["beats"][1:])] == [0.4] * 5
+    # taps are stamped on arrival: the beats keep the sender's spacing
+    got = np.diff(out["beats"])
+    want = np.diff(sent)
+    assert np.max(np.abs(got - want)) < 0.015
+    assert out["tempo"][-1] == pytest.approx(60.0 / np.median(want), rel=0.05)
 
 
 def test_devices_lists_profiles_and_ports(capsys):

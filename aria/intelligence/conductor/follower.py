@@ -138,9 +138,13 @@ class BeatFollower:
         period = fold_period(prep.period, self.tempo.shortest, self.tempo.longest)
         self.tempo.prime(period)
         self._started = True
-        self._index = -1
-        self.clock.start(prep.detected_at, period, beat=0.0, at=prep.downbeat + self.settings.anticipation)
-        self._cap(0)
+        first = self._next_whole(prep.detected_at)
+        self._index = first - 1
+        self.clock.start(prep.detected_at, period, beat=float(first), at=prep.downbeat + self.settings.anticipation)
+        self._cap(first)
+
+    def _next_whole(self, now: float) -> int:
+        return math.ceil(self.clock.beat_at(now) - 1e-9)
 
     def _cap(self, index: int) -> None:
         if self.settings.on_stop == "hold":
@@ -152,12 +156,13 @@ class BeatFollower:
         clock = self.clock
         held = self._started and self._index >= 0 and not clock.running(now) and clock.rate_at(now) == 0.0
         if not self._started:
-            # no preparation seen: the first beat starts the music at the last tempo known
+            # no preparation seen: the first beat starts the music at the last
+            # tempo known, on the next whole beat of the clock (0 at the start,
+            # where a stop left it otherwise)
             self._started = True
-            self._index = -1
+            self._index = self._next_whole(now) - 1
             self.tempo.reset(self.tempo.period)
             count = self.tempo.beat(sound)
-            self.clock.start(now, self.period, beat=0.0, at=sound)
         elif held:
             # after a fermata the next ictus releases the music; its long
             # interval says nothing about the tempo
