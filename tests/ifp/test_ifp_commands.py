@@ -369,3 +369,26 @@ def test_the_stage_clip_player_behind_get_animations_and_execute_animation(make_
         assert c.request(f"ACTOR Giggio ExecuteAnimation {clip} TimeScale 2").code == 200
         assert stepper.wait_for(lambda: show.body.playing("Giggio") == clip)
         assert c.request("ACTOR Giggio ExecuteAnimation Voa").code == 405
+
+
+def test_sync_client_named_methods(client, show):
+    first = client.execute("Giggio", "Labial", "AI", time_in=0, time_dur=60, time_out=0)
+    random_id, name = client.execute_random("Giggio", "Olhos")
+    assert name in show.actor("Giggio").actions.group("Olhos").action_names
+    client.set_transparency("Giggio", "Labial", 0.75)
+    client.set_mode("Giggio", "Labial", "ADD")
+    client.set_order("Giggio", ["Labial", "NaoIntencionais", "Emocoes", "Olhos", "Cabeca", "All"])
+    client.execute_animation("Giggio", "Canta")
+    time.sleep(0.05)
+    labial = client.groups("Giggio")[0]
+    assert (labial.name, labial.transparency, labial.mode, labial.active, labial.active_id) == (
+        "Labial", 0.75, "add", "AI", first)
+    client.stop("Giggio", first)
+    client.stop_action("Giggio", "Olhos", name)
+    assert client.wait_ended([first, random_id], timeout=5)
+    cabeca = client.execute("Giggio", "Cabeca", "inclinar", time_in=0, time_dur=60, time_out=0)
+    client.stop_group("Giggio", "Cabeca")
+    other = client.execute("Valquiria", "Cabeca", "inclinar", time_in=0, time_dur=60, time_out=0)
+    client.stop_all("Valquiria")
+    assert client.wait_ended([cabeca, other], timeout=5)
+    assert client.expressions("Valquiria")[:2] == ["ahh", "ohh"]

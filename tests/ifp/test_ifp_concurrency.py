@@ -7,7 +7,7 @@ import asyncio
 import random
 import time
 
-from aria.intelligence.ifp import AsyncClient, Limits
+from aria.intelligence.ifp import AsyncClient, IFPError, Limits
 
 CLIENTS = 200
 ACTIONS_EACH = 3
@@ -57,3 +57,42 @@ def test_200_clients_each_get_their_own_started_and_ended_exactly_once(stepper, 
     while server.server.client_count and time.monotonic() < deadline:
         time.sleep(0.01)
     assert server.server.client_count == 0 and not server.server._owners   # nothing left behind
+
+
+def test_async_client_named_methods(stepper, make_server):
+    server = make_server()
+
+    async def main():
+        async with await AsyncClient.connect("127.0.0.1", server.port) as c:
+            await c.auth("anyone", "anything")                 # auth is off on loopback: 200
+            assert "Emocoes" in await c.actions("Giggio")
+            assert "feliz" in await c.expressions("Giggio")
+            assert await c.animations("Valquiria") == ["Canta"]
+            first = await c.execute("Giggio", "Labial", "AI", intensity=0.5, time_in=0, time_dur=60, time_out=0)
+            random_id, name = await c.execute_random("Giggio", "Olhos")
+            assert name in (await c.actions("Giggio"))["Olhos"]
+            await c.set_transparency("Giggio", "Labial", 0.25)
+            await c.set_mode("Giggio", "Labial", "add")
+            await c.set_order("Giggio", ["Labial", "NaoIntencionais", "Emocoes", "Olhos", "Cabeca"])
+            await c.execute_animation("Giggio", "Danca", time_scale=0.5)
+            await asyncio.sleep(0.05)
+            groups = {g.name: g for g in await c.groups("Giggio")}
+            assert (groups["Labial"].transparency, groups["Labial"].mode, groups["Labial"].active_id) == (
+                0.25, "add", first)
+            await c.stop("Giggio", first)
+            await c.stop_action("Giggio", "Olhos", name)
+            assert await c.wait_ended([first, random_id], timeout=5)
+            cabeca = await c.execute("Giggio", "Cabeca", "inclinar", time_in=0, time_dur=60, time_out=0)
+            await c.stop_group("Giggio", "Cabeca")
+            other = await c.execute("Valquiria", "Cabeca", "inclinar", time_in=0, time_dur=60, time_out=0)
+            await c.stop_all("Valquiria")
+            assert await c.wait_ended([cabeca, other], timeout=5)
+            try:
+                await c.execute("giggio", "Labial", "AI")
+            except IFPError as exc:
+                assert exc.code == 402
+            else:
+                raise AssertionError("402 expected")
+            await c.quit()
+
+    asyncio.run(main())

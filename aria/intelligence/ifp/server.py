@@ -22,7 +22,6 @@ import ipaddress
 import logging
 import socket
 import threading
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -77,10 +76,6 @@ def is_loopback(host: str) -> bool:
     except OSError:
         return False
     return bool(infos) and all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
-
-
-class _Response(Exception):
-    """Raised by a handler to answer at once (used for 401 from deep inside)."""
 
 
 @dataclass(eq=False)
