@@ -193,8 +193,11 @@ def make_eyes(b: Builder, look: dict, surface: HeadSurface, ex: float) -> None:
         b.add(f"pupil_{side}", pupil.translated(c), 0.05)
         lid = srgb(look["lid"])
         skin = srgb(look["skin"])
-        upper = lid_shell(r * 1.09, math.radians(50), math.radians(235), lid, lash)
-        lower = lid_shell(r * 1.075, math.radians(-36), math.radians(-215), skin * 0.97, skin * 0.85)
+        # The rig's blink turns the upper lid 1.25 rad (71.6°) about X: its margin
+        # at 46° comes down to −25.6°, past the lower lid's margin at −23°, so a
+        # blink closes the eye with no gap. The lids' backs stay inside the head.
+        upper = lid_shell(r * 1.09, math.radians(46), math.radians(170), lid, lash)
+        lower = lid_shell(r * 1.075, math.radians(-23), math.radians(-150), skin * 0.97, skin * 0.85)
         b.add(f"lid_upper_{side}", upper.translated(c), 0.6, two_sided=True)
         b.add(f"lid_lower_{side}", lower.translated(c), 0.6, two_sided=True)
         if look["head_shape"] == "oval":   # Valquiria's lashes, at the outer corner of the upper lid
@@ -202,7 +205,7 @@ def make_eyes(b: Builder, look: dict, surface: HeadSurface, ex: float) -> None:
             lashes = []
             for k, a in enumerate((0.18, 0.28, 0.38)):
                 ang = math.pi * (0.5 - sx * (0.5 - a))
-                phi = math.radians(52)
+                phi = math.radians(48)
                 root = r * 1.09 * np.array([math.cos(ang), math.sin(ang) * math.sin(phi), math.sin(ang) * math.cos(phi)])
                 out = root + np.array([sx * 0.05, 0.07, 0.03]) * h * (1.0 + 0.2 * k)
                 lashes.append(tube([root, (root + out) / 2 + [0, 0.01 * h, 0], out], [0.012 * h, 0.009 * h, 0.004 * h],
@@ -575,7 +578,8 @@ def make_valquiria_body(b: Builder, look: dict) -> None:
     depth = np.clip((0.12 - rel[:, 1]) / (0.12 - bottom), 0, 1)
     pts[:, [0, 2]] = h[[0, 2]] + rel[:, [0, 2]] * (1 + 0.06 * depth * np.sin(ang * 11))[:, None]
     b.add("hips", Mesh(pts, skirt.colors, skirt.indices), 0.85)
-    make_limbs(b, silver, skin, skin, None, gown * 0.7, srgb(look["boots"]), cuff=gold, r_arm=0.05, r_leg=0.075)
+    # legs in dark tights: hidden by the gown, seen when she kneels or jumps
+    make_limbs(b, silver, skin, skin, gown * 0.6, gown * 0.6, srgb(look["boots"]), cuff=gold, r_arm=0.05, r_leg=0.07)
 
 
 # ---------------------------------------------------------------------------

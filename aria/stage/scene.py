@@ -125,7 +125,7 @@ def default_cameras(placements: dict[str, Placement], face_height: float = FACE_
     dist = max(3.6, 1.6 + span * 1.45)
     cams = [Camera("stage", (cx, 1.05, front + dist), (cx, 0.9, 0.0), 34.0),
             Camera("wide", (cx, 2.2, front + dist + 3.5), (cx, 1.1, 0.0), 40.0),
-            Camera("close", (cx, face_height + 0.05, front + 1.1 + span * 0.9), (cx, face_height - 0.08, 0.0), 34.0)]
+            Camera("close", (cx, face_height + 0.05, front + 1.3 + span * 1.15), (cx, face_height - 0.1, 0.0), 34.0)]
     for name, p in placements.items():
         head = np.array([p.x, face_height, p.z])
         facing = np.array([math.sin(p.yaw), 0.0, math.cos(p.yaw)])
