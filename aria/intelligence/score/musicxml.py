@@ -1,0 +1,376 @@
+"""Reading real MusicXML with music21 into plain, immutable data in beats.
+
+Real files are messy (see ``shared/scores/SOURCES.md``): vocal parts are named
+"Flute" or nothing, lyrics carry stray dashes and punctuation, elisions are
+one syllable with a space, a no-break space or "‿", repeats and endings must
+be played out. So:
+
+- a part is *vocal* when its notes carry lyrics, whatever its name;
+- repeats, endings, D.C. and D.S. are played out by music21's expander, so
+  every offset here is a position in the performance, not on the page;
+- tied notes are merged; a note without a lyric continues the previous
+  syllable (a melisma — music21 does not read ``<extend>``);
+- in a repeated passage, the n-th pass sings verse n when the note has it.
+
+Beats are quarter notes from the start of the played-out score, the unit of
+the musical clock and of :class:`aria.music.notes.Note`."""
+
+from __future__ import annotations
+
+import re
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+from aria.errors import FileError
+from aria.music.notes import Note
+
+# punctuation sung by nobody: stripped from both ends of every word piece
+_STRIP = "-–—_‐‑.,;:!?¡¿«»\"“”„()[]{}…*/\\|~"
+# what joins two words sung on one note (an elision)
+_ELISION = re.compile(r"[\s\u00a0\u202f‿_]+")
+_APOSTROPHES = str.maketrans({"’": "'", "‘": "'", "`": "'", "ʼ": "'"})
+
+
+@dataclass(frozen=True)
+class SungNote:
+    """One note of a vocal line; ``text`` None continues the previous syllable."""
+
+    beat: float
+    duration: float
+    pitch: int
+    bar: int
+    text: str | None          # cleaned syllable ("de al" for an elision)
+    syllabic: str | None      # single, begin, middle, end
+    fermata: bool = False
+
+    @property
+    def end(self) -> float:
+        return self.beat + self.duration
+
+
+@dataclass(frozen=True)
+class VocalPart:
+    name: str          # as the file names it (made unique), e.g. "Flute"
+    part_id: str       # the MusicXML part id, e.g. "P1"
+    index: int         # position among all parts
+    notes: tuple[SungNote, ...]
+
+    @property
+    def syllable_count(self) -> int:
+        return sum(1 for n in self.notes if n.text)
+
+
+@dataclass(frozen=True)
+class Bar:
+    """A bar as played: its printed number, which pass through it this is
+    (1 the first time; repeats and D.C. make more), where it starts (beats),
+    its length (beats) and its meter."""
+
+    number: int
+    occurrence: int
+    beat: float
+    length: float
+    numerator: int
+    denominator: int
+
+    @property
+    def beat_unit(self) -> float:
+        """Quarter notes per counted beat (the meter's denominator: 0.5 in 6/8)."""
+        return 4.0 / self.denominator
+
+
+@dataclass(frozen=True)
+class Score:
+    path: str
+    title: str
+    part_names: tuple[str, ...]
+    vocal: tuple[VocalPart, ...]
+    accompaniment: tuple[Note, ...]
+    tempos: tuple[tuple[float, float], ...]   # (beat, quarter-note BPM), first at beat 0
+    bars: tuple[Bar, ...]
+    length: float                              # beats
+    language: str | None                       # from the file name prefix (it_, fr_ …) if any
+    fermatas: tuple[float, ...] = ()            # beats where any part has a fermata
+
+    def part(self, name: str | int | None = None) -> VocalPart:
+        """A vocal part by name, MusicXML id, 1-based number among the vocal
+        parts, or the first one (``None``/"auto")."""
+        if name is None or name == "auto":
+            return self.vocal[0]
+        if isinstance(name, int) or (isinstance(name, str) and name.isdigit()):
+            i = int(name)
+            if 1 <= i <= len(self.vocal):
+                return self.vocal[i - 1]
+            raise KeyError(f"vocal part {i}: the score has {len(self.vocal)}")
+        for p in self.vocal:
+            if name in (p.name, p.part_id) or p.name.casefold() == str(name).casefold():
+                return p
+        raise KeyError(f"no vocal part {name!r} (vocal parts: {', '.join(p.name for p in self.vocal)})")
+
+    def bar(self, number: int, occurrence: int = 1) -> Bar:
+        for b in self.bars:
+            if b.number == number and b.occurrence == occurrence:
+                return b
+        passes = sum(1 for b in self.bars if b.number == number)
+        if passes:
+            raise KeyError(f"bar {number} is played {passes} time{'s' if passes > 1 else ''}, not {occurrence}")
+        numbers = [b.number for b in self.bars]
+        raise KeyError(f"no bar {number} (bars {min(numbers)}–{max(numbers)})")
+
+    def beat_of(self, bar: int, beat: float = 1.0, occurrence: int = 1) -> float:
+        """Beats from the start of ``bar:beat`` (beat 1 is the bar's start,
+        counted in the meter's unit: eighths in 6/8; the n-th pass through a
+        repeated bar with ``occurrence``)."""
+        b = self.bar(bar, occurrence)
+        if beat < 1 or (beat - 1) * b.beat_unit > b.length + 1e-9:
+            raise KeyError(f"bar {bar} has beats 1–{1 + b.length / b.beat_unit:g} ({b.numerator}/{b.denominator})")
+        return b.beat + (beat - 1) * b.beat_unit
+
+    def bar_at(self, beat: float) -> Bar:
+        """The bar being played at a position in beats."""
+        found = self.bars[0]
+        for b in self.bars:
+            if b.beat <= beat + 1e-9:
+                found = b
+            else:
+                break
+        return found
+
+    def bar_beat(self, beat: float) -> tuple[int, float, int]:
+        """(bar number, beat in bar, occurrence) of a position in beats."""
+        found = self.bar_at(beat)
+        return found.number, 1 + (beat - found.beat) / found.beat_unit, found.occurrence
+
+    def bpm_at(self, beat: float) -> float:
+        bpm = self.tempos[0][1]
+        for b, v in self.tempos:
+            if b <= beat + 1e-9:
+                bpm = v
+            else:
+                break
+        return bpm
+
+
+def clean_syllable(raw: str | None) -> str | None:
+    """The sung letters of one lyric syllable: stray dashes and punctuation
+    gone, curly apostrophes straight, elided words joined by one space.
+    None when nothing singable is left."""
+    if not raw:
+        return None
+    text = raw.translate(_APOSTROPHES)
+    pieces = [p.strip(_STRIP + "'") if _only_edge_apostrophe(p) else p.strip(_STRIP)
+              for p in _ELISION.split(text)]
+    pieces = [p for p in pieces if any(ch.isalpha() for ch in p)]
+    return " ".join(pieces) if pieces else None
+
+
+def _only_edge_apostrophe(piece: str) -> bool:
+    # "'Mid" keeps its apostrophe (ch'io, l'u: inside); a quote mark around a
+    # whole word ("'tis'") is punctuation — keep leading ones, drop trailing
+    return piece.endswith("'") and not piece.startswith("'")
+
+
+def language_from_name(path: Path) -> str | None:
+    m = re.match(r"^([a-z]{2})_", path.name)
+    return m.group(1) if m else None
+
+
+def _fermata(n) -> bool:
+    return any(type(x).__name__ == "Fermata" for x in getattr(n, "expressions", ()))
+
+
+def _lyric_text(lyric) -> str | None:
+    comps = getattr(lyric, "components", None)
+    if comps:
+        return " ".join(c.text or "" for c in comps)
+    return lyric.text
+
+
+def _pick_lyric(n, verse: int, occurrence: int):
+    """The lyric of ``n`` for this pass: verse + pass − 1 when the note has
+    it (second time through a repeat sings the second verse), else the
+    chosen verse, else the first lyric."""
+    lyrics = [ly for ly in n.lyrics if ly is not None]
+    if not lyrics:
+        return None
+    by_number = {ly.number: ly for ly in lyrics}
+    for want in (verse + occurrence - 1, verse):
+        if want in by_number:
+            return by_number[want]
+    return lyrics[0] if verse == 1 or occurrence > 1 else None
+
+
+def load_musicxml(path: str | Path, verse: int = 1) -> Score:
+    """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
+
+    Raises :class:`FileError` for unreadable files and for scores with no
+    lyrics at all (nothing for a singer to sing)."""
+    import music21 as m21
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileError.single(path, 0, "no such MusicXML file")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            parsed = m21.converter.parse(str(path), format="musicxml", forceSource=True)
+    except Exception as exc:  # music21 raises many kinds; all mean "not readable"
+        raise FileError.single(path, 0, f"cannot read MusicXML: {type(exc).__name__}: {exc}") from None
+    if not hasattr(parsed, "parts") or not len(parsed.parts):
+        raise FileError.single(path, 0, "MusicXML has no parts")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            played = parsed.expandRepeats()
+    except Exception as exc:
+        # a repeat structure music21 cannot follow: sing it as printed
+        warnings.warn(f"{path}: repeats left as printed ({exc})", stacklevel=2)
+        played = parsed
+
+    part_names = _unique_names([p.partName or p.id or f"Part {i + 1}" for i, p in enumerate(played.parts)])
+    bars = _bars(played.parts[0])
+    occurrence_at = {(b.beat): b.occurrence for b in bars}
+
+    vocal: list[VocalPart] = []
+    accompaniment: list[Note] = []
+    tempos: dict[float, float] = {}
+    fermatas: set[float] = set()
+    channel = 0
+    for index, part in enumerate(played.parts):
+        all_notes = list(part.recurse().notes)
+        sung = sum(1 for n in all_notes if any(clean_syllable(_lyric_text(ly)) for ly in n.lyrics))
+        is_vocal = sung >= 4 and sung >= 0.2 * len(all_notes)
+        events = _part_events(part, occurrence_at, verse, vocal=is_vocal)
+        for beat, bpm in events.tempos:
+            tempos.setdefault(round(beat, 6), bpm)
+        fermatas.update(n.beat for n in events.notes if n.fermata)
+        if is_vocal:
+            vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes)))
+        else:
+            ch = channel if channel < 9 else channel + 1      # leave the GM drum channel alone
+            channel += 1
+            accompaniment.extend(Note(n.beat, n.duration, n.pitch, 72, min(ch, 15)) for n in events.notes)
+    if not vocal:
+        raise FileError.single(path, 0, "no part has lyrics: nothing to sing "
+                               "(vocal parts are found by their lyrics, not their names)")
+    if not tempos:
+        tempos[0.0] = 100.0
+    tempo_list = sorted(tempos.items())
+    if tempo_list[0][0] > 0:
+        tempo_list.insert(0, (0.0, tempo_list[0][1]))
+    # one mark per beat: keep the first (parts repeat the same mark)
+    length = max((b.beat + b.length for b in bars), default=0.0)
+    title = _title(parsed, path)
+    return Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
+                 tuple(tempo_list), tuple(bars), length, language_from_name(path), tuple(sorted(fermatas)))
+
+
+def _title(parsed, path: Path) -> str:
+    md = getattr(parsed, "metadata", None)
+    for attr in ("title", "movementName"):
+        value = getattr(md, attr, None) if md is not None else None
+        if value:
+            return str(value)
+    return path.stem
+
+
+def _unique_names(names: list[str]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for n in names:
+        seen[n] = seen.get(n, 0) + 1
+        out.append(n if seen[n] == 1 else f"{n} {seen[n]}")
+    return out
+
+
+def _bars(part) -> list[Bar]:
+    out: list[Bar] = []
+    passes: dict[int, int] = {}
+    num, den = 4, 4
+    for m in part.getElementsByClass("Measure"):
+        ts = m.timeSignature
+        if ts is not None:
+            num, den = ts.numerator, ts.denominator
+        number = int(m.number or 0)
+        passes[number] = passes.get(number, 0) + 1
+        length = float(m.duration.quarterLength) or num * 4.0 / den
+        out.append(Bar(number, passes[number], float(m.offset), length, num, den))
+    return out
+
+
+@dataclass
+class _Events:
+    notes: list[SungNote]
+    tempos: list[tuple[float, float]]
+
+
+def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool) -> _Events:
+    """Notes of one part in performance order, ties merged; for a vocal
+    line one note per onset with the chosen lyric, for an instrument every
+    pitch of every chord and voice; the part's tempo marks."""
+    notes: list[SungNote] = []
+    tempos: list[tuple[float, float]] = []
+    open_ties: dict[int, int] = {}        # pitch → index in notes of a note a tie continues
+    for m in part.getElementsByClass("Measure"):
+        m_off = float(m.offset)
+        occurrence = occurrence_at.get(m_off, 1)
+        number = int(m.number or 0)
+        for mm in m.recurse().getElementsByClass("MetronomeMark"):
+            try:
+                bpm = mm.getQuarterBPM()
+            except Exception:
+                bpm = None
+            if bpm:
+                tempos.append((m_off + float(mm.getOffsetInHierarchy(m)), float(bpm)))
+        flat = m.flatten()
+        if vocal:
+            chosen: dict[float, object] = {}
+            for n in flat.notes:
+                off = round(float(n.offset), 6)
+                # one note per onset: the one with a lyric, else the highest (top of a divisi)
+                best = chosen.get(off)
+                if best is None or (bool(n.lyrics) and not best.lyrics) or \
+                        (bool(n.lyrics) == bool(best.lyrics) and _top(n) > _top(best)):
+                    chosen[off] = n
+            items = [(off, chosen[off], _top(chosen[off]), chosen[off].tie) for off in sorted(chosen)]
+        else:
+            items = []
+            for n in flat.notes:
+                off = round(float(n.offset), 6)
+                if hasattr(n, "notes") and n.isChord:
+                    items.extend((off, n, int(p.pitch.midi), p.tie or n.tie) for p in n.notes)
+                else:
+                    items.append((off, n, int(n.pitch.midi), n.tie))
+            items.sort(key=lambda x: (x[0], x[2]))
+        for off, n, pitch, tie_obj in items:
+            dur = float(n.duration.quarterLength)
+            if dur <= 0:
+                continue                      # grace notes: no time of their own
+            beat = m_off + float(n.offset)
+            tie = tie_obj.type if tie_obj is not None else None
+            lyric = _pick_lyric(n, verse, occurrence) if vocal else None
+            text = clean_syllable(_lyric_text(lyric)) if lyric is not None else None
+            if tie in ("stop", "continue") and pitch in open_ties and text is None:
+                i = open_ties[pitch]
+                prev = notes[i]
+                if abs(prev.end - beat) < 1e-6:
+                    notes[i] = SungNote(prev.beat, beat + dur - prev.beat, prev.pitch, prev.bar, prev.text,
+                                        prev.syllabic, prev.fermata or _fermata(n))
+                    if tie == "stop":
+                        del open_ties[pitch]
+                    continue
+            syllabic = (lyric.syllabic or "single") if text else None
+            notes.append(SungNote(beat, dur, pitch, number, text, syllabic, _fermata(n)))
+            if tie in ("start", "continue"):
+                open_ties[pitch] = len(notes) - 1
+            else:
+                open_ties.pop(pitch, None)
+    notes.sort(key=lambda s: (s.beat, s.pitch))
+    return _Events(notes, tempos)
+
+
+def _top(n) -> int:
+    if hasattr(n, "pitches") and n.pitches:
+        return int(max(p.midi for p in n.pitches))
+    return int(n.pitch.midi)

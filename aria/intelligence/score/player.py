@@ -1,0 +1,331 @@
+"""The score player: lip-sync, cues and the accompaniment on the musical clock.
+
+It runs in the show's frame loop (:meth:`aria.show.Show.before_frame`): at
+the start of every frame it asks the clock where each upcoming beat falls
+*now* and queues, with its exact time (``at``), whatever is due within the
+next two frames — mouth shapes, breaths, cues. Nothing is converted to
+seconds earlier than that, so when the conductor speeds up or holds, the
+vowels still land on the notes. Consonant lengths stay in milliseconds:
+only their anchor (the next vowel's beat) moves with the tempo.
+
+Without a conductor (``autonomous=True``: kiosks, renders, tests) the player
+drives the clock itself at the score's tempo marks, stretching fermatas as
+the performance file says."""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from aria.actions.compositor import Overrides, UnknownAction
+from aria.intelligence.conductor.clock import MusicalClock
+from aria.intelligence.score.lipsync import LipTrack, MouthPlacer, Placed, Silence, Syllable
+from aria.intelligence.score.musicxml import Score
+from aria.intelligence.score.performance import Cue, Performance
+from aria.music.notes import Note, read_midi_file
+
+log = logging.getLogger(__name__)
+
+CROSSFADE = 0.035       # s: shape to shape (shorter than the shortest squeezed consonant)
+HOLD = 3600.0           # s: a shape holds until the next one supersedes it (a fermata may last)
+BREATH_MOUTH = 0.45     # intensity of the parted lips of a breath
+
+
+@dataclass(frozen=True)
+class Scheduled:
+    """What the player sent, for tests, the HUD and logs."""
+
+    time: float
+    beat: float
+    actor: str | None
+    kind: str            # shape, breath, action, animation, camera, transparency, stop, tempo
+    name: str
+
+
+class _Singer:
+    """One actor's lip-sync track and where the player is in it."""
+
+    def __init__(self, actor: str, track: LipTrack, group: str):
+        self.actor, self.track, self.group = actor, track, group
+        self.placer = MouthPlacer(track)
+        self.k = 0
+        self.phase = "lead"
+        # entries: syllables after a silence (or the first) — breathe a beat before
+        self.entries = [e.beat for i, e in enumerate(track.events)
+                        if isinstance(e, Syllable) and (i == 0 or isinstance(track.events[i - 1], Silence))]
+        self.next_entry = 0
+
+    def seek(self, beat: float) -> None:
+        self.placer = MouthPlacer(self.track)
+        events = self.track.events
+        self.k = next((i for i, e in enumerate(events) if e.beat >= beat - 1e-9), len(events))
+        self.phase = "lead"
+        self.next_entry = next((i for i, b in enumerate(self.entries) if b >= beat - 1e-9), len(self.entries))
+
+
+class ScorePlayer:
+    """Plays a :class:`Performance` on ``show`` through ``clock``."""
+
+    def __init__(self, show, performance: Performance, score: Score, tracks: dict[str, LipTrack],
+                 clock: MusicalClock | None = None, fps: float = 60.0, autonomous: bool = True,
+                 on_camera: Callable[[str, float], object] | None = None):
+        self.show = show
+        self.performance = performance
+        self.score = score
+        self.clock = clock if clock is not None else MusicalClock()
+        self.horizon = 2.0 / fps
+        self.autonomous = autonomous
+        self.on_camera = on_camera
+        self.camera = "stage"
+        self.log: list[Scheduled] = []
+        self._lock = threading.RLock()
+        self._pending_cameras: list[tuple[float, str]] = []
+        self.singers: list[_Singer] = []
+        for member in performance.singers():
+            name = performance.actor_names[member.actor]
+            self.singers.append(_Singer(name, tracks[member.part], member.lipsync_group))
+        self.cues: tuple[Cue, ...] = performance.cues
+        self._cue = 0
+        self._tempo_events = self._tempo_plan()
+        self._tempo = 0
+        self.accompaniment_notes: tuple[Note, ...] = self._accompaniment()
+        self._attached = False
+
+    # -- set-up ----------------------------------------------------------------
+    def attach(self) -> "ScorePlayer":
+        """Hook into the show's frame loop and set each singer's lip-sync
+        group's blend mode (``add`` by default: the mouth adds to the
+        emotion under it, so a smiling singer keeps the smile's corners)."""
+        if not self._attached:
+            for member in self.performance.singers():
+                name = self.performance.actor_names[member.actor]
+                self.show.compositor.set_mode(name, member.lipsync_group, member.lipsync_mode)
+            self.show.before_frame(self.frame)
+            self._attached = True
+        return self
+
+    def _accompaniment(self) -> tuple[Note, ...]:
+        notes = list(self.score.accompaniment)
+        p = self.performance
+        if p.midi is not None:
+            midi = read_midi_file(p.midi)
+            notes = midi if p.midi_mode == "replace" else sorted(notes + midi)
+        return tuple(notes)
+
+    def _tempo_plan(self) -> list[tuple[float, float]]:
+        """(beat, bpm) changes the player makes when it drives the clock:
+        the score's marks (scaled to the performance's tempo), and each
+        fermata note slowed by the stretch factor."""
+        marks = list(self.score.tempos)
+        if self.performance.tempo:
+            ratio = self.performance.tempo / marks[0][1]
+            marks = [(b, bpm * ratio) for b, bpm in marks]
+        events = list(marks)
+        if self.performance.fermata == "stretch" and self.performance.fermata_stretch > 1.0:
+            lengths = {}
+            for p in self.score.vocal:
+                for n in p.notes:
+                    if n.fermata:
+                        lengths[n.beat] = max(lengths.get(n.beat, 0.0), n.duration)
+            for beat in self.score.fermatas:
+                length = lengths.get(beat, 1.0)
+                base = self._bpm(marks, beat)
+                events.append((beat, base / self.performance.fermata_stretch))
+                events.append((beat + length, self._bpm(marks, beat + length)))
+        events.sort()
+        return events
+
+    @staticmethod
+    def _bpm(marks: list[tuple[float, float]], beat: float) -> float:
+        bpm = marks[0][1]
+        for b, v in marks:
+            if b <= beat + 1e-9:
+                bpm = v
+        return bpm
+
+    def bpm_at_beat(self, beat: float) -> float:
+        bpm = self._tempo_events[0][1] if self._tempo_events else 100.0
+        for b, v in self._tempo_events:
+            if b <= beat + 1e-9:
+                bpm = v
+        return bpm
+
+    # -- transport ---------------------------------------------------------------
+    def start(self, now: float, bar: int | None = None, beat: float = 1.0, at: float | None = None) -> None:
+        """Start (autonomous: the player's own clock at the score's tempo) from
+        the start or from ``bar:beat``; ``at`` delays the first beat."""
+        with self._lock:
+            position = self.score.beat_of(bar, beat) if bar is not None else self.clock.beat_at(now)
+            if bar is not None:
+                self.seek(now, bar, beat)
+            if self.autonomous:
+                self.clock.start(now, 60.0 / self.bpm_at_beat(position), beat=position, at=at)
+
+    def stop(self, now: float) -> None:
+        with self._lock:
+            self.clock.stop(now)
+            for singer in self.singers:
+                self.show.compositor.execute(singer.actor, singer.group, "rest",
+                                             Overrides(time_in=0.1, time_dur=HOLD, time_out=CROSSFADE), at=now)
+
+    def seek(self, now: float, bar: int, beat: float = 1.0, occurrence: int = 1) -> bool:
+        """Go to ``bar:beat`` (only while the clock is stopped, as on a transport)."""
+        with self._lock:
+            target = self.score.beat_of(bar, beat, occurrence)
+            if not self.clock.locate(now, target):
+                return False
+            self._reposition(target)
+            return True
+
+    def _reposition(self, beat: float) -> None:
+        for singer in self.singers:
+            singer.seek(beat)
+        self._cue = next((i for i, c in enumerate(self.cues) if c.beat >= beat - 1e-9), len(self.cues))
+        self._tempo = next((i for i, (b, _) in enumerate(self._tempo_events) if b > beat + 1e-9),
+                           len(self._tempo_events))
+
+    @property
+    def finished(self) -> bool:
+        return (all(s.k >= len(s.track.events) for s in self.singers) and self._cue >= len(self.cues))
+
+    # -- the frame hook ---------------------------------------------------------
+    def frame(self, t: float) -> None:
+        with self._lock:
+            if self.autonomous:
+                self._drive_tempo(t)
+            if not self.clock.started(t + self.horizon):
+                return
+            limit = t + self.horizon
+            for singer in self.singers:
+                self._breaths(singer, t, limit)
+                self._lipsync(singer, t, limit)
+            self._cues(t, limit)
+            while self._pending_cameras and self._pending_cameras[0][0] <= t:
+                when, name = self._pending_cameras.pop(0)
+                self.camera = name
+                if self.on_camera is not None:
+                    self.on_camera(name, when)
+
+    def _drive_tempo(self, t: float) -> None:
+        while self._tempo < len(self._tempo_events):
+            beat, bpm = self._tempo_events[self._tempo]
+            when = self.clock.time_of(beat)
+            if not math.isfinite(when) or when > t + self.horizon:
+                return
+            self._tempo += 1
+            if self.clock.running(max(when, t)) or self.clock.running(t):
+                self.clock.set_tempo(max(when, t), 60.0 / bpm)
+                self.log.append(Scheduled(when, beat, None, "tempo", f"{bpm:g}"))
+
+    def _lipsync(self, singer: _Singer, t: float, limit: float) -> None:
+        events = singer.track.events
+        time_of = self.clock.time_of
+        while singer.k < len(events):
+            k = singer.k
+            if singer.phase == "lead":
+                placed = singer.placer.lead(k, time_of, commit=False)
+                due = placed[0].start if placed else time_of(events[k].beat)
+                if not math.isfinite(due) or due > limit:
+                    return
+                for p in singer.placer.lead(k, time_of):
+                    self._shape(singer, p, t, events[p.event].beat if p.event >= 0 else events[k].beat)
+                singer.phase = "body"
+            else:
+                due = time_of(events[k].beat)
+                if not math.isfinite(due) or due > limit:
+                    return
+                for p in singer.placer.body(k, time_of):
+                    self._shape(singer, p, t, events[k].beat)
+                singer.k += 1
+                singer.phase = "lead"
+
+    def _shape(self, singer: _Singer, p: Placed, t: float, beat: float) -> None:
+        at = max(p.start, t)
+        try:
+            self.show.compositor.execute(singer.actor, singer.group, p.shape,
+                                         Overrides(time_in=CROSSFADE, time_dur=HOLD, time_out=CROSSFADE), at=at)
+        except UnknownAction:
+            log.warning("%s has no mouth shape %s in group %s", singer.actor, p.shape, singer.group)
+            return
+        self.log.append(Scheduled(at, beat, singer.actor, "shape", p.shape))
+
+    def _breaths(self, singer: _Singer, t: float, limit: float) -> None:
+        b = self.performance.breath
+        if not b.beats:
+            return
+        while singer.next_entry < len(singer.entries):
+            entry = singer.entries[singer.next_entry]
+            ahead = b.beats * self.score.bar_at(entry).beat_unit     # counted beats → quarter notes
+            when = self.clock.time_of(max(0.0, entry - ahead))
+            if not math.isfinite(when) or when > limit:
+                return
+            singer.next_entry += 1
+            onset = self.clock.time_of(entry)
+            if not math.isfinite(onset) or onset - max(when, t) < 0.15:
+                continue          # no time left to breathe (a seek, a late start)
+            at = max(when, t)
+            length = onset - at
+            comp = self.show.compositor
+            try:
+                comp.execute(singer.actor, b.group, b.action,
+                             Overrides(intensity=b.intensity, time_in=length * 0.6, time_dur=length * 0.4,
+                                       time_out=0.5), at=at)
+            except UnknownAction:
+                log.warning("%s has no breath action %s/%s", singer.actor, b.group, b.action)
+            if b.mouth:
+                # lips part for the inhale; the entry's consonants supersede them
+                comp.execute(singer.actor, singer.group, "etc",
+                             Overrides(intensity=BREATH_MOUTH, time_in=min(0.2, length / 3), time_dur=HOLD,
+                                       time_out=CROSSFADE), at=at)
+            self.log.append(Scheduled(at, entry - ahead, singer.actor, "breath", b.action))
+
+    def _cues(self, t: float, limit: float) -> None:
+        while self._cue < len(self.cues):
+            cue = self.cues[self._cue]
+            when = self.clock.time_of(cue.beat)
+            if not math.isfinite(when) or when > limit:
+                return
+            self._cue += 1
+            self._fire(cue, max(when, t))
+
+    def _fire(self, cue: Cue, at: float) -> None:
+        comp = self.show.compositor
+        if cue.kind == "action":
+            dur = cue.time_dur
+            if cue.length is not None:
+                # a length in beats becomes seconds at the tempo of this moment
+                rate = self.clock.rate_at(at) or self.bpm_at_beat(cue.beat) / 60.0
+                dur = max(0.0, cue.length / rate - (cue.time_in or 0.0))
+            comp.execute(cue.actor, cue.group, cue.name,
+                         Overrides(cue.intensity, 0.0, cue.time_in, dur, cue.time_out), at=at)
+        elif cue.kind == "animation":
+            try:
+                self.show.body.play(cue.actor, cue.name, cue.time_scale, at)
+            except KeyError:
+                log.warning("%s has no body animation %r loaded", cue.actor, cue.name)
+        elif cue.kind == "camera":
+            self._pending_cameras.append((at, cue.name))
+            self._pending_cameras.sort()
+        elif cue.kind == "transparency":
+            comp.set_transparency(cue.actor, cue.group, cue.value, at=at)
+        elif cue.kind == "stop":
+            comp.stop_group(cue.actor, cue.group, at=at)
+        self.log.append(Scheduled(at, cue.beat, cue.actor, cue.kind, cue.name))
+
+
+def prepare(performance_path, actors: dict | None = None, use_cache: bool = True):
+    """(performance, score, tracks) for a performance file or a bare MusicXML
+    file (which gets a default performance: its first vocal part sung by
+    Giggio, the second by Valquiria)."""
+    from pathlib import Path
+
+    from aria.intelligence.score.cache import load_score
+    from aria.intelligence.score.performance import load_performance
+
+    path = Path(performance_path)
+    performance = load_performance(path, actors, use_cache)
+    score, tracks = load_score(performance.music, performance.verse, performance.language, use_cache)
+    return performance, score, tracks
