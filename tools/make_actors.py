@@ -184,7 +184,8 @@ def make_eyes(b: Builder, look: dict, surface: HeadSurface, ex: float) -> None:
         b.add(f"eye_{side}", ellipsoid(c, (r, r, r), srgb(look["eyewhite"]), rows=12, cols=18), 0.15)
         # iris, pupil and a highlight, as thin caps on the eyeball (on the pupil node)
         iris_fn = (lambda t, ir=iris: ir[None, None, :] * (1.0 - 0.45 * (t[..., None] / 0.5) ** 3))
-        pupil_parts = [cap(r * 1.004, 0.52, iris, color_fn=iris_fn), cap(r * 1.008, 0.25, srgb((0.02, 0.02, 0.03)))]
+        pupil_parts = [cap(r * 1.004, 0.52, iris, rows=5, cols=20, color_fn=iris_fn),
+                       cap(r * 1.008, 0.25, srgb((0.02, 0.02, 0.03)), rows=3, cols=16)]
         spark = cap(r * 1.012, 0.085, srgb((1.0, 1.0, 1.0)), rows=3, cols=10)
         spark = spark.transformed(_rot4(rotation(x=-0.26, y=-0.22)))
         pupil_parts.append(spark)
@@ -232,7 +233,7 @@ def make_brows(b: Builder, look: dict, surface: HeadSurface) -> None:
         b.add(f"brow_{side}", tube(path, radii, srgb(look["brow"]), segs=10, flat=0.55), 0.6)
 
 
-MOUTH_RINGS, MOUTH_COLS, U_IN = 14, 44, 0.55
+MOUTH_RINGS, MOUTH_COLS, U_IN = 12, 40, 0.55
 
 
 def mouth_points(h: float, surface: HeadSurface, center_y: float, p: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -258,7 +259,7 @@ def mouth_points(h: float, surface: HeadSurface, center_y: float, p: dict) -> tu
     xi = a_i * cv
     yi = line(xi) + np.where(up, p["bi_u"], p["bi_l"]) * h * sv
     xo, xi = xo + dx(xo), xi + dx(xi)
-    us = np.concatenate([np.linspace(0.0, U_IN, 6)[1:], np.linspace(U_IN, 1.0, MOUTH_RINGS - 4)[1:]])
+    us = np.concatenate([np.linspace(0.0, U_IN, 5)[1:], np.linspace(U_IN, 1.0, MOUTH_RINGS - 3)[1:]])
     rows = []
     cx, cy = 0.0, line(0.0) + (p["bi_u"] - p["bi_l"]) * h * 0.3
     for u in us:
@@ -362,11 +363,11 @@ def make_giggio_hair(b: Builder, look: dict) -> None:
         b.add("hair", burn, 0.4)
     # the moustache, curled up at the ends, on the nose
     n = b.world["nose"]
-    xs = np.linspace(-0.5, 0.5, 15)
+    xs = np.linspace(-0.5, 0.5, 11)
     path = np.stack([xs * h, (-0.27 + 0.12 * np.abs(xs / 0.5) ** 3) * h, (0.1 - 0.3 * (xs / 0.5) ** 2) * h], -1)
     path = path + n
-    radii = h * (0.03 + 0.06 * np.sin(np.linspace(0.05, np.pi - 0.05, 15)) ** 1.5)
-    b.add("nose", tube(path, radii, color, segs=10, flat=0.7), 0.45)
+    radii = h * (0.03 + 0.06 * np.sin(np.linspace(0.05, np.pi - 0.05, 11)) ** 1.5)
+    b.add("nose", tube(path, radii, color, segs=8, flat=0.7), 0.45)
 
 
 def make_valquiria_hair(b: Builder, look: dict) -> None:
