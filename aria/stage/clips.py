@@ -359,6 +359,11 @@ def _trs(t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class _ReplaceClips:
+    clips: dict
+
+
 class ClipPlayer:
     """The stage's body animator: plays each actor's clips, crossfading, and
     combines them with the face rig's pose in the show's frame step."""
@@ -378,6 +383,14 @@ class ClipPlayer:
             self._actors[name] = state
             if state.default is not None:
                 self._pending.append((None, name, state.default, 1.0))
+
+    def set_clips(self, actor: str, clips: dict[str, Clip]) -> None:
+        """Replace an actor's clips (an artist re-exported them) at the next
+        frame; the default clip starts again."""
+        if actor not in self._actors:
+            raise KeyError(actor)
+        with self._lock:
+            self._pending.append((None, actor, _ReplaceClips(dict(clips)), 1.0))
 
     # -- the BodyAnimator protocol -------------------------------------------
     def animation_names(self, actor: str) -> tuple[str, ...]:
@@ -412,6 +425,12 @@ class ClipPlayer:
         due.sort(key=lambda c: t if c[0] is None else c[0])
         for at, actor, name, scale in due:
             state = self._actors[actor]
+            if isinstance(name, _ReplaceClips):
+                fresh = _ActorClips(state.rig, name.clips, state.default or None)
+                self._actors[actor] = fresh
+                if fresh.default is not None:
+                    fresh.start(fresh.clips[fresh.default], t, 1.0)
+                continue
             start = t if at is None else max(at, self._time if math.isfinite(self._time) else at)
             state.start(state.clips[name], start, scale)
         for state in self._actors.values():

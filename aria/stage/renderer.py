@@ -245,6 +245,13 @@ class Renderer:
         placement = placement or self.layout.placements.get(asset.name, Placement())
         self._actors[asset.name] = self._upload(asset, placement)
 
+    def replace_actor(self, asset: ActorAsset) -> None:
+        """Swap an actor's geometry (a re-exported model) where it stands."""
+        old = self._actors.pop(asset.name)
+        for obj in (old.vao, old.dynamic, old.static, old.index, old.joints):
+            obj.release()
+        self._actors[asset.name] = self._upload(asset, old.placement)
+
     @property
     def actor_names(self) -> tuple[str, ...]:
         return tuple(self._actors)

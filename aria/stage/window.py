@@ -2,16 +2,19 @@
 kiosks, keys to switch cameras and toggle the HUD.
 
 Keys: C or Tab next camera, 1–9 a camera by number, H the HUD, F
-fullscreen, Esc or Q quit. Each frame reads the clock once, steps the show
+fullscreen, R reload the actors' models and clips (after re-exporting
+them), Esc or Q quit. Each frame reads the clock once, steps the show
 at that time and draws the result — the one-time-per-frame rule."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 
 import glfw
 import moderngl
 
+from aria.errors import FileError
 from aria.show import Frame, RealTimeClock, Show
 from aria.stage.context import pin_blas
 from aria.stage.hud import Hud
@@ -64,6 +67,7 @@ class StageWindow:
         self.hud.visible = hud
         self.target: RenderTarget | None = None
         self.frames = 0
+        self.reloads = 0
         self.clock = RealTimeClock()
         self._fullscreen = monitor is not None
         glfw.set_key_callback(self.window, self._on_key)
@@ -83,6 +87,28 @@ class StageWindow:
             self.hud.visible = not self.hud.visible
         elif key == glfw.KEY_F:
             self.toggle_fullscreen()
+        elif key == glfw.KEY_R:
+            self.reload_actors()
+
+    def reload_actors(self) -> list[str]:
+        """Re-read every actor's model and clips files; a broken file is
+        reported (one line, returned and printed) and the old one stays."""
+        from aria.stage.clips import ClipPlayer, load_actor_clips
+        problems = []
+        for actor in self.show.actors:
+            try:
+                asset = load_actor_asset(actor)
+                clips = load_actor_clips(actor)
+            except FileError as exc:
+                problems.append(str(exc))
+                continue
+            self.renderer.replace_actor(asset)
+            if isinstance(self.show.body, ClipPlayer):
+                self.show.body.set_clips(actor.name, clips)
+        for problem in problems:
+            print(problem, file=sys.stderr)
+        self.reloads += 1
+        return problems
 
     def next_camera(self) -> None:
         i = self.camera_names.index(self.camera)

@@ -226,3 +226,17 @@ def test_a_missing_clips_file_warns_and_the_model_clips_remain(tmp_path, giggio)
     with pytest.warns(UserWarning, match="clips.toml"):
         clips = load_actor_clips(actor)
     assert "idle" in clips and "wave" not in clips
+
+
+def test_clips_can_be_replaced_while_playing(giggio):
+    p = ClipPlayer()
+    p.add_actor("Giggio", giggio.rig, load_actor_clips(giggio), default="idle")
+    _pose(p, giggio, 0.0)
+    only = {"idle": Clip("idle", (Track("torso", "rotation", "LINEAR", np.array([0.0, 1.0]),
+                                        np.array([euler_quaternion(0.3, 0, 0)] * 2)),), loop=True, fade=0)}
+    p.set_clips("Giggio", only)
+    pose = _pose(p, giggio, 0.1)
+    assert p.animation_names("Giggio") == ("idle",) and p.playing("Giggio") == "idle"
+    assert _angle_x(euler_quaternion(0.3, 0, 0)) == pytest.approx(0.3)
+    torso = pose.local[pose.node_index("torso")]
+    assert math.atan2(torso[2, 1], torso[1, 1]) == pytest.approx(0.3)

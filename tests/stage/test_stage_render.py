@@ -176,3 +176,17 @@ def test_multisampling_smooths_edges(ctx, giggio):
     assert smooth.target.samples == min(4, ctx.max_samples)
     # antialiased edges have more distinct in-between colours
     assert len(np.unique(b.reshape(-1, 3), axis=0)) > len(np.unique(a.reshape(-1, 3), axis=0))
+
+
+def test_replacing_an_actors_geometry_keeps_its_mark(ctx, giggio, valquiria):
+    from aria.stage.assets import build_asset, load_model
+    with OffscreenStage([giggio], size=(160, 120), samples=0, ctx=ctx,
+                        layout=StageLayout({"Giggio": Placement(-0.8)}, default_layout(["a"]).cameras)) as stage:
+        def gold(img):
+            r, g, b = (img[..., i].astype(int) for i in range(3))
+            return (r > 170) & (g > 120) & (b < 90) & (r - b > 110)
+        before = stage.render_poses(["Giggio"], [neutral(giggio)])
+        # Valquiria's model on Giggio's rig (the node names match): the costume changes, the place does not
+        stage.renderer.replace_actor(build_asset("Giggio", load_model(valquiria.model_path), giggio.rig))
+        after = stage.render_poses(["Giggio"], [neutral(giggio)])
+        assert gold(before).sum() == 0 and gold(after)[:, :80].sum() > 20 and gold(after)[:, 80:].sum() == 0

@@ -75,6 +75,9 @@ def window_checks(display: str) -> None:
         _key(display, title, "h")
         window.run(frames=2)
         assert not window.hud.visible, "H hides the HUD"
+        _key(display, title, "r")
+        window.run(frames=2)
+        assert window.reloads == 1 and window.show.body.playing("Giggio") == "idle", "R reloads models and clips"
 
         glfw.set_window_size(window.window, 400, 260)
         for _ in range(20):
