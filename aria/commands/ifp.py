@@ -4,7 +4,7 @@ With a command (``aria ifp GET Actors``) it sends that one request, prints
 the response and exits 0 for 200, 1 otherwise; ``--wait`` then waits for the
 actions it started to end. Without one it opens a prompt: each line is a
 request (``IFP/1.0`` is added when missing), and notices such as
-``Action 100042 ended.`` are printed as they arrive between prompts."""
+``Action 100042 ended.`` are printed as they arrive."""
 
 from __future__ import annotations
 
@@ -13,9 +13,10 @@ import getpass
 import os
 import re
 import sys
+import threading
 
 from aria.intelligence.ifp.client import Client, IFPError, Response
-from aria.intelligence.ifp.protocol import DEFAULT_PORT
+from aria.intelligence.ifp.protocol import DEFAULT_PORT, format_request
 
 NAME = "ifp"
 HELP = "send an IFP/1.0 request and print the response (no command: an interactive prompt)"
@@ -57,10 +58,27 @@ def _authenticate(client: Client, user: str) -> bool:
 def _interactive(client: Client) -> int:
     print(f"IFP/1.0 at {client.host}:{client.port}. One request per line; QUIT or end of input leaves.",
           file=sys.stderr)
-    while True:
-        for notice in client.poll():
-            print(notice, flush=True)
-            print(flush=True)
+    # A reader thread prints every message as it arrives, so "Action … ended."
+    # shows up while the prompt waits; this thread only writes.
+    answered = threading.Event()
+    closed = threading.Event()
+    last: list[Response] = []
+
+    def reader() -> None:
+        try:
+            while True:
+                message = client.next_message(timeout=None)
+                print(message, flush=True)
+                print(flush=True)
+                if isinstance(message, Response):
+                    last[:] = [message]
+                    answered.set()
+        except (ConnectionError, OSError, ValueError):
+            closed.set()
+            answered.set()
+
+    threading.Thread(target=reader, name="ifp-console-reader", daemon=True).start()
+    while not closed.is_set():
         try:
             line = input("ifp> ")
         except EOFError:
@@ -68,13 +86,22 @@ def _interactive(client: Client) -> int:
         if not line.strip():
             continue
         try:
-            response = client.request(line)
+            data = format_request(line)
         except ValueError as exc:
             print(f"aria ifp: {exc}", file=sys.stderr)
             continue
-        _print(response)
-        if line.split()[0].upper() == "QUIT" and response.ok:
+        answered.clear()
+        try:
+            client.send_raw(data)
+        except OSError:
+            break
+        if not answered.wait(client.timeout):
+            print("aria ifp: no response in time", file=sys.stderr)
+        if line.split()[0].upper() == "QUIT" and last and last[0].ok:
+            closed.wait(client.timeout)
             return 0
+    print("aria ifp: the server closed the connection", file=sys.stderr)
+    return 1
 
 
 def run(args: argparse.Namespace) -> int:

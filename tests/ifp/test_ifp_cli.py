@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import io
+import os
 import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -70,6 +72,27 @@ def test_ifp_interactive_prompt(server, capsys, monkeypatch):
     assert cli.main(["ifp", "--port", str(server.port)]) == 0
     out = capsys.readouterr().out
     assert out.count("IFP/1.0 200 OK") == 3 and "Animations: Canta" in out and "Actor Names: Giggio Valquiria" in out
+
+
+def test_ifp_interactive_prints_notices_as_they_arrive(server, capfd, monkeypatch):
+    read_end, write_end = os.pipe()
+    monkeypatch.setattr("sys.stdin", os.fdopen(read_end, "r"))
+
+    def typist():
+        with os.fdopen(write_end, "w") as keys:
+            keys.write("ACTOR Giggio ExecuteAction Labial AI TimeIn 0 TimeDur 0.05 TimeOut 0\n")
+            keys.flush()
+            time.sleep(0.6)                  # the user reads; the action ends meanwhile
+            keys.write("QUIT now\nQUIT\n")
+
+    thread = threading.Thread(target=typist)
+    thread.start()
+    assert cli.main(["ifp", "--port", str(server.port)]) == 0
+    thread.join()
+    out = capfd.readouterr().out
+    action_id = re.search(r"ActionId: (\d+)", out).group(1)
+    assert out.index(f"Action {action_id} ended.") < out.index("IFP/1.0 400 Bad Request")
+    assert out.rstrip().endswith("IFP/1.0 200 OK")
 
 
 def test_ifp_cannot_connect_is_one_line(capsys):

@@ -225,12 +225,16 @@ class _Base:
         self.ended: set[int] = set()
         self._reader = MessageReader()
         self._responses: deque[Response] = deque()
+        self._arrivals: deque[Response | Notice] | None = None   # next_message() mode
 
     def _take(self, messages: Sequence[tuple[str, ...]]) -> None:
         for lines in messages:
             message = classify(lines)
+            if self._arrivals is not None:
+                self._arrivals.append(message)
             if isinstance(message, Response):
-                self._responses.append(message)
+                if self._arrivals is None:
+                    self._responses.append(message)
             else:
                 self.notices.append(message)
                 if message.ended is not None:
@@ -298,6 +302,19 @@ class Client(_Base):
     def request(self, command: str, timeout: float | None = None) -> Response:
         self.send_raw(format_request(command))
         return self.response(timeout)
+
+    def next_message(self, timeout: float | None = None) -> Response | Notice:
+        """The next response or notice, in the order they arrive (a console
+        that prints everything uses this; do not mix it with :meth:`request`).
+        ``timeout`` None waits for ever; TimeoutError when nothing came."""
+        if self._arrivals is None:
+            self._arrivals = deque(self._responses)
+            self._responses.clear()
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not self._arrivals:
+            if not self._read(deadline):
+                raise TimeoutError("no message from the IFP server in time")
+        return self._arrivals.popleft()
 
     def poll(self, timeout: float = 0.0) -> list[Notice]:
         """Read what has arrived within ``timeout`` and return new notices."""
