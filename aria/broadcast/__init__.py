@@ -1,0 +1,1 @@
+"""Outputs that let other stages show our singers (VMC over OSC)."""
