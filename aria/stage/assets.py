@@ -43,7 +43,7 @@ class ActorAsset:
     positions: np.ndarray      # (v, 3) float32 (morphing vertices first)
     normals: np.ndarray        # (v, 3) float32
     colors: np.ndarray         # (v, 3) float32, linear RGB
-    material: np.ndarray       # (v, 2) float32: gloss, emission
+    material: np.ndarray       # (v, 3) float32: gloss, emission, two-sided (0 or 1)
     joints: np.ndarray         # (v, 4) int32 palette entries
     weights: np.ndarray        # (v, 4) float32
     indices: np.ndarray        # (t·3,) uint32: one-sided triangles first, then two-sided
@@ -152,7 +152,7 @@ def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
         arrays["p"].append(prim.positions)
         arrays["n"].append(prim.normals)
         arrays["c"].append(prim.colors)
-        arrays["m"].append(np.tile(np.array([[prim.gloss, 0.0]], np.float32), (n, 1)))
+        arrays["m"].append(np.tile(np.array([[prim.gloss, 0.0, float(prim.double_sided)]], np.float32), (n, 1)))
         arrays["j"].append(joints)
         arrays["w"].append(weights.astype(np.float32))
         arrays["i2" if prim.double_sided else "i"].append(prim.indices + count)

@@ -52,7 +52,7 @@ uniform mat3 normal_palette[MAX_PALETTE];   // inverse-transposes, computed on t
 in vec3 in_position;
 in vec3 in_normal;
 in vec3 in_color;
-in vec2 in_material;
+in vec3 in_material;        // gloss, emission, two-sided
 in ivec4 in_joints;
 in vec4 in_weights;
 out vec3 v_position;
@@ -97,9 +97,10 @@ void main() {
     vec3 to_vertex = normalize(world.xyz - spot_position);
     v_spot = 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(to_vertex, spot_axis));
     v_front = diffuse(normal, v_spot);
-    v_back = diffuse(-normal, v_spot);
+    // only two-sided shells show their backs: spare the rest the second lighting
+    v_back = in_material.z > 0.5 ? diffuse(-normal, v_spot) : v_front;
     v_color = in_color;
-    v_material = in_material;
+    v_material = in_material.xy;
     gl_Position = view_proj * world;
 }
 """
@@ -232,7 +233,7 @@ class Renderer:
         program = self._program(asset.palette_size)
         vao = self.ctx.vertex_array(program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
-            (static, "3f 2f 4f", "in_color", "in_material", "in_weights"),
+            (static, "3f 3f 4f", "in_color", "in_material", "in_weights"),
             (joints, "4i", "in_joints"),
         ], index_buffer=index, index_element_size=4)
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []

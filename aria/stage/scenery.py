@@ -115,7 +115,7 @@ def build_scenery(cast_half_width: float = 1.0) -> ActorAsset:
              (valance, 0.3, 0.0), (trim, 0.7, 0.0)]
     meshes = [m for m, _, _ in parts]
     mesh = combine(meshes)
-    material = np.concatenate([np.tile([[g, e]], (len(m.positions), 1)) for m, g, e in parts]).astype(np.float32)
+    material = np.concatenate([np.tile([[g, e, 1.0]], (len(m.positions), 1)) for m, g, e in parts]).astype(np.float32)
     n = len(mesh.positions)
     joints = np.zeros((n, 4), np.int32)
     weights = np.zeros((n, 4), np.float32)
