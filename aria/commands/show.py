@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 NAME = "show"
-HELP = "open the stage with ACTORs idling (keys: C camera, H HUD, F fullscreen, Esc quit)"
+HELP = "open the stage with ACTORs idling (keys: C camera, H HUD, F fullscreen, R reload, Esc quit)"
 
 
 def _size(text: str) -> tuple[int, int]:

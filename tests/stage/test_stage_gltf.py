@@ -190,3 +190,25 @@ def test_interleaved_sparse_and_strip_data(tmp_path):
     assert len(prim.indices) == 6, "a four-vertex strip is two triangles"
     assert np.allclose(prim.target_positions[0][3], [0, 0, 0.25]) and not prim.target_positions[0][:3].any()
     assert model.meshes[0].target_names == ("bulge",)
+
+
+def test_text_gltf_with_embedded_and_external_buffers(tmp_path):
+    src = tmp_path / "tri.glb"
+    _writer_with_triangle().save(src)
+    gltf = pygltflib.GLTF2().load(str(src))
+    gltf.convert_buffers(pygltflib.BufferFormat.DATAURI)
+    embedded = tmp_path / "embedded.gltf"
+    gltf.save_json(str(embedded))
+    assert load_gltf(embedded).meshes[0].target_names == ("up",)
+    # the same data in a .bin file next to it
+    doc = json.loads(embedded.read_text())
+    import base64
+    data = base64.b64decode(doc["buffers"][0]["uri"].split(",", 1)[1])
+    (tmp_path / "tri.bin").write_bytes(data)
+    doc["buffers"][0]["uri"] = "tri.bin"
+    external = tmp_path / "external.gltf"
+    external.write_text(json.dumps(doc))
+    model = load_gltf(external)
+    assert np.allclose(model.meshes[0].primitives[0].positions[1], [1, 0, 0])
+    (tmp_path / "tri.bin").unlink()
+    _fails(external, "tri.bin")
