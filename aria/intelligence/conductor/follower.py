@@ -127,9 +127,6 @@ class BeatFollower:
         self._started = False
         self.tempo.reset(self.tempo.period)
 
-    def poll(self, now: float) -> None:
-        """Nothing to do between beats: the hold cap is planned with each beat."""
-
     def set_dynamics(self, value: float) -> None:
         self._dynamics = min(1.0, max(0.0, float(value)))
 
@@ -169,7 +166,7 @@ class BeatFollower:
             self.tempo.reset(self.tempo.period)
             count = self.tempo.beat(sound)
         else:
-            count = self.tempo.beat(sound) if not trusted_period else self._trusted(sound)
+            count = self.tempo.beat(sound) if not trusted_period else self.tempo.mark(sound)
         if count == 0:
             self.extra_beats += 1
             return None
@@ -188,7 +185,3 @@ class BeatFollower:
                     bpm=60.0 / period, dynamics=dynamics)
         self.beats.append(beat)
         return beat
-
-    def _trusted(self, sound: float) -> int:
-        self.tempo._last = sound
-        return 1

@@ -82,6 +82,13 @@ class TempoEstimator:
         """Seed the estimate (from a preparatory gesture or a tempo command)."""
         self.period = fold_period(period, self.shortest, self.longest)
 
+    def mark(self, t: float) -> int:
+        """A beat from a source that knows its tempo (MIDI clock): remember
+        when it was, estimate nothing."""
+        self._last = t
+        self._rejected = None
+        return 1
+
     def beat(self, t: float) -> int:
         """Take a beat at ``t``; returns how many beats it advances (0 means
         it was an extra bottom and was ignored, 2 or 3 that beats were missed)."""
