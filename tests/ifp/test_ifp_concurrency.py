@@ -96,3 +96,25 @@ def test_async_client_named_methods(stepper, make_server):
             await c.quit()
 
     asyncio.run(main())
+
+
+def test_embedding_the_server_in_an_asyncio_program(show, stepper):
+    # IFPServer on the program's own loop (no ServerThread), with serve_forever.
+    from aria.intelligence.ifp import IFPServer
+
+    async def main():
+        server = IFPServer(show, port=0)
+        task = asyncio.create_task(server.serve_forever())
+        while server._server is None:
+            await asyncio.sleep(0.01)
+        async with await AsyncClient.connect("127.0.0.1", server.port) as c:
+            action_id = await c.execute("Valquiria", "Labial", "O", time_in=0, time_dur=0.05, time_out=0)
+            assert await c.wait_ended(action_id, timeout=5)
+        task.cancel()
+        try:
+            await task
+        except asyncio.CancelledError:
+            pass
+        assert server.client_count == 0
+
+    asyncio.run(main())

@@ -195,6 +195,7 @@ def test_fuzz_every_input_gets_well_formed_answers(guarded, data):
     answers = responses(out)
     has_content = any(line.rstrip(b"\r").strip(b" \t") for line in data.split(b"\n"))
     assert (len(answers) >= 1) == has_content, (data, out)
+    still_serving(guarded.port)          # and another client is still answered correctly
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
