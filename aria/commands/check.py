@@ -53,6 +53,8 @@ def check_action_file(path: Path, actor: str | None) -> None:
 
 def checker_for(path: Path) -> Callable[[Path, str | None], None]:
     """Pick the checker by file name, then by content for other TOML files."""
+    if path.name == "performance.toml":   # score performances: aria.intelligence.score
+        return __import__("aria.intelligence.score.performance", fromlist=["_"]).check_performance_file
     if path.name == ACTOR_FILE:
         return check_actor_file
     if path.suffix == ".toml":

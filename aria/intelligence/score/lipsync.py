@@ -291,7 +291,7 @@ class MouthPlacer:
         stop = placed[0].start if placed else onset
         tail: list[Placed] = []
         if self._tail and self._held_start is not None:
-            room = stop - (self._held_start + MIN_SHAPE)
+            room = stop - (self._held_start + max(MIN_SHAPE, self._held_min))
             n = min(len(self._tail), int(room // GLIDE_S + 1e-9))
             for j, shape in enumerate(self._tail[len(self._tail) - n:]):
                 tail.append(Placed(shape, stop - (n - j) * GLIDE_S, "vowel", k - 1))
@@ -325,6 +325,13 @@ class MouthPlacer:
         out.append(Placed(e.vowels[e.held], held_start, "vowel", k))
         self._held_start = held_start
         self._held_min = min(MIN_SHAPE, max(0.0, sung - (held_start - onset)))
+        if len(e.notes) > 1:
+            # the last note of a melisma is sung on the vowel too: the next
+            # consonants may not start before it has had its minimum
+            last = time_of(e.notes[-1])
+            if math.isfinite(last) and math.isfinite(end):
+                keep = last + min(MIN_SHAPE, end - last) - held_start
+                self._held_min = max(self._held_min, keep)
         self._tail = e.vowels[e.held + 1:]
         self._last_start = held_start
         return out

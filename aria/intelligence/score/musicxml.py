@@ -63,9 +63,10 @@ class VocalPart:
 
 @dataclass(frozen=True)
 class Bar:
-    """A bar as played: its printed number, which pass through it this is
-    (1 the first time; repeats and D.C. make more), where it starts (beats),
-    its length (beats) and its meter."""
+    """A bar as played: its printed number, the how-many-th time a bar of
+    that number is played (1 the first time; repeats, D.C. and a second
+    movement that numbers its bars again make more), where it starts
+    (beats), its length (beats) and its meter."""
 
     number: int
     occurrence: int
@@ -230,7 +231,7 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
 
     part_names = _unique_names([p.partName or p.id or f"Part {i + 1}" for i, p in enumerate(played.parts)])
     bars = _bars(played.parts[0])
-    occurrence_at = {(b.beat): b.occurrence for b in bars}
+    occurrence_at = _passes(played.parts[0])
 
     vocal: list[VocalPart] = []
     accompaniment: list[Note] = []
@@ -284,6 +285,22 @@ def _unique_names(names: list[str]) -> list[str]:
     return out
 
 
+def _passes(part) -> dict[float, int]:
+    """Offset of each played bar → which pass through its printed bar this
+    is (1, then 2 on the way back from a repeat sign or a D.C.). Copies made
+    by the repeat expander lead back to the printed bar through their
+    derivation; bar numbers alone cannot tell (they restart in a second
+    movement, and a bar split across a system shares its number)."""
+    seen: dict[int, int] = {}
+    out: dict[float, int] = {}
+    for m in part.getElementsByClass("Measure"):
+        root = getattr(m.derivation, "rootDerivation", None) or m
+        key = id(root)
+        seen[key] = seen.get(key, 0) + 1
+        out[float(m.offset)] = seen[key]
+    return out
+
+
 def _bars(part) -> list[Bar]:
     out: list[Bar] = []
     passes: dict[int, int] = {}
@@ -292,7 +309,10 @@ def _bars(part) -> list[Bar]:
         ts = m.timeSignature
         if ts is not None:
             num, den = ts.numerator, ts.denominator
-        number = int(m.number or 0)
+        # the printed number: the repeat expander renumbers what D.C./D.S. copy
+        root = getattr(m.derivation, "rootDerivation", None)
+        number = int((root.number if root is not None and getattr(root, "number", None) is not None
+                      else m.number) or 0)
         passes[number] = passes.get(number, 0) + 1
         length = float(m.duration.quarterLength) or num * 4.0 / den
         out.append(Bar(number, passes[number], float(m.offset), length, num, den))

@@ -192,8 +192,16 @@ def _letters_word(text: str) -> Phonemes:
     return tuple(out)
 
 
-def letter_syllables(syllables: Sequence[str]) -> list[Phonemes]:
-    return [_letters_word(s) for s in syllables]
+def letter_syllables(syllables: Sequence[str], language: str = "") -> list[Phonemes]:
+    """Spelling read letter by letter, per syllable. French final
+    consonants are mostly silent ("doux", "tout", "viens"), so they go."""
+    out = [_letters_word(s) for s in syllables]
+    if language == "fr" and syllables:
+        last = syllables[-1].lower().rstrip("'")
+        trimmed = last.rstrip("sxtdzp")
+        if trimmed != last and any(ch in "aeiouyéèêàâîôûœ" for ch in trimmed):
+            out[-1] = _letters_word(trimmed)
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -308,7 +316,7 @@ class Phonemizer:
         if self.method == "rules":
             return [italian_syllables(w) for w in words]
         if self.method == "letters":
-            return [letter_syllables(w) for w in words]
+            return [letter_syllables(w, self.language) for w in words]
         texts = [" ".join(w) if any(" " in s for s in w) else "".join(w) for w in words]
         whole = espeak_words(texts, self.language, self.program)
         if whole is None:
@@ -338,4 +346,4 @@ class Phonemizer:
                         ph = _letters_word(s) or ph
                     parts.append(ph)
                 result[i] = parts
-        return [r if r is not None else letter_syllables(w) for r, w in zip(result, words)]
+        return [r if r is not None else letter_syllables(w, self.language) for r, w in zip(result, words)]

@@ -41,7 +41,7 @@ class Scheduled:
     time: float
     beat: float
     actor: str | None
-    kind: str            # shape, breath, action, animation, camera, transparency, stop, tempo
+    kind: str            # vowel, consonant, rest, breath, action, animation, camera, transparency, stop, tempo
     name: str
 
 
@@ -250,7 +250,7 @@ class ScorePlayer:
         except UnknownAction:
             log.warning("%s has no mouth shape %s in group %s", singer.actor, p.shape, singer.group)
             return
-        self.log.append(Scheduled(at, beat, singer.actor, "shape", p.shape))
+        self.log.append(Scheduled(at, beat, singer.actor, p.kind, p.shape))
 
     def _breaths(self, singer: _Singer, t: float, limit: float) -> None:
         b = self.performance.breath

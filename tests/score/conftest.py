@@ -1,0 +1,43 @@
+"""Fixtures of the score tests: each real score parsed once per session,
+through a cache folder of the session's own (the user's cache untouched)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from score_fixtures import shared
+
+
+@pytest.fixture(scope="session")
+def score_cache(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("aria-cache")
+    old = os.environ.get("ARIA_CACHE_DIR")
+    os.environ["ARIA_CACHE_DIR"] = str(folder)
+    yield folder
+    if old is None:
+        os.environ.pop("ARIA_CACHE_DIR", None)
+    else:
+        os.environ["ARIA_CACHE_DIR"] = old
+
+
+@pytest.fixture(scope="session")
+def loaded(score_cache):
+    """name → (Score, tracks) for the five shared scores, loaded on demand."""
+    from aria.intelligence.score.cache import load_score
+    cache: dict = {}
+
+    def get(name: str):
+        if name not in cache:
+            cache[name] = load_score(shared(name))
+        return cache[name]
+    return get
+
+
+@pytest.fixture(scope="session")
+def actors():
+    from aria.actor import load_actor
+    return {"giggio": load_actor("giggio"), "valquiria": load_actor("valquiria")}
+
+
