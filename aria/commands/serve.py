@@ -9,6 +9,7 @@ Valquiria are on stage."""
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 import threading
@@ -111,6 +112,10 @@ def run(args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"aria serve: cannot listen on {args.bind}:{args.port}: {exc.strerror or exc}", file=sys.stderr)
         return 1
+    # Everything loaded so far lives as long as the show: freeze it out of the
+    # cyclic collector, whose full passes over it stalled every thread ~6 ms.
+    gc.collect()
+    gc.freeze()
     auth = f"auth on ({len(users.names())} users)" if users else "auth off (loopback)"
     print(f"aria serve: IFP/1.0 on {args.bind}:{server.port}, {auth}; actors "
           f"{' '.join(a.name for a in actors)}; {args.fps:g} fps", file=sys.stderr, flush=True)

@@ -10,15 +10,16 @@ short action — each timed from write to full response. Paced runs (each
 client ``--rate`` requests per second, like controllers and kiosks) give the
 latency; back-to-back runs (the next request as soon as the answer came)
 give the throughput, their latency being mostly queueing.
-Visibility: an in-process show records every frame; a client starts an
-action (TimeIn 0) and we count the frames between the response and the first
-frame whose channel shows it. The last line is the goal's number:
+Visibility: an in-process show records when every frame begins and what it
+shows; a client starts an action (TimeIn 0), and the frame that shows it must
+be no later than the first frame begun after the response arrived. The last line is the goal's number:
 ``ifp p99 ms 50 clients: X``."""
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import random
 import re
 import statistics
 import subprocess
@@ -113,38 +114,46 @@ async def _latency(port: int, clients: int, requests: int, elapsed: list[float])
     return latencies
 
 
-def _visibility(fps: float, trials: int) -> list[int]:
-    """Frames from an ExecuteAction's response to the first frame showing it."""
+def _visibility(fps: float, trials: int) -> tuple[int, list[float]]:
+    """Start an action (TimeIn 0) ``trials`` times. Returns how many showed by
+    the first frame that began after the response came, and the times from
+    sending the request to the start of the frame that showed it."""
     from aria.actor import load_actor
     from aria.show import Frame, Show, run_headless
 
     show = Show([load_actor("giggio"), load_actor("valquiria")], seed=1)
     ahh = show.actor("Giggio").channels.index("ahh")
-    frames: list[tuple[int, float]] = []
+    starts: list[float] = []                 # wall time each frame began, by frame index
+    values: list[tuple[int, float]] = []
     lock = threading.Lock()
+    show.before_frame(lambda t: starts.append(time.perf_counter()))
 
     def on_frame(frame: Frame) -> None:
         with lock:
-            frames.append((frame.index, float(frame.vector("Giggio")[ahh])))
+            values.append((frame.index, float(frame.vector("Giggio")[ahh])))
 
     stop = threading.Event()
     loop = threading.Thread(target=run_headless, args=(show, fps),
                             kwargs={"should_stop": stop.is_set, "on_frame": on_frame}, daemon=True)
     loop.start()
-    gaps = []
+    in_time = 0
+    delays = []
     with ServerThread(IFPServer(show, port=0, limits=Limits())) as server, Client("127.0.0.1", server.port) as c:
+        rng = random.Random(2571)
         for _ in range(trials):
-            time.sleep(0.05)
-            with lock:
-                before = frames[-1][0] if frames else -1
+            time.sleep(rng.uniform(0.03, 0.07))     # no phase lock with the frames
+            t_send = time.perf_counter()
             action_id = c.execute("Giggio", "Labial", "AI", time_in=0, time_dur=0.03, time_out=0)
+            t_response = time.perf_counter()
             c.wait_ended(action_id, timeout=5)
             with lock:
-                shown = next(i for i, value in frames if i > before and value > 0)
-            gaps.append(shown - before)
+                first_after = next(i for i, t in enumerate(starts) if t > t_response)
+                shown = next(i for i, value in values if starts[i] > t_send and value > 0)
+            in_time += shown <= first_after
+            delays.append(starts[shown] - t_send)
     stop.set()
     loop.join(5)
-    return gaps
+    return in_time, delays
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -182,10 +191,10 @@ def main(argv: list[str] | None = None) -> int:
         process.terminate()
         process.wait(10)
 
-    gaps = _visibility(args.fps, args.trials)
-    next_frame = sum(1 for g in gaps if g == 1)
-    print(f"ifp command → visible: {next_frame}/{len(gaps)} in the next frame after the response, "
-          f"median {statistics.median(gaps)} frames, max {max(gaps)} frames at {args.fps:g} fps", flush=True)
+    in_time, delays = _visibility(args.fps, args.trials)
+    print(f"ifp command → visible: {in_time}/{len(delays)} by the first frame begun after the response; "
+          f"send → that frame's start median {statistics.median(delays) * 1000:.1f} ms, "
+          f"max {max(delays) * 1000:.1f} ms at {args.fps:g} fps", flush=True)
     if 50 in results:
         print(f"ifp p99 ms 50 clients: {results[50]:.2f}")     # the paced run
     return 0
