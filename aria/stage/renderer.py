@@ -1,11 +1,11 @@
 """The moderngl renderer: the scenery and every actor of a frame, lit with a
 key, fill and rim light.
 
-Per frame the renderer only uploads each actor's matrix palette (uniforms)
-and its morphing vertices (one buffer write per actor); the rest of the
-geometry lives on the GPU from the start. :meth:`Renderer.prepare` does the
-CPU side (palettes, morph blending) and :meth:`Renderer.draw` the GL side, so
-a benchmark can time them apart."""
+Per frame the renderer uploads each actor's vertices, morphed and posed in
+stage space on the CPU (one buffer write per actor); colours, materials and
+triangles live on the GPU from the start. :meth:`Renderer.prepare` does the
+CPU side (palettes; morphing and posing) and :meth:`Renderer.draw` the GL
+side, so a benchmark can time them apart."""
 
 from __future__ import annotations
 
@@ -47,14 +47,14 @@ void main() {
 VERTEX_SHADER = """
 #version 330
 uniform mat4 view_proj;
-uniform mat4 palette[MAX_PALETTE];
-uniform mat3 normal_palette[MAX_PALETTE];   // inverse-transposes, computed on the CPU once per frame
-in vec3 in_position;
+uniform vec3 spot_position; uniform vec3 spot_axis; uniform vec2 spot_cos;
+uniform vec3 key_dir; uniform vec3 key_color;
+uniform vec3 fill_dir; uniform vec3 fill_color;
+uniform vec3 sky; uniform vec3 ground;
+in vec3 in_position;                    // stage space: posed on the CPU (aria.stage.assets)
 in vec3 in_normal;
 in vec3 in_color;
-in vec3 in_material;        // gloss, emission, two-sided
-in ivec4 in_joints;
-in vec4 in_weights;
+in vec3 in_material;                    // gloss, emission, two-sided
 out vec3 v_position;
 out vec3 v_normal;
 out vec3 v_front;                       // diffuse light (albedo excluded) for the front face
@@ -62,10 +62,6 @@ out vec3 v_back;                        // and for the back face of a two-sided 
 out vec3 v_color;
 out vec2 v_material;
 out float v_spot;
-uniform vec3 spot_position; uniform vec3 spot_axis; uniform vec2 spot_cos;
-uniform vec3 key_dir; uniform vec3 key_color;
-uniform vec3 fill_dir; uniform vec3 fill_color;
-uniform vec3 sky; uniform vec3 ground;
 
 float wrap(vec3 n, vec3 l, float w) { return max((dot(n, l) + w) / (1.0 + w), 0.0); }
 
@@ -75,43 +71,23 @@ vec3 diffuse(vec3 n, float spot) {
 }
 
 void main() {
-    vec4 world;
-    vec3 normal;
-    if (in_weights.x >= 1.0) {          // a rigid part: one node's matrix (nearly every vertex)
-        world = palette[in_joints.x] * vec4(in_position, 1.0);
-        normal = normal_palette[in_joints.x] * in_normal;
-    } else {                            // a skinned vertex: blend up to four joints
-        mat4 m = palette[in_joints.x] * in_weights.x + palette[in_joints.y] * in_weights.y
-               + palette[in_joints.z] * in_weights.z + palette[in_joints.w] * in_weights.w;
-        mat3 nm = normal_palette[in_joints.x] * in_weights.x + normal_palette[in_joints.y] * in_weights.y
-                + normal_palette[in_joints.z] * in_weights.z + normal_palette[in_joints.w] * in_weights.w;
-        world = m * vec4(in_position, 1.0);
-        normal = nm * in_normal;
-    }
-    normal = normalize(normal);
+    vec3 normal = normalize(in_normal);
     v_normal = normal;
-    v_position = world.xyz;
+    v_position = in_position;
     // The key is a theatre spot with a soft edge. Diffuse light is smooth, so
     // it is lit per vertex; highlights and the rim stay per pixel. On a CPU
     // rasteriser the fragment shader is a third of the frame.
-    vec3 to_vertex = normalize(world.xyz - spot_position);
+    vec3 to_vertex = normalize(in_position - spot_position);
     v_spot = 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(to_vertex, spot_axis));
     v_front = diffuse(normal, v_spot);
     // only two-sided shells show their backs: spare the rest the second lighting
     v_back = in_material.z > 0.5 ? diffuse(-normal, v_spot) : v_front;
     v_color = in_color;
     v_material = in_material.xy;
-    gl_Position = view_proj * world;
+    gl_Position = view_proj * vec4(in_position, 1.0);
 }
 """
 
-
-def _palette_slots(size: int) -> int:
-    """Palette array length for ``size`` matrices, rounded up to 8: each
-    actor gets a program whose uniform arrays are just big enough, so the
-    per-draw upload stays small (and llvmpipe's indexed loads stay within a
-    small constant buffer)."""
-    return max(8, -(-size // 8) * 8)
 
 FRAGMENT_SHADER = """
 #version 330
@@ -158,12 +134,11 @@ class _GpuActor:
     dynamic: moderngl.Buffer          # position + normal, written for morphing vertices
     static: moderngl.Buffer
     index: moderngl.Buffer
-    joints: moderngl.Buffer
     vao: moderngl.VertexArray
     shadow_node: int
-    program: moderngl.Program
     palette: np.ndarray | None = None
     pose: RigPose | None = None
+    posed: bool = False               # the vertex buffer holds this pose
 
 
 class Renderer:
@@ -177,7 +152,7 @@ class Renderer:
     def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True):
         self.ctx = ctx
         self.layout = layout
-        self._programs: dict[int, moderngl.Program] = {}
+        self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
         self.shadow_program = ctx.program(vertex_shader=SHADOW_VERTEX, fragment_shader=SHADOW_FRAGMENT)
         corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4") * 1.6
         self._shadow_vbo = ctx.buffer(corners.tobytes())
@@ -192,20 +167,8 @@ class Renderer:
         self.clear_color = (0.02, 0.02, 0.035)
         self._set_lights(layout.lights)
 
-    def _program(self, size: int) -> moderngl.Program:
-        slots = _palette_slots(size)
-        program = self._programs.get(slots)
-        if program is None:
-            program = self.ctx.program(vertex_shader=VERTEX_SHADER.replace("MAX_PALETTE", str(slots)),
-                                       fragment_shader=FRAGMENT_SHADER)
-            self._programs[slots] = program
-            if hasattr(self, "layout"):
-                self._set_lights(self.layout.lights, program)
-        return program
-
-    def _set_lights(self, lights: Lights, program: moderngl.Program | None = None) -> None:
-        for p in [program] if program is not None else self._programs.values():
-            self._set_program_lights(p, lights)
+    def _set_lights(self, lights: Lights) -> None:
+        self._set_program_lights(self.program, lights)
 
     @staticmethod
     def _set_program_lights(p: moderngl.Program, lights: Lights) -> None:
@@ -227,18 +190,15 @@ class Renderer:
 
     def _upload(self, asset: ActorAsset, placement: Placement) -> _GpuActor:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
-        static = self.ctx.buffer(np.hstack([asset.colors, asset.material, asset.weights]).astype("f4").tobytes())
-        joints = self.ctx.buffer(asset.joints.astype("i4").tobytes())
+        static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
-        program = self._program(asset.palette_size)
-        vao = self.ctx.vertex_array(program, [
+        vao = self.ctx.vertex_array(self.program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
-            (static, "3f 3f 4f", "in_color", "in_material", "in_weights"),
-            (joints, "4i", "in_joints"),
+            (static, "3f 3f", "in_color", "in_material"),
         ], index_buffer=index, index_element_size=4)
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []
         shadow_node = names.index("hips") if "hips" in names else 0
-        return _GpuActor(asset, placement, dynamic, static, index, joints, vao, shadow_node, program)
+        return _GpuActor(asset, placement, dynamic, static, index, vao, shadow_node)
 
     def add_actor(self, asset: ActorAsset, placement: Placement | None = None) -> None:
         if asset.name in self._actors:
@@ -249,7 +209,7 @@ class Renderer:
     def replace_actor(self, asset: ActorAsset) -> None:
         """Swap an actor's geometry (a re-exported model) where it stands."""
         old = self._actors.pop(asset.name)
-        for obj in (old.vao, old.dynamic, old.static, old.index, old.joints):
+        for obj in (old.vao, old.dynamic, old.static, old.index):
             obj.release()
         self._actors[asset.name] = self._upload(asset, old.placement)
 
@@ -269,18 +229,16 @@ class Renderer:
         gpu = self._actors[name]
         gpu.palette = gpu.asset.palette(pose, gpu.placement.matrix())
         gpu.pose = pose
+        gpu.posed = False
 
     def prepare_morphs(self, name: str) -> None:
-        """CPU morph blending and one buffer write for the actor's morphing vertices."""
+        """CPU morph blending and posing every vertex in stage space, written
+        to the GPU in one buffer upload (see :mod:`aria.stage.assets`)."""
         gpu = self._actors[name]
-        asset = gpu.asset
-        if not asset.morphs or gpu.pose is None:
+        if gpu.pose is None:
             return
-        parts = []
-        for block in asset.morphs:
-            pos, nrm = asset.morphed(gpu.pose, block)
-            parts.append(np.hstack([pos, nrm]))
-        gpu.dynamic.write(np.concatenate(parts).astype("f4").tobytes(), offset=0)
+        gpu.dynamic.write(gpu.asset.vertices(gpu.pose, gpu.palette).tobytes())
+        gpu.posed = True
 
     def prepare(self, actors: tuple[str, ...], poses: tuple[RigPose, ...]) -> None:
         for name, pose in zip(actors, poses):
@@ -299,9 +257,8 @@ class Renderer:
         ctx = self.ctx
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
-        for program in self._programs.values():
-            program["view_proj"].write(view_proj)
-            program["eye"].value = tuple(float(v) for v in camera.eye)
+        self.program["view_proj"].write(view_proj)
+        self.program["eye"].value = tuple(float(v) for v in camera.eye)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         if self._scenery is not None:
@@ -314,6 +271,9 @@ class Renderer:
             ctx.viewport = (0, 0) + size
             ctx.clear(*self.clear_color, 1.0)
         placed = [g for g in self._actors.values() if g.palette is not None]
+        for name, gpu in self._actors.items():
+            if gpu.palette is not None and not gpu.posed:
+                self.prepare_morphs(name)
         if self._scenery is not None and placed:
             self.shadow_program["view_proj"].write(view_proj)
             self.shadow_program["strength"].value = 0.55
@@ -348,16 +308,6 @@ class Renderer:
         return cached[0]
 
     def _draw(self, gpu: _GpuActor) -> None:
-        n = len(gpu.palette)
-        slots = _palette_slots(n)
-        palette = np.zeros((slots, 4, 4), np.float32)
-        palette[:n] = gpu.palette.transpose(0, 2, 1)   # GL is column-major
-        normals = np.zeros((slots, 3, 3), np.float32)
-        # inverse-transpose keeps normals right under non-uniform scales; GL's
-        # column-major order turns the transpose back into a plain inverse
-        normals[:n] = np.linalg.inv(gpu.palette[:, :3, :3])
-        gpu.program["palette"].write(palette.tobytes())
-        gpu.program["normal_palette"].write(normals.tobytes())
         # Closed surfaces with back faces culled: on a CPU rasteriser the
         # hidden half of every mesh is most of the cost of a frame.
         total, one = len(gpu.asset.indices), gpu.asset.one_sided
@@ -370,13 +320,12 @@ class Renderer:
 
     def release(self) -> None:
         for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
-            for obj in (gpu.vao, gpu.dynamic, gpu.static, gpu.index, gpu.joints):
+            for obj in (gpu.vao, gpu.dynamic, gpu.static, gpu.index):
                 obj.release()
         for objs in self._backgrounds.values():
             for obj in objs:
                 obj.release()
         self._backgrounds.clear()
         self._actors.clear()
-        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, *self._programs.values()):
+        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program):
             obj.release()
-        self._programs.clear()
