@@ -2,8 +2,8 @@
 
 For 1, 2 and 8 actors at 640×480 and 1280×720: compositing (commands and
 the compositor), rig (face rig, body clips, matrix palettes), morph (CPU
-blending and the buffer write), draw (GL commands until finished) and
-readback (pixels to numpy). The actors idle (breathing, blinking, their idle
+morph blending and posing the vertices in stage space, one buffer write per
+actor), draw (GL commands until finished) and readback (pixels to numpy). The actors idle (breathing, blinking, their idle
 clip) and half of them dance, so every phase has work.
 
 Run: .venv/bin/python bench/stage.py [--frames N] [--samples S]
