@@ -3,8 +3,9 @@
 For 1, 2 and 8 actors at 640×480 and 1280×720: compositing (commands and
 the compositor), rig (face rig, body clips, matrix palettes), morph (CPU
 morph blending and posing the vertices in stage space, one buffer write per
-actor), draw (GL commands until finished) and readback (pixels to numpy). The actors idle (breathing, blinking, their idle
-clip) and half of them dance, so every phase has work.
+actor), draw (GL commands until finished) and readback (pixels to numpy).
+The actors idle (breathing, blinking, their idle clip) and half of them
+dance, so every phase has work.
 
 Run: .venv/bin/python bench/stage.py [--frames N] [--samples S]
 The last line is ``stage p95 ms 2 actors 1280x720: X`` (goal: ≤ 16.7 on
