@@ -157,10 +157,12 @@ class StageWindow:
             self.on_frame(frame)
         return frame
 
-    def run(self, frames: int | None = None, seconds: float | None = None) -> int:
-        """Draw until the window closes (or ``frames``/``seconds`` pass); returns frames drawn."""
+    def run(self, frames: int | None = None, seconds: float | None = None,
+            should_stop: Callable[[], bool] | None = None) -> int:
+        """Draw until the window closes, ``frames`` or ``seconds`` pass, or
+        ``should_stop()`` (a signal handler's flag); returns frames drawn."""
         start = self.frames
-        while not self.should_close:
+        while not self.should_close and not (should_stop is not None and should_stop()):
             if frames is not None and self.frames - start >= frames:
                 break
             if seconds is not None and self.clock.now() >= seconds:
