@@ -64,6 +64,7 @@ def window_checks(display: str) -> None:
     window = StageWindow(show, size=(320, 200), vsync=False, samples=0, title=title)
     try:
         assert window.run(frames=6) == 6
+        assert window.run(frames=6, should_stop=lambda: True) == 0, "a stop hook ends the loop at once"
         image = _screen(window)
         assert image.shape == (200, 320, 3) and image.std() > 20, "the stage is on screen"
         assert (image[:40, :120] > 200).all(axis=2).sum() > 30, "the HUD's white text, top left"
