@@ -3,7 +3,6 @@ with a small action file), and the mouse/keyboard as baton and tap."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from aria.actions import Compositor, parse_action_file

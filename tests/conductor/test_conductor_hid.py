@@ -3,7 +3,6 @@ accelerometer strokes, a generic report map, a device that errors."""
 
 from __future__ import annotations
 
-import math
 
 import pytest
 

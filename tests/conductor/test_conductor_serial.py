@@ -12,7 +12,6 @@ import time
 
 import numpy as np
 import pytest
-import serial
 
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.profile import Axes

@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 from aria.intelligence.conductor.clock import MusicalClock
-from aria.intelligence.conductor.ictus import Ictus, IctusDetector, Preparation
+from aria.intelligence.conductor.ictus import IctusDetector, Preparation
 from aria.intelligence.conductor.tempo import TempoEstimator, fold_period
 
 
