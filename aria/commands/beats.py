@@ -11,7 +11,7 @@ import time
 from aria.intelligence.conductor.follower import FollowerSettings
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
-from aria.intelligence.devices.log import LogWriter
+from aria.intelligence.devices.log import LogWriter, replay
 from aria.intelligence.devices.profile import load_profile
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
 
@@ -27,6 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
     parser.add_argument("--seconds", type=float, metavar="S", help="live sources: stop after S seconds")
+    parser.add_argument("--speed", type=float, metavar="X",
+                        help="file sources: replay at X times live speed (default: as fast as possible, "
+                             "on the log's own clock; the beats are the same either way)")
     parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")
     parser.add_argument("--accompany", metavar="MIDI", help="a MIDI file to play on the conducted clock …")
     parser.add_argument("--wav", metavar="FILE", help="… rendered offline to this WAV (FluidSynth or the built-in synth)")
@@ -53,8 +56,10 @@ def run(args: argparse.Namespace) -> int:
     malformed = 0
     try:
         if isinstance(source, FileSource):
-            for event in source.events:
-                sink(event)
+            if args.speed is not None and args.speed <= 0:
+                print("aria beats: --speed must be positive", file=sys.stderr)
+                return 2
+            replay(source.events, sink, speed=args.speed)
             malformed = source.malformed
         else:
             runner = DeviceRunner(source, sink)

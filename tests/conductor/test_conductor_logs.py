@@ -71,6 +71,11 @@ def test_bundled_midi_clock_log(capsys):
 def test_bundled_osc_log(capsys):
     out = run_beats("--baton", f"log:{LOGS / 'osc-session.jsonl'}", capsys=capsys)
     assert len(out["beats"]) == 16 and set(out["tempo"]) == {80.0}
+    # at 10x live speed the replay takes about 1.3 s and gives the same beats
+    import time
+    start = time.monotonic()
+    assert run_beats("--baton", f"log:{LOGS / 'osc-session.jsonl'}", "--speed", "10", capsys=capsys) == out
+    assert 1.2 < time.monotonic() - start < 3.0
 
 
 def test_replaying_a_log_twice_gives_identical_outputs():
