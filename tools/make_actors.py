@@ -336,9 +336,14 @@ def hair_cap(center, radius: float, hairline, color, bumps: float, rows: int = 1
     the polar angle (from the top) where the hair ends, so the edge is smooth."""
     f = np.linspace(0, 2 * np.pi, cols, endpoint=False) + np.pi    # the seam at the back
     tmax = hairline(f)
-    t = np.linspace(0, 1, rows)[:, None] * tmax[None, :]
+    s = np.linspace(0, 1, rows)[:, None]          # crown to hairline
+    # round rings about the crown for the first half, then out to the hairline:
+    # rings squeezed towards the face would shade as a pinwheel at the top
+    t0 = 0.8 * float(tmax.min())
+    t = np.where(s <= 0.5, t0 * s / 0.5, t0 + (tmax[None, :] - t0) * (s - 0.5) / 0.5)
     d = np.stack([np.sin(t) * np.sin(f), np.cos(t), np.sin(t) * np.cos(f)], -1)
-    r = radius * (1 + bumps * np.sin(7 * f)[None, :] * np.sin(5 * t) ** 2 + 0.04 * np.cos(t))
+    # waves in the hair, fading out at the crown (no pinwheel) and at the hairline
+    r = radius * (1 + bumps * np.sin(7 * f)[None, :] * np.sin(np.pi * s) ** 2 + 0.04 * np.cos(t))
     p = d * r[..., None] + center
     shade = (0.85 + 0.15 * np.cos(t * 3.0))[..., None]
     m = grid(p, np.asarray(color) * shade, wrap=True)
