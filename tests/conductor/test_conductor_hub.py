@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 
+import pytest
 from pythonosc.udp_client import SimpleUDPClient
 
 from aria.intelligence.conductor.follower import FollowerSettings
@@ -54,3 +55,21 @@ def test_live_devices_recorded_and_replayed_identically(tmp_path):
     assert results[0] == results[1]
     assert results[0][0] == live.summary()
     assert results[0][1] == [e.data for e in actions]
+
+
+def test_a_log_replayed_live_conducts_a_show_running_now():
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "devices" / "logs" / "baton-default.jsonl"
+    now = [1000.0]
+
+    def sleep(s):
+        now[0] += s
+
+    fast = Conductor(FollowerSettings(anticipation=0.12))
+    DeviceHub(fast).replay(path)
+    live = Conductor(FollowerSettings(anticipation=0.12))
+    DeviceHub(live, clock=lambda: now[0]).replay(path, live=True, sleep=sleep)
+    first = read_log(path).events[0].t
+    shifted = [b.time - 1000.0 + first for b in live.beats]
+    assert shifted == pytest.approx([b.time for b in fast.beats], abs=1e-6)
+    assert live.clock.time_of(10) - 1000.0 + first == pytest.approx(fast.clock.time_of(10), abs=1e-6)

@@ -68,7 +68,12 @@ class DeviceHub:
     def stats(self) -> dict[str, dict]:
         return {r.adapter.name: r.adapter.stats.as_dict() for r in self.runners}
 
-    def replay(self, source: str | Path | Iterable[Event], speed: float | None = None) -> int:
-        """Feed a log (path or events) through the same path as live input."""
+    def replay(self, source: str | Path | Iterable[Event], speed: float | None = None, live: bool = False,
+               sleep: Callable[[float], None] = time.sleep) -> int:
+        """Feed a log (path or events) through the same path as live input:
+        as fast as possible on its own times, or ``live`` — in real time,
+        re-stamped on the hub's clock, so it conducts a show running now."""
         events = read_log(source).events if isinstance(source, (str, Path)) else list(source)
-        return replay(events, self.handle, speed=speed, clock=self.clock)
+        if live:
+            return replay(events, self.handle, speed=1.0, clock=self.clock, sleep=sleep, restamp=True)
+        return replay(events, self.handle, speed=speed, clock=self.clock, sleep=sleep)

@@ -7,6 +7,7 @@ Reading never raises for a bad line: it is counted and skipped."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import threading
 import time
@@ -92,10 +93,15 @@ def read_log(path: str | Path) -> DeviceLog:
 
 
 def replay(events: Iterable[Event], sink: Callable[[Event], Any], speed: float | None = None,
-           clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> int:
+           clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
+           restamp: bool = False) -> int:
     """Send ``events`` to ``sink`` in order. ``speed`` None: as fast as
     possible (the events' own times are the virtual clock); 1.0: live speed;
-    2.0 twice as fast. Returns how many were sent."""
+    2.0 twice as fast. ``restamp`` (live speed only) gives each event the
+    time on ``clock`` at which it is replayed, so a recording can conduct a
+    show running on that clock. Returns how many were sent."""
+    if restamp and speed != 1.0:
+        raise ValueError("restamp needs speed 1.0: the recording's times are moved, not scaled")
     sent = 0
     origin_wall: float | None = None
     origin_t = 0.0
@@ -107,6 +113,8 @@ def replay(events: Iterable[Event], sink: Callable[[Event], Any], speed: float |
             delay = due - clock()
             if delay > 0:
                 sleep(delay)
+            if restamp:
+                event = dataclasses.replace(event, t=due)
         sink(event)
         sent += 1
     return sent
