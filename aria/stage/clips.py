@@ -24,7 +24,7 @@ import threading
 import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,6 +32,10 @@ from aria.errors import FileError, Problem
 from aria.expressions.rig import Rig, RigPose
 from aria.expressions.transforms import quaternion_matrix, rotation_x, rotation_y, rotation_z
 from aria.tomlfile import TomlDocument
+
+if TYPE_CHECKING:
+    from aria.actor import ActorDefinition
+    from aria.stage.gltf import GltfModel
 
 CLIPS_FILE = "clips.toml"
 PATHS = ("translation", "rotation", "scale")
@@ -45,6 +49,13 @@ class Track:
     interpolation: str         # LINEAR | STEP | CUBICSPLINE
     times: np.ndarray          # (k,)
     values: np.ndarray         # (k, w); CUBICSPLINE: (k, 3, w) in-tangent, value, out-tangent
+
+    def __post_init__(self) -> None:
+        # clips are shared data: freeze the keys so no player can edit them
+        for name in ("times", "values"):
+            array = np.array(getattr(self, name), dtype=float)
+            array.flags.writeable = False
+            object.__setattr__(self, name, array)
 
     def sample(self, t: float) -> np.ndarray:
         times, values = self.times, self.values
@@ -115,7 +126,7 @@ class Clip:
 # loading
 
 
-def clips_from_gltf(model, rig: Rig | None = None) -> dict[str, Clip]:
+def clips_from_gltf(model: GltfModel, rig: Rig | None = None) -> dict[str, Clip]:
     """The model's animations as clips. Tracks on nodes the rig lacks, and
     morph-weight tracks (the face rig owns the morph targets), are left out."""
     out: dict[str, Clip] = {}
@@ -244,7 +255,7 @@ def _toml_track(track: dict[str, Any], neutral: dict, interpolation: str) -> lis
     return out
 
 
-def load_actor_clips(actor) -> dict[str, Clip]:
+def load_actor_clips(actor: ActorDefinition) -> dict[str, Clip]:
     """Every clip of an :class:`aria.actor.ActorDefinition`: the model's glTF
     animations, then its clips file (``clips = "…"`` in actor.toml, default
     ``clips.toml`` when present), which wins on equal names."""

@@ -5,9 +5,11 @@ renderer uses to tell the front of a two-sided shell from its back."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def srgb(color: tuple[float, float, float] | np.ndarray) -> np.ndarray:
@@ -69,7 +71,7 @@ def combine(meshes: list[Mesh]) -> Mesh:
                 np.concatenate([m.normals for m in meshes]))
 
 
-def grid(points: np.ndarray, colors, wrap: bool = False) -> Mesh:
+def grid(points: np.ndarray, colors: ArrayLike, wrap: bool = False) -> Mesh:
     """A surface from a (rows, cols, 3) grid of points; ``wrap`` joins the last
     column to the first. Winding: rows down, columns right is the front."""
     rows, cols = points.shape[:2]
@@ -89,7 +91,7 @@ def grid(points: np.ndarray, colors, wrap: bool = False) -> Mesh:
     return mesh
 
 
-def outward(mesh: Mesh, center) -> Mesh:
+def outward(mesh: Mesh, center: ArrayLike) -> Mesh:
     """Flip a closed mesh whose normals point inwards on average."""
     d = np.einsum("ij,ij->i", mesh.normals, mesh.positions - np.asarray(center, float))
     return mesh.flipped() if d.mean() < 0 else mesh
@@ -102,8 +104,9 @@ def sphere_points(rows: int, cols: int, theta: tuple[float, float] = (0.0, np.pi
     return np.stack([np.sin(t) * np.sin(f), np.cos(t) * np.ones_like(f), np.sin(t) * np.cos(f)], -1)
 
 
-def ellipsoid(center, radii, color, rows: int = 12, cols: int = 16, rotation: np.ndarray | None = None,
-              shape=None, color_fn=None) -> Mesh:
+def ellipsoid(center: ArrayLike, radii: ArrayLike, color: ArrayLike, rows: int = 12, cols: int = 16,
+              rotation: np.ndarray | None = None, shape: Callable | None = None,
+              color_fn: Callable | None = None) -> Mesh:
     """An ellipsoid; ``shape(dirs) -> radius factor`` deforms it, ``color_fn(dirs) -> colours``."""
     d = sphere_points(rows, cols)
     r = np.asarray(radii, float)
@@ -115,8 +118,8 @@ def ellipsoid(center, radii, color, rows: int = 12, cols: int = 16, rotation: np
     return outward(grid(p + np.asarray(center, float), colors, wrap=True), center)
 
 
-def lathe(profile: list[tuple[float, float]], color, cols: int = 24, scale_z: float = 1.0, center=(0, 0, 0),
-          color_fn=None, z_shift=None) -> Mesh:
+def lathe(profile: list[tuple[float, float]], color: ArrayLike, cols: int = 24, scale_z: float = 1.0,
+          center: ArrayLike = (0, 0, 0), color_fn: Callable | None = None, z_shift: Callable | None = None) -> Mesh:
     """Revolve (y, radius) pairs about the Y axis, top to bottom; ``z_shift(y, angle)``
     pushes points forward (a belly, a bust)."""
     ys = np.array([y for y, _ in profile], float)[:, None]
@@ -137,7 +140,8 @@ def lathe(profile: list[tuple[float, float]], color, cols: int = 24, scale_z: fl
     return mesh
 
 
-def tube(path, radii, color, segs: int = 10, caps: bool = True, flat: float = 1.0) -> Mesh:
+def tube(path: ArrayLike, radii: ArrayLike, color: ArrayLike, segs: int = 10, caps: bool = True,
+         flat: float = 1.0) -> Mesh:
     """A tube along a polyline with a radius per point (rounded ends when ``caps``);
     ``flat`` < 1 squashes the section (brows, mustaches)."""
     path = np.asarray(path, float)
@@ -175,7 +179,7 @@ def tube(path, radii, color, segs: int = 10, caps: bool = True, flat: float = 1.
     return mesh
 
 
-def box(center, size, color) -> Mesh:
+def box(center: ArrayLike, size: ArrayLike, color: ArrayLike) -> Mesh:
     c, s = np.asarray(center, float), np.asarray(size, float) / 2
     faces = []
     for axis in range(3):
@@ -188,7 +192,7 @@ def box(center, size, color) -> Mesh:
                     quad[i, j, u] = a
                     quad[i, j, v] = b
             m = grid(quad * s + c, color)
-            faces.append(outward(m, c) if True else m)
+            faces.append(outward(m, c))
     return combine(faces)
 
 
@@ -201,7 +205,7 @@ def rotation(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> np.ndarray:
     return ry @ rx @ rz
 
 
-def matrix(rot: np.ndarray | None = None, offset=(0, 0, 0)) -> np.ndarray:
+def matrix(rot: np.ndarray | None = None, offset: ArrayLike = (0, 0, 0)) -> np.ndarray:
     m = np.eye(4)
     if rot is not None:
         m[:3, :3] = rot

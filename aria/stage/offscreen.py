@@ -9,6 +9,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
 
 import imageio.v3 as iio
 import moderngl
@@ -21,6 +22,15 @@ from aria.stage.assets import ActorAsset, build_asset, load_model
 from aria.stage.context import headless_context
 from aria.stage.renderer import Renderer
 from aria.stage.scene import Camera, StageLayout, default_layout
+
+if TYPE_CHECKING:
+    from aria.show import Frame
+
+
+class Overlay(Protocol):
+    """Anything drawn over a finished frame (the HUD, the operator console)."""
+
+    def draw(self, size: tuple[int, int]) -> None: ...
 
 
 def load_actor_asset(actor: ActorDefinition) -> ActorAsset:
@@ -90,7 +100,7 @@ class OffscreenStage:
         return camera if isinstance(camera, Camera) else self.layout.camera(camera)
 
     def render_poses(self, actors: Sequence[str], poses: Sequence[RigPose],
-                     camera: str | Camera = "stage", overlay=None) -> np.ndarray:
+                     camera: str | Camera = "stage", overlay: Overlay | None = None) -> np.ndarray:
         """Draw the given poses and read the image back; ``timings`` gets the
         milliseconds of each phase (rig palette, morph, draw, readback)."""
         cam = self.camera(camera)
@@ -112,7 +122,7 @@ class OffscreenStage:
                         "readback": (t4 - t3) * 1e3}
         return image
 
-    def render(self, frame, camera: str | Camera = "stage", overlay=None) -> np.ndarray:
+    def render(self, frame: Frame, camera: str | Camera = "stage", overlay: Overlay | None = None) -> np.ndarray:
         """Draw a :class:`aria.show.Frame`."""
         return self.render_poses(frame.actors, frame.poses, camera, overlay)
 
