@@ -212,3 +212,16 @@ def test_text_gltf_with_embedded_and_external_buffers(tmp_path):
     assert np.allclose(model.meshes[0].primitives[0].positions[1], [1, 0, 0])
     (tmp_path / "tri.bin").unlink()
     _fails(external, "tri.bin")
+
+
+def test_committed_models_are_what_the_generator_writes():
+    """tools/make_actors.py is the source of the .glb files: they must not drift."""
+    import importlib.util
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("make_actors", root / "tools" / "make_actors.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    for key in ("giggio", "valquiria"):
+        assert module.build(key).to_bytes() == (root / "actors" / key / f"{key}.glb").read_bytes(), \
+            f"actors/{key}/{key}.glb is stale: run tools/make_actors.py"
