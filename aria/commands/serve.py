@@ -1,10 +1,11 @@
-"""``aria serve [ACTOR…] [--headless] [--port N] [--bind HOST] [--users FILE]``:
+"""``aria serve [ACTOR|PERFORMANCE…] [--headless] [--port N] [--bind HOST] [--users FILE]``:
 run actors with the IFP/1.0 server.
 
 The frame loop runs in the main thread (``run_headless`` at ``--fps``) and
 the server on its own asyncio loop in a thread, so IFP commands are queued and
 applied at the next frame. Without actors named, the shipped Giggio and
-Valquiria are on stage."""
+Valquiria are on stage; a performance puts its cast on stage (the score
+itself is not played: IFP clients drive the actors)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,8 @@ import threading
 import warnings
 from pathlib import Path
 
-from aria.actor import load_actor
+from aria.actor import ActorDefinition, find_actor_folder, load_actor
+from aria.errors import FileError
 from aria.intelligence.ifp.auth import Users
 from aria.intelligence.ifp.protocol import DEFAULT_PORT
 from aria.intelligence.ifp.server import IFPServer, Limits, ServerThread, is_loopback
@@ -28,9 +30,9 @@ DEFAULT_ACTORS = ("giggio", "valquiria")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("actors", nargs="*", metavar="ACTOR",
-                        help="actor names or folders (default: giggio valquiria); performances come with the "
-                             "score player")
+    parser.add_argument("actors", nargs="*", metavar="ACTOR_OR_PERFORMANCE",
+                        help="actors (names or folders), or performances whose cast to put on stage "
+                             "(default: giggio valquiria)")
     parser.add_argument("--actor", action="append", default=[], metavar="ACTOR",
                         help="add an actor (repeatable)")
     parser.add_argument("--headless", action="store_true",
@@ -48,6 +50,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-clients", type=int, default=Limits.max_clients, help="connections at once")
     parser.add_argument("--idle-timeout", type=float, default=Limits.idle_timeout,
                         help="close a connection after this many seconds without a request")
+
+
+def _is_actor(name: str) -> bool:
+    try:
+        find_actor_folder(name)
+    except FileError:
+        return False
+    return True
+
+
+def _load(name: str) -> list[ActorDefinition] | None:
+    """An actor (by name or folder), or the cast of a performance (a score
+    under scores/ or its folder); None when it is neither. Mistakes inside a
+    file raise FileError (``path:line: message``)."""
+    if _is_actor(name):
+        return [load_actor(name)]
+    from aria.intelligence.score.performance import find_performance, load_performance
+    try:
+        path = find_performance(name)
+    except FileError:
+        return None
+    if path.suffix != ".toml":
+        return None               # a bare MusicXML file has no cast
+    performance = load_performance(path)            # validated against its score and actors
+    return [load_actor(member.actor) for member in performance.cast]   # resolved as the performance does
 
 
 def _open_window(show: Show) -> tuple[object | None, str]:
@@ -89,17 +116,23 @@ def run(args: argparse.Namespace) -> int:
               "requires authentication (create users with `aria passwd USER --users FILE`)", file=sys.stderr)
         return 2
     names = list(args.actors) + list(args.actor) or list(DEFAULT_ACTORS)
+    actors: list[ActorDefinition] = []
+    by_hand: set[str] = set()
     for name in names:
-        folder = Path(name)
-        if folder.is_dir() and not (folder / "actor.toml").is_file():
-            print(f"aria serve: {name}: not an actor folder (performances are not supported yet: "
-                  "name actors instead)", file=sys.stderr)
+        loaded = _load(name)
+        if loaded is None:
+            print(f"aria serve: {name}: neither an actor nor a performance (a name under actors/ or "
+                  "scores/, or a folder with actor.toml or performance.toml)", file=sys.stderr)
             return 2
-    actors = [load_actor(name) for name in names]      # FileError → path:line: message (aria.cli)
-    duplicate = {a.name for a in actors if sum(b.name == a.name for b in actors) > 1}
-    if duplicate:
-        print(f"aria serve: actor {sorted(duplicate)[0]!r} named twice", file=sys.stderr)
-        return 2
+        single = _is_actor(name)
+        for actor in loaded:
+            if single and actor.name in by_hand:
+                print(f"aria serve: actor {actor.name!r} named twice", file=sys.stderr)
+                return 2
+            if single:
+                by_hand.add(actor.name)
+            if all(a.name != actor.name for a in actors):   # a cast overlapping other actors just joins
+                actors.append(actor)
     show = Show(actors, seed=args.seed)
     # The frame loop holds the GIL for a few milliseconds per frame; a shorter
     # switch interval lets the IFP thread answer in between (p99 latency).

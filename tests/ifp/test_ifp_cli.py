@@ -155,7 +155,8 @@ def test_serve_in_a_window_steps_through_the_stage(monkeypatch, capsys):
     (["--fps", "0"], "--fps must be between 1 and 1000"),
     (["--port", "70000"], "--port must be between 0 and 65535"),
     (["--bind", "0.0.0.0"], "refusing to listen on 0.0.0.0 without --users FILE"),
-    ([str(PROJECT / "aria")], "not an actor folder"),
+    ([str(PROJECT / "aria")], "neither an actor nor a performance"),
+    (["nobody"], "neither an actor nor a performance"),
     (["giggio", "--actor", "giggio"], "named twice"),
 ])
 def test_serve_bad_arguments_are_one_line_errors(args, message, capsys):
@@ -164,9 +165,15 @@ def test_serve_bad_arguments_are_one_line_errors(args, message, capsys):
     assert message in err and err.count("\n") == 1
 
 
-def test_serve_unknown_actor_and_missing_users_file_are_path_errors(tmp_path, capsys):
-    assert cli.main(["serve", "--headless", "--seconds", "0.1", "--actor", "nobody"]) == 1
-    assert "nobody" in capsys.readouterr().err
+def test_serve_a_performance_puts_its_cast_on_stage(capsys):
+    assert cli.main(["serve", "--headless", "--seconds", "0.1", "--port", "0", "mattinata", "giggio"]) == 0
+    assert "actors Giggio Valquiria;" in capsys.readouterr().err
+
+
+def test_serve_bad_actor_file_and_missing_users_file_are_path_errors(tmp_path, capsys):
+    (tmp_path / "actor.toml").write_text('name = "Broken"\n')
+    assert cli.main(["serve", "--headless", "--seconds", "0.1", "--actor", str(tmp_path)]) == 1
+    assert str(tmp_path / "actor.toml") in capsys.readouterr().err
     assert cli.main(["serve", "--headless", "--seconds", "0.1", "--users", str(tmp_path / "none")]) == 1
     assert "cannot read users file" in capsys.readouterr().err
 
