@@ -214,8 +214,9 @@ def test_text_gltf_with_embedded_and_external_buffers(tmp_path):
     _fails(external, "tri.bin")
 
 
-def test_committed_models_are_what_the_generator_writes():
-    """tools/make_actors.py is the source of the .glb files: they must not drift."""
+def test_committed_models_are_what_the_generator_writes(tmp_path):
+    """tools/make_actors.py is the source of the .glb files: they must not drift.
+    Compared with a tolerance: libm and SIMD differ in the last bits between machines."""
     import importlib.util
     from pathlib import Path
     root = Path(__file__).resolve().parents[2]
@@ -223,5 +224,21 @@ def test_committed_models_are_what_the_generator_writes():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     for key in ("giggio", "valquiria"):
-        assert module.build(key).to_bytes() == (root / "actors" / key / f"{key}.glb").read_bytes(), \
-            f"actors/{key}/{key}.glb is stale: run tools/make_actors.py"
+        fresh_path = tmp_path / f"{key}.glb"
+        module.build(key).save(fresh_path)
+        fresh, committed = load_gltf(fresh_path), load_gltf(root / "actors" / key / f"{key}.glb")
+        stale = f"actors/{key}/{key}.glb is stale: run tools/make_actors.py"
+        assert fresh.node_names == committed.node_names, stale
+        assert [m.target_names for m in fresh.meshes] == [m.target_names for m in committed.meshes], stale
+        for a, b in zip(fresh.meshes, committed.meshes):
+            assert len(a.primitives) == len(b.primitives), stale
+            for pa, pb in zip(a.primitives, b.primitives):
+                assert pa.positions.shape == pb.positions.shape, stale
+                assert np.allclose(pa.positions, pb.positions, atol=1e-5), stale
+                assert np.allclose(pa.colors, pb.colors, atol=1e-4), stale
+                assert np.array_equal(pa.indices, pb.indices), stale
+                assert np.allclose(pa.target_positions, pb.target_positions, atol=1e-5), stale
+        assert [x.name for x in fresh.animations] == [x.name for x in committed.animations], stale
+        for a, b in zip(fresh.animations, committed.animations):
+            for ca, cb in zip(a.channels, b.channels):
+                assert np.allclose(ca.values, cb.values, atol=1e-5), stale
