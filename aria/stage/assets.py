@@ -21,9 +21,6 @@ import numpy as np
 from aria.expressions.rig import Rig, RigPose
 from aria.stage.gltf import GltfError, GltfModel, load_gltf
 
-MAX_PALETTE = 160
-
-
 @dataclass(frozen=True)
 class MorphBlock:
     """One morphing primitive: vertices [start, start + n) of the actor's buffer."""
@@ -153,8 +150,6 @@ def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
         for j, node in enumerate(skin.joints):
             skin_entries.append((n_nodes + len(skin_entries), node, skin.inverse_bind[j]))
     palette_size = n_nodes + len(skin_entries)
-    if palette_size > MAX_PALETTE:
-        raise GltfError(model.path, f"{palette_size} nodes and joints; the stage draws at most {MAX_PALETTE}")
 
     morph_parts, rigid_parts = [], []
     for i, node in enumerate(model.nodes):

@@ -19,8 +19,6 @@ from aria.stage.assets import ActorAsset
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery
 
-MAX_SHADOWS = 16
-
 # Soft blob shadows: one floor quad per actor, blended over the cached set.
 SHADOW_VERTEX = """
 #version 330
@@ -131,7 +129,7 @@ void main() {
 class _GpuActor:
     asset: ActorAsset
     placement: Placement
-    dynamic: moderngl.Buffer          # position + normal, written for morphing vertices
+    dynamic: moderngl.Buffer          # stage-space position + normal, written every frame
     static: moderngl.Buffer
     index: moderngl.Buffer
     vao: moderngl.VertexArray
