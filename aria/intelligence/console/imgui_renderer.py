@@ -1,0 +1,187 @@
+"""A small moderngl renderer for Dear ImGui draw data (imgui-bundle ≥ 1.92).
+
+Dear ImGui 1.92 hands textures to the renderer (``ImTextureData``): the font
+atlas grows as glyphs are needed, so the renderer creates, updates and
+destroys textures when ImGui asks (``RendererHasTextures``). moderngl-window's
+integration predates that API and is broken with imgui-bundle ≥ 1.92
+(FIELD-NOTES), hence this one. It draws into whatever framebuffer is bound,
+so it works on a window's screen and on an EGL offscreen target alike."""
+
+from __future__ import annotations
+
+import ctypes
+
+import moderngl
+import numpy as np
+from imgui_bundle import imgui
+
+_VERTEX = """
+#version 330
+uniform mat4 projection;
+in vec2 in_position;
+in vec2 in_uv;
+in vec4 in_color;
+out vec2 v_uv;
+out vec4 v_color;
+void main() {
+    v_uv = in_uv;
+    v_color = in_color;
+    gl_Position = projection * vec4(in_position, 0.0, 1.0);
+}
+"""
+_FRAGMENT = """
+#version 330
+uniform sampler2D atlas;
+in vec2 v_uv;
+in vec4 v_color;
+out vec4 frag;
+void main() { frag = v_color * texture(atlas, v_uv); }
+"""
+
+
+def _view(address: int, size: int) -> memoryview:
+    """Zero-copy view of ImGui's vertex or index memory (valid until the next frame)."""
+    return memoryview((ctypes.c_char * size).from_address(address)).cast("B")
+
+
+class ImGuiRenderer:
+    """Draws the current ImGui context's draw data with ``ctx``.
+
+    Construct it with the ImGui context current: it declares the renderer
+    capabilities on that context's io."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.program = ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+        self.program["atlas"].value = 0
+        self._vbo = ctx.buffer(reserve=64 * 1024, dynamic=True)
+        self._ibo = ctx.buffer(reserve=32 * 1024, dynamic=True)
+        self._vao = self._make_vao()
+        self._textures: dict[int, moderngl.Texture] = {}
+        io = imgui.get_io()
+        io.backend_flags |= imgui.BackendFlags_.renderer_has_textures
+        platform = imgui.get_platform_io()
+        size = int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 4096))
+        platform.renderer_texture_max_width = size
+        platform.renderer_texture_max_height = size
+
+    def _make_vao(self) -> moderngl.VertexArray:
+        # ImDrawVert: pos (2 floats), uv (2 floats), col (RGBA bytes) = 20 bytes
+        assert imgui.VERTEX_SIZE == 20 and imgui.VERTEX_BUFFER_COL_OFFSET == 16
+        return self.ctx.vertex_array(
+            self.program, [(self._vbo, "2f 2f 4f1", "in_position", "in_uv", "in_color")],
+            index_buffer=self._ibo, index_element_size=imgui.INDEX_SIZE)
+
+    # -- textures (the 1.92 protocol) -----------------------------------------
+    def update_textures(self) -> None:
+        for tex in imgui.get_platform_io().textures:
+            status = tex.status
+            if status == imgui.ImTextureStatus.want_create:
+                self._create(tex)
+            elif status == imgui.ImTextureStatus.want_updates:
+                self._update(tex)
+            elif status == imgui.ImTextureStatus.want_destroy and tex.unused_frames > 0:
+                self._destroy(tex)
+
+    def _create(self, tex: imgui.ImTextureData) -> None:
+        if tex.format != imgui.ImTextureFormat.rgba32:
+            raise RuntimeError("ImGui asked for a non-RGBA texture; only RGBA32 is supported")
+        pixels = np.ascontiguousarray(tex.get_pixels_array())
+        texture = self.ctx.texture((tex.width, tex.height), 4, pixels.tobytes())
+        # bilinear: ImGui's baked anti-aliased lines need it
+        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = False
+        self._textures[texture.glo] = texture
+        tex.set_tex_id(texture.glo)
+        tex.status = imgui.ImTextureStatus.ok
+
+    def _update(self, tex: imgui.ImTextureData) -> None:
+        texture = self._textures.get(int(tex.tex_id))
+        if texture is None:          # lost (context recreated): start again
+            tex.set_tex_id(0)
+            self._create(tex)
+            return
+        pixels = tex.get_pixels_array().reshape(tex.height, tex.width, 4)
+        for r in tex.updates:        # only never-used regions are written: sub-uploads suffice
+            block = np.ascontiguousarray(pixels[r.y:r.y + r.h, r.x:r.x + r.w])
+            texture.write(block.tobytes(), viewport=(r.x, r.y, r.w, r.h))
+        tex.status = imgui.ImTextureStatus.ok
+
+    def _destroy(self, tex: imgui.ImTextureData) -> None:
+        texture = self._textures.pop(int(tex.tex_id), None)
+        if texture is not None:
+            texture.release()
+        tex.set_tex_id(0)
+        tex.status = imgui.ImTextureStatus.destroyed
+
+    # -- drawing ----------------------------------------------------------------
+    def render(self, draw_data: imgui.ImDrawData, framebuffer_size: tuple[int, int]) -> None:
+        """Draw over the bound framebuffer of ``framebuffer_size`` pixels."""
+        self.update_textures()
+        fb_w, fb_h = framebuffer_size
+        if fb_w <= 0 or fb_h <= 0 or draw_data.total_vtx_count == 0:
+            return
+        ctx = self.ctx
+        x0, y0 = draw_data.display_pos.x, draw_data.display_pos.y
+        w, h = draw_data.display_size.x, draw_data.display_size.y
+        scale_x, scale_y = fb_w / w, fb_h / h
+        # orthographic: ImGui's top-left origin onto GL clip space
+        projection = np.array([[2 / w, 0, 0, 0], [0, -2 / h, 0, 0], [0, 0, -1, 0],
+                               [-(2 * x0 + w) / w, (2 * y0 + h) / h, 0, 1]], dtype="f4")
+        self.program["projection"].write(projection.tobytes())
+        ctx.viewport = (0, 0, fb_w, fb_h)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.enable(moderngl.BLEND)
+        # premultiplied-style alpha for the destination keeps offscreen images' alpha sane
+        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
+                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+        ctx.blend_equation = moderngl.FUNC_ADD
+        bound: int | None = None
+        try:
+            for commands in draw_data.cmd_lists:
+                vsize = commands.vtx_buffer.size() * imgui.VERTEX_SIZE
+                isize = commands.idx_buffer.size() * imgui.INDEX_SIZE
+                self._reserve(vsize, isize)
+                self._vbo.write(_view(commands.vtx_buffer.data_address(), vsize))
+                self._ibo.write(_view(commands.idx_buffer.data_address(), isize))
+                for cmd in commands.cmd_buffer:
+                    cx0, cy0, cx1, cy1 = cmd.clip_rect
+                    sx0 = max(0, int((cx0 - x0) * scale_x))
+                    sy0 = max(0, int((cy0 - y0) * scale_y))
+                    sx1 = min(fb_w, int((cx1 - x0) * scale_x + 0.999))
+                    sy1 = min(fb_h, int((cy1 - y0) * scale_y + 0.999))
+                    if sx1 <= sx0 or sy1 <= sy0 or cmd.elem_count == 0:
+                        continue
+                    tex_id = int(cmd.tex_ref.get_tex_id())
+                    if tex_id != bound:
+                        texture = self._textures.get(tex_id)
+                        if texture is None:
+                            continue
+                        texture.use(0)
+                        bound = tex_id
+                    ctx.scissor = (sx0, fb_h - sy1, sx1 - sx0, sy1 - sy0)
+                    self._vao.render(moderngl.TRIANGLES, vertices=cmd.elem_count, first=cmd.idx_offset)
+        finally:
+            ctx.scissor = None
+            ctx.disable(moderngl.BLEND)
+            ctx.blend_func = moderngl.DEFAULT_BLENDING
+            ctx.enable(moderngl.DEPTH_TEST)
+
+    def _reserve(self, vsize: int, isize: int) -> None:
+        grown = False
+        if vsize > self._vbo.size:
+            self._vbo.orphan(max(vsize, 2 * self._vbo.size))
+            grown = True
+        if isize > self._ibo.size:
+            self._ibo.orphan(max(isize, 2 * self._ibo.size))
+            grown = True
+        if grown:       # orphaning keeps the buffer object, but be explicit about the binding
+            self._vao.release()
+            self._vao = self._make_vao()
+
+    def release(self) -> None:
+        for texture in self._textures.values():
+            texture.release()
+        self._textures.clear()
+        for obj in (self._vao, self._vbo, self._ibo, self.program):
+            obj.release()

@@ -1,0 +1,193 @@
+"""The console and the editor driven through their real ImGui widgets by
+the ImGui Test Engine (null backend: no display, no GL)."""
+
+from __future__ import annotations
+
+import pytest
+from imgui_bundle import imgui
+
+from aria.actions.compositor import Overrides
+from aria.expressions.created import ExpressionTable
+from aria.intelligence.console.editor import EditorPanel, ExpressionEditor
+from aria.intelligence.console.panels import OperatorConsole
+from aria.show import Show
+
+from console_fixtures import actor_copy, drive
+
+
+def pick(ctx, combo: str, item: str) -> None:
+    """Open a combo and click one of its items (in the popup that has focus)."""
+    ctx.item_click(combo)
+    ctx.item_click(f"//$FOCUSED/{item}")
+
+
+class Stage:
+    """A show stepped once per UI frame on a virtual clock, with the console on it."""
+
+    def __init__(self, actors):
+        self.show = Show(actors, seed=7)
+        self.console = OperatorConsole(self.show)
+        self.t = 0.0
+
+    def gui(self) -> None:
+        self.show.step(self.t)
+        self.t += 1 / 30
+        self.console.build(self.t)
+
+    def group(self, actor: str, name: str):
+        return next(g for g in self.show.compositor.groups(actor) if g.name == name)
+
+    def order(self, actor: str) -> list[str]:
+        return [g.name for g in self.show.compositor.groups(actor)]
+
+
+@pytest.fixture
+def stage(giggio, valquiria):
+    return Stage([giggio, valquiria])
+
+
+def test_actor_button_opens_panel_and_an_action_click_starts_it(stage):
+    seen = {}
+
+    def test(ctx):
+        ctx.item_click("//Aria console/Giggio")
+        ctx.yield_(2)
+        seen["open"] = stage.console.open_panels.get("Giggio")
+        seen["window"] = ctx.window_info("//Giggio").window is not None
+        pick(ctx, "//Giggio/Emocoes/##actions", "feliz")
+        ctx.yield_(3)
+        seen["emocoes"] = stage.group("Giggio", "Emocoes")
+
+    drive(stage.gui, test)
+    assert seen["open"] is True and seen["window"]
+    group = seen["emocoes"]
+    assert group.active == "feliz"
+    assert [r.action for r in group.running] == ["feliz"]
+    assert 0 < group.running[0].level < 1          # rising over its tin of 1 s
+    assert stage.group("Valquiria", "Emocoes").running == ()
+
+
+def test_random_and_stop_buttons(stage):
+    seen = {}
+
+    def test(ctx):
+        ctx.item_click("//Aria console/Valquiria")
+        ctx.yield_(2)
+        ctx.item_click("//Valquiria/Olhos/Random")
+        ctx.yield_(3)
+        seen["started"] = stage.group("Valquiria", "Olhos").active
+        ctx.item_click("//Valquiria/Olhos/Stop")
+        ctx.yield_(2)
+        seen["after stop"] = stage.group("Valquiria", "Olhos")
+
+    drive(stage.gui, test)
+    assert seen["started"] is not None
+    after = seen["after stop"]
+    assert after.active is None and all(not r.active for r in after.running)
+
+
+def test_transparency_slider_and_blend_mode(stage):
+    seen = {}
+
+    def test(ctx):
+        ctx.item_click("//Aria console/Giggio")
+        ctx.yield_(2)
+        ctx.item_input_value("//Giggio/Olhos/##transparency", 0.4)
+        ctx.yield_(2)
+        pick(ctx, "//Giggio/Labial/##mode", "add")
+        ctx.yield_(2)
+        seen["olhos"] = stage.group("Giggio", "Olhos")
+        seen["labial"] = stage.group("Giggio", "Labial")
+
+    drive(stage.gui, test)
+    assert seen["olhos"].transparency == pytest.approx(0.4, abs=1e-6)
+    assert seen["labial"].mode == "add"
+    assert stage.group("Giggio", "Emocoes").transparency == 0.0
+
+
+def test_reorder_by_buttons_and_by_drag(stage):
+    seen = {}
+    before = stage.order("Giggio")
+
+    def test(ctx):
+        ctx.item_click("//Aria console/Giggio")
+        ctx.yield_(2)
+        ctx.item_click("//Giggio/Olhos/##up")
+        ctx.yield_(2)
+        seen["up"] = stage.order("Giggio")
+        ctx.item_drag_and_drop("//Giggio/NaoIntencionais/1. NaoIntencionais", "//Giggio/Cabeca/5. Cabeca")
+        ctx.yield_(2)
+        seen["drag"] = stage.order("Giggio")
+
+    drive(stage.gui, test)
+    assert before == ["NaoIntencionais", "Emocoes", "Labial", "Olhos", "Cabeca", "All"]
+    assert seen["up"] == ["NaoIntencionais", "Emocoes", "Olhos", "Labial", "Cabeca", "All"]
+    assert seen["drag"] == ["Emocoes", "Olhos", "Labial", "Cabeca", "NaoIntencionais", "All"]
+
+
+def test_reordering_changes_the_composition(stage):
+    """One shape in two groups at two intensities: the later group (on top,
+    opaque "over") sets the channel; move the other group above it and its value wins."""
+    c = stage.show.compositor
+    long = Overrides(time_dur=100.0)
+    c.execute("Giggio", "Labial", "E", long)                                 # smile_left 0.6
+    c.execute("Giggio", "All", "E", Overrides(intensity=0.5, time_dur=100.0))  # smile_left 0.3
+    smile = stage.show.actors[0].channels.index("smile_left")
+    results = {}
+
+    def test(ctx):
+        ctx.item_click("//Aria console/Giggio")
+        ctx.yield_(10)
+        results["before"] = float(stage.show.step(stage.t).vector("Giggio")[smile])
+        for _ in range(3):
+            ctx.item_click("//Giggio/Labial/##down")
+        ctx.yield_(2)
+        results["order"] = stage.order("Giggio")
+        results["after"] = float(stage.show.step(stage.t).vector("Giggio")[smile])
+
+    drive(stage.gui, test)
+    assert results["before"] == pytest.approx(0.3)
+    assert results["order"] == ["NaoIntencionais", "Emocoes", "Olhos", "Cabeca", "All", "Labial"]
+    assert results["after"] == pytest.approx(0.6)
+
+
+def test_editor_load_neutral_save_undo(tmp_path):
+    actor = actor_copy("giggio", tmp_path)
+    original = actor.expressions_path.read_text(encoding="utf-8")
+    editor = ExpressionEditor(actor)
+    panel = EditorPanel(editor)
+    seen = {}
+    window = f"//Expressions of {actor.name}"
+
+    def test(ctx):
+        pick(ctx, f"{window}/##expressions", "triste##triste")
+        ctx.yield_()
+        seen["loaded"] = editor.as_dict()
+        ctx.item_click(f"{window}/Neutral")
+        ctx.yield_()
+        seen["neutral"] = editor.weights
+        ctx.item_input_value(f"{window}/**/ahh/##slider", 1.5)
+        ctx.item_click(f"{window}/**/ohh/##typed")
+        ctx.key_chars_replace_enter("-7.25")          # typed beyond the slider's ±5
+        ctx.yield_()
+        seen["edited"] = editor.as_dict()
+        ctx.item_click(f"{window}/##name")
+        ctx.key_chars_replace("espanto")
+        ctx.item_click(f"{window}/Save as name")
+        ctx.yield_()
+        ctx.item_click(f"{window}/Undo")
+        ctx.yield_()
+        seen["undone"] = editor.as_dict()
+
+    drive(panel.build, test)
+    assert seen["loaded"] == dict(actor.expressions["triste"].weights) != {}
+    assert seen["neutral"] == (0.0,) * len(actor.channels)
+    assert seen["edited"] == {"ahh": 1.5, "ohh": -7.25}
+    table = ExpressionTable.load(actor.expressions_path, actor.channels)
+    assert dict(table["espanto"].weights) == {"ahh": 1.5, "ohh": -7.25}
+    assert dict(table["triste"].weights) == dict(actor.expressions["triste"].weights)
+    assert seen["undone"] == {"ahh": 1.5}
+    # the rest of the file is as the artist left it: comments, aliases, entries
+    saved = actor.expressions_path.read_text(encoding="utf-8")
+    assert saved.startswith(original.rstrip("\n"))
+    assert saved[len(original.rstrip("\n")):].strip() == "[espanto]\nahh = 1.5\nohh = -7.25"
