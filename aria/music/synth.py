@@ -11,9 +11,14 @@ import wave
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mido
 import numpy as np
+
+if TYPE_CHECKING:
+    from aria.intelligence.conductor.clock import MusicalClock
+    from aria.music.notes import Note
 
 
 @dataclass(frozen=True)
@@ -109,7 +114,7 @@ def write_wav(path: str | Path, samples: np.ndarray, rate: int = 44100) -> None:
         w.writeframes(pcm.tobytes())
 
 
-def accompaniment_messages(notes, clock) -> list[tuple[float, mido.Message]]:
+def accompaniment_messages(notes: Iterable["Note"], clock: "MusicalClock") -> list[tuple[float, mido.Message]]:
     """Where every note-on and note-off fell on a (finished) clock: the
     offline path for a conducted performance (a replayed log), with the
     same note-off-before-note-on order as the live scheduler."""
@@ -124,6 +129,7 @@ def accompaniment_messages(notes, clock) -> list[tuple[float, mido.Message]]:
     return out
 
 
-def render_accompaniment(notes, clock, rate: int = 44100, start: float = 0.0) -> np.ndarray:
+def render_accompaniment(notes: Iterable["Note"], clock: "MusicalClock", rate: int = 44100,
+                         start: float = 0.0) -> np.ndarray:
     """Samples of ``notes`` played on ``clock``'s timeline from ``start`` seconds."""
     return render(accompaniment_messages(notes, clock), rate, start=start)

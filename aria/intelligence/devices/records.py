@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 
@@ -119,7 +120,7 @@ class FastrakAscii(RecordParser):
         return Record(station=record[1] - 48, pos=tuple(values[:3]), orientation=tuple(values[3:]))
 
     @classmethod
-    def format(cls, station: int, pos, angles, status: str = " ") -> bytes:
+    def format(cls, station: int, pos: Sequence[float], angles: Sequence[float], status: str = " ") -> bytes:
         """A record as the tracker writes it (tests and the simulator)."""
         fields = "".join(f"{v:7.2f}"[-7:] if len(f"{v:7.2f}") <= 7 else f"{v:7.1f}" for v in (*pos, *angles))
         return f"0{station}{status}{fields}\r\n".encode("ascii")
@@ -158,7 +159,8 @@ class FastrakBinary(RecordParser):
         return Record(station=record[1] - 48, pos=tuple(v[:3]), orientation=tuple(v[3:]))
 
     @classmethod
-    def format(cls, station: int, pos, quat=(1.0, 0.0, 0.0, 0.0), status: bytes = b" ") -> bytes:
+    def format(cls, station: int, pos: Sequence[float], quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
+               status: bytes = b" ") -> bytes:
         return b"0" + str(station).encode() + status + cls._floats.pack(*pos, *quat)
 
 
@@ -203,7 +205,8 @@ class Liberty(RecordParser):
         return "ok", Record(station=station, pos=tuple(v[:3]), orientation=tuple(v[3:]), time=seconds), total
 
     @classmethod
-    def format(cls, station: int, pos, quat=(1.0, 0.0, 0.0, 0.0), ms: int = 0, preamble: bytes = b"LY") -> bytes:
+    def format(cls, station: int, pos: Sequence[float], quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0), ms: int = 0,
+               preamble: bytes = b"LY") -> bytes:
         return (cls.HEADER.pack(preamble, station, 0x43, 0, 0, cls.PAYLOAD.size)
                 + cls.PAYLOAD.pack(*pos, *quat, ms & 0xFFFFFFFF))
 
