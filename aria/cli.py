@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.beats",
     "aria.commands.devices",
     "aria.commands.show",
+    "aria.commands.edit",
     "aria.commands.lipsync",
 )
 
