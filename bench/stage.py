@@ -77,16 +77,21 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--samples", type=int, default=0, help="multisampling (0: none)")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs per configuration; the one with the lowest p95 is shown (other processes on a "
+                             "shared machine only ever add time)")
     args = parser.parse_args(argv)
     pin_blas()
     ctx = headless_context()
-    print(f"renderer: {ctx.info['GL_RENDERER']}, samples {args.samples}, {args.frames} frames each")
+    print(f"renderer: {ctx.info['GL_RENDERER']}, samples {args.samples}, {args.frames} frames each, "
+          f"best of {args.repeat} runs")
     print(f"{'actors':>6} {'size':>9} | " + " | ".join(f"{p:>11}" for p in PHASES) + " |  total med   p95")
     print(f"{'':>6} {'':>9} | " + " | ".join(f"{'med':>5} {'p95':>5}" for _ in PHASES) + " |")
     result = {}
     for size in ((640, 480), (1280, 720)):
         for n in (1, 2, 8):
-            times = run(ctx, n, size, args.frames, args.samples)
+            runs = [run(ctx, n, size, args.frames, args.samples) for _ in range(max(1, args.repeat))]
+            times = min(runs, key=lambda r: np.percentile(sum(r[p] for p in PHASES), 95))
             total = sum(times[p] for p in PHASES)
             result[(n, size)] = total
             cells = " | ".join(f"{np.median(times[p]):5.2f} {np.percentile(times[p], 95):5.2f}" for p in PHASES)
