@@ -223,7 +223,8 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            played = parsed.expandRepeats()
+            # the expander copies every bar: only worth it when there is something to play out
+            played = parsed.expandRepeats() if _has_repeats(parsed) else parsed
     except Exception as exc:
         # a repeat structure music21 cannot follow: sing it as printed
         warnings.warn(f"{path}: repeats left as printed ({exc})", stacklevel=2)
@@ -265,6 +266,13 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     title = _title(parsed, path)
     return Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
                  tuple(tempo_list), tuple(bars), length, language_from_name(path), tuple(sorted(fermatas)))
+
+
+def _has_repeats(parsed) -> bool:
+    for part in parsed.parts:
+        for _ in part.recurse().getElementsByClass(("Repeat", "RepeatExpression", "RepeatBracket")):
+            return True
+    return any(True for _ in parsed.spannerBundle.getByClass("RepeatBracket"))
 
 
 def _title(parsed, path: Path) -> str:

@@ -103,6 +103,14 @@ class Performance:
     def singers(self) -> tuple[CastMember, ...]:
         return tuple(c for c in self.cast if c.part is not None)
 
+    def layout(self):
+        """The stage: each cast member on its mark, the default cameras
+        (stage, wide, close, face:<actor>) over them."""
+        from aria.stage.scene import Placement, StageLayout, default_cameras
+        placements = {self.actor_names.get(c.actor, c.actor): Placement(c.x, c.z, math.radians(c.facing))
+                      for c in self.cast}
+        return StageLayout(placements, default_cameras(placements))
+
 
 def find_performance(name: str | Path | None) -> Path:
     """A score by name (``mattinata``), folder, performance file or MusicXML
@@ -138,6 +146,8 @@ class _Reader:
         if key is None:
             heads = self.doc.headers(self.table) if self.table else []
             return heads[self.occurrence] if self.occurrence < len(heads) else 1
+        if self.table is None and self.doc.headers(key):
+            return self.doc.headers(key)[0]          # a [section] of its own
         return self.doc.line_of(key, self.table, self.occurrence)
 
     def problem(self, key: str | None, message: str) -> None:

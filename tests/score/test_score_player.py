@@ -1,0 +1,246 @@
+"""The score player on a real show: lip-sync, breaths and cues on the
+musical clock, while the tempo changes, seeks, stops; emotions readable
+while singing; the accompaniment from the same score."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from aria.actions.compositor import Overrides
+from aria.intelligence.conductor.clock import MusicalClock
+from aria.intelligence.score.lipsync import Syllable
+from aria.intelligence.score.performance import SCORES_DIR
+from aria.intelligence.score.player import ScorePlayer, prepare
+from aria.music.scheduler import Accompaniment, CaptureOutput
+from aria.show import Show
+
+from score_fixtures import FRAME, VOWELS
+
+FPS = 60.0
+
+
+class Body:
+    """Records body-animation commands (the stage's clip player is not under test)."""
+
+    def __init__(self):
+        self.played: list[tuple[str, str, float, float | None]] = []
+
+    def animation_names(self, actor):
+        return ("idle", "bow", "open_arms")
+
+    def play(self, actor, name, time_scale=1.0, at=None):
+        self.played.append((actor, name, time_scale, at))
+
+
+@pytest.fixture(scope="module")
+def mattinata(score_cache, actors):
+    return prepare(SCORES_DIR / "mattinata" / "performance.toml", actors)
+
+
+@pytest.fixture(scope="module")
+def serment(score_cache, actors):
+    return prepare(SCORES_DIR / "le-serment" / "performance.toml", actors)
+
+
+def make(actors, prepared, clock=None, autonomous=True, cameras=None):
+    performance, score, tracks = prepared
+    show = Show([actors["giggio"], actors["valquiria"]], seed=7, body=Body())
+    player = ScorePlayer(show, performance, score, tracks, clock=clock, fps=FPS, autonomous=autonomous,
+                         on_camera=(lambda name, t: cameras.append((name, t))) if cameras is not None else None)
+    return show, player.attach()
+
+
+def started(show, group="Labial"):
+    events = []
+    show.compositor.add_listener(lambda e: events.append(e) if e.kind == "started" and e.group == group else None)
+    return events
+
+
+def test_vowels_land_on_the_notes_while_the_conductor_changes_tempo(actors, mattinata):
+    """Run frame by frame, the conductor 20 % faster mid-phrase, then 20 %
+    slower: every vowel starts within a frame of the moment its beat
+    actually sounded, and the actor shows it on the next frame."""
+    performance, score, tracks = mattinata
+    clock = MusicalClock()
+    show, player = make(actors, mattinata, clock, autonomous=False)
+    labial = started(show)
+    assert player.seek(0.0, 6, 1)
+    period = 60.0 / 80.0
+    clock.start(0.0, period, beat=score.beat_of(6), at=0.5)
+    shown: dict[float, str] = {}
+    track = tracks["Flute"]
+    onsets = {e.beat for e in track.syllables}
+    frames = int(20 * FPS)
+    for i in range(frames):
+        t = i / FPS
+        if i == int(4.1 * FPS):
+            clock.set_tempo(t, period / 1.2)          # in the middle of "L'aurora di bianco vestita"
+        if i == int(9.3 * FPS):
+            clock.set_tempo(t, period / 0.8)
+        show.step(t)
+        for g in show.compositor.groups("Giggio"):
+            if g.name == "Labial" and g.active is not None:
+                active = [r.action for r in g.running if r.active]
+                shown[t] = active[0] if active else ""
+    end_beat = clock.beat_at(frames / FPS) - 1.0
+    sung = [e for e in track.syllables if score.beat_of(6) <= e.beat <= end_beat]
+    assert len(sung) > 30
+    starts = [(e.time, e.action) for e in labial if e.actor == "Giggio"]
+    for syl in sung:
+        onset = clock.time_of(syl.beat)                # history now: when the beat really came
+        vowels = [t for t, a in starts if a in VOWELS | {"etc"} and abs(t - onset) <= FRAME]
+        assert vowels, (syl.text, onset)
+        # the frame after the onset shows a vowel of this syllable
+        frame_t = math.ceil(onset * FPS + 1e-9) / FPS
+        if frame_t in shown:
+            assert shown[frame_t] in syl.vowels, (syl.text, shown[frame_t])
+    # consonants precede their vowels
+    for syl in sung:
+        onset = clock.time_of(syl.beat)
+        lead = [t for t, a in starts if a in ("MBP", "FV", "L", "WQ") and onset - 0.2 < t < onset]
+        if any(c.shape in ("MBP", "FV", "L", "WQ") for c in syl.lead) and not lead:
+            # only a squeezed-out consonant may be missing: check there was no room
+            prev = max(t for t, _ in starts if t < onset - 1e-9)
+            assert onset - prev < 0.12, syl.text
+    assert all(b - a > -1e-9 for a, b in zip([e.time for e in labial], [e.time for e in labial][1:]))
+    assert onsets
+
+
+def test_breath_a_beat_before_each_entry(actors, mattinata):
+    performance, score, tracks = mattinata
+    show, player = make(actors, mattinata)
+    head = started(show, "Cabeca")
+    player.start(0.0)
+    for i in range(int(30 * FPS)):
+        player.frame(i / FPS)
+        show.compositor.evaluate(i / FPS)
+    breaths = [s for s in player.log if s.kind == "breath"]
+    entries = [e.beat for k, e in enumerate(tracks["Flute"].events)
+               if isinstance(e, Syllable) and (k == 0 or not isinstance(tracks["Flute"].events[k - 1], Syllable))]
+    done = [b for b in entries if player.clock.time_of(b) < 29.0]
+    assert len(breaths) == len(done) >= 3
+    for breath, entry in zip(breaths, done):
+        # two eighths (the performance's "beats = 2" in 6/8) = one quarter-note beat ahead
+        assert breath.beat == pytest.approx(entry - 1.0)
+        assert breath.time == pytest.approx(player.clock.time_of(entry - 1.0), abs=FRAME)
+    inhales = [e for e in head if e.action == "curvar" and e.actor == "Giggio"]
+    assert [round(e.time, 3) for e in inhales] == [round(b.time, 3) for b in breaths]
+
+
+def test_cues_fire_on_their_beats_and_the_player_drives_tempo_and_fermata(actors, mattinata):
+    performance, score, tracks = mattinata
+    cameras: list = []
+    show, player = make(actors, mattinata, cameras=cameras)
+    player.start(0.0)
+    t = 0.0
+    while not player.finished and t < 120:
+        player.frame(t)
+        t += 1.0 / FPS
+    assert player.finished
+    fired = [s for s in player.log if s.kind in ("action", "animation", "camera", "transparency", "stop")]
+    assert len(fired) == len(performance.cues)
+    for s, cue in zip(fired, performance.cues):
+        assert s.beat == cue.beat and s.name == cue.name
+        assert abs(s.time - player.clock.time_of(cue.beat)) <= FRAME
+    assert [name for name, _ in cameras] == [c.name for c in performance.cues if c.kind == "camera"]
+    body = show.body.played
+    assert [(a, n) for a, n, *_ in body] == [("Giggio", "open_arms"), ("Giggio", "open_arms"), ("Giggio", "bow")]
+    assert body[0][2] == pytest.approx(1.4)
+    # the clock followed the printed tempo (80) and stretched the "ten." fermata of bar 31
+    clock = player.clock
+    assert clock.bpm_at(clock.time_of(20.0) + 0.01) == pytest.approx(80.0)
+    fermata = score.fermatas[0]
+    assert clock.bpm_at(clock.time_of(fermata) + 0.05) == pytest.approx(40.0)
+    assert clock.bpm_at(clock.time_of(fermata + 1.5) + 0.05) == pytest.approx(80.0)
+    # a "beats" length became seconds at the tempo of the moment: feliz for 54 eighths at 80
+    feliz = next(c for c in performance.cues if c.name == "feliz")
+    assert feliz.length == pytest.approx(27.0)
+
+
+def test_duet_both_singers_sing_their_own_parts(actors, serment):
+    performance, score, tracks = serment
+    show, player = make(actors, serment)
+    player.start(0.0)
+    t = 0.0
+    while t < 20.0:
+        player.frame(t)
+        t += 1.0 / FPS
+    shapes = {}
+    for s in player.log:
+        if s.kind == "vowel":
+            shapes.setdefault(s.actor, []).append(s.beat)
+    assert set(shapes) == {"Giggio", "Valquiria"}
+    sop = {e.beat for e in tracks["Soprano"].syllables}
+    ten = {e.beat for e in tracks["Ténor"].syllables}
+    assert set(shapes["Valquiria"]) <= sop and set(shapes["Giggio"]) <= ten
+
+
+def test_seek_to_a_bar_and_stop(actors, mattinata):
+    performance, score, tracks = mattinata
+    show, player = make(actors, mattinata)
+    assert player.seek(0.0, 24)
+    assert player.clock.beat_at(0.0) == pytest.approx(score.beat_of(24))
+    player.start(0.0)
+    for i in range(int(4 * FPS)):
+        player.frame(i / FPS)
+    first_vowel = next(s for s in player.log if s.kind == "vowel")
+    assert first_vowel.beat >= score.beat_of(24)
+    fired = [s for s in player.log if s.kind in ("action", "camera", "transparency", "animation")]
+    assert fired and min(s.beat for s in fired) >= score.beat_of(24)
+    assert not player.seek(4.0, 1)                     # running: a transport refuses to seek
+    player.stop(4.0)
+    assert player.seek(4.5, 1)
+    assert player.clock.beat_at(4.5) == 0.0
+
+
+def test_a_smiling_singer_keeps_the_smile_while_the_mouth_opens(actors, mattinata):
+    """Lip-sync is a layer above the emotions (thesis 4.4.2.1): in ``add``
+    mode the mouth shapes add to the smile instead of covering it."""
+    show, player = make(actors, mattinata)               # attach() sets Labial to add
+    comp = show.compositor
+    channels = comp.actor_channels("Giggio")
+    smile, ahh = channels.index("smile_left"), channels.index("ahh")
+    comp.execute("Giggio", "Emocoes", "feliz", Overrides(time_in=0.1, time_dur=100, time_out=0.1), at=0.0)
+    comp.evaluate(0.0)
+    before = comp.actor_vector(comp.evaluate(1.0), "Giggio").copy()
+    comp.execute("Giggio", "Labial", "AI", Overrides(time_in=0.05, time_dur=100, time_out=0.05), at=1.0)
+    singing = comp.actor_vector(comp.evaluate(1.5), "Giggio")
+    assert singing[ahh] > before[ahh] + 0.5                 # the mouth opens
+    assert singing[smile] >= before[smile] - 1e-9 > 0.5     # and the corners stay up
+    # the same in "over" mode would cover the smile with the shape's own corners
+    comp.set_mode("Giggio", "Labial", "over")
+    covered = comp.actor_vector(comp.evaluate(1.6), "Giggio")
+    assert covered[smile] < before[smile] - 0.5
+    # a sad singer stays sad: the rest shape (no channels) leaves the emotion alone
+    comp.set_mode("Giggio", "Labial", "add")
+    comp.execute("Giggio", "Emocoes", "triste", Overrides(time_in=0.1, time_dur=100, time_out=0.1), at=2.0)
+    comp.execute("Giggio", "Labial", "rest", Overrides(time_in=0.05, time_dur=100, time_out=0.05), at=2.0)
+    sad = comp.actor_vector(comp.evaluate(3.0), "Giggio")
+    assert sad[smile] == pytest.approx(-1.0, abs=0.05) and abs(sad[ahh]) < 0.05
+
+
+def test_accompaniment_follows_the_same_clock(actors, mattinata):
+    """The non-vocal parts as notes in beats, played by the music
+    scheduler through the player's clock: each note-on when its beat comes."""
+    performance, score, tracks = mattinata
+    show, player = make(actors, mattinata)
+    assert player.accompaniment_notes == score.accompaniment
+    now = [0.0]
+    out = CaptureOutput(clock=lambda: now[0])
+    accompaniment = Accompaniment(player.accompaniment_notes, player.clock, out)
+    player.start(0.0)
+    for i in range(int(6 * FPS)):
+        now[0] = i / FPS
+        player.frame(now[0])
+        accompaniment.tick(now[0])
+    ons = [(t, m) for t, m in out.messages if m.type == "note_on"]
+    expected = [n for n in score.accompaniment if player.clock.time_of(n.beat) < 6.0 - FRAME]
+    assert len(ons) >= len(expected) > 20
+    remaining = sorted((n.beat, n.pitch) for n in expected)
+    for t, msg in ons[:len(expected)]:
+        match = next(x for x in remaining if x[1] == msg.note
+                     and -1e-9 <= t - player.clock.time_of(x[0]) < FRAME + 1e-9)
+        remaining.remove(match)
+    assert remaining == []
