@@ -15,7 +15,9 @@ import signal
 import sys
 import threading
 import warnings
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from aria.actor import ActorDefinition, find_actor_folder, load_actor
 from aria.errors import FileError
@@ -77,7 +79,7 @@ def _load(name: str) -> list[ActorDefinition] | None:
     return [load_actor(member.actor) for member in performance.cast]   # resolved as the performance does
 
 
-def _open_window(show: Show) -> tuple[object | None, str]:
+def _open_window(show: Show) -> tuple[Any, str]:
     """The stage's window on ``show``, or None and why not (no display, no
     OpenGL, the stage not installed): then the show runs headless."""
     try:
@@ -92,7 +94,7 @@ def _open_window(show: Show) -> tuple[object | None, str]:
         return None, str(exc)
 
 
-def _run_window(window, seconds: float | None, should_stop) -> None:
+def _run_window(window: Any, seconds: float | None, should_stop: Callable[[], bool]) -> None:
     # StageWindow.run has no stop hook; SIGTERM must end the show too.
     with window:
         while not window.should_close and not should_stop():

@@ -23,6 +23,7 @@ import secrets
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -235,7 +236,7 @@ class Throttle:
     not buy parallel guesses."""
 
     def __init__(self, base: float = 0.5, ceiling: float = 8.0, forget_after: float = 600.0,
-                 clock=time.monotonic):
+                 clock: Callable[[], float] = time.monotonic):
         self.base = base
         self.ceiling = ceiling
         self.forget_after = forget_after
