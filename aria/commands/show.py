@@ -24,7 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=_size, default=(1280, 720), help="window size, e.g. 1280x720")
     parser.add_argument("--fullscreen", action="store_true", help="fill the primary monitor (kiosks)")
     parser.add_argument("--camera", default="stage", help="first camera: stage, wide, close or face:<actor>")
-    parser.add_argument("--samples", type=int, default=4, help="multisampling (0 is fastest on a CPU renderer)")
+    parser.add_argument("--samples", type=int, default=None,
+                        help="multisampling (default: 4 on a GPU, 0 on a CPU renderer such as llvmpipe)")
     parser.add_argument("--no-vsync", action="store_true", help="draw as fast as possible")
     parser.add_argument("--no-hud", action="store_true", help="start with the HUD hidden (H shows it)")
     parser.add_argument("--clip", help="play this body clip once the stage is up")
@@ -80,7 +81,8 @@ def _png(show, actors, args) -> int:
     from aria.stage.offscreen import OffscreenStage, save_png
 
     seconds = args.seconds if args.seconds is not None else 1.0
-    with OffscreenStage(actors, size=args.size, samples=args.samples) as stage:
+    samples = 4 if args.samples is None else args.samples     # a still picture: smooth edges
+    with OffscreenStage(actors, size=args.size, samples=samples) as stage:
         if args.camera not in [c.name for c in stage.layout.cameras]:
             print(f"aria show: no camera {args.camera!r}", file=sys.stderr)
             return 2

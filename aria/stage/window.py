@@ -29,7 +29,7 @@ class WindowError(RuntimeError):
 
 class StageWindow:
     def __init__(self, show: Show, size: tuple[int, int] = (1280, 720), fullscreen: bool = False,
-                 vsync: bool = True, samples: int = 4, layout: StageLayout | None = None,
+                 vsync: bool = True, samples: int | None = None, layout: StageLayout | None = None,
                  camera: str = "stage", title: str = "Aria", hud: bool = True):
         pin_blas()
         if not glfw.init():
@@ -40,7 +40,6 @@ class StageWindow:
         if camera not in self.camera_names:
             raise KeyError(camera)
         self.camera = camera
-        self.samples = samples
         self._windowed_size = size
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
@@ -60,6 +59,11 @@ class StageWindow:
         glfw.make_context_current(self.window)
         glfw.swap_interval(1 if vsync else 0)
         self.ctx = moderngl.create_context()
+        # Live drawing must keep up: multisample on a GPU, not on a CPU
+        # rasteriser, where 4× samples cost about four times the pixel work.
+        software = any(name in self.ctx.info.get("GL_RENDERER", "").lower()
+                       for name in ("llvmpipe", "softpipe", "swiftshader", "software"))
+        self.samples = samples if samples is not None else (0 if software else 4)
         self.renderer = Renderer(self.ctx, self.layout)
         for actor in show.actors:
             self.renderer.add_actor(load_actor_asset(actor))

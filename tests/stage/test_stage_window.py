@@ -61,8 +61,10 @@ def window_checks(display: str) -> None:
     from aria.stage.window import StageWindow
     show = Show([load_actor("giggio"), load_actor("valquiria")], seed=5)
     title = f"Aria test {os.getpid()}"
-    window = StageWindow(show, size=(320, 200), vsync=False, samples=0, title=title)
+    window = StageWindow(show, size=(320, 200), vsync=False, title=title)
     try:
+        assert "llvmpipe" not in window.ctx.info["GL_RENDERER"] or window.samples == 0, \
+            "no multisampling by default on a CPU rasteriser"
         assert window.run(frames=6) == 6
         assert window.run(frames=6, should_stop=lambda: True) == 0, "a stop hook ends the loop at once"
         image = _screen(window)
