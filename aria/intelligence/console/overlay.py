@@ -34,7 +34,6 @@ class ImGuiLayer:
         imgui.set_current_context(self.imgui_context)
         io = imgui.get_io()
         io.set_ini_filename(None)     # no imgui.ini next to the user's files
-        io.config_flags |= imgui.ConfigFlags_.nav_enable_keyboard
         imgui.style_colors_dark()
         style = imgui.get_style()
         style.window_rounding = 4.0
@@ -75,8 +74,10 @@ class ImGuiLayer:
     # -- input (glfw callback signatures) ----------------------------------
     @property
     def wants_keyboard(self) -> bool:
+        """A text field is being typed into. Only then are keys the layer's:
+        with a panel merely focused, the stage's keys (cameras, HUD) still work."""
         imgui.set_current_context(self.imgui_context)
-        return self.visible and imgui.get_io().want_capture_keyboard
+        return self.visible and imgui.get_io().want_text_input
 
     @property
     def wants_mouse(self) -> bool:
@@ -91,7 +92,7 @@ class ImGuiLayer:
             return True
         if not self.visible:
             return False
-        wanted = imgui.get_io().want_capture_keyboard or imgui.get_io().want_text_input
+        wanted = imgui.get_io().want_text_input
         glfw_input.handle_key(window, key, scancode, action, mods)
         return bool(wanted)
 
