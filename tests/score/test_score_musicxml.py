@@ -191,3 +191,14 @@ def test_unreadable_files_are_clear_errors(tmp_path):
         load_musicxml(broken)
     with pytest.raises(FileError, match="no such MusicXML file"):
         load_musicxml(tmp_path / "missing.mxl")
+
+
+def test_tenor_in_a_plain_treble_clef_sings_an_octave_lower(loaded):
+    score, _ = loaded("mattinata")
+    tenor = score.vocal[0]
+    assert tenor.plain_treble and tenor.octave_shift("tenor") == -12 and tenor.octave_shift("soprano") == 0
+    assert max(n.pitch for n in tenor.notes) == 81          # written A5, sung A4: a tenor's top
+    duet, _ = loaded("serment")
+    # this file marks the tenor's clef with its octave: the pitches already sound right
+    assert not duet.part("Ténor").plain_treble and duet.part("Ténor").octave_shift("tenor") == 0
+    assert duet.part("Soprano").octave_shift("soprano") == 0

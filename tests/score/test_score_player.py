@@ -244,3 +244,26 @@ def test_accompaniment_follows_the_same_clock(actors, mattinata):
                      and -1e-9 <= t - player.clock.time_of(x[0]) < FRAME + 1e-9)
         remaining.remove(match)
     assert remaining == []
+
+
+def test_melody_at_the_sung_pitch_and_conductor_settings(actors, mattinata):
+    performance, score, tracks = mattinata
+    show, player = make(actors, mattinata)
+    melody = player.melody_notes()
+    written = [n.pitch for n in score.vocal[0].notes]
+    assert [n.pitch for n in melody] == [p - 12 for p in written]      # Giggio is a tenor
+    assert {n.channel for n in melody} == {15}
+    settings = performance.follower_settings()
+    assert settings.anticipation == 0.10 and settings.on_stop == "hold"
+
+
+def test_a_bare_musicxml_gets_a_default_performance(actors, score_cache):
+    from score_fixtures import shared
+    performance, score, tracks = prepare(shared("mignon"), actors)
+    assert [(c.actor, c.part) for c in performance.cast] == [("giggio", "Harfner"), ("valquiria", "Mignon")]
+    assert performance.language == "de" and performance.cues == ()
+    show, player = make(actors, (performance, score, tracks))
+    player.start(0.0)
+    for i in range(int(20 * FPS)):
+        player.frame(i / FPS)
+    assert {s.actor for s in player.log if s.kind == "vowel"} == {"Giggio", "Valquiria"}

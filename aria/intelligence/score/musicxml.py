@@ -55,6 +55,14 @@ class VocalPart:
     part_id: str       # the MusicXML part id, e.g. "P1"
     index: int         # position among all parts
     notes: tuple[SungNote, ...]
+    plain_treble: bool = False   # written in a treble clef with no octave mark
+
+    def octave_shift(self, voice: str | None) -> int:
+        """Semitones from written to sung pitch for a singer of ``voice``:
+        a tenor (or a lower voice) reading a plain treble clef sings an octave
+        lower — the octave mark real files leave out."""
+        low = (voice or "").lower() in ("tenor", "baritone", "bass")
+        return -12 if low and self.plain_treble else 0
 
     @property
     def syllable_count(self) -> int:
@@ -248,7 +256,9 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
             tempos.setdefault(round(beat, 6), bpm)
         fermatas.update(n.beat for n in events.notes if n.fermata)
         if is_vocal:
-            vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes)))
+            clefs = list(part.recurse().getElementsByClass("Clef"))
+            plain = bool(clefs) and clefs[0].sign == "G" and not (clefs[0].octaveChange or 0)
+            vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), plain))
         else:
             ch = channel if channel < 9 else channel + 1      # leave the GM drum channel alone
             channel += 1

@@ -103,6 +103,13 @@ class Performance:
     def singers(self) -> tuple[CastMember, ...]:
         return tuple(c for c in self.cast if c.part is not None)
 
+    def follower_settings(self, **overrides):
+        """The conductor's settings this performance asks for (anticipation,
+        what happens when the beats stop), for
+        :class:`aria.intelligence.conductor.session.Conductor`."""
+        from aria.intelligence.conductor.follower import FollowerSettings
+        return FollowerSettings(anticipation=self.anticipation, on_stop=self.when_beats_stop, **overrides)
+
     def layout(self):
         """The stage: each cast member on its mark, the default cameras
         (stage, wide, close, face:<actor>) over them."""
@@ -464,6 +471,35 @@ def _cue(r: _Reader, score, by_name: dict, definitions: dict, clip_cache: dict) 
         r.problem("stop", f"actor {actor} has no action group {name!r} to stop")
         return None
     return Cue(at, beat, "stop", actor, name, name, line=r.line("stop"))
+
+
+def default_performance(music: str | Path, actors: dict | None = None, language: str | None = None,
+                        use_cache: bool = True) -> Performance:
+    """A performance for a bare MusicXML file, no cues: one vocal part is
+    Giggio's; of two, the lower (by median pitch) is Giggio's, the tenor, and
+    the higher Valquiria's, the soprano; they stand side by side."""
+    from aria.actor import load_actor
+    from aria.intelligence.score.cache import load_score
+    from aria.intelligence.score.musicxml import language_from_name
+
+    music = Path(music)
+    language = (language or language_from_name(music) or "it").lower()
+    score, _ = load_score(music, 1, language, use_cache)
+    loaded = dict(actors or {})
+    cast, names = [], {}
+    parts = list(score.vocal[:2])
+    if len(parts) == 2:
+        def median(p):
+            pitches = sorted(n.pitch for n in p.notes)
+            return pitches[len(pitches) // 2]
+        parts.sort(key=median)
+    for i, actor in enumerate(("giggio", "valquiria")):
+        definition = loaded.get(actor) or load_actor(actor)
+        names[actor] = definition.name
+        part = parts[i].name if i < len(parts) else None
+        cast.append(CastMember(actor, part, x=(-0.65 if i == 0 else 0.65), facing=(15 if i == 0 else -15)))
+    return Performance(str(music), music.resolve().parent, music, score.title, language, 1, None, "add", 0.1,
+                       "hold", "stretch", 1.8, None, Breath(), tuple(cast), (), names)
 
 
 def check_performance_file(path: Path, actor: str | None = None) -> None:

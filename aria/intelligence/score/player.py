@@ -94,6 +94,22 @@ class ScorePlayer:
         self.accompaniment_notes: tuple[Note, ...] = self._accompaniment()
         self._attached = False
 
+    def melody_notes(self, channel: int = 15, velocity: int = 90) -> tuple[Note, ...]:
+        """The singers' lines as notes at the pitch each actor's voice sings
+        (a tenor's plain treble clef an octave down), for a rehearsal synth
+        or a MIDI track beside the accompaniment."""
+        notes = []
+        for member in self.performance.singers():
+            part = self.score.part(member.part)
+            try:
+                voice = self.show.actor(self.performance.actor_names[member.actor]).voice
+            except KeyError:
+                voice = None
+            shift = part.octave_shift(voice)
+            notes.extend(Note(n.beat, n.duration, min(127, max(0, n.pitch + shift)), velocity, channel)
+                         for n in part.notes)
+        return tuple(sorted(notes))
+
     # -- set-up ----------------------------------------------------------------
     def attach(self) -> "ScorePlayer":
         """Hook into the show's frame loop and set each singer's lip-sync
@@ -323,9 +339,12 @@ def prepare(performance_path, actors: dict | None = None, use_cache: bool = True
     from pathlib import Path
 
     from aria.intelligence.score.cache import load_score
-    from aria.intelligence.score.performance import load_performance
+    from aria.intelligence.score.performance import MUSICXML_SUFFIXES, default_performance, load_performance
 
     path = Path(performance_path)
-    performance = load_performance(path, actors, use_cache)
+    if path.suffix.lower() in MUSICXML_SUFFIXES:
+        performance = default_performance(path, actors, use_cache=use_cache)
+    else:
+        performance = load_performance(path, actors, use_cache)
     score, tracks = load_score(performance.music, performance.verse, performance.language, use_cache)
     return performance, score, tracks
