@@ -111,3 +111,12 @@ def test_check_finds_the_actor_folder_a_file_sits_in(tmp_path):
     bad_expr.write_text("[x]\nsmile = 1\n", encoding="utf-8")
     result = aria("check", str(bad_expr))
     assert result.returncode == 1 and f"{bad_expr}:2: expression 'x': unknown channel 'smile'" in result.stderr
+
+
+def test_check_device_profiles_and_performances(tmp_path):
+    good = aria("check", *sorted(str(p) for p in (PROJECT / "devices").glob("*.toml")))
+    assert good.returncode == 0, good.stderr
+    bad = tmp_path / "baton.toml"
+    bad.write_text('[device]\nadapter = "telepathy"\n', encoding="utf-8")
+    result = aria("check", str(bad))
+    assert result.returncode == 1 and result.stderr.startswith(f"{bad}:2:")

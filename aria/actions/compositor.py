@@ -427,7 +427,8 @@ class Compositor:
         names = list(names)
         current = {g.name for g in a.order if not g.orphan}
         if sorted(names) != sorted(current):
-            raise ValueError(f"order must name each group once: {' '.join(sorted(current))}")
+            raise ValueError(f"order must name each group once, the system's {ALL_GROUP!r} included: "
+                             f"{' '.join(g.name for g in a.order if not g.orphan)}")
 
         def apply(t: float) -> None:
             orphans = [g for g in a.order if g.orphan]

@@ -1,4 +1,5 @@
-"""``aria check [--actor ACTOR] FILE…``: validate action, actor and expression files."""
+"""``aria check [--actor ACTOR] FILE…``: validate action, actor, expression,
+performance and device-profile files."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from aria.expressions.library import ChannelSet
 from aria.tomlfile import TomlDocument
 
 NAME = "check"
-HELP = "validate action, actor and expression files (exit 1 with path:line: message per problem)"
+HELP = "validate action, actor, expression, performance and device-profile files (path:line: message per problem)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -51,10 +52,20 @@ def check_action_file(path: Path, actor: str | None) -> None:
     load_action_file(path, lambda e: definition.expressions.resolve(e) is not None)
 
 
+def check_performance_file(path: Path, actor: str | None) -> None:
+    from aria.intelligence.score.performance import check_performance_file as check_performance
+    check_performance(path, actor)
+
+
+def check_device_profile(path: Path, actor: str | None) -> None:
+    from aria.intelligence.devices.profile import load_profile
+    load_profile(path)
+
+
 def checker_for(path: Path) -> Callable[[Path, str | None], None]:
     """Pick the checker by file name, then by content for other TOML files."""
-    if path.name == "performance.toml":   # score performances: aria.intelligence.score
-        return __import__("aria.intelligence.score.performance", fromlist=["_"]).check_performance_file
+    if path.name == "performance.toml":
+        return check_performance_file
     if path.name == ACTOR_FILE:
         return check_actor_file
     if path.suffix == ".toml":
@@ -62,7 +73,11 @@ def checker_for(path: Path) -> Callable[[Path, str | None], None]:
             doc = TomlDocument.load(path)
         except FileError:
             return check_expressions_file      # reports the syntax error
-        return check_actor_file if "node" in doc.data else check_expressions_file
+        if "node" in doc.data:
+            return check_actor_file
+        if isinstance(doc.data.get("device"), dict):
+            return check_device_profile
+        return check_expressions_file
     return check_action_file
 
 
