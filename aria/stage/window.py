@@ -64,9 +64,14 @@ class StageWindow:
         software = any(name in self.ctx.info.get("GL_RENDERER", "").lower()
                        for name in ("llvmpipe", "softpipe", "swiftshader", "software"))
         self.samples = samples if samples is not None else (0 if software else 4)
-        self.renderer = Renderer(self.ctx, self.layout)
-        for actor in show.actors:
-            self.renderer.add_actor(load_actor_asset(actor))
+        try:
+            self.renderer = Renderer(self.ctx, self.layout)
+            for actor in show.actors:
+                self.renderer.add_actor(load_actor_asset(actor))
+        except BaseException:        # a broken model: close the window before reporting it
+            glfw.destroy_window(self.window)
+            glfw.terminate()
+            raise
         self.hud = Hud(self.ctx)
         self.hud.visible = hud
         self.target: RenderTarget | None = None
