@@ -8,6 +8,7 @@ APT_PACKAGES=(
   libegl1 libegl-mesa0 libgl1-mesa-dri libgl1   # headless OpenGL through EGL (llvmpipe)
   xvfb xauth xdotool                            # a real window in tests
   espeak-ng                                     # phonemes for lyrics other than Italian (run as a program)
+  libfluidsynth3 timgm6mb-soundfont             # FluidSynth and a small General MIDI soundfont
 )
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   missing=()
@@ -22,4 +23,4 @@ fi
 
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null
-.venv/bin/python -m pip install -q -e '.[test]'
+.venv/bin/python -m pip install -q -e '.[test,synth]'
