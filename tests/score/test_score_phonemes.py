@@ -33,6 +33,11 @@ needs_espeak = pytest.mark.skipif(ph.espeak_program() is None, reason="espeak-ng
     ("uomo", "w o m o"),
     ("zio", "ts j o"),
     ("hanno", "a n n o"),           # h is silent
+    ("schiude", "s k j u d e"),     # i before u glides too
+    ("più", "p j u"),
+    ("qui", "k w i"),               # u after q and g glides even before i
+    ("guida", "ɡ w i d a"),
+    ("lui", "l u i"),               # elsewhere u before i stays a vowel
 ])
 def test_italian_rules(word, ipa):
     assert " ".join(italian_word(word)) == ipa

@@ -130,8 +130,13 @@ def italian_syllables(syllables: Sequence[str]) -> list[Phonemes]:
             ph = _IT_VOWELS[ch]
             # an unstressed i/u before another vowel of the same syllable is
             # a glide: "chiaro" kjaro, "buono" bwɔno, "qua" kwa
-            if ch in ("i", "u") and vowel(i + 1) and same_syllable(i, i + 1) and at(i + 1) not in ("i", "u"):
-                ph = "j" if ch == "i" else "w"
+            # ("schiu" skju, "più" pju); u before i stays a vowel ("lui", "fui")
+            # except after q and g ("qui" kwi, "guida" gwida)
+            if ch == "i" and vowel(i + 1) and same_syllable(i, i + 1) and at(i + 1) not in ("i", "ì", "í"):
+                ph = "j"
+            elif ch == "u" and vowel(i + 1) and same_syllable(i, i + 1) and \
+                    (at(i + 1) not in ("i", "ì", "í", "u") or at(i - 1) in ("q", "g")):
+                ph = "w"
             elif ch == "u" and at(i - 1) == "q" and vowel(i + 1):
                 ph = "w"
             emit.append(ph)
