@@ -267,3 +267,31 @@ def test_a_bare_musicxml_gets_a_default_performance(actors, score_cache):
     for i in range(int(20 * FPS)):
         player.frame(i / FPS)
     assert {s.actor for s in player.log if s.kind == "vowel"} == {"Giggio", "Valquiria"}
+
+
+@pytest.mark.parametrize("mode", ["replace", "add"])
+def test_a_midi_file_replaces_or_adds_to_the_accompaniment(tmp_path, actors, score_cache, mode):
+    import shutil
+
+    import mido
+
+    from aria.intelligence.score.performance import load_performance
+    shutil.copy(SCORES_DIR / "mattinata" / "mattinata.mxl", tmp_path / "song.mxl")
+    midi = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack()
+    midi.tracks.append(track)
+    for i in range(4):
+        track.append(mido.Message("note_on", note=48 + i, velocity=64, time=0 if i == 0 else 480))
+        track.append(mido.Message("note_off", note=48 + i, velocity=0, time=480))
+    midi.save(str(tmp_path / "bass.mid"))
+    (tmp_path / "performance.toml").write_text(
+        f'[score]\nmusic = "song.mxl"\nmidi = "bass.mid"\nmidi_mode = "{mode}"\n\n'
+        '[[cast]]\nactor = "giggio"\npart = 1\n', encoding="utf-8")
+    performance = load_performance(tmp_path / "performance.toml", actors)
+    from aria.intelligence.score.cache import load_score
+    score, tracks = load_score(performance.music, 1, performance.language)
+    show, player = make(actors, (performance, score, tracks))
+    notes = player.accompaniment_notes
+    from_midi = [n for n in notes if n.pitch in (48, 49, 50, 51) and n.velocity == 64]
+    assert [n.beat for n in from_midi] == [0.0, 2.0, 4.0, 6.0] and all(n.duration == 1.0 for n in from_midi)
+    assert len(notes) == (4 if mode == "replace" else 4 + len(score.accompaniment))

@@ -199,7 +199,8 @@ def _lyric_text(lyric) -> str | None:
 def _pick_lyric(n, verse: int, occurrence: int):
     """The lyric of ``n`` for this pass: verse + pass − 1 when the note has
     it (second time through a repeat sings the second verse), else the
-    chosen verse, else the first lyric."""
+    chosen verse, else the first lyric (a refrain engraved once for all
+    verses)."""
     lyrics = [ly for ly in n.lyrics if ly is not None]
     if not lyrics:
         return None
@@ -207,7 +208,7 @@ def _pick_lyric(n, verse: int, occurrence: int):
     for want in (verse + occurrence - 1, verse):
         if want in by_number:
             return by_number[want]
-    return lyrics[0] if verse == 1 or occurrence > 1 else None
+    return min(lyrics, key=lambda ly: ly.number or 0)
 
 
 def load_musicxml(path: str | Path, verse: int = 1) -> Score:
