@@ -295,3 +295,23 @@ def test_a_midi_file_replaces_or_adds_to_the_accompaniment(tmp_path, actors, sco
     from_midi = [n for n in notes if n.pitch in (48, 49, 50, 51) and n.velocity == 64]
     assert [n.beat for n in from_midi] == [0.0, 2.0, 4.0, 6.0] and all(n.duration == 1.0 for n in from_midi)
     assert len(notes) == (4 if mode == "replace" else 4 + len(score.accompaniment))
+
+
+def test_the_player_sends_the_accompaniment_and_silences_it_on_stop(actors, mattinata):
+    show, player = make(actors, mattinata)
+    now = [0.0]
+    out = CaptureOutput(clock=lambda: now[0])
+    player.play_accompaniment(out, melody=True)
+    player.start(0.0)
+    for i in range(int(15 * FPS)):
+        now[0] = i / FPS
+        player.frame(now[0])
+    ons = [m for _, m in out.messages if m.type == "note_on"]
+    assert any(m.channel == 15 for m in ons) and any(m.channel == 0 for m in ons)   # voice and piano
+    player.stop(now[0])
+    tail = [m for _, m in out.messages[-20:]]
+    assert any(m.type == "control_change" and m.control == 123 for m in tail)      # all notes off
+    sent = len(out.messages)
+    for i in range(int(15 * FPS), int(16 * FPS)):
+        player.frame(i / FPS)
+    assert len(out.messages) == sent                                                 # stopped: silence

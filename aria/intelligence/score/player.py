@@ -26,6 +26,7 @@ from aria.intelligence.score.lipsync import LipTrack, MouthPlacer, Placed, Silen
 from aria.intelligence.score.musicxml import Score
 from aria.intelligence.score.performance import Cue, Performance
 from aria.music.notes import Note, read_midi_file
+from aria.music.scheduler import Accompaniment
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +93,27 @@ class ScorePlayer:
         self._tempo_events = self._tempo_plan()
         self._tempo = 0
         self.accompaniment_notes: tuple[Note, ...] = self._accompaniment()
+        self.accompaniment: Accompaniment | None = None
+        self._accompaniment_in_frames = False
+        self._accompaniment_thread: threading.Thread | None = None
         self._attached = False
+
+    def play_accompaniment(self, output, now: Callable[[], float] | None = None,
+                           melody: bool = False) -> Accompaniment:
+        """Send the accompaniment (and the singers' lines with ``melody``) to
+        ``output`` (a mido port, the synthesizer's recorder) through the
+        player's clock. With ``now`` (the show's time source) it runs in its
+        own thread with the scheduler's fine timing; without, it is sent from
+        the frame hook (offscreen renders, tests)."""
+        notes = self.accompaniment_notes + (self.melody_notes() if melody else ())
+        self.accompaniment = Accompaniment(sorted(notes), self.clock, output)
+        if now is None:
+            self._accompaniment_in_frames = True
+        else:
+            self._accompaniment_thread = threading.Thread(
+                target=self.accompaniment.run, kwargs={"now": now}, name="score-accompaniment", daemon=True)
+            self._accompaniment_thread.start()
+        return self.accompaniment
 
     def melody_notes(self, channel: int = 15, velocity: int = 90) -> tuple[Note, ...]:
         """The singers' lines as notes at the pitch each actor's voice sings
@@ -183,6 +204,8 @@ class ScorePlayer:
     def stop(self, now: float) -> None:
         with self._lock:
             self.clock.stop(now)
+            if self.accompaniment is not None:
+                self.accompaniment.all_notes_off()
             for singer in self.singers:
                 self.show.compositor.execute(singer.actor, singer.group, "rest",
                                              Overrides(time_in=0.1, time_dur=HOLD, time_out=CROSSFADE), at=now)
@@ -197,6 +220,8 @@ class ScorePlayer:
             return True
 
     def _reposition(self, beat: float) -> None:
+        if self.accompaniment is not None:
+            self.accompaniment.seek(beat)
         for singer in self.singers:
             singer.seek(beat)
         self._cue = next((i for i, c in enumerate(self.cues) if c.beat >= beat - 1e-9), len(self.cues))
@@ -219,6 +244,8 @@ class ScorePlayer:
                 self._breaths(singer, t, limit)
                 self._lipsync(singer, t, limit)
             self._cues(t, limit)
+            if self._accompaniment_in_frames and self.accompaniment is not None:
+                self.accompaniment.tick(t)
             while self._pending_cameras and self._pending_cameras[0][0] <= t:
                 when, name = self._pending_cameras.pop(0)
                 self.camera = name
