@@ -315,3 +315,31 @@ def test_the_player_sends_the_accompaniment_and_silences_it_on_stop(actors, matt
     for i in range(int(15 * FPS), int(16 * FPS)):
         player.frame(i / FPS)
     assert len(out.messages) == sent                                                 # stopped: silence
+
+
+def test_fermata_hold_waits_for_resume(actors, mattinata):
+    from dataclasses import replace
+    performance, score, tracks = mattinata
+    held = replace(performance, fermata="hold")
+    show, player = make(actors, (held, score, tracks))
+    fermata = score.fermatas[0]
+    end = fermata + max(n.duration for n in score.vocal[0].notes if n.beat == fermata)
+    assert player.seek(0.0, 30)
+    player.start(0.0)
+    t = 0.0
+    while t < 12.0:
+        player.frame(t)
+        t += 1.0 / FPS
+    clock = player.clock
+    assert not clock.running(t) and clock.beat_at(t) == pytest.approx(end, abs=1e-5)
+    vowels = len([s for s in player.log if s.kind == "vowel"])
+    for _ in range(60):                     # a second more: nothing moves, the vowel holds
+        player.frame(t)
+        t += 1.0 / FPS
+    assert len([s for s in player.log if s.kind == "vowel"]) == vowels
+    player.resume(t)
+    for _ in range(int(4 * FPS)):
+        player.frame(t)
+        t += 1.0 / FPS
+    assert clock.running(t) and clock.bpm_at(t) == pytest.approx(80.0)
+    assert len([s for s in player.log if s.kind == "vowel"]) > vowels          # "l'a-mor" after the hold

@@ -161,17 +161,20 @@ class ScorePlayer:
             ratio = self.performance.tempo / marks[0][1]
             marks = [(b, bpm * ratio) for b, bpm in marks]
         events = list(marks)
-        if self.performance.fermata == "stretch" and self.performance.fermata_stretch > 1.0:
-            lengths = {}
-            for p in self.score.vocal:
-                for n in p.notes:
-                    if n.fermata:
-                        lengths[n.beat] = max(lengths.get(n.beat, 0.0), n.duration)
-            for beat in self.score.fermatas:
-                length = lengths.get(beat, 1.0)
+        lengths = {}
+        for p in self.score.vocal:
+            for n in p.notes:
+                if n.fermata:
+                    lengths[n.beat] = max(lengths.get(n.beat, 0.0), n.duration)
+        for beat in self.score.fermatas:
+            length = lengths.get(beat, 1.0)
+            if self.performance.fermata == "stretch" and self.performance.fermata_stretch > 1.0:
                 base = self._bpm(marks, beat)
                 events.append((beat, base / self.performance.fermata_stretch))
                 events.append((beat + length, self._bpm(marks, beat + length)))
+            elif self.performance.fermata == "hold":
+                # bpm 0: the clock stops at the end of the held note until resume()
+                events.append((beat + length - 1e-6, 0.0))
         events.sort()
         return events
 
@@ -184,11 +187,19 @@ class ScorePlayer:
         return bpm
 
     def bpm_at_beat(self, beat: float) -> float:
+        """The tempo the player drives at ``beat`` (a fermata's hold aside)."""
         bpm = self._tempo_events[0][1] if self._tempo_events else 100.0
         for b, v in self._tempo_events:
-            if b <= beat + 1e-9:
+            if b <= beat + 1e-9 and v > 0:
                 bpm = v
         return bpm
+
+    def resume(self, now: float) -> None:
+        """Go on after a held fermata (an operator's key, a tap)."""
+        with self._lock:
+            if self.autonomous and not self.clock.running(now):
+                self.clock.start(now, 60.0 / self.bpm_at_beat(self.clock.beat_at(now)),
+                                 beat=self.clock.beat_at(now))
 
     # -- transport ---------------------------------------------------------------
     def start(self, now: float, bar: int | None = None, beat: float = 1.0, at: float | None = None) -> None:
@@ -259,7 +270,10 @@ class ScorePlayer:
             if not math.isfinite(when) or when > t + self.horizon:
                 return
             self._tempo += 1
-            if self.clock.running(max(when, t)) or self.clock.running(t):
+            if bpm <= 0.0:
+                self.clock.hold(t, beat)
+                self.log.append(Scheduled(when, beat, None, "hold", "fermata"))
+            elif self.clock.running(max(when, t)) or self.clock.running(t):
                 self.clock.set_tempo(max(when, t), 60.0 / bpm)
                 self.log.append(Scheduled(when, beat, None, "tempo", f"{bpm:g}"))
 
