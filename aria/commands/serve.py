@@ -23,6 +23,7 @@ from aria.actor import ActorDefinition, find_actor_folder, load_actor
 from aria.errors import FileError
 from aria.intelligence.ifp.auth import Users
 from aria.intelligence.ifp.protocol import DEFAULT_PORT
+from aria.intelligence.ifp.record import SessionRecorder, read_session, replay_session
 from aria.intelligence.ifp.server import IFPServer, Limits, ServerThread, is_loopback
 from aria.show import Show, run_headless
 
@@ -49,6 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="frames per second headless (default 60; a window follows its display)")
     parser.add_argument("--seed", type=int, default=None, help="seed for everything random")
     parser.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
+    parser.add_argument("--record", type=Path, metavar="FILE",
+                        help="write every command that changes the show, time-stamped, to FILE (JSON lines)")
+    parser.add_argument("--replay", type=Path, metavar="FILE",
+                        help="replay a recorded session at its times (same actors and --seed: same show)")
     parser.add_argument("--max-clients", type=int, default=Limits.max_clients, help="connections at once")
     parser.add_argument("--idle-timeout", type=float, default=Limits.idle_timeout,
                         help="close a connection after this many seconds without a request")
@@ -136,16 +141,37 @@ def run(args: argparse.Namespace) -> int:
             if all(a.name != actor.name for a in actors):   # a cast overlapping other actors just joins
                 actors.append(actor)
     show = Show(actors, seed=args.seed)
+    notes: list[str] = []          # printed after the "listening" line, which scripts read first
+    if args.replay is not None:
+        session = read_session(args.replay)          # FileError → path:line: message
+        recorded = session.header.get("actors"), session.header.get("seed")
+        if recorded != ([a.name for a in actors], args.seed):
+            notes.append(f"aria serve: warning: {args.replay} was recorded with actors {recorded[0]} and seed "
+                         f"{recorded[1]}; replaying with {[a.name for a in actors]} and {args.seed}")
+        result = replay_session(show, session.commands)
+        notes.append(f"aria serve: replaying {result.applied} commands from {args.replay}"
+                     + (f" ({len(result.failed)} refused)" if result.failed else ""))
+        notes += [f"{args.replay}:{command.line}: {code}: {why}" for command, code, why in result.failed[:5]]
+    recorder = None
+    if args.record is not None:
+        try:
+            recorder = SessionRecorder(args.record, {"actors": [a.name for a in actors], "seed": args.seed})
+        except OSError as exc:
+            print(f"aria serve: cannot write {args.record}: {exc.strerror or exc}", file=sys.stderr)
+            return 1
     # The frame loop holds the GIL for a few milliseconds per frame; a shorter
     # switch interval lets the IFP thread answer in between (p99 latency).
     sys.setswitchinterval(0.001)
     users = Users(args.users) if args.users is not None else None
     limits = Limits(max_clients=args.max_clients, idle_timeout=args.idle_timeout)
-    server = ServerThread(IFPServer(show, host=args.bind, port=args.port, users=users, limits=limits))
+    server = ServerThread(IFPServer(show, host=args.bind, port=args.port, users=users, limits=limits,
+                                    recorder=recorder))
     try:
         server.start()
     except OSError as exc:
         print(f"aria serve: cannot listen on {args.bind}:{args.port}: {exc.strerror or exc}", file=sys.stderr)
+        if recorder is not None:
+            recorder.close()
         return 1
     # Everything loaded so far lives as long as the show: freeze it out of the
     # cyclic collector, whose full passes over it stalled every thread ~6 ms.
@@ -154,6 +180,8 @@ def run(args: argparse.Namespace) -> int:
     auth = f"auth on ({len(users.names())} users)" if users else "auth off (loopback)"
     print(f"aria serve: IFP/1.0 on {args.bind}:{server.port}, {auth}; actors "
           f"{' '.join(a.name for a in actors)}; {args.fps:g} fps", file=sys.stderr, flush=True)
+    for note in notes:
+        print(note, file=sys.stderr, flush=True)
 
     stop = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
@@ -172,5 +200,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
         server.stop()
+        if recorder is not None:
+            recorder.close()
+            print(f"aria serve: recorded {recorder.count} commands to {args.record}", file=sys.stderr)
     print("aria serve: stopped", file=sys.stderr)
     return 0

@@ -182,3 +182,35 @@ def test_serve_port_in_use_is_one_line(server, capsys):
     assert cli.main(["serve", "--headless", "--seconds", "0.1", "--port", str(server.port)]) == 1
     err = capsys.readouterr().err
     assert f"cannot listen on 127.0.0.1:{server.port}" in err and err.count("\n") == 1
+
+
+def test_serve_records_and_replays_a_session(tmp_path, capsys):
+    log = tmp_path / "session.jsonl"
+    done = threading.Event()
+
+    def drive() -> None:
+        # Wait for the server, send two commands, and let serve's --seconds end it.
+        deadline = time.monotonic() + 5
+        port = None
+        while port is None and time.monotonic() < deadline:
+            match = re.search(r"127\.0\.0\.1:(\d+)", capsys.readouterr().err)
+            port = int(match.group(1)) if match else None
+            time.sleep(0.02)
+        with Client("127.0.0.1", port) as c:
+            c.execute("Giggio", "Emocoes", "feliz", time_dur=0.1)
+            c.set_transparency("Giggio", "Emocoes", 0.5)
+        done.set()
+
+    thread = threading.Thread(target=drive)
+    thread.start()
+    assert cli.main(["serve", "--headless", "--port", "0", "--seconds", "1", "--seed", "5",
+                     "--record", str(log)]) == 0
+    thread.join()
+    assert done.is_set()
+    assert "recorded 2 commands" in capsys.readouterr().err
+    assert cli.main(["serve", "--headless", "--port", "0", "--seconds", "0.2", "--seed", "5",
+                     "--replay", str(log)]) == 0
+    err = capsys.readouterr().err
+    assert "replaying 2 commands" in err and "warning" not in err
+    assert cli.main(["serve", "--headless", "--port", "0", "--seconds", "0.1", "--replay", str(log)]) == 0
+    assert "was recorded with actors ['Giggio', 'Valquiria'] and seed 5" in capsys.readouterr().err

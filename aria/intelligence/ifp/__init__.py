@@ -11,10 +11,11 @@ from aria.intelligence.ifp.auth import Throttle, Users, delete_user, read_users,
 from aria.intelligence.ifp.client import (AsyncClient, Client, GroupInfo, IFPError, Notice, ProtocolViolation,
                                           Response)
 from aria.intelligence.ifp.protocol import DEFAULT_PORT, STATUS_TEXT, VERSION
+from aria.intelligence.ifp.record import SessionRecorder, read_session, replay_session
 from aria.intelligence.ifp.server import IFPServer, Limits, ServerThread, is_loopback
 
 __all__ = [
     "AsyncClient", "Client", "DEFAULT_PORT", "GroupInfo", "IFPError", "IFPServer", "Limits", "Notice",
-    "ProtocolViolation", "Response", "STATUS_TEXT", "ServerThread", "Throttle", "Users", "VERSION",
-    "delete_user", "is_loopback", "read_users", "set_password",
+    "ProtocolViolation", "Response", "STATUS_TEXT", "ServerThread", "SessionRecorder", "Throttle", "Users",
+    "VERSION", "delete_user", "is_loopback", "read_session", "read_users", "replay_session", "set_password",
 ]

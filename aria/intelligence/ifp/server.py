@@ -20,8 +20,11 @@ from __future__ import annotations
 import asyncio
 import ipaddress
 import logging
+import itertools
+import math
 import socket
 import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +36,7 @@ from aria.actions.compositor import (ActionEvent, Compositor, Overrides, Unknown
 from aria.intelligence.ifp.auth import Throttle, Users
 from aria.intelligence.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, ANIMATION_NOT_FOUND,
                                             BAD_REQUEST, DEFAULT_PORT, GROUP_NOT_FOUND, NOT_IMPLEMENTED, OK,
-                                            UNAUTHORIZED, ProtocolError, Request, bad, decode_line,
+                                            UNAUTHORIZED, VERSION, ProtocolError, Request, bad, decode_line,
                                             format_notice, format_number, format_response, parse_id,
                                             parse_number, parse_overrides, parse_request, shorten)
 
@@ -80,17 +83,18 @@ def is_loopback(host: str) -> bool:
 
 @dataclass(eq=False)
 class _Connection:
-    writer: asyncio.StreamWriter
+    writer: asyncio.StreamWriter | None     # None: a replayed session (nobody to tell)
     address: str
     authed: bool
     user: str | None = None
     ids: set[int] = field(default_factory=set)
     closed: bool = False
     quit: bool = False
+    number: int = 0
 
     def send(self, data: bytes, limit: int) -> None:
         """Queue bytes without waiting; drop a client that reads nothing."""
-        if self.closed:
+        if self.closed or self.writer is None:
             return
         transport = self.writer.transport
         if transport.is_closing():
@@ -112,7 +116,7 @@ class IFPServer:
 
     def __init__(self, show: ShowLike, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                  users: Users | str | Path | None = None, limits: Limits = Limits(),
-                 throttle: Throttle | None = None):
+                 throttle: Throttle | None = None, recorder: Callable[[dict], None] | None = None):
         if isinstance(users, (str, Path)):
             users = Users(users)
         if users is None and not is_loopback(host):
@@ -132,6 +136,19 @@ class IFPServer:
         self._auth_locks: dict[str, asyncio.Lock] = {}
         self._auth_waiting: dict[str, int] = {}
         self.requests = 0
+        # Every command is time-stamped with the show time it arrived at
+        # (SPEC: "commands … time-stamped"), estimated from the last frame's
+        # start; so it starts exactly there, and a recorded session replays
+        # with identical results. ``recorder`` gets each command that changed
+        # the show (see aria.intelligence.ifp.record).
+        self.recorder = recorder
+        self._anchor: tuple[float, float] | None = None     # (show time, perf_counter) of the last frame
+        self._stamp: float | None = None                    # the current command's time
+        self._started_now: tuple[int, str] | None = None
+        self._connection_numbers = itertools.count(1)
+        hook = getattr(show, "before_frame", None)
+        if hook is not None:
+            hook(self._frame_started)
 
     @property
     def auth_required(self) -> bool:
@@ -182,6 +199,24 @@ class IFPServer:
         finally:
             await self.stop()
 
+    # -- time stamps ------------------------------------------------------------
+    def _frame_started(self, t: float) -> None:
+        # Frame thread, at the start of each step: one tuple assignment, atomic.
+        self._anchor = (t, time.perf_counter())
+
+    def now(self) -> float | None:
+        """The show time now, from the last frame's start (None before the first
+        frame: commands then apply at the first). Extrapolated at most 0.25 s,
+        so a paused show does not push commands into its future. Never before
+        the last frame the compositor took, so the stamp is what it applies."""
+        anchor = self._anchor
+        if anchor is None:
+            # No frame since this server began: the last frame's time, if any.
+            last = self.compositor.time
+            return last if math.isfinite(last) else None
+        t, wall = anchor
+        return t + min(max(time.perf_counter() - wall, 0.0), 0.25)
+
     # -- action events (frame thread → loop) ---------------------------------
     def _on_event(self, event: ActionEvent) -> None:
         # Called from the thread running Show.step; only hop threads here. The
@@ -212,7 +247,8 @@ class IFPServer:
             self._tasks.add(task)
         peer = writer.get_extra_info("peername")
         address = str(peer[0]) if isinstance(peer, tuple) and peer else "?"
-        conn = _Connection(writer, address, authed=not self.auth_required)
+        conn = _Connection(writer, address, authed=not self.auth_required,
+                           number=next(self._connection_numbers))
         sock = writer.get_extra_info("socket")
         if sock is not None and self.limits.socket_buffer:
             try:
@@ -336,16 +372,50 @@ class IFPServer:
         try:
             if command == "AUTH":
                 return await self._auth(conn, request)
-            handler = self._COMMANDS.get(command)
-            if handler is None:
-                raise ProtocolError(NOT_IMPLEMENTED, f"unknown command {shorten(request.words[0])!r}")
-            code, body = handler(self, conn, request.words[1:])
+            code, body = self._dispatch(conn, request, self.now())
             return format_response(code, body)
         except ProtocolError as exc:
             return format_response(exc.code, error=exc.message)
         except Exception as exc:
             log.exception("ifp: request %r failed", " ".join(request.words)[:200])
             return format_response(BAD_REQUEST, error=f"request failed: {shorten(str(exc), 120)}")
+
+    def _dispatch(self, conn: _Connection, request: Request, at: float | None) -> tuple[int, list[str]]:
+        """Run one non-AUTH command with time stamp ``at``; record it when it
+        changed the show."""
+        handler = self._COMMANDS.get(request.command)
+        if handler is None:
+            raise ProtocolError(NOT_IMPLEMENTED, f"unknown command {shorten(request.words[0])!r}")
+        self._stamp, self._started_now = at, None
+        code, body = handler(self, conn, request.words[1:])
+        if self.recorder is not None and code == OK and request.command == "ACTOR" \
+                and request.words[2].lower() in _CHANGES:
+            record: dict[str, Any] = {"t": at, "conn": conn.number, "request": " ".join(request.words)}
+            if self._started_now is not None:
+                record["id"], record["action"] = self._started_now
+            try:
+                self.recorder(record)
+            except Exception:      # a full disk must not stop the show
+                log.exception("ifp: recording failed")
+        return code, body
+
+    def replay_command(self, text: str, at: float | None, conn: _Connection | None = None) -> tuple[int, list[str]]:
+        """Apply one recorded ACTOR command at show time ``at`` without any
+        socket (session replay); returns (code, body) as a client would see."""
+        try:
+            request = parse_request([text, VERSION])
+            if request.command != "ACTOR":
+                raise bad("only ACTOR commands are replayed")
+            return self._dispatch(conn or self._replay_conn, request, at)
+        except ProtocolError as exc:
+            return exc.code, [f"Error: {exc.message}"] if exc.message else []
+
+    @property
+    def _replay_conn(self) -> _Connection:
+        conn = getattr(self, "_replay_connection", None)
+        if conn is None:
+            conn = self._replay_connection = _Connection(None, "replay", authed=True)
+        return conn
 
     async def _auth(self, conn: _Connection, request: Request) -> bytes:
         if len(request.words) != 3:
@@ -473,6 +543,7 @@ class IFPServer:
         # Registered before the response is written and before any frame's
         # event can be delivered on this loop, so ``ended`` always follows it.
         self._owners[instance] = (conn, actor)
+        self._started_now = (instance, action)
         conn.ids.add(instance)
         return [f"Action {group} {action} ActionId: {instance}", f"Action {instance} started."]
 
@@ -482,7 +553,7 @@ class IFPServer:
                       "ExecuteAction <ActionGroup> <ActionName> [Intensity v] [TimeStart v] … IFP/1.0")
         group, action = args[0], args[1]
         overrides = Overrides(**parse_overrides(args[2:]))
-        instance = self.compositor.execute(actor, group, action, overrides)
+        instance = self.compositor.execute(actor, group, action, overrides, at=self._stamp)
         return OK, self._started(conn, actor, group, action, instance)
 
     def _execute_random(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
@@ -491,7 +562,7 @@ class IFPServer:
                       "ExecuteActionFromActionGroup <ActionGroup> IFP/1.0")
         group = args[0]
         overrides = Overrides(**parse_overrides(args[1:]))
-        instance, action = self.compositor.execute_random(actor, group, overrides)
+        instance, action = self.compositor.execute_random(actor, group, overrides, at=self._stamp)
         return OK, self._started(conn, actor, group, action, instance)
 
     def _stop_action(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
@@ -505,7 +576,7 @@ class IFPServer:
             mine = owner is not None and owner[1] == actor
             if instance not in running and not mine:
                 raise ProtocolError(ACTION_NOT_FOUND, f"{actor} runs no action with ActionId {instance}")
-            self.compositor.stop(instance)
+            self.compositor.stop(instance, at=self._stamp)
             return OK, []
         if len(args) == 2:
             group, action = self._group(actor, args[0]), args[1]
@@ -515,20 +586,20 @@ class IFPServer:
                      else definition.action(action) if definition is not None else None)
             if known is None:
                 raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: group {group} has no action {shorten(action)!r}")
-            self.compositor.stop_action(actor, group, action)
+            self.compositor.stop_action(actor, group, action, at=self._stamp)
             return OK, []
         raise bad("StopAction takes an ActionId, or a group and an action")
 
     def _stop_group(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
         if len(args) != 1:
             raise bad("StopActionGroup needs one group: StopActionGroup <ActionGroup> IFP/1.0")
-        self.compositor.stop_group(actor, args[0])
+        self.compositor.stop_group(actor, args[0], at=self._stamp)
         return OK, []
 
     def _stop_all(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
         if args:
             raise bad("StopAll takes no arguments")
-        self.compositor.stop_all(actor)
+        self.compositor.stop_all(actor, at=self._stamp)
         return OK, []
 
     def _execute_animation(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
@@ -548,7 +619,7 @@ class IFPServer:
         if name not in tuple(body.animation_names(actor)):
             raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}")
         try:
-            body.play(actor, name, time_scale=scale)
+            body.play(actor, name, time_scale=scale, at=self._stamp)
         except KeyError:
             raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}") from None
         return OK, [f"Animation {name} TimeScale: {format_number(scale)}"]
@@ -560,7 +631,7 @@ class IFPServer:
         if not 0.0 <= value <= 1.0:
             raise bad(f"transparency must be between 0 (opaque) and 1 (no influence), got {args[1]}")
         group = self._group(actor, args[0])
-        self.compositor.set_transparency(actor, group, value)
+        self.compositor.set_transparency(actor, group, value, at=self._stamp)
         return OK, []
 
     def _set_mode(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
@@ -570,7 +641,7 @@ class IFPServer:
         if mode not in ("over", "add"):
             raise bad(f"blend mode must be over or add, got {shorten(args[1])!r}")
         group = self._group(actor, args[0])
-        self.compositor.set_mode(actor, group, mode)
+        self.compositor.set_mode(actor, group, mode, at=self._stamp)
         return OK, []
 
     def _set_order(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
@@ -586,7 +657,7 @@ class IFPServer:
         missing = [g for g in current if g not in order]
         if missing:
             raise bad("SetOrder must name every group, lowest priority first; missing: " + " ".join(missing))
-        self.compositor.set_order(actor, order)
+        self.compositor.set_order(actor, order, at=self._stamp)
         return OK, []
 
     def _group(self, actor: str, name: str) -> str:
@@ -611,6 +682,11 @@ class IFPServer:
         "ACTOR": _actor_command,
         "QUIT": _quit,
     }
+
+
+# ACTOR sub-commands that change the show (recorded); the others only read.
+_CHANGES = frozenset({"executeaction", "executeactionfromactiongroup", "stopaction", "stopactiongroup",
+                      "executeanimation", "settransparency", "setmode", "setorder", "stopall"})
 
 
 def _key(exc: KeyError) -> str:

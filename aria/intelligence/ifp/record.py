@@ -1,0 +1,173 @@
+"""IFP sessions recorded and replayed (SPEC §3: every source's input can be
+recorded to a time-stamped log and replayed with identical results).
+
+The server time-stamps every command with the show time it arrived at, and
+the compositor starts it exactly there; so a log of those time stamps and
+commands, applied to a show of the same actors and seed, gives the same
+channels at every time — live, or as fast as the frames can be stepped.
+
+The log is JSON lines: a header ``{"aria_ifp_log": 1, "actors": [...],
+"seed": …}``, then one object per command that changed the show::
+
+    {"t": 12.345678, "conn": 3, "request": "ACTOR Giggio ExecuteAction Emocoes feliz Intensity 0.5",
+     "id": 100042, "action": "feliz"}
+
+``t`` is show time in seconds (null: before the first frame), ``conn`` the
+connection's number, ``id``/``action`` what an ExecuteAction started. Only
+ACTOR commands that answered 200 are logged; queries, AUTH (so no secret)
+and errors are not."""
+
+from __future__ import annotations
+
+import json
+import re
+import threading
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+from aria.errors import FileError, Problem
+from aria.intelligence.ifp.server import IFPServer, ShowLike
+
+LOG_VERSION = 1
+_STOP_BY_ID = re.compile(r"(ACTOR\s+\S+\s+StopAction\s+)(\d+)\s*\Z", re.IGNORECASE)
+
+
+class SessionRecorder:
+    """Appends recorded commands to a file; each line flushed as written, so
+    a crash loses at most the line in progress. Pass it as ``recorder=``."""
+
+    def __init__(self, path: str | Path, header: dict[str, Any] | None = None):
+        self.path = Path(path)
+        self._lock = threading.Lock()
+        self._out: IO[str] = open(self.path, "w", encoding="utf-8")
+        head: dict[str, Any] = {"aria_ifp_log": LOG_VERSION}
+        head.update(header or {})
+        self._out.write(json.dumps(head) + "\n")
+        self._out.flush()
+        self.count = 0
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        line = json.dumps(record, separators=(",", ":"))
+        with self._lock:
+            if self._out.closed:
+                return
+            self._out.write(line + "\n")
+            self._out.flush()
+            self.count += 1
+
+    def close(self) -> None:
+        with self._lock:
+            self._out.close()
+
+    def __enter__(self) -> "SessionRecorder":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@dataclass(frozen=True)
+class Command:
+    t: float | None
+    request: str
+    conn: int = 0
+    id: int | None = None
+    action: str | None = None
+    line: int = 0
+
+
+@dataclass
+class Session:
+    header: dict[str, Any]
+    commands: list[Command]
+
+
+def read_session(path: str | Path) -> Session:
+    """Parse a session log; any bad line rejects it (``path:line: message``)."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FileError.single(path, 0, f"cannot read IFP session log: {exc}") from None
+    problems: list[Problem] = []
+    header: dict[str, Any] = {}
+    commands: list[Command] = []
+    for number, text in enumerate(lines, 1):
+        if not text.strip():
+            continue
+        try:
+            record = json.loads(text)
+        except json.JSONDecodeError as exc:
+            problems.append(Problem(str(path), number, f"not JSON: {exc.msg}"))
+            continue
+        if number == 1:
+            if not isinstance(record, dict) or record.get("aria_ifp_log") != LOG_VERSION:
+                problems.append(Problem(str(path), 1, f'expected the header {{"aria_ifp_log": {LOG_VERSION}, …}}'))
+            else:
+                header = record
+            continue
+        try:
+            commands.append(_command(record, number))
+        except ValueError as exc:
+            problems.append(Problem(str(path), number, str(exc)))
+    if not lines:
+        problems.append(Problem(str(path), 0, "empty IFP session log"))
+    if problems:
+        raise FileError(problems)
+    return Session(header, commands)
+
+
+def _command(record: Any, line: int) -> Command:
+    if not isinstance(record, dict):
+        raise ValueError("a command must be a JSON object")
+    t = record.get("t")
+    if t is not None and (isinstance(t, bool) or not isinstance(t, (int, float)) or t != t or abs(t) == float("inf")):
+        raise ValueError("t must be a finite number or null")
+    request = record.get("request")
+    if not isinstance(request, str) or not request.split() or request.split()[0].upper() != "ACTOR":
+        raise ValueError("request must be an ACTOR command")
+    ident = record.get("id")
+    if ident is not None and (isinstance(ident, bool) or not isinstance(ident, int)):
+        raise ValueError("id must be an integer")
+    action = record.get("action")
+    conn = record.get("conn", 0)
+    return Command(None if t is None else float(t), request, conn if isinstance(conn, int) else 0, ident,
+                   action if isinstance(action, str) else None, line)
+
+
+@dataclass
+class ReplayResult:
+    applied: int = 0
+    failed: list[tuple[Command, int, str]] = field(default_factory=list)   # command, code, why
+    differed: list[tuple[Command, str]] = field(default_factory=list)      # random pick not as recorded
+    ids: dict[int, int] = field(default_factory=dict)                       # recorded id → replayed id
+
+
+def replay_session(show: ShowLike, commands: Iterable[Command]) -> ReplayResult:
+    """Queue every command of a session into ``show`` at its time stamp.
+
+    Queue them before stepping the show (whatever its clock: real time, or a
+    virtual one stepped as fast as possible); each applies when the show's
+    time reaches its stamp, exactly as it did live. ActionIds in StopAction
+    are mapped to the ids the replay gave the same actions."""
+    server = IFPServer(show, port=0)        # never started: its command dispatch only
+    result = ReplayResult()
+    for command in commands:
+        text = command.request
+        match = _STOP_BY_ID.match(text)
+        if match and int(match.group(2)) in result.ids:
+            text = match.group(1) + str(result.ids[int(match.group(2))])
+        code, body = server.replay_command(text, command.t)
+        if code != 200:
+            why = next((line[len("Error: "):] for line in body if line.startswith("Error: ")), "")
+            result.failed.append((command, code, why))
+            continue
+        result.applied += 1
+        started = server._started_now
+        if started is not None and command.id is not None:
+            result.ids[command.id] = started[0]
+            if command.action is not None and started[1] != command.action:
+                result.differed.append((command, started[1]))
+    return result
