@@ -117,14 +117,21 @@ def test_breath_a_beat_before_each_entry(actors, mattinata):
         player.frame(i / FPS)
         show.compositor.evaluate(i / FPS)
     breaths = [s for s in player.log if s.kind == "breath"]
-    entries = [e.beat for k, e in enumerate(tracks["Flute"].events)
-               if isinstance(e, Syllable) and (k == 0 or not isinstance(tracks["Flute"].events[k - 1], Syllable))]
-    done = [b for b in entries if player.clock.time_of(b) < 29.0]
+    events = tracks["Flute"].events
+    entries = [(e.beat, events[k - 1].beat if k else None) for k, e in enumerate(events)
+               if isinstance(e, Syllable) and (k == 0 or not isinstance(events[k - 1], Syllable))]
+    clock = player.clock
+    done = [(b, r) for b, r in entries if clock.time_of(b) < 29.0]
     assert len(breaths) == len(done) >= 3
-    for breath, entry in zip(breaths, done):
-        # two eighths (the performance's "beats = 2" in 6/8) = one quarter-note beat ahead
-        assert breath.beat == pytest.approx(entry - 1.0)
-        assert breath.time == pytest.approx(player.clock.time_of(entry - 1.0), abs=FRAME)
+    for breath, (entry, rest) in zip(breaths, done):
+        # two eighths (the performance's "beats = 2" in 6/8) = one quarter-note beat ahead,
+        # but not before the rest has closed the mouth for 70 ms
+        expected = clock.time_of(entry - 1.0)
+        if rest is not None:
+            expected = max(expected, clock.time_of(rest) + 0.070)
+        assert breath.time == pytest.approx(expected, abs=1e-9)
+        assert clock.time_of(entry) - breath.time >= 0.15
+    assert any(b.beat == pytest.approx(e - 1.0) for b, (e, _) in zip(breaths, done))
     inhales = [e for e in head if e.action == "curvar" and e.actor == "Giggio"]
     assert [round(e.time, 3) for e in inhales] == [round(b.time, 3) for b in breaths]
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from aria.actions.compositor import Overrides, UnknownAction
 from aria.intelligence.conductor.clock import MusicalClock
-from aria.intelligence.score.lipsync import LipTrack, MouthPlacer, Placed, Silence, Syllable
+from aria.intelligence.score.lipsync import MIN_SHAPE, LipTrack, MouthPlacer, Placed, Silence, Syllable
 from aria.intelligence.score.musicxml import Score
 from aria.intelligence.score.performance import Cue, Performance
 from aria.music.notes import Note, read_midi_file
@@ -54,9 +54,13 @@ class _Singer:
         self.placer = MouthPlacer(track)
         self.k = 0
         self.phase = "lead"
-        # entries: syllables after a silence (or the first) — breathe a beat before
+        # entries: syllables after a silence (or the first) — breathe a beat
+        # before, but never before the rest begins (the last note is sung out)
         self.entries = [e.beat for i, e in enumerate(track.events)
                         if isinstance(e, Syllable) and (i == 0 or isinstance(track.events[i - 1], Silence))]
+        self.rest_starts = {e.beat: (track.events[i - 1].beat if i > 0 else -math.inf)
+                            for i, e in enumerate(track.events)
+                            if isinstance(e, Syllable) and (i == 0 or isinstance(track.events[i - 1], Silence))}
         self.next_entry = 0
 
     def seek(self, beat: float) -> None:
@@ -317,6 +321,9 @@ class ScorePlayer:
             entry = singer.entries[singer.next_entry]
             ahead = b.beats * self.score.bar_at(entry).beat_unit     # counted beats → quarter notes
             when = self.clock.time_of(max(0.0, entry - ahead))
+            rest = singer.rest_starts.get(entry, -math.inf)
+            if math.isfinite(rest):
+                when = max(when, self.clock.time_of(rest) + MIN_SHAPE)
             if not math.isfinite(when) or when > limit:
                 return
             singer.next_entry += 1
@@ -337,7 +344,7 @@ class ScorePlayer:
                 comp.execute(singer.actor, singer.group, "etc",
                              Overrides(intensity=BREATH_MOUTH, time_in=min(0.2, length / 3), time_dur=HOLD,
                                        time_out=CROSSFADE), at=at)
-            self.log.append(Scheduled(at, entry - ahead, singer.actor, "breath", b.action))
+            self.log.append(Scheduled(at, self.clock.beat_at(at), singer.actor, "breath", b.action))
 
     def _cues(self, t: float, limit: float) -> None:
         while self._cue < len(self.cues):
