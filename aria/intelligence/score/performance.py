@@ -14,10 +14,14 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from aria.errors import FileError, Problem
 from aria.tomlfile import TomlDocument
+
+if TYPE_CHECKING:
+    from aria.intelligence.conductor.follower import FollowerSettings
+    from aria.stage.scene import StageLayout
 
 PERFORMANCE_FILE = "performance.toml"
 PROJECT_ROOT = Path(__file__).resolve().parents[3]
@@ -103,14 +107,14 @@ class Performance:
     def singers(self) -> tuple[CastMember, ...]:
         return tuple(c for c in self.cast if c.part is not None)
 
-    def follower_settings(self, **overrides):
+    def follower_settings(self, **overrides: Any) -> "FollowerSettings":
         """The conductor's settings this performance asks for (anticipation,
         what happens when the beats stop), for
         :class:`aria.intelligence.conductor.session.Conductor`."""
         from aria.intelligence.conductor.follower import FollowerSettings
         return FollowerSettings(anticipation=self.anticipation, on_stop=self.when_beats_stop, **overrides)
 
-    def layout(self):
+    def layout(self) -> "StageLayout":
         """The stage: each cast member on its mark, the default cameras
         (stage, wide, close, face:<actor>) over them."""
         from aria.stage.scene import Placement, StageLayout, default_cameras

@@ -19,6 +19,8 @@ import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from aria.actions.compositor import Overrides, UnknownAction
 from aria.intelligence.conductor.clock import MusicalClock
@@ -27,6 +29,12 @@ from aria.intelligence.score.musicxml import Score
 from aria.intelligence.score.performance import Cue, Performance
 from aria.music.notes import Note, read_midi_file
 from aria.music.scheduler import Accompaniment
+
+if TYPE_CHECKING:
+    import mido
+
+if TYPE_CHECKING:
+    from aria.show import Show
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +82,7 @@ class _Singer:
 class ScorePlayer:
     """Plays a :class:`Performance` on ``show`` through ``clock``."""
 
-    def __init__(self, show, performance: Performance, score: Score, tracks: dict[str, LipTrack],
+    def __init__(self, show: "Show", performance: Performance, score: Score, tracks: dict[str, LipTrack],
                  clock: MusicalClock | None = None, fps: float = 60.0, autonomous: bool = True,
                  on_camera: Callable[[str, float], object] | None = None):
         self.show = show
@@ -102,7 +110,7 @@ class ScorePlayer:
         self._accompaniment_thread: threading.Thread | None = None
         self._attached = False
 
-    def play_accompaniment(self, output, now: Callable[[], float] | None = None,
+    def play_accompaniment(self, output: "mido.ports.BaseOutput", now: Callable[[], float] | None = None,
                            melody: bool = False) -> Accompaniment:
         """Send the accompaniment (and the singers' lines with ``melody``) to
         ``output`` (a mido port, the synthesizer's recorder) through the
@@ -380,12 +388,11 @@ class ScorePlayer:
         self.log.append(Scheduled(at, cue.beat, cue.actor, cue.kind, cue.name))
 
 
-def prepare(performance_path, actors: dict | None = None, use_cache: bool = True):
+def prepare(performance_path: "str | Path", actors: dict | None = None,
+            use_cache: bool = True) -> tuple[Performance, Score, dict[str, LipTrack]]:
     """(performance, score, tracks) for a performance file or a bare MusicXML
     file (which gets a default performance: its first vocal part sung by
     Giggio, the second by Valquiria)."""
-    from pathlib import Path
-
     from aria.intelligence.score.cache import load_score
     from aria.intelligence.score.performance import MUSICXML_SUFFIXES, default_performance, load_performance
 
