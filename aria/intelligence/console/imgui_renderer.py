@@ -58,6 +58,11 @@ class ImGuiRenderer:
         self._ibo = ctx.buffer(reserve=32 * 1024, dynamic=True)
         self._vao = self._make_vao()
         self._textures: dict[int, moderngl.Texture] = {}
+        # When set (an RGB colour), each window's background is cleared opaque
+        # here instead of blended by ImGui (its style colour is made
+        # transparent): a scissored clear costs llvmpipe a fraction of a
+        # blended fill, and the window background is most of a panel's pixels.
+        self.opaque_backgrounds: tuple[float, float, float] | None = None
         io = imgui.get_io()
         io.backend_flags |= imgui.BackendFlags_.renderer_has_textures
         platform = imgui.get_platform_io()
@@ -88,8 +93,12 @@ class ImGuiRenderer:
             raise RuntimeError("ImGui asked for a non-RGBA texture; only RGBA32 is supported")
         pixels = np.ascontiguousarray(tex.get_pixels_array())
         texture = self.ctx.texture((tex.width, tex.height), 4, pixels.tobytes())
-        # bilinear: ImGui's baked anti-aliased lines need it
-        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        # Text is rasterised at its drawn size and placed on whole pixels, so
+        # NEAREST is exact for it; ImGui's baked lines would need LINEAR, and
+        # the layer turns them off (ImFontAtlasFlags_NoBakedLines)
+        linear = not (imgui.get_io().fonts.flags & imgui.ImFontAtlasFlags_.no_baked_lines)
+        mode = moderngl.LINEAR if linear else moderngl.NEAREST
+        texture.filter = (mode, mode)
         texture.repeat_x = texture.repeat_y = False
         self._textures[texture.glo] = texture
         tex.set_tex_id(texture.glo)
@@ -144,14 +153,19 @@ class ImGuiRenderer:
                 self._reserve(vsize, isize)
                 self._vbo.write(_view(commands.vtx_buffer.data_address(), vsize))
                 self._ibo.write(_view(commands.idx_buffer.data_address(), isize))
+                if self.opaque_backgrounds is not None:
+                    # each window's background right before its own drawing, so
+                    # windows keep their stacking order
+                    box = self._window_box(commands, x0, y0, scale_x, scale_y, fb_w, fb_h)
+                    if box is not None:
+                        ctx.scissor = None
+                        r, g, b = self.opaque_backgrounds
+                        ctx.clear(r, g, b, 1.0, viewport=(box[0], fb_h - box[3], box[2] - box[0], box[3] - box[1]))
                 for cmd in commands.cmd_buffer:
-                    cx0, cy0, cx1, cy1 = cmd.clip_rect
-                    sx0 = max(0, int((cx0 - x0) * scale_x))
-                    sy0 = max(0, int((cy0 - y0) * scale_y))
-                    sx1 = min(fb_w, int((cx1 - x0) * scale_x + 0.999))
-                    sy1 = min(fb_h, int((cy1 - y0) * scale_y + 0.999))
-                    if sx1 <= sx0 or sy1 <= sy0 or cmd.elem_count == 0:
+                    box = self._pixels(cmd.clip_rect, x0, y0, scale_x, scale_y, fb_w, fb_h)
+                    if box is None or cmd.elem_count == 0:
                         continue
+                    sx0, sy0, sx1, sy1 = box
                     tex_id = int(cmd.tex_ref.get_tex_id())
                     if tex_id != bound:
                         texture = self._textures.get(tex_id)
@@ -166,6 +180,26 @@ class ImGuiRenderer:
             ctx.disable(moderngl.BLEND)
             ctx.blend_func = moderngl.DEFAULT_BLENDING
             ctx.enable(moderngl.DEPTH_TEST)
+
+    def _window_box(self, commands, x0, y0, sx, sy, fb_w, fb_h):
+        """The framebuffer rectangle of the (non-child) window that owns a draw list."""
+        window = imgui.internal.find_window_by_name(commands._owner_name)
+        if window is None or window.flags & imgui.WindowFlags_.child_window:
+            return None
+        clip = imgui.ImVec4(window.pos.x, window.pos.y, window.pos.x + window.size.x, window.pos.y + window.size.y)
+        return self._pixels(clip, x0, y0, sx, sy, fb_w, fb_h)
+
+    @staticmethod
+    def _pixels(clip, x0: float, y0: float, sx: float, sy: float, fb_w: int, fb_h: int):
+        """A clip rectangle in framebuffer pixels (x0, y0, x1, y1, top-left origin), or None when empty."""
+        cx0, cy0, cx1, cy1 = clip.x, clip.y, clip.z, clip.w
+        px0 = max(0, int((cx0 - x0) * sx))
+        py0 = max(0, int((cy0 - y0) * sy))
+        px1 = min(fb_w, int((cx1 - x0) * sx + 0.999))
+        py1 = min(fb_h, int((cy1 - y0) * sy + 0.999))
+        if px1 <= px0 or py1 <= py0:
+            return None
+        return px0, py0, px1, py1
 
     def _reserve(self, vsize: int, isize: int) -> None:
         grown = False

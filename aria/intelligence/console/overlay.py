@@ -26,7 +26,7 @@ class ImGuiLayer:
     toggle_key: int | None = glfw.KEY_GRAVE_ACCENT
 
     def __init__(self, ctx: moderngl.Context, visible: bool = True, font_scale: float = 1.0,
-                 clock: Callable[[], float] = time.perf_counter):
+                 clock: Callable[[], float] = time.perf_counter, opaque: bool = True):
         self.ctx = ctx
         self.visible = visible
         self.clock = clock
@@ -34,11 +34,24 @@ class ImGuiLayer:
         imgui.set_current_context(self.imgui_context)
         io = imgui.get_io()
         io.set_ini_filename(None)     # no imgui.ini next to the user's files
+        # Lines drawn as geometry, not from baked atlas textures: then the atlas
+        # can be sampled NEAREST, a tenth cheaper per pixel on a CPU rasteriser
+        io.fonts.flags |= imgui.ImFontAtlasFlags_.no_baked_lines
         imgui.style_colors_dark()
         style = imgui.get_style()
-        style.window_rounding = 4.0
         style.font_scale_main = font_scale
         self.renderer = ImGuiRenderer(ctx)
+        if opaque:
+            # Opaque panels: clearer over a busy stage, and far cheaper on a
+            # CPU rasteriser (the renderer clears each window's rectangle
+            # instead of blending a background over it: no rounded corners)
+            background = style.color_(imgui.Col_.window_bg)
+            self.renderer.opaque_backgrounds = (background.x, background.y, background.z)
+            for col in (imgui.Col_.window_bg, imgui.Col_.popup_bg):
+                style.set_color_(col, imgui.ImVec4(0, 0, 0, 0))
+            style.window_rounding = style.popup_rounding = 0.0
+        else:
+            style.window_rounding = 4.0
         self.display_scale = (1.0, 1.0)   # framebuffer pixels per window coordinate (HiDPI)
         self._last = None
         self.build_ms = 0.0

@@ -31,6 +31,7 @@ DRAG_TYPE = "ARIA_GROUP"
 _FALLING = imgui.ImVec4(0.55, 0.55, 0.6, 1.0)
 _ACTIVE = imgui.ImVec4(0.35, 0.75, 0.45, 1.0)
 _WARN = imgui.ImVec4(0.95, 0.65, 0.25, 1.0)
+PANEL_WIDTH = 400      # the content width of an actor's panel, in pixels
 
 
 class OperatorConsole:
@@ -130,8 +131,8 @@ class OperatorConsole:
     def build_actor(self, actor: str) -> None:
         index = self.compositor.actor_names.index(actor)
         imgui.set_next_window_pos(imgui.ImVec2(10 + 24 * index, 70 + 24 * index), imgui.Cond_.first_use_ever)
-        imgui.set_next_window_size(imgui.ImVec2(430, 560), imgui.Cond_.first_use_ever)
-        expanded, still_open = imgui.begin(actor, True)
+        # sized to its content: on a CPU rasteriser every covered pixel costs
+        expanded, still_open = imgui.begin(actor, True, imgui.WindowFlags_.always_auto_resize)
         if not still_open:
             self.open_panels[actor] = False
         if expanded:
@@ -139,7 +140,7 @@ class OperatorConsole:
             if imgui.button("Stop all"):
                 logic.stop_all(c, actor)
             imgui.same_line()
-            imgui.text_disabled("groups: lowest priority first, later ones on top")
+            imgui.text_disabled("lowest priority first; later groups on top")
             if self.message:
                 imgui.text_colored(_WARN, self.message)
             groups = c.groups(actor)
@@ -153,7 +154,7 @@ class OperatorConsole:
         imgui.push_id(group.name)
         imgui.separator()
         # the name is the drag handle and the drop target for reordering
-        imgui.selectable(f"{index + 1}. {group.name}", False, 0, imgui.ImVec2(150, 0))
+        imgui.selectable(f"{index + 1}. {group.name}", False, 0, imgui.ImVec2(PANEL_WIDTH - 250, 0))
         if imgui.begin_drag_drop_source():
             imgui.set_drag_drop_payload_py_id(DRAG_TYPE, index)
             self._dragged = (actor, group.name)
@@ -176,21 +177,20 @@ class OperatorConsole:
             logic.move_group(c, actor, group.name, +1)
         imgui.end_disabled()
         imgui.same_line()
-        imgui.set_next_item_width(70)
+        imgui.set_next_item_width(62)
         if imgui.begin_combo("##mode", group.mode):
             for mode in BLEND_MODES:
                 if imgui.selectable(mode, mode == group.mode)[0] and mode != group.mode:
                     logic.set_mode(c, actor, group.name, mode)
             imgui.end_combo()
         imgui.same_line()
-        imgui.set_next_item_width(-1)
-        changed, value = imgui.slider_float("##transparency", group.transparency, 0.0, 1.0,
-                                            "transparency %.2f")
+        imgui.set_next_item_width(118)
+        changed, value = imgui.slider_float("##transparency", group.transparency, 0.0, 1.0, "transp. %.2f")
         if changed:
             logic.set_transparency(c, actor, group.name, value)
 
         names = logic.group_actions(c, actor, group.name)
-        imgui.set_next_item_width(190)
+        imgui.set_next_item_width(170)
         if imgui.begin_combo("##actions", group.active or "start an action..."):
             for name in names:
                 if imgui.selectable(name, name == group.active)[0]:
@@ -212,7 +212,7 @@ class OperatorConsole:
         for bar in logic.live_bars(group):
             if not bar.active:
                 imgui.push_style_color(imgui.Col_.plot_histogram, _FALLING)
-            imgui.progress_bar(bar.level, imgui.ImVec2(-1, 12),
+            imgui.progress_bar(bar.level, imgui.ImVec2(PANEL_WIDTH, 12),
                                f"{bar.label} {bar.level:.2f}" + ("" if bar.active else " (falling)"))
             if not bar.active:
                 imgui.pop_style_color()
