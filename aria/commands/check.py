@@ -64,7 +64,7 @@ def check_device_profile(path: Path, actor: str | None) -> None:
 
 def checker_for(path: Path) -> Callable[[Path, str | None], None]:
     """Pick the checker by file name, then by content for other TOML files."""
-    if path.name == "performance.toml":
+    if path.name == "performance.toml" or path.suffix.lower() in (".mxl", ".musicxml"):
         return check_performance_file
     if path.name == ACTOR_FILE:
         return check_actor_file

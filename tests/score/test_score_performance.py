@@ -189,6 +189,18 @@ def test_aria_check_reads_performance_files(folder, capsys, score_cache):
     assert err == [f"{broken}:21: actor Giggio has no action 'felix'"]
 
 
+def test_aria_check_reads_musicxml(tmp_path, capsys, score_cache):
+    import music21 as m21
+    assert main(["check", str(SCORES_DIR / "le-serment" / "le-serment.mxl")]) == 0
+    part = m21.stream.Part()
+    part.append([m21.note.Note("C4", quarterLength=1) for _ in range(8)])
+    mute = tmp_path / "mute.musicxml"
+    m21.stream.Score([part]).write("musicxml", fp=str(mute))
+    capsys.readouterr()
+    assert main(["check", str(mute)]) == 1
+    assert capsys.readouterr().err.startswith(f"{mute}:0: no part has lyrics")
+
+
 def test_find_performance_and_parse_at(tmp_path):
     assert find_performance(None) == MATTINATA
     assert find_performance("le-serment") == SERMENT

@@ -507,5 +507,10 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
 
 
 def check_performance_file(path: Path, actor: str | None = None) -> None:
-    """``aria check`` on a performance file (the actor option does not apply)."""
+    """``aria check`` on a performance file, or on a MusicXML file (it must
+    have something to sing); the actor option does not apply."""
+    if path.suffix.lower() in MUSICXML_SUFFIXES:
+        from aria.intelligence.score.musicxml import load_musicxml
+        load_musicxml(path)
+        return
     load_performance(path)
