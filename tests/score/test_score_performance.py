@@ -145,6 +145,7 @@ def test_a_good_file(folder, actors):
     (("actor = \"valquiria\"", "actor = \"giggio\""), 15, "actor 'giggio' is cast twice"),
     (("actor = \"valquiria\"", "actor = \"nobody\""), 15, "actor 'nobody': no such actor"),
     (("beats = 12", "beats = 12\ntime_dur = 3"), 22, "give beats or time_dur, not both"),
+    (("language = \"it\"", "language = \"it\"\nsources = \"NOPE.md\""), 4, "sources file 'NOPE.md' not found"),
     (("time_scale = 1.5", "time_scale = 1.5\ncamera = \"wide\""), 28, "a [[cue]] does one thing"),
 ])
 def test_broken_files_say_where(folder, actors, edit, line, message):

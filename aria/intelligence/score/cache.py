@@ -39,6 +39,9 @@ def _code_hash() -> str:
     here = Path(__file__).resolve().parent
     for name in _SOURCES:
         h.update((here / name).read_bytes())
+    # the accompaniment is pickled as aria.music's Note objects: their shape counts too
+    from aria.music import notes
+    h.update(Path(notes.__file__).read_bytes())
     return h.hexdigest()[:16]
 
 

@@ -256,6 +256,9 @@ def load_performance(path: str | Path, actors: dict | None = None, use_cache: bo
             sc.problem("midi", f"MIDI file {midi_name!r} not found beside the performance file")
             midi = None
     midi_mode = sc.text("midi_mode", "add", ("add", "replace"))
+    sources = sc.text("sources")
+    if sources is not None and not (folder / sources).is_file():
+        sc.problem("sources", f"sources file {sources!r} not found beside the performance file")
     verse = int(sc.number("verse", 1, 1, 99, integer=True))
     language = sc.text("language")
     anticipation = tm.number("anticipation", 0.1, 0.0, 0.5)
@@ -357,7 +360,7 @@ def load_performance(path: str | Path, actors: dict | None = None, use_cache: bo
     cues.sort(key=lambda c: (c.beat, c.line))
     return Performance(str(path), folder, music, sc.text("title") or score.title, language, verse, midi,
                        midi_mode, anticipation, when_stop, fermata, stretch, tempo, breath, tuple(cast),
-                       tuple(cues), names, sc.text("sources") or "")
+                       tuple(cues), names, sources or "")
 
 
 def _clips(definition, cache: dict) -> tuple[str, ...] | None:
