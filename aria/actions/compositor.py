@@ -209,7 +209,8 @@ class Compositor:
     impulse curves draw per started action, and random action choices."""
 
     def __init__(self, seed: int | None = None):
-        self._lock = threading.RLock()
+        self._lock = threading.RLock()           # state: held for a whole evaluate
+        self._queue_lock = threading.Lock()      # the pending commands only, so senders never wait a frame
         self._pending: list[tuple[float | None, float, int, Callable[[float], None]]] = []
         self._events: list[tuple[float, int, Callable[[float], None]]] = []
         self._order_counter = itertools.count()
@@ -328,7 +329,7 @@ class Compositor:
     # -- commands (any thread) -----------------------------------------------
     def _enqueue(self, at: float | None, apply: Callable[[float], None], delay: float = 0.0) -> None:
         """Queue ``apply(time)`` for time ``at`` (None: the next frame) plus ``delay``."""
-        with self._lock:
+        with self._queue_lock:
             self._pending.append((at, delay, next(self._order_counter), apply))
 
     def execute(self, actor: int | str, group: str, action: str, overrides: Overrides = Overrides(),
@@ -354,7 +355,7 @@ class Compositor:
                  else tuple(x.name for x in a.actions.all_actions()))
         if not names:
             raise UnknownAction(f"group {group!r} has no actions")
-        with self._lock:
+        with self._queue_lock:
             name = self._choice_rng.choice(names)
         return self.execute(actor, group, name, overrides, at), name
 
@@ -512,7 +513,8 @@ class Compositor:
         heapq.heappush(self._events, (when, next(self._order_counter), apply))
 
     def _advance(self, t: float) -> None:
-        pending, self._pending = self._pending, []
+        with self._queue_lock:
+            pending, self._pending = self._pending, []
         for at, delay, order, apply in pending:
             # A late time stamp is applied now rather than rewriting frames already shown.
             when = t if at is None else max(at, self._time)
