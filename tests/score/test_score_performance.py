@@ -56,6 +56,12 @@ at = "11:1"
 actor = "valquiria"
 group = "Emocoes"
 transparency = 0.5
+
+[[cue]]
+at = "12:1"
+actor = "giggio"
+stop = "Emocoes"
+note = "the smile fades"
 """
 
 
@@ -115,7 +121,8 @@ def test_a_good_file(folder, actors):
     p = load_performance(write(folder, GOOD), actors)
     assert p.anticipation == 0.15 and p.when_beats_stop == "continue"
     assert p.actor_names == {"giggio": "Giggio", "valquiria": "Valquiria"}
-    feliz, camera, bow, alpha = p.cues
+    feliz, camera, bow, alpha, stop = p.cues
+    assert stop.kind == "stop" and stop.group == "Emocoes" and stop.actor == "Giggio"
     assert feliz.group == "Emocoes" and feliz.beats == 12 and feliz.length == pytest.approx(6.0)  # eighths
     assert camera.beat == pytest.approx(8 * 3 + 1.5) and camera.name == "face:Valquiria"
     assert bow.kind == "animation" and bow.time_scale == 1.5 and bow.actor == "Valquiria"
@@ -147,6 +154,8 @@ def test_a_good_file(folder, actors):
     (("beats = 12", "beats = 12\ntime_dur = 3"), 22, "give beats or time_dur, not both"),
     (("language = \"it\"", "language = \"it\"\nsources = \"NOPE.md\""), 4, "sources file 'NOPE.md' not found"),
     (("time_scale = 1.5", "time_scale = 1.5\ncamera = \"wide\""), 28, "a [[cue]] does one thing"),
+    (("time_scale = 1.5", "time_scale = 1.5\nbeats = 4"), 33, "beats does not apply to an animation cue"),
+    (("beats = 12", "beats = 12\ntime_scale = 2"), 23, "time_scale does not apply to an action cue"),
 ])
 def test_broken_files_say_where(folder, actors, edit, line, message):
     old, new = edit

@@ -350,3 +350,24 @@ def test_fermata_hold_waits_for_resume(actors, mattinata):
         t += 1.0 / FPS
     assert clock.running(t) and clock.bpm_at(t) == pytest.approx(80.0)
     assert len([s for s in player.log if s.kind == "vowel"]) > vowels          # "l'a-mor" after the hold
+
+
+def test_stop_and_transparency_cues_reach_the_compositor(actors, mattinata):
+    from dataclasses import replace
+
+    from aria.intelligence.score.performance import Cue
+    performance, score, tracks = mattinata
+    cues = (Cue("1:1", 0.0, "action", "Valquiria", "feliz", "Emocoes", time_in=0.2, time_dur=30.0, time_out=0.3),
+            Cue("1:4", 1.5, "transparency", "Valquiria", "Emocoes", "Emocoes", value=0.5),
+            Cue("2:1", 3.0, "stop", "Valquiria", "Emocoes", "Emocoes"))
+    show, player = make(actors, (replace(performance, cues=cues), score, tracks))
+    player.start(0.0)
+    states = {}
+    for i in range(int(4 * FPS)):
+        t = i / FPS
+        show.step(t)
+        g = next(g for g in show.compositor.groups("Valquiria") if g.name == "Emocoes")
+        states[round(t, 3)] = (g.transparency, g.active)
+    assert states[0.5] == (0.0, "feliz")
+    assert states[1.5][0] == 0.5                       # beat 1.5 at 80 BPM = 1.125 s
+    assert states[2.5][1] is None                      # stopped at beat 3 = 2.25 s

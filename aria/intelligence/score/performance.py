@@ -31,6 +31,13 @@ MUSICXML_SUFFIXES = (".mxl", ".musicxml", ".xml")
 
 _AT = re.compile(r"^\s*(-?\d+)\s*:\s*(\d+(?:\.\d+)?)\s*(?:@\s*(\d+))?\s*$")
 CUE_KINDS = ("action", "animation", "camera", "transparency", "stop")
+_CUE_KIND_KEYS = {
+    "action": {"at", "actor", "action", "group", "intensity", "time_in", "time_dur", "time_out", "beats", "note"},
+    "animation": {"at", "actor", "animation", "time_scale", "note"},
+    "camera": {"at", "camera", "note"},
+    "transparency": {"at", "actor", "group", "transparency", "note"},
+    "stop": {"at", "actor", "stop", "note"},
+}
 _SECTIONS = {
     "score": {"music", "title", "language", "verse", "midi", "midi_mode", "sources"},
     "timing": {"anticipation", "when_beats_stop", "fermata", "fermata_stretch", "tempo"},
@@ -399,6 +406,9 @@ def _cue(r: _Reader, score, by_name: dict, definitions: dict, clip_cache: dict) 
                         f"({'none' if not kinds else ' and '.join(kinds)} given)")
         return None
     kind = kinds[0]
+    for key in r.data:
+        if key in _CUE_KEYS and key not in _CUE_KIND_KEYS[kind]:
+            r.problem(key, f"{key} does not apply to a{'n' if kind[0] in 'aeiou' else ''} {kind} cue")
     if kind == "camera":
         name = r.text("camera")
         if not name:
