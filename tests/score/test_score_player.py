@@ -200,6 +200,10 @@ def test_seek_to_a_bar_and_stop(actors, mattinata):
     player.stop(4.0)
     assert player.seek(4.5, 1)
     assert player.clock.beat_at(4.5) == 0.0
+    # start from a bar while running: it jumps there
+    player.start(5.0)
+    player.start(6.0, bar=28)
+    assert player.clock.beat_at(6.0) == pytest.approx(score.beat_of(28))
 
 
 def test_a_smiling_singer_keeps_the_smile_while_the_mouth_opens(actors, mattinata):

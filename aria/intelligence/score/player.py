@@ -220,6 +220,8 @@ class ScorePlayer:
         with self._lock:
             position = self.score.beat_of(bar, beat) if bar is not None else self.clock.beat_at(now)
             if bar is not None:
+                if self.clock.running(now):
+                    self.stop(now)            # a jump: stop where we are, then locate
                 self.seek(now, bar, beat)
             if self.autonomous:
                 self.clock.start(now, 60.0 / self.bpm_at_beat(position), beat=position, at=at)
