@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from aria.actor import load_actor  # noqa: E402
-from aria.stage.geometry import (Mesh, combine, ellipsoid, grid, lathe, rotation, smooth_normals,  # noqa: E402
-                                 srgb, tube)
+from aria.stage.geometry import (Mesh, combine, count, detail, ellipsoid, grid, lathe, rotation,  # noqa: E402
+                                 smooth_normals, srgb, tube)
 from aria.stage.gltf import GlbWriter, MeshData  # noqa: E402
 
 # ---------------------------------------------------------------------------
@@ -152,8 +152,8 @@ def make_head(b: Builder, look: dict) -> HeadSurface:
 
 def cap(radius: float, max_angle: float, color, rows: int = 6, cols: int = 24, color_fn=None) -> Mesh:
     """A spherical cap around +Z."""
-    t = np.linspace(0.0, max_angle, rows)[:, None]
-    f = np.linspace(0, 2 * np.pi, cols, endpoint=False)[None, :]
+    t = np.linspace(0.0, max_angle, count(rows))[:, None]
+    f = np.linspace(0, 2 * np.pi, count(cols, 6), endpoint=False)[None, :]
     d = np.stack([np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t) * np.ones_like(f)], -1)
     colors = color_fn(t * np.ones_like(f)) if color_fn is not None else color
     m = grid(d * radius, colors, wrap=True)
@@ -164,8 +164,8 @@ def lid_shell(radius: float, phi0: float, phi1: float, color, edge_color, rows: 
     """A lid: the part of a sphere between two half-planes through the X axis
     (angles φ from +Z towards +Y); its edge at φ0 is the lid margin. Rotating
     about X (the rig's blink) sweeps the margin over the eye."""
-    a = np.linspace(0.03 * np.pi, 0.97 * np.pi, cols)[None, :]
-    phi = np.linspace(phi0, phi1, rows)[:, None]
+    a = np.linspace(0.03 * np.pi, 0.97 * np.pi, count(cols))[None, :]
+    phi = np.linspace(phi0, phi1, count(rows))[:, None]
     p = np.stack([radius * np.cos(a) * np.ones_like(phi), radius * np.sin(a) * np.sin(phi),
                   radius * np.sin(a) * np.cos(phi)], -1)
     margin = np.exp(-((phi - phi0) / 0.12) ** 2)[..., None] * np.ones(a.shape)[..., None]
@@ -334,6 +334,7 @@ def make_mouth(b: Builder, look: dict, surface: HeadSurface) -> None:
 def hair_cap(center, radius: float, hairline, color, bumps: float, rows: int = 13, cols: int = 34) -> Mesh:
     """Hair as a shell over the head down to a hairline: ``hairline(azimuth)`` is
     the polar angle (from the top) where the hair ends, so the edge is smooth."""
+    rows, cols = count(rows, 5), count(cols, 8)
     f = np.linspace(0, 2 * np.pi, cols, endpoint=False) + np.pi    # the seam at the back
     tmax = hairline(f)
     s = np.linspace(0, 1, rows)[:, None]          # crown to hairline
@@ -417,7 +418,7 @@ def _dense(profile: list[tuple[float, float]], n: int = 48) -> list[tuple[float,
     """Resample a (y, r) profile (y falling) finely, so colour bands have crisp edges."""
     ys = np.array([y for y, _ in profile])
     rs = np.array([r for _, r in profile])
-    fine = np.linspace(ys[0], ys[-1], n)
+    fine = np.linspace(ys[0], ys[-1], count(n, len(profile)))
     return list(zip(fine, np.interp(-fine, -ys, rs)))
 
 
@@ -563,7 +564,7 @@ def make_valquiria_body(b: Builder, look: dict) -> None:
     # the skirt, a bell with folds and a gold hem
     h = b.world["hips"]
     bottom = -h[1] + 0.035
-    ys = np.linspace(0.12, bottom, 16)
+    ys = np.linspace(0.12, bottom, count(16))
     prof = [(y, 0.16 + 0.26 * ((0.12 - y) / (0.12 - bottom)) ** 1.4) for y in ys]
 
     def skirt_colors(p, f):
@@ -736,16 +737,23 @@ def clips(b: Builder) -> list[tuple[str, list, dict]]:
 # ---------------------------------------------------------------------------
 
 
-def build(key: str) -> GlbWriter:
+# The far level of detail (<name>.far.glb): the same singer with about half
+# the triangles, drawn when the faces are small on screen. On llvmpipe the
+# triangle count, not the pixel count, is most of a frame.
+FAR_DETAIL = 0.55
+
+
+def build(key: str, level: float = 1.0) -> GlbWriter:
     b = Builder(key)
     look = LOOKS[key]
-    make_head(b, look)
-    if key == "giggio":
-        make_giggio_hair(b, look)
-        make_giggio_body(b, look)
-    else:
-        make_valquiria_hair(b, look)
-        make_valquiria_body(b, look)
+    with detail(level):
+        make_head(b, look)
+        if key == "giggio":
+            make_giggio_hair(b, look)
+            make_giggio_body(b, look)
+        else:
+            make_valquiria_hair(b, look)
+            make_valquiria_body(b, look)
     w = GlbWriter()
     for node in b.rig.nodes:
         w.add_node(node.name, node.parent, node.translation, node.rotation, node.scale)
@@ -775,9 +783,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("actors", nargs="*", default=list(LOOKS))
     args = parser.parse_args(argv)
     for key in args.actors:
-        path = ROOT / "actors" / key / f"{key}.glb"
-        build(key).save(path)
-        print(f"wrote {path.relative_to(ROOT)} ({path.stat().st_size // 1024} KiB)")
+        for name, level in ((f"{key}.glb", 1.0), (f"{key}.far.glb", FAR_DETAIL)):
+            path = ROOT / "actors" / key / name
+            build(key, level).save(path)
+            print(f"wrote {path.relative_to(ROOT)} ({path.stat().st_size // 1024} KiB)")
     return 0
 
 

@@ -5,11 +5,31 @@ renderer uses to tell the front of a two-sided shell from its back."""
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+
+_DETAIL = [1.0]
+
+
+@contextlib.contextmanager
+def detail(factor: float):
+    """Scale every tessellation count built inside the block (a far level of
+    detail: the same shapes with fewer triangles)."""
+    _DETAIL.append(factor)
+    try:
+        yield
+    finally:
+        _DETAIL.pop()
+
+
+def count(n: int, least: int = 3) -> int:
+    """A tessellation count under the current :func:`detail`."""
+    return max(least, int(round(n * _DETAIL[-1])))
 
 
 def srgb(color: tuple[float, float, float] | np.ndarray) -> np.ndarray:
@@ -108,7 +128,7 @@ def ellipsoid(center: ArrayLike, radii: ArrayLike, color: ArrayLike, rows: int =
               rotation: np.ndarray | None = None, shape: Callable | None = None,
               color_fn: Callable | None = None) -> Mesh:
     """An ellipsoid; ``shape(dirs) -> radius factor`` deforms it, ``color_fn(dirs) -> colours``."""
-    d = sphere_points(rows, cols)
+    d = sphere_points(count(rows, 4), count(cols, 6))
     r = np.asarray(radii, float)
     factor = shape(d)[..., None] if shape is not None else 1.0
     p = d * r * factor
@@ -124,7 +144,7 @@ def lathe(profile: list[tuple[float, float]], color: ArrayLike, cols: int = 24, 
     pushes points forward (a belly, a bust)."""
     ys = np.array([y for y, _ in profile], float)[:, None]
     rs = np.array([r for _, r in profile], float)[:, None]
-    f = np.linspace(0, 2 * np.pi, cols, endpoint=False)[None, :]
+    f = np.linspace(0, 2 * np.pi, count(cols, 6), endpoint=False)[None, :]
     x = rs * np.sin(f)
     z = rs * np.cos(f) * scale_z
     if z_shift is not None:
@@ -158,6 +178,7 @@ def tube(path: ArrayLike, radii: ArrayLike, color: ArrayLike, segs: int = 10, ca
         normals.append(n)
         binormals.append(np.cross(t, n))
     normals, binormals = np.array(normals), np.array(binormals)
+    segs = count(segs, 4)
     a = np.linspace(0, 2 * np.pi, segs, endpoint=False)
     ring = (np.cos(a)[None, :, None] * normals[:, None, :]
             + np.sin(a)[None, :, None] * binormals[:, None, :] * flat)

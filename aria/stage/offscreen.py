@@ -40,6 +40,19 @@ def load_actor_asset(actor: ActorDefinition) -> ActorAsset:
     return build_asset(actor.name, load_model(actor.model_path), actor.rig)
 
 
+def far_model_path(model_path: Path) -> Path:
+    """Where an actor's optional far level of detail lives: ``<name>.far.glb``
+    next to ``<name>.glb`` (the same nodes, fewer triangles)."""
+    return model_path.with_name(model_path.stem + ".far" + model_path.suffix)
+
+
+def load_actor_assets(actor: ActorDefinition) -> tuple[ActorAsset, ActorAsset | None]:
+    """The full model and, when the actor has one, its far level of detail."""
+    asset = load_actor_asset(actor)
+    far = far_model_path(actor.model_path)
+    return asset, (build_asset(actor.name, load_model(far), actor.rig) if far.exists() else None)
+
+
 class RenderTarget:
     """A colour + depth framebuffer, multisampled when asked, with a plain
     resolve target for reading pixels back."""
@@ -88,7 +101,8 @@ class OffscreenStage:
         self.layout = layout or default_layout([a.name for a in actors])
         self.renderer = Renderer(self.ctx, self.layout, scenery=scenery)
         for actor in actors:
-            self.renderer.add_actor(load_actor_asset(actor))
+            asset, far = load_actor_assets(actor)
+            self.renderer.add_actor(asset, far=far)
         self.target = RenderTarget(self.ctx, size, samples)
         self.timings: dict[str, float] = {}
 

@@ -16,8 +16,11 @@ import numpy as np
 
 from aria.expressions.rig import RigPose
 from aria.stage.assets import ActorAsset
+from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery
+
+HEAD_SIZE = 0.4      # metres: a cartoon singer's head, for choosing the level of detail
 
 # Soft blob shadows: one floor quad per actor, blended over the cached set.
 SHADOW_VERTEX = """
@@ -126,17 +129,35 @@ void main() {
 
 
 @dataclass
-class _GpuActor:
+class _GpuMesh:
+    """One level of detail of an actor on the GPU."""
+
     asset: ActorAsset
-    placement: Placement
     dynamic: moderngl.Buffer          # stage-space position + normal, written every frame
     static: moderngl.Buffer
     index: moderngl.Buffer
     vao: moderngl.VertexArray
+    posed: bool = False               # the vertex buffer holds the actor's current pose
+
+    def release(self) -> None:
+        for obj in (self.vao, self.dynamic, self.static, self.index):
+            obj.release()
+
+
+@dataclass
+class _GpuActor:
+    asset: ActorAsset                 # the full-detail asset (palette, node names)
+    placement: Placement
+    meshes: list[_GpuMesh]            # level 0 (full detail), then a far level if the actor has one
     shadow_node: int
+    head_node: int
     palette: np.ndarray | None = None
     pose: RigPose | None = None
-    posed: bool = False               # the vertex buffer holds this pose
+    lod: int = 0                      # the level the last draw used
+
+    @property
+    def mesh(self) -> _GpuMesh:
+        return self.meshes[self.lod]
 
 
 class Renderer:
@@ -163,6 +184,9 @@ class Renderer:
             self._scenery = self._upload(build_scenery(half), Placement())
             self._scenery.palette = np.eye(4)[None]
         self.clear_color = (0.02, 0.02, 0.035)
+        # Heads smaller than this on screen are drawn from the far level of
+        # detail; 0 always draws full detail.
+        self.far_below_px = 170.0
         self._set_lights(layout.lights)
 
     def _set_lights(self, lights: Lights) -> None:
@@ -186,7 +210,7 @@ class Renderer:
         a = np.radians(lights.spot_angle)
         put("spot_cos", (float(np.cos(a)), float(np.cos(a * 1.9))))
 
-    def _upload(self, asset: ActorAsset, placement: Placement) -> _GpuActor:
+    def _upload_mesh(self, asset: ActorAsset) -> _GpuMesh:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
@@ -194,22 +218,32 @@ class Renderer:
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
         ], index_buffer=index, index_element_size=4)
-        names = [n.name for n in asset.model.nodes] if asset.model is not None else []
-        shadow_node = names.index("hips") if "hips" in names else 0
-        return _GpuActor(asset, placement, dynamic, static, index, vao, shadow_node)
+        return _GpuMesh(asset, dynamic, static, index, vao)
 
-    def add_actor(self, asset: ActorAsset, placement: Placement | None = None) -> None:
+    def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None) -> _GpuActor:
+        names = [n.name for n in asset.model.nodes] if asset.model is not None else []
+        if far is not None and (far.model is None or [n.name for n in far.model.nodes] != names):
+            raise GltfError(far.model.path if far.model else "far model",
+                            "the far level of detail must have the same nodes, in the same order, as the model")
+        meshes = [self._upload_mesh(asset)] + ([self._upload_mesh(far)] if far is not None else [])
+        shadow_node = names.index("hips") if "hips" in names else 0
+        head_node = names.index("head") if "head" in names else shadow_node
+        return _GpuActor(asset, placement, meshes, shadow_node, head_node)
+
+    def add_actor(self, asset: ActorAsset, placement: Placement | None = None, far: ActorAsset | None = None) -> None:
+        """Put an actor on stage; ``far`` is an optional lighter version of the
+        same model, drawn when the actor's head is small on screen."""
         if asset.name in self._actors:
             raise ValueError(f"actor {asset.name!r} is already on stage")
         placement = placement or self.layout.placements.get(asset.name, Placement())
-        self._actors[asset.name] = self._upload(asset, placement)
+        self._actors[asset.name] = self._upload(asset, placement, far)
 
-    def replace_actor(self, asset: ActorAsset) -> None:
+    def replace_actor(self, asset: ActorAsset, far: ActorAsset | None = None) -> None:
         """Swap an actor's geometry (a re-exported model) where it stands."""
         old = self._actors.pop(asset.name)
-        for obj in (old.vao, old.dynamic, old.static, old.index):
-            obj.release()
-        self._actors[asset.name] = self._upload(asset, old.placement)
+        for mesh in old.meshes:
+            mesh.release()
+        self._actors[asset.name] = self._upload(asset, old.placement, far)
 
     @property
     def actor_names(self) -> tuple[str, ...]:
@@ -227,7 +261,8 @@ class Renderer:
         gpu = self._actors[name]
         gpu.palette = gpu.asset.palette(pose, gpu.placement.matrix())
         gpu.pose = pose
-        gpu.posed = False
+        for mesh in gpu.meshes:
+            mesh.posed = False
 
     def prepare_morphs(self, name: str) -> None:
         """CPU morph blending and posing every vertex in stage space, written
@@ -235,8 +270,9 @@ class Renderer:
         gpu = self._actors[name]
         if gpu.pose is None:
             return
-        gpu.dynamic.write(gpu.asset.vertices(gpu.pose, gpu.palette).tobytes())
-        gpu.posed = True
+        mesh = gpu.mesh      # the level of detail the last draw chose; draw() fixes a wrong guess
+        mesh.dynamic.write(mesh.asset.vertices(gpu.pose, gpu.palette).tobytes())
+        mesh.posed = True
 
     def prepare(self, actors: tuple[str, ...], poses: tuple[RigPose, ...]) -> None:
         for name, pose in zip(actors, poses):
@@ -270,7 +306,10 @@ class Renderer:
             ctx.clear(*self.clear_color, 1.0)
         placed = [g for g in self._actors.values() if g.palette is not None]
         for name, gpu in self._actors.items():
-            if gpu.palette is not None and not gpu.posed:
+            if gpu.palette is None:
+                continue
+            gpu.lod = self._level_of_detail(gpu, camera, size)
+            if not gpu.mesh.posed:
                 self.prepare_morphs(name)
         if self._scenery is not None and placed:
             self.shadow_program["view_proj"].write(view_proj)
@@ -286,6 +325,16 @@ class Renderer:
             ctx.disable(moderngl.BLEND)
         for gpu in placed:
             self._draw(gpu)
+
+    def _level_of_detail(self, gpu: _GpuActor, camera: Camera, size: tuple[int, int]) -> int:
+        """The far level when the head would be under ``far_below_px`` pixels tall."""
+        if len(gpu.meshes) < 2 or self.far_below_px <= 0:
+            return 0
+        head = gpu.palette[gpu.head_node][:3, 3]
+        distance = float(np.linalg.norm(head - np.asarray(camera.eye, float)))
+        visible = 2 * distance * np.tan(np.radians(camera.fov_y) / 2)
+        head_px = HEAD_SIZE / visible * size[1]
+        return 1 if head_px < self.far_below_px else 0
 
     def _background(self, camera: Camera, fbo: moderngl.Framebuffer) -> moderngl.Framebuffer:
         key = (camera, fbo.size, fbo.samples)
@@ -306,20 +355,21 @@ class Renderer:
         return cached[0]
 
     def _draw(self, gpu: _GpuActor) -> None:
+        mesh = gpu.mesh
         # Closed surfaces with back faces culled: on a CPU rasteriser the
         # hidden half of every mesh is most of the cost of a frame.
-        total, one = len(gpu.asset.indices), gpu.asset.one_sided
+        total, one = len(mesh.asset.indices), mesh.asset.one_sided
         if one:
             self.ctx.enable(moderngl.CULL_FACE)
-            gpu.vao.render(moderngl.TRIANGLES, vertices=one, first=0)
+            mesh.vao.render(moderngl.TRIANGLES, vertices=one, first=0)
             self.ctx.disable(moderngl.CULL_FACE)
         if total > one:
-            gpu.vao.render(moderngl.TRIANGLES, vertices=total - one, first=one)
+            mesh.vao.render(moderngl.TRIANGLES, vertices=total - one, first=one)
 
     def release(self) -> None:
         for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
-            for obj in (gpu.vao, gpu.dynamic, gpu.static, gpu.index):
-                obj.release()
+            for mesh in gpu.meshes:
+                mesh.release()
         for objs in self._backgrounds.values():
             for obj in objs:
                 obj.release()

@@ -18,7 +18,7 @@ from aria.errors import FileError
 from aria.show import Frame, RealTimeClock, Show
 from aria.stage.context import pin_blas
 from aria.stage.hud import Hud
-from aria.stage.offscreen import RenderTarget, load_actor_asset
+from aria.stage.offscreen import RenderTarget, load_actor_assets
 from aria.stage.renderer import Renderer
 from aria.stage.scene import StageLayout, default_layout
 
@@ -67,7 +67,8 @@ class StageWindow:
         try:
             self.renderer = Renderer(self.ctx, self.layout)
             for actor in show.actors:
-                self.renderer.add_actor(load_actor_asset(actor))
+                asset, far = load_actor_assets(actor)
+                self.renderer.add_actor(asset, far=far)
         except BaseException:        # a broken model: close the window before reporting it
             glfw.destroy_window(self.window)
             glfw.terminate()
@@ -106,12 +107,12 @@ class StageWindow:
         problems = []
         for actor in self.show.actors:
             try:
-                asset = load_actor_asset(actor)
+                asset, far = load_actor_assets(actor)
                 clips = load_actor_clips(actor)
             except FileError as exc:
                 problems.append(str(exc))
                 continue
-            self.renderer.replace_actor(asset)
+            self.renderer.replace_actor(asset, far)
             if isinstance(self.show.body, ClipPlayer):
                 self.show.body.set_clips(actor.name, clips)
         for problem in problems:

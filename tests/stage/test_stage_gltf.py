@@ -223,11 +223,12 @@ def test_committed_models_are_what_the_generator_writes(tmp_path):
     spec = importlib.util.spec_from_file_location("make_actors", root / "tools" / "make_actors.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    for key in ("giggio", "valquiria"):
-        fresh_path = tmp_path / f"{key}.glb"
-        module.build(key).save(fresh_path)
-        fresh, committed = load_gltf(fresh_path), load_gltf(root / "actors" / key / f"{key}.glb")
-        stale = f"actors/{key}/{key}.glb is stale: run tools/make_actors.py"
+    for key, name, level in [(k, n, lv) for k in ("giggio", "valquiria")
+                             for n, lv in ((f"{k}.glb", 1.0), (f"{k}.far.glb", module.FAR_DETAIL))]:
+        fresh_path = tmp_path / name
+        module.build(key, level).save(fresh_path)
+        fresh, committed = load_gltf(fresh_path), load_gltf(root / "actors" / key / name)
+        stale = f"actors/{key}/{name} is stale: run tools/make_actors.py"
         assert fresh.node_names == committed.node_names, stale
         assert [m.target_names for m in fresh.meshes] == [m.target_names for m in committed.meshes], stale
         for a, b in zip(fresh.meshes, committed.meshes):

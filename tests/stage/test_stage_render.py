@@ -23,6 +23,7 @@ def duo(ctx, giggio, valquiria):
 def face(ctx, giggio):
     """Giggio alone, for face close-ups (no scenery: a plain background)."""
     stage = OffscreenStage([giggio], size=FACE, samples=0, ctx=ctx, scenery=False)
+    stage.renderer.far_below_px = 0       # the full-detail model, even this small
     yield stage
     stage.release()
 
@@ -190,3 +191,25 @@ def test_replacing_an_actors_geometry_keeps_its_mark(ctx, giggio, valquiria):
         stage.renderer.replace_actor(build_asset("Giggio", load_model(valquiria.model_path), giggio.rig))
         after = stage.render_poses(["Giggio"], [neutral(giggio)])
         assert gold(before).sum() == 0 and gold(after)[:, :80].sum() > 20 and gold(after)[:, 80:].sum() == 0
+
+
+def test_far_level_of_detail_when_faces_are_small(ctx, giggio):
+    """Small on screen, the actor is drawn from <name>.far.glb (fewer
+    triangles, the same nodes) and looks the same; in a close-up, full detail."""
+    from aria.stage.gltf import load_gltf
+    from aria.stage.offscreen import far_model_path
+    near_model, far_model = load_gltf(giggio.model_path), load_gltf(far_model_path(giggio.model_path))
+    assert far_model.node_names == near_model.node_names
+    count = lambda m: sum(len(p.indices) for me in m.meshes for p in me.primitives) // 3   # noqa: E731
+    assert count(far_model) < 0.6 * count(near_model)
+    with OffscreenStage([giggio], size=(240, 180), samples=0, ctx=ctx) as stage:
+        far = stage.render_poses(["Giggio"], [neutral(giggio)], "stage")
+        assert stage.renderer._actors["Giggio"].lod == 1
+        stage.renderer.far_below_px = 0
+        full = stage.render_poses(["Giggio"], [neutral(giggio)], "stage")
+        assert stage.renderer._actors["Giggio"].lod == 0
+    moved = changed(far, full, threshold=40)
+    assert moved.mean() < 0.01, "the far level looks like the full one"
+    with OffscreenStage([giggio], size=(480, 360), samples=0, ctx=ctx, scenery=False) as stage:
+        stage.render_poses(["Giggio"], [neutral(giggio)], "face:Giggio")
+        assert stage.renderer._actors["Giggio"].lod == 0, "a close-up uses full detail"
