@@ -14,6 +14,8 @@ import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from collections.abc import Mapping
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from aria.errors import FileError, Problem
@@ -108,7 +110,8 @@ class Performance:
     breath: Breath
     cast: tuple[CastMember, ...]
     cues: tuple[Cue, ...]
-    actor_names: dict[str, str] = field(default_factory=dict)   # cast actor → loaded name
+    # cast actor → loaded name, read-only like the rest of the parsed file
+    actor_names: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
     sources: str = ""
 
     def singers(self) -> tuple[CastMember, ...]:
@@ -367,7 +370,7 @@ def load_performance(path: str | Path, actors: dict | None = None, use_cache: bo
     cues.sort(key=lambda c: (c.beat, c.line))
     return Performance(str(path), folder, music, sc.text("title") or score.title, language, verse, midi,
                        midi_mode, anticipation, when_stop, fermata, stretch, tempo, breath, tuple(cast),
-                       tuple(cues), names, sources or "")
+                       tuple(cues), MappingProxyType(names), sources or "")
 
 
 def _clips(definition, cache: dict) -> tuple[str, ...] | None:
@@ -516,7 +519,7 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
         part = parts[i].name if i < len(parts) else None
         cast.append(CastMember(actor, part, x=(-0.65 if i == 0 else 0.65), facing=(15 if i == 0 else -15)))
     return Performance(str(music), music.resolve().parent, music, score.title, language, 1, None, "add", 0.1,
-                       "hold", "stretch", 1.8, None, Breath(), tuple(cast), (), names)
+                       "hold", "stretch", 1.8, None, Breath(), tuple(cast), (), MappingProxyType(names))
 
 
 def check_performance_file(path: Path, actor: str | None = None) -> None:
