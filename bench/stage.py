@@ -38,7 +38,8 @@ def cast(n: int) -> list:
     return [replace(base[i % 2], name=f"{base[i % 2].name}{i}") for i in range(n)]
 
 
-def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int) -> dict[str, np.ndarray]:
+def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
+        full_detail: bool = False) -> dict[str, np.ndarray]:
     actors = cast(n)
     show = Show(actors, seed=11)
     for i, actor in enumerate(actors):
@@ -46,6 +47,8 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int) -> dict[s
             show.body.play(actor.name, "dance")
     with OffscreenStage(actors, size=size, samples=samples, ctx=ctx) as stage:
         r = stage.renderer
+        if full_detail:
+            r.far_below_px = 0      # never the far level of detail
         names = tuple(a.name for a in actors)
         out = {k: [] for k in PHASES}
         for i in range(frames + 10):
@@ -77,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=120)
     parser.add_argument("--samples", type=int, default=0, help="multisampling (0: none)")
+    parser.add_argument("--full-detail", action="store_true",
+                        help="always draw the full models (no far level of detail)")
     parser.add_argument("--repeat", type=int, default=3,
                         help="runs per configuration; the one with the lowest p95 is shown (other processes on a "
                              "shared machine only ever add time)")
@@ -84,13 +89,15 @@ def main(argv: list[str] | None = None) -> int:
     pin_blas()
     ctx = headless_context()
     print(f"renderer: {ctx.info['GL_RENDERER']}, samples {args.samples}, {args.frames} frames each, "
-          f"best of {args.repeat} runs")
+          f"best of {args.repeat} runs, camera 'stage', "
+          f"{'full detail' if args.full_detail else 'far level of detail when heads are small'}")
     print(f"{'actors':>6} {'size':>9} | " + " | ".join(f"{p:>11}" for p in PHASES) + " |  total med   p95")
     print(f"{'':>6} {'':>9} | " + " | ".join(f"{'med':>5} {'p95':>5}" for _ in PHASES) + " |")
     result = {}
     for size in ((640, 480), (1280, 720)):
         for n in (1, 2, 8):
-            runs = [run(ctx, n, size, args.frames, args.samples) for _ in range(max(1, args.repeat))]
+            runs = [run(ctx, n, size, args.frames, args.samples, args.full_detail)
+                    for _ in range(max(1, args.repeat))]
             times = min(runs, key=lambda r: np.percentile(sum(r[p] for p in PHASES), 95))
             total = sum(times[p] for p in PHASES)
             result[(n, size)] = total
