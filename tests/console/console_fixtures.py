@@ -63,7 +63,6 @@ def actor_copy(name: str, tmp_path: Path):
     source = Path(__file__).resolve().parents[2] / "actors" / name
     target = tmp_path / name
     shutil.copytree(source, target, ignore=shutil.ignore_patterns("*.glb"))
-    glb = source / f"{name}.glb"
-    if glb.exists():
+    for glb in source.glob("*.glb"):        # models are big and read-only: link them
         (target / glb.name).symlink_to(glb)
     return load_actor(target)
