@@ -4,6 +4,8 @@ pure timing functions, at the printed tempo and under a changing clock."""
 from __future__ import annotations
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from aria.intelligence.conductor.clock import MusicalClock
 from aria.intelligence.score.lipsync import (MIN_CONSONANT, Consonant, MouthPlacer, Silence, Syllable,
@@ -147,3 +149,29 @@ def test_placer_lead_can_look_without_committing(loaded):
     looked = placer.lead(0, tempo.time_of, commit=False)
     assert placer.lead(0, tempo.time_of) == looked
     assert realize(track, tempo.time_of)[:len(looked)] == looked
+
+
+_SHAPES = st.sampled_from(["MBP", "FV", "WQ", "L", "etc"])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(_SHAPES, st.floats(70.0, 100.0)), max_size=5), st.floats(-0.1, 0.6))
+def test_fit_consonants_properties(lead, room):
+    """Whatever the room: back to back, ending on the onset, never before
+    the earliest start, never under 40 ms, nominal when there is room, and
+    the shapes kept are in their sung order."""
+    consonants = [Consonant(s, ms) for s, ms in lead]
+    onset = 5.0
+    placed = fit_consonants(consonants, onset, onset - room)
+    starts = [t for _, t in placed]
+    ends = starts[1:] + [onset]
+    assert all(b - a >= MIN_CONSONANT - 1e-9 for a, b in zip(starts, ends))
+    assert all(t >= onset - room - 1e-9 for t in starts)
+    assert starts == sorted(starts)
+    shapes = [s for s, _ in placed]
+    it = iter(c.shape for c in consonants)
+    assert all(any(s == c for c in it) for s in shapes)          # a subsequence of the lead
+    total = sum(c.ms for c in consonants) / 1000.0
+    if room >= total:
+        assert len(placed) == len(consonants)
+        assert starts and starts[0] == pytest.approx(onset - total) or not consonants
