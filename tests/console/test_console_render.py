@@ -201,3 +201,29 @@ def test_typing_into_the_editor(gl, giggio, tmp_path):
     finally:
         overlay.release()
         target.release()
+
+
+def test_cached_ui_pixels_equal_a_fresh_raster(stage, giggio, valquiria):
+    """Reusing the panels' pixels must give the very image a fresh raster gives,
+    and the cache must be redrawn as soon as anything on the panels changes."""
+    show = Show([giggio, valquiria], seed=4)
+    overlay = ConsoleOverlay(stage.ctx, show, open_actors=["Valquiria"])
+    overlay.clock = FakeClock()
+    try:
+        for i in range(6):          # windows size themselves to their content over a few frames
+            frame = show.step(i / 30)
+            stage.render(frame, overlay=overlay)
+        assert not overlay.redrawn, "nothing changed on the panels: the cached pixels were copied"
+        cached = stage.render(frame, overlay=overlay)
+        assert not overlay.redrawn
+        overlay.cached = False
+        fresh = stage.render(frame, overlay=overlay)
+        assert overlay.redrawn
+        assert np.array_equal(cached, fresh)
+        overlay.cached = True
+        show.compositor.execute("Valquiria", "Emocoes", "feliz")
+        stage.render(show.step(0.2), overlay=overlay)        # the command lands: a new bar appears
+        stage.render(show.step(0.25), overlay=overlay)
+        assert overlay.redrawn, "a rising bar changes the panel: redrawn"
+    finally:
+        overlay.release()

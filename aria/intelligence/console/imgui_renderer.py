@@ -39,6 +39,20 @@ void main() { frag = v_color * texture(atlas, v_uv); }
 """
 
 
+# Copies cached UI pixels onto the target, one quad per window, without blending.
+_COPY_VERTEX = """
+#version 330
+in vec2 in_corner;      // clip space
+void main() { gl_Position = vec4(in_corner, 0.0, 1.0); }
+"""
+_COPY_FRAGMENT = """
+#version 330
+uniform sampler2D cache;
+out vec4 frag;
+void main() { frag = texelFetch(cache, ivec2(gl_FragCoord.xy), 0); }
+"""
+
+
 def _view(address: int, size: int) -> memoryview:
     """Zero-copy view of ImGui's vertex or index memory (valid until the next frame)."""
     return memoryview((ctypes.c_char * size).from_address(address)).cast("B")
@@ -63,6 +77,12 @@ class ImGuiRenderer:
         # transparent): a scissored clear costs llvmpipe a fraction of a
         # blended fill, and the window background is most of a panel's pixels.
         self.opaque_backgrounds: tuple[float, float, float] | None = None
+        self._cache: tuple[moderngl.Texture, moderngl.Framebuffer] | None = None
+        self._cache_key: bytes | None = None
+        self._copy_program = ctx.program(vertex_shader=_COPY_VERTEX, fragment_shader=_COPY_FRAGMENT)
+        self._copy_program["cache"].value = 0
+        self._copy_vbo = ctx.buffer(reserve=12 * 4 * 8, dynamic=True)
+        self._copy_vao = ctx.vertex_array(self._copy_program, [(self._copy_vbo, "2f", "in_corner")])
         io = imgui.get_io()
         io.backend_flags |= imgui.BackendFlags_.renderer_has_textures
         platform = imgui.get_platform_io()
@@ -213,7 +233,97 @@ class ImGuiRenderer:
             self._vao.release()
             self._vao = self._make_vao()
 
+    # -- cached drawing -------------------------------------------------------
+    def render_cached(self, draw_data: imgui.ImDrawData, framebuffer_size: tuple[int, int]) -> bool:
+        """Like :meth:`render`, but the UI is rasterised into a cache only
+        when its draw data changed; otherwise the cached pixels of each
+        window are copied onto the bound framebuffer. Needs
+        :attr:`opaque_backgrounds` (cached windows are opaque rectangles).
+        Returns True when the cache was redrawn.
+
+        Why: on a CPU rasteriser filling a panel costs milliseconds, and most
+        frames show the very same panels (steady bars, no hover change)."""
+        if self.opaque_backgrounds is None:
+            raise RuntimeError("render_cached needs opaque_backgrounds")
+        target = self.ctx.fbo
+        w, h = framebuffer_size
+        boxes = self._all_window_boxes(draw_data, framebuffer_size)
+        if boxes is None:          # something not in a window: no safe rectangle to copy
+            self.render(draw_data, framebuffer_size)
+            return True
+        dirty = any(t.status != imgui.ImTextureStatus.ok for t in imgui.get_platform_io().textures)
+        key = self._draw_key(draw_data)
+        if self._cache is None or self._cache[0].size != (w, h):
+            self._release_cache()
+            texture = self.ctx.texture((w, h), 4)
+            self._cache = (texture, self.ctx.framebuffer([texture]))
+            dirty = True
+        redraw = dirty or key != self._cache_key
+        if redraw:
+            self._cache[1].use()
+            self.ctx.clear(0.0, 0.0, 0.0, 0.0)
+            self.render(draw_data, framebuffer_size)
+            self._cache_key = key
+            target.use()
+        if boxes:
+            corners = []
+            for x0, y0, x1, y1 in boxes:      # top-left pixel rectangles → clip space quads
+                a, b = 2 * x0 / w - 1, 1 - 2 * y1 / h
+                c, d = 2 * x1 / w - 1, 1 - 2 * y0 / h
+                corners += [a, b, c, b, c, d, a, b, c, d, a, d]
+            data = np.array(corners, dtype="f4").tobytes()
+            if self._copy_vbo.size < len(data):
+                self._copy_vbo.orphan(len(data) * 2)
+                self._copy_vao.release()
+                self._copy_vao = self.ctx.vertex_array(self._copy_program, [(self._copy_vbo, "2f", "in_corner")])
+            self._copy_vbo.write(data)
+            self.ctx.viewport = (0, 0, w, h)
+            self.ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            self._cache[0].use(0)
+            self._copy_vao.render(moderngl.TRIANGLES, vertices=6 * len(boxes))
+            self.ctx.enable(moderngl.DEPTH_TEST)
+        return redraw
+
+    def _all_window_boxes(self, draw_data, size) -> list[tuple[int, int, int, int]] | None:
+        x0, y0 = draw_data.display_pos.x, draw_data.display_pos.y
+        sx, sy = size[0] / draw_data.display_size.x, size[1] / draw_data.display_size.y
+        boxes = []
+        for commands in draw_data.cmd_lists:
+            window = imgui.internal.find_window_by_name(commands._owner_name)
+            if window is None:
+                return None
+            if window.flags & imgui.WindowFlags_.child_window:
+                continue                    # inside its parent's rectangle
+            box = self._window_box(commands, x0, y0, sx, sy, size[0], size[1])
+            if box is not None:
+                boxes.append(box)
+        return boxes
+
+    @staticmethod
+    def _draw_key(draw_data) -> bytes:
+        """Everything that decides the UI's pixels, as bytes to compare."""
+        parts = []
+        for commands in draw_data.cmd_lists:
+            parts.append(bytes(_view(commands.vtx_buffer.data_address(),
+                                     commands.vtx_buffer.size() * imgui.VERTEX_SIZE)))
+            parts.append(bytes(_view(commands.idx_buffer.data_address(),
+                                     commands.idx_buffer.size() * imgui.INDEX_SIZE)))
+            parts.append(repr([(c.clip_rect.x, c.clip_rect.y, c.clip_rect.z, c.clip_rect.w, c.elem_count,
+                                c.idx_offset, int(c.tex_ref.get_tex_id())) for c in commands.cmd_buffer]).encode())
+        parts.append(repr((draw_data.display_size.x, draw_data.display_size.y)).encode())
+        return b"".join(parts)
+
+    def _release_cache(self) -> None:
+        if self._cache is not None:
+            self._cache[1].release()
+            self._cache[0].release()
+            self._cache = None
+            self._cache_key = None
+
     def release(self) -> None:
+        self._release_cache()
+        for obj in (self._copy_vao, self._copy_vbo, self._copy_program):
+            obj.release()
         for texture in self._textures.values():
             texture.release()
         self._textures.clear()

@@ -212,6 +212,11 @@ class PerformanceMeter:
         return count / (t1 - t0)
 
     @property
+    def last(self) -> float | None:
+        """When the last frame was counted."""
+        return self._last
+
+    @property
     def fps(self) -> float:
         return self._rate(None)
 

@@ -54,6 +54,8 @@ class ImGuiLayer:
             style.window_rounding = 4.0
         self.display_scale = (1.0, 1.0)   # framebuffer pixels per window coordinate (HiDPI)
         self._last = None
+        self.cached = True        # reuse the last frame's pixels when nothing changed (opaque panels only)
+        self.redrawn = False      # whether the last draw rasterised the UI anew
         self.build_ms = 0.0
         self.render_ms = 0.0
 
@@ -81,7 +83,11 @@ class ImGuiLayer:
         finally:
             imgui.render()       # always close the frame, or the next new_frame asserts
         t1 = time.perf_counter()
-        self.renderer.render(imgui.get_draw_data(), size)
+        if self.renderer.opaque_backgrounds is not None and self.cached:
+            self.redrawn = self.renderer.render_cached(imgui.get_draw_data(), size)
+        else:
+            self.renderer.render(imgui.get_draw_data(), size)
+            self.redrawn = True
         self.build_ms, self.render_ms = (t1 - t0) * 1e3, (time.perf_counter() - t1) * 1e3
 
     # -- input (glfw callback signatures) ----------------------------------

@@ -21,6 +21,7 @@ from collections.abc import Iterable
 from typing import Any
 
 import moderngl
+import numpy as np
 from imgui_bundle import imgui
 
 from aria.actions.compositing import BLEND_MODES
@@ -53,6 +54,7 @@ class OperatorConsole:
         self.time_scales: dict[str, float] = {}
         self.message = ""           # the last error a control caused, shown in its panel
         self._dragged: tuple[str, str] | None = None
+        self._readout: tuple[float, str, np.ndarray] | None = None
         # where each actor button was last drawn (ImGui coordinates): synthetic-input tests aim there
         self.actor_button_rects: dict[str, tuple[float, float, float, float]] = {}
 
@@ -93,9 +95,15 @@ class OperatorConsole:
         self._build_tempo()
         self._build_devices()
         imgui.separator()
-        m = self.meter
-        imgui.text(f"{m.fps:5.1f} frames/s   {m.compositions_per_second:5.1f} compositions/s")
-        graph = m.graph()
+        # readouts refresh four times a second, as the stage's HUD does: legible,
+        # and the panels' pixels can be reused between refreshes (see ImGuiRenderer.render_cached)
+        now = self.meter.last
+        if now is not None and (self._readout is None or now >= self._readout[0] + 0.25):
+            m = self.meter
+            self._readout = (now, f"{m.fps:5.1f} frames/s   {m.compositions_per_second:5.1f} compositions/s",
+                             m.graph().copy())
+        text, graph = (self._readout[1], self._readout[2]) if self._readout else ("", np.zeros(1, np.float32))
+        imgui.text(text)
         top = max(34.0, float(graph.max()) * 1.1)
         imgui.plot_lines("##frame_ms", graph, overlay_text=f"frame {graph[-1]:.1f} ms",
                          scale_min=0.0, scale_max=top, graph_size=imgui.ImVec2(300, 48))
@@ -108,8 +116,9 @@ class OperatorConsole:
             return
         tempo = logic.tempo_readout(self.clock, self.frame_time(), self.beats_per_bar)
         imgui.text(tempo.text())
-        # a pulse that empties over each beat: the beat is felt, not read
-        imgui.progress_bar(1.0 - tempo.phase, imgui.ImVec2(300, 6), "")
+        # a pulse that empties over each beat, in quarter steps: the beat is
+        # felt, not read, and the panel's pixels change only four times a beat
+        imgui.progress_bar(1.0 - math.floor(tempo.phase * 4) / 4, imgui.ImVec2(300, 6), "")
 
     def _build_devices(self) -> None:
         rows = logic.device_statuses(self.devices)
