@@ -45,6 +45,17 @@ def test_stop_group_fades_and_keeps_the_default_off(show):
     assert g.active is None
 
 
+def test_stop_one_instance(show):
+    show.step(0.0)
+    a = logic.start_action(show.compositor, "Giggio", "Olhos", "olhar_cima")
+    b = logic.start_action(show.compositor, "Giggio", "Cabeca", "sim")
+    show.step(0.1)
+    logic.stop_instance(show.compositor, a)
+    show.step(0.2)
+    assert [(r.instance, r.active) for r in group(show, "Olhos").running] == [(a, False)]   # falling
+    assert [(r.instance, r.active) for r in group(show, "Cabeca").running] == [(b, True)]
+
+
 def test_transparency_is_clamped_and_queued(show):
     show.step(0.0)
     assert logic.set_transparency(show.compositor, "Giggio", "Olhos", 1.7) == 1.0

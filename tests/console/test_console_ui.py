@@ -4,7 +4,6 @@ the ImGui Test Engine (null backend: no display, no GL)."""
 from __future__ import annotations
 
 import pytest
-from imgui_bundle import imgui
 
 from aria.actions.compositor import Overrides
 from aria.expressions.created import ExpressionTable
@@ -79,11 +78,19 @@ def test_random_and_stop_buttons(stage):
         ctx.item_click("//Valquiria/Olhos/Stop")
         ctx.yield_(2)
         seen["after stop"] = stage.group("Valquiria", "Olhos")
+        # breathing's live bar: a click stops that one instance
+        breathing = stage.group("Valquiria", "NaoIntencionais").running[0]
+        seen["breathing"] = breathing.instance
+        ctx.item_click(f"//Valquiria/NaoIntencionais/x##{breathing.instance}")
+        ctx.yield_(2)
+        seen["breathing after"] = stage.group("Valquiria", "NaoIntencionais").running
 
     drive(stage.gui, test)
     assert seen["started"] is not None
     after = seen["after stop"]
     assert after.active is None and all(not r.active for r in after.running)
+    # respirar never ends by itself (0 0 0) and has no fall (tout 0): the x ended it at once
+    assert seen["breathing"] not in {r.instance for r in seen["breathing after"]}
 
 
 def test_transparency_slider_and_blend_mode(stage):

@@ -219,9 +219,15 @@ class OperatorConsole:
             imgui.same_line()
             imgui.text_disabled(f"default {group.default}")
         for bar in logic.live_bars(group):
+            # x stops this one instance (in the All group several run at once)
+            imgui.begin_disabled(not bar.active)
+            if imgui.small_button(f"x##{bar.instance}"):
+                logic.stop_instance(c, bar.instance)
+            imgui.end_disabled()
+            imgui.same_line()
             if not bar.active:
                 imgui.push_style_color(imgui.Col_.plot_histogram, _FALLING)
-            imgui.progress_bar(bar.level, imgui.ImVec2(PANEL_WIDTH, 12),
+            imgui.progress_bar(bar.level, imgui.ImVec2(PANEL_WIDTH - 24, 12),
                                f"{bar.label} {bar.level:.2f}" + ("" if bar.active else " (falling)"))
             if not bar.active:
                 imgui.pop_style_color()
