@@ -120,3 +120,17 @@ def test_check_device_profiles_and_performances(tmp_path):
     bad.write_text('[device]\nadapter = "telepathy"\n', encoding="utf-8")
     result = aria("check", str(bad))
     assert result.returncode == 1 and result.stderr.startswith(f"{bad}:2:")
+
+
+def test_check_models_and_clips(tmp_path):
+    good = aria("check", "actors/giggio/giggio.glb", "actors/valquiria/clips.toml")
+    assert good.returncode == 0, good.stderr
+    junk = tmp_path / "junk.glb"
+    junk.write_bytes(b"not a glTF file at all")
+    result = aria("check", str(junk))
+    assert result.returncode == 1 and result.stderr.startswith(f"{junk}:0:")
+    loose = tmp_path / "clips.toml"
+    loose.write_text((PROJECT / "actors" / "giggio" / "clips.toml").read_text(encoding="utf-8"), encoding="utf-8")
+    result = aria("check", str(loose))
+    assert result.returncode == 1 and "checked against its actor" in result.stderr
+    assert aria("check", "--actor", "giggio", str(loose)).returncode == 0

@@ -1,5 +1,5 @@
 """``aria check [--actor ACTOR] FILE…``: validate action, actor, expression,
-performance and device-profile files."""
+performance, device-profile, clips and glTF files."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from aria.expressions.library import ChannelSet
 from aria.tomlfile import TomlDocument
 
 NAME = "check"
-HELP = "validate action, actor, expression, performance and device-profile files (path:line: message per problem)"
+HELP = "validate action, actor, expression, performance, device-profile, clips and glTF files (path:line: message per problem)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -62,8 +62,26 @@ def check_device_profile(path: Path, actor: str | None) -> None:
     load_profile(path)
 
 
+def check_clips_file(path: Path, actor: str | None) -> None:
+    from aria.stage.clips import load_clips_file
+    folder = _context_actor(path, actor)
+    if folder is None:
+        raise FileError.single(path, 0, "a clips file is checked against its actor: put it in an actor "
+                                        "folder or name one with --actor")
+    load_clips_file(path, load_actor(folder).rig)
+
+
+def check_model_file(path: Path, actor: str | None) -> None:
+    from aria.stage.gltf import load_gltf
+    load_gltf(path)
+
+
 def checker_for(path: Path) -> Callable[[Path, str | None], None]:
     """Pick the checker by file name, then by content for other TOML files."""
+    if path.suffix in (".glb", ".gltf"):
+        return check_model_file
+    if path.name == "clips.toml":
+        return check_clips_file
     if path.name == "performance.toml" or path.suffix.lower() in (".mxl", ".musicxml"):
         return check_performance_file
     if path.name == ACTOR_FILE:
