@@ -208,14 +208,14 @@ def test_cached_ui_pixels_equal_a_fresh_raster(stage, giggio, valquiria):
     and the cache must be redrawn as soon as anything on the panels changes."""
     show = Show([giggio, valquiria], seed=4)
     overlay = ConsoleOverlay(stage.ctx, show, open_actors=["Valquiria"])
-    overlay.clock = FakeClock()
+    overlay.clock = lambda: 1.0      # frozen: the frames/s readout keeps its text
     try:
         for i in range(6):          # windows size themselves to their content over a few frames
             frame = show.step(i / 30)
             stage.render(frame, overlay=overlay)
-        assert not overlay.redrawn, "nothing changed on the panels: the cached pixels were copied"
+        stage.render(frame, overlay=overlay)     # the same picture again: it goes into the cache
         cached = stage.render(frame, overlay=overlay)
-        assert not overlay.redrawn
+        assert not overlay.redrawn, "nothing changed on the panels: the cached pixels were copied"
         overlay.cached = False
         fresh = stage.render(frame, overlay=overlay)
         assert overlay.redrawn
@@ -223,7 +223,9 @@ def test_cached_ui_pixels_equal_a_fresh_raster(stage, giggio, valquiria):
         overlay.cached = True
         show.compositor.execute("Valquiria", "Emocoes", "feliz")
         stage.render(show.step(0.2), overlay=overlay)        # the command lands: a new bar appears
-        stage.render(show.step(0.25), overlay=overlay)
-        assert overlay.redrawn, "a rising bar changes the panel: redrawn"
+        changed = stage.render(show.step(0.25), overlay=overlay)
+        assert overlay.redrawn, "a rising bar changes the panel: drawn anew"
+        overlay.cached = False
+        assert np.array_equal(changed, stage.render(show.step(0.25), overlay=overlay))
     finally:
         overlay.release()

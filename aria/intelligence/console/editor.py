@@ -124,10 +124,11 @@ class ExpressionEditor:
         if name in self.channels:
             raise ValueError(f"{name!r} is a basic-library channel; choose another name")
         weights = self.as_dict()
+        replaced = name in self.table
         save_expression(self.path, name, weights)
         self.table = self.table.with_expression(CreatedExpression(name, weights))
         self.name = name
-        self.status = f"saved {name} in {self.path.name}"
+        self.status = f"saved {name} in {self.path.name}" + (" (replaced the old one)" if replaced else "")
         return self.path
 
 

@@ -78,7 +78,8 @@ class ImGuiRenderer:
         # blended fill, and the window background is most of a panel's pixels.
         self.opaque_backgrounds: tuple[float, float, float] | None = None
         self._cache: tuple[moderngl.Texture, moderngl.Framebuffer] | None = None
-        self._cache_key: bytes | None = None
+        self._cache_key: bytes | None = None     # the picture in the cache
+        self._last_key: bytes | None = None      # the picture of the previous frame
         self._copy_program = ctx.program(vertex_shader=_COPY_VERTEX, fragment_shader=_COPY_FRAGMENT)
         self._copy_program["cache"].value = 0
         self._copy_vbo = ctx.buffer(reserve=12 * 4 * 8, dynamic=True)
@@ -235,11 +236,12 @@ class ImGuiRenderer:
 
     # -- cached drawing -------------------------------------------------------
     def render_cached(self, draw_data: imgui.ImDrawData, framebuffer_size: tuple[int, int]) -> bool:
-        """Like :meth:`render`, but the UI is rasterised into a cache only
-        when its draw data changed; otherwise the cached pixels of each
-        window are copied onto the bound framebuffer. Needs
+        """Like :meth:`render`, but a picture that stays the same is drawn
+        once into a cache and from then on each window's pixels are copied
+        from it onto the bound framebuffer; a changing UI is drawn directly. Needs
         :attr:`opaque_backgrounds` (cached windows are opaque rectangles).
-        Returns True when the cache was redrawn.
+        Returns True when the UI was rasterised this frame (onto the target
+        or into the cache), False when its pixels were copied.
 
         Why: on a CPU rasteriser filling a panel costs milliseconds, and most
         frames show the very same panels (steady bars, no hover change)."""
@@ -253,18 +255,27 @@ class ImGuiRenderer:
             return True
         dirty = any(t.status != imgui.ImTextureStatus.ok for t in imgui.get_platform_io().textures)
         key = self._draw_key(draw_data)
+        if dirty or key != self._last_key:
+            # The UI is changing: draw it straight onto the target. Filling the
+            # cache and copying it out in the same frame costs more (the copy
+            # waits for the cache's raster), so the cache is filled only once
+            # the same picture comes a second time.
+            self._last_key = key
+            self.render(draw_data, framebuffer_size)
+            return True
+        redraw = False
         if self._cache is None or self._cache[0].size != (w, h):
             self._release_cache()
             texture = self.ctx.texture((w, h), 4)
             self._cache = (texture, self.ctx.framebuffer([texture]))
-            dirty = True
-        redraw = dirty or key != self._cache_key
-        if redraw:
+        if key != self._cache_key:
             self._cache[1].use()
-            self.ctx.clear(0.0, 0.0, 0.0, 0.0)
+            # no full clear: every window clears its own rectangle before it is
+            # drawn, and only those rectangles are ever copied out
             self.render(draw_data, framebuffer_size)
             self._cache_key = key
             target.use()
+            redraw = True
         if boxes:
             corners = []
             for x0, y0, x1, y1 in boxes:      # top-left pixel rectangles → clip space quads
