@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.show",
     "aria.commands.edit",
     "aria.commands.lipsync",
+    "aria.commands.render",
 )
 
 

@@ -1,0 +1,88 @@
+"""``aria render [SCORE] -o out.mp4``: the performance offscreen (EGL),
+conducted by a recorded log, to an MP4 with the accompaniment as AAC."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+
+from aria.performing.production import DEFAULT_LOG
+
+NAME = "render"
+HELP = "render a performance offscreen to an MP4 video with sound, conducted by a recorded log"
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"size must look like 1280x720, not {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (16 <= w <= 7680 and 16 <= h <= 4320) or w % 2 or h % 2:
+        raise argparse.ArgumentTypeError(f"size must be even numbers between 16x16 and 7680x4320, not {text!r}")
+    return w, h
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
+                        help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE.mp4", help="the video to write")
+    parser.add_argument("--baton", default=f"log:{DEFAULT_LOG}", metavar="SOURCE",
+                        help="the recorded conductor: log:FILE or csv:FILE (default: the bundled "
+                             "devices/logs/baton-default.jsonl, simulated)")
+    parser.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH",
+                        help="frame size (default 1280x720)")
+    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--seconds", type=float, metavar="S",
+                        help="render only the first S seconds (default: the whole performance)")
+    parser.add_argument("--seed", type=int, default=0, help="seed for everything random (default 0)")
+    parser.add_argument("--from", dest="start_bar", type=int, metavar="BAR",
+                        help="start the performance at this bar (the conductor's first beat is its downbeat)")
+    parser.add_argument("--camera", metavar="NAME",
+                        help="one camera throughout (stage, wide, close, face:<actor>) instead of the cues'")
+    parser.add_argument("--samples", type=int, default=0,
+                        help="multisampling (default 0: a CPU renderer's budget; 4 is smooth)")
+    parser.add_argument("--melody", action="store_true", help="play the singers' lines on the synthesizer too")
+    parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
+    parser.add_argument("--no-audio", action="store_true", help="video only")
+    parser.add_argument("--preset", default="veryfast",
+                        help="libx264 preset (ultrafast … veryslow; default veryfast)")
+    parser.add_argument("--crf", type=int, default=23, help="libx264 quality, lower is better (default 23)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from aria.intelligence.devices.sources import SourceError
+    from aria.performing.encode import EncodeError
+    from aria.performing.render import RenderOptions, render
+
+    if not 1 <= args.fps <= 240:
+        print(f"aria render: --fps must be between 1 and 240, got {args.fps:g}", file=sys.stderr)
+        return 2
+    if args.seconds is not None and args.seconds <= 0:
+        print("aria render: --seconds must be positive", file=sys.stderr)
+        return 2
+    if not args.output.lower().endswith((".mp4", ".m4v", ".mov", ".mkv")):
+        print(f"aria render: {args.output}: the output must be an .mp4 (or .mov/.mkv) file", file=sys.stderr)
+        return 2
+    options = RenderOptions(size=args.size, fps=args.fps, seconds=args.seconds, seed=args.seed, baton=args.baton,
+                            start_bar=args.start_bar, camera=args.camera, samples=args.samples,
+                            melody=args.melody, soundfont=args.soundfont, audio=not args.no_audio,
+                            preset=args.preset, crf=args.crf)
+    try:
+        result = render(args.score, args.output, options)
+    except SourceError as exc:
+        print(f"aria render: {exc}", file=sys.stderr)
+        return 2
+    except KeyError as exc:
+        print(f"aria render: {exc.args[0]}", file=sys.stderr)
+        return 2
+    except EncodeError as exc:
+        print(f"aria render: {exc}", file=sys.stderr)
+        return 1
+    except RuntimeError as exc:        # no EGL context
+        print(f"aria render: {exc}", file=sys.stderr)
+        return 1
+    print(f"aria render: {result.path}: {result.frames} frames, {result.seconds:.2f} s at {args.fps:g} fps, "
+          f"{args.size[0]}x{args.size[1]}, audio {result.synth} ({result.notes} notes); "
+          f"{result.wall:.1f} s wall ({result.speed:.2f} video-s per wall-s)", file=sys.stderr)
+    return 0

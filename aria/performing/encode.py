@@ -1,0 +1,136 @@
+"""Video with sound through the ffmpeg binary that imageio-ffmpeg ships:
+raw RGB frames on a pipe, a WAV beside it, one MP4 out (H.264 + AAC) in a
+single pass. A writer thread keeps the pipe busy while the next frame is
+drawn, so encoding overlaps rendering."""
+
+from __future__ import annotations
+
+import queue
+import re
+import subprocess
+import threading
+from pathlib import Path
+
+import imageio_ffmpeg
+import numpy as np
+
+
+class EncodeError(RuntimeError):
+    pass
+
+
+def ffmpeg_exe() -> str:
+    return imageio_ffmpeg.get_ffmpeg_exe()
+
+
+class MuxedVideoWriter:
+    """``with MuxedVideoWriter(path, (w, h), fps, audio=wav) as out: out.write(image)``.
+
+    ``preset``/``crf`` are libx264's (``veryfast`` and 23: a good picture at a
+    fraction of the default preset's time). Images are (h, w, 3) uint8, top
+    row first; sizes must be even (4:2:0 colour)."""
+
+    def __init__(self, path: str | Path, size: tuple[int, int], fps: float, audio: str | Path | None = None,
+                 preset: str = "veryfast", crf: int = 23, audio_bitrate: str = "128k", threads: int = 0):
+        w, h = size
+        if w % 2 or h % 2:
+            raise ValueError(f"video size must be even, not {w}x{h}")
+        self.path = Path(path)
+        self.size = (w, h)
+        self.frames = 0
+        cmd = [ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error",
+               "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-"]
+        if audio is not None:
+            cmd += ["-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-b:a", audio_bitrate]
+        else:
+            cmd += ["-an"]
+        cmd += ["-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-pix_fmt", "yuv420p",
+                "-threads", str(threads), "-movflags", "+faststart", str(self.path)]
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+        self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=3)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._pump, name="video-encoder", daemon=True)
+        self._thread.start()
+
+    def _pump(self) -> None:
+        assert self._proc.stdin is not None
+        while True:
+            data = self._queue.get()
+            if data is None:
+                break
+            try:
+                self._proc.stdin.write(data)
+            except (BrokenPipeError, OSError) as exc:
+                self._error = exc
+                break
+        try:
+            self._proc.stdin.close()
+        except OSError:
+            pass
+
+    def write(self, image: np.ndarray) -> None:
+        h, w = image.shape[:2]
+        if (w, h) != self.size or image.ndim != 3 or image.shape[2] != 3:
+            raise ValueError(f"frame is {w}x{h}, the video is {self.size[0]}x{self.size[1]}")
+        if self._error is not None:
+            raise EncodeError(f"ffmpeg stopped: {self._stderr()}")
+        self._queue.put(np.ascontiguousarray(image, dtype=np.uint8).tobytes())
+        self.frames += 1
+
+    def _stderr(self) -> str:
+        try:
+            return (self._proc.stderr.read() or b"").decode("utf-8", "replace").strip() if self._proc.stderr else ""
+        except (OSError, ValueError):
+            return ""
+
+    def close(self) -> None:
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+        code = self._proc.wait()
+        if code != 0 or self._error is not None:
+            raise EncodeError(f"ffmpeg failed ({code}): {self._stderr() or self._error}")
+
+    def abort(self) -> None:
+        """Stop without finishing the file (an interrupted render)."""
+        self._proc.kill()
+        self._proc.wait()
+        try:
+            self._queue.put_nowait(None)
+        except queue.Full:
+            pass
+
+    def __enter__(self) -> "MuxedVideoWriter":
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+_STREAM = re.compile(r"Stream #\d+:\d+(?:\[\w+\])?(?:\(\w+\))?: (Video|Audio): (\w+)")
+
+
+def probe(path: str | Path) -> dict:
+    """What the ffmpeg binary says about a media file: its streams (kind,
+    codec) and the number of video frames (decoded, exact)."""
+    path = str(path)
+    info = subprocess.run([ffmpeg_exe(), "-hide_banner", "-i", path], capture_output=True, text=True)
+    streams = [{"kind": kind.lower(), "codec": codec} for kind, codec in _STREAM.findall(info.stderr)]
+    count = subprocess.run([ffmpeg_exe(), "-hide_banner", "-i", path, "-map", "0:v:0", "-f", "null", "-"],
+                           capture_output=True, text=True)
+    frames = [int(m) for m in re.findall(r"frame=\s*(\d+)", count.stderr)]
+    duration = re.search(r"Duration: (\d+):(\d+):([\d.]+)", info.stderr)
+    seconds = (int(duration.group(1)) * 3600 + int(duration.group(2)) * 60 + float(duration.group(3))
+               if duration else None)
+    return {"streams": streams, "frames": frames[-1] if frames else 0, "duration": seconds}
+
+
+def read_frames(path: str | Path, size: tuple[int, int]) -> np.ndarray:
+    """Every frame of a video, decoded to (n, h, w, 3) uint8 (tests, tools)."""
+    w, h = size
+    out = subprocess.run([ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-i", str(path),
+                          "-f", "rawvideo", "-pix_fmt", "rgb24", "-"], capture_output=True, check=True)
+    return np.frombuffer(out.stdout, np.uint8).reshape(-1, h, w, 3)

@@ -1,0 +1,179 @@
+"""One performance assembled from a performance file: the show (the cast on
+stage), the score player, the musical clock and the conductor that steers it
+(with the dispatcher for device events that choose actions).
+
+Both ``aria render`` and ``aria perform`` build a :class:`Production`; they
+differ only in where time and the conductor's events come from (a frame
+counter and a recorded log; a window's clock and live devices). Everything
+runs on one time base, the show's: device events carry show times, the
+conductor steers the clock at those times, the score player reads the clock
+in the frame hook, so a replayed log gives the same frames as the live run it
+recorded."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+
+from aria.actor import ActorDefinition, load_actor
+from aria.intelligence.conductor.clock import MusicalClock
+from aria.intelligence.conductor.session import Conductor
+from aria.intelligence.devices.dispatch import Dispatcher
+from aria.intelligence.devices.events import Event
+from aria.intelligence.score.performance import MUSICXML_SUFFIXES, PROJECT_ROOT, find_performance
+from aria.intelligence.score.player import ScorePlayer, prepare
+from aria.show import Show
+
+LOGS = PROJECT_ROOT / "devices" / "logs"
+DEFAULT_LOG = LOGS / "baton-default.jsonl"
+PROFILES = PROJECT_ROOT / "devices"
+
+
+def _cast_names(path: Path) -> list[str]:
+    """The cast's actor names as the performance file writes them (to load
+    each actor once); a bare MusicXML file gets the default pair."""
+    if path.suffix.lower() in MUSICXML_SUFFIXES:
+        return ["giggio", "valquiria"]
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
+        return []           # the performance loader reports the mistake with its line
+    cast = data.get("cast")
+    if not isinstance(cast, list):
+        return []
+    return [c["actor"] for c in cast if isinstance(c, dict) and isinstance(c.get("actor"), str)]
+
+
+class Production:
+    """The show, the score player and the conductor of one performance.
+
+    ``conducted``: the conductor owns the clock (events from a baton, a log,
+    MIDI clock, taps); otherwise the player drives it at the score's tempo.
+    ``start_bar`` starts the performance at that bar (a rehearsal, a render
+    of one passage). ``anticipation`` overrides the performance file's (a
+    recorded log says how far its conductor leads)."""
+
+    def __init__(self, score: str | Path | None = None, seed: int | None = 0, fps: float = 30.0,
+                 conducted: bool = True, start_bar: int | None = None, anticipation: float | None = None,
+                 on_camera: Callable[[str, float], object] | None = None):
+        self.path = find_performance(score)
+        actors: dict[str, ActorDefinition] = {}
+        for name in _cast_names(self.path):
+            try:
+                actors[name] = load_actor(name)
+            except Exception:      # reported by the performance loader, with the file's line
+                pass
+        self.performance, self.score, self.tracks = prepare(self.path, actors)
+        p = self.performance
+        cast = [actors.get(c.actor) or load_actor(c.actor) for c in p.cast]
+        self.actors: tuple[ActorDefinition, ...] = tuple(cast)
+        self.seed = seed
+        self.fps = fps
+        self.conducted = conducted
+        self.start_bar = start_bar
+        self.settings = p.follower_settings()
+        if anticipation is not None:
+            # (follower_settings(anticipation=…) collides with its own keyword)
+            self.settings = dataclasses.replace(self.settings, anticipation=float(anticipation))
+        self.show = Show(cast, seed=seed)
+        # device events are at show times: commands start exactly at the event's time
+        self.dispatcher = Dispatcher(self.show.compositor, time_map=lambda t: t)
+        self.conductor = Conductor(self.settings, forward=self.dispatcher)
+        self.clock: MusicalClock = self.conductor.clock
+        self.player = ScorePlayer(self.show, p, self.score, self.tracks, clock=self.clock, fps=fps,
+                                  autonomous=not conducted, on_camera=on_camera)
+        self._feeders: list[Callable[[float], None]] = []
+        # feeders first: the conductor's events due by a frame steer the clock
+        # before the player reads it in the same frame
+        self.show.before_frame(self._feed)
+        self.player.attach()
+        self.start_beat = self.score.beat_of(start_bar) if start_bar is not None else 0.0
+        if start_bar is not None and conducted:
+            self.player.seek(0.0, start_bar)
+        notes = list(self.score.accompaniment) + [n for part in self.score.vocal for n in part.notes]
+        self.end_beat = max((n.beat + n.duration for n in notes), default=0.0)
+
+    # -- the conductor's input --------------------------------------------------
+    def add_feeder(self, feeder: Callable[[float], None]) -> None:
+        """``feeder(t)`` runs at the start of every frame, before the score
+        player: it hands the conductor the events due by ``t``."""
+        self._feeders.append(feeder)
+
+    def _feed(self, t: float) -> None:
+        for feeder in self._feeders:
+            feeder(t)
+
+    def start_autonomous(self, now: float) -> None:
+        """Without a conductor: the player sets off at the score's tempo."""
+        self.player.start(now, bar=self.start_bar)
+
+    # -- reading ------------------------------------------------------------------
+    @property
+    def camera(self) -> str:
+        """The camera the performance's cues have chosen by now."""
+        return self.player.camera
+
+    def finished(self, t: float) -> bool:
+        return self.clock.beat_at(t) >= self.end_beat - 1e-9
+
+    def layout(self):
+        return self.performance.layout()
+
+    def melody_notes(self):
+        return self.player.melody_notes()
+
+
+class EventFeeder:
+    """A recorded list of events handed to a sink (the conductor, a hub) as
+    the show's time reaches them: ``feeder(t)`` sends every event with a
+    (shifted) time ≤ t. Deterministic: the same frames get the same events."""
+
+    def __init__(self, events: Iterable[Event], sink: Callable[[Event], object], offset: float = 0.0):
+        self.events = [dataclasses.replace(e, t=e.t + offset) for e in events]
+        self.sink = sink
+        self.position = 0
+
+    def __call__(self, t: float) -> int:
+        sent = 0
+        while self.position < len(self.events) and self.events[self.position].t <= t + 1e-9:
+            self.sink(self.events[self.position])
+            self.position += 1
+            sent += 1
+        return sent
+
+    @property
+    def done(self) -> bool:
+        return self.position >= len(self.events)
+
+    @property
+    def last_time(self) -> float:
+        return self.events[-1].t if self.events else 0.0
+
+
+def shifted_to_zero(events: Sequence[Event]) -> list[Event]:
+    """The events with the first at time 0 (a log's own clock may start anywhere)."""
+    if not events:
+        return []
+    t0 = events[0].t
+    return [dataclasses.replace(e, t=e.t - t0) for e in events]
+
+
+def conducted_clock(events: Iterable[Event], settings, start_beat: float = 0.0) -> MusicalClock:
+    """The clock a list of events conducts, all of it at once: the same
+    history the frame-by-frame run builds (the conductor writes the clock only
+    at its events' times, and reading never changes it), so the audio rendered
+    on it lands exactly where the frames put the notes."""
+    conductor = Conductor(settings)
+    if start_beat:
+        conductor.clock.locate(0.0, start_beat)
+    for event in events:
+        conductor.handle(event)
+    return conductor.clock
+
+
+def time_of_end(clock: MusicalClock, end_beat: float) -> float:
+    t = clock.time_of(end_beat)
+    return t if math.isfinite(t) else math.inf

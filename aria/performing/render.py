@@ -1,0 +1,195 @@
+"""``aria render``: a performance offscreen to an MP4 with its accompaniment.
+
+Frame i is the show at time i / fps, a virtual clock: the recorded
+conductor's events due by that time go to the conductor, the show steps
+(score player, compositing, rigs, clips) and the stage draws it through EGL.
+The accompaniment is rendered offline on the clock the same events conduct
+(FluidSynth when available, else the built-in synthesizer) and muxed in as
+AAC. With the same score, log, size, fps and seed the frames are identical."""
+
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from aria.intelligence.devices.sources import FileSource, SourceError, open_source
+from aria.performing.encode import MuxedVideoWriter
+from aria.performing.production import DEFAULT_LOG, EventFeeder, Production, conducted_clock, shifted_to_zero
+
+RATE = 44100
+TAIL = 2.0          # seconds rendered after the last note (the piano rings out)
+
+
+@dataclass
+class RenderOptions:
+    size: tuple[int, int] = (1280, 720)
+    fps: float = 30.0
+    seconds: float | None = None          # None: the whole performance (or until the log's conductor stops)
+    seed: int = 0
+    baton: str = f"log:{DEFAULT_LOG}"
+    start_bar: int | None = None
+    camera: str | None = None             # None: the performance's camera cues
+    samples: int = 0                      # multisampling (0: what a CPU renderer affords)
+    melody: bool = False                  # the singers' lines on the synth too
+    soundfont: str | None = None
+    audio: bool = True
+    preset: str = "veryfast"
+    crf: int = 23
+
+
+@dataclass
+class RenderResult:
+    path: Path
+    frames: int
+    seconds: float
+    wall: float
+    synth: str                     # fluidsynth, builtin or none
+    notes: int
+    cameras: list[tuple[float, str]] = field(default_factory=list)
+
+    @property
+    def speed(self) -> float:
+        return self.seconds / self.wall if self.wall > 0 else math.inf
+
+
+class Progress:
+    """A progress bar with the time left on a stream (stderr): redrawn in
+    place on a terminal, a line every tenth otherwise (logs, CI)."""
+
+    def __init__(self, total: int, fps: float, stream=None, width: int = 28):
+        self.total = max(1, total)
+        self.fps = fps
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.began = time.perf_counter()
+        self._last = -1.0
+        self._tenth = -1
+
+    def line(self, done: int) -> str:
+        frac = done / self.total
+        elapsed = time.perf_counter() - self.began
+        left = elapsed / done * (self.total - done) if done else math.nan
+        bar = "#" * int(frac * self.width) + "." * (self.width - int(frac * self.width))
+        speed = done / self.fps / elapsed if elapsed > 0 else 0.0
+        left_text = "--:--" if math.isnan(left) else f"{int(left) // 60}:{int(left) % 60:02d}"
+        return (f"render [{bar}] {frac * 100:5.1f}%  {done / self.fps:6.1f}/{self.total / self.fps:.1f} s  "
+                f"{speed:4.2f}x  {left_text} left")
+
+    def update(self, done: int) -> None:
+        now = time.perf_counter()
+        if self.tty:
+            if now - self._last >= 0.25 or done == self.total:
+                self._last = now
+                self.stream.write("\r" + self.line(done))
+                self.stream.flush()
+        else:
+            tenth = done * 10 // self.total
+            if tenth != self._tenth:
+                self._tenth = tenth
+                self.stream.write(self.line(done) + "\n")
+                self.stream.flush()
+
+    def finish(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def open_recording(spec: str):
+    """A recorded conductor (``log:FILE`` or ``csv:FILE``): (events, header)."""
+    source = open_source(spec)
+    if not isinstance(source, FileSource):
+        raise SourceError(f"{spec!r} is a live source; aria render needs a recording (log:FILE or csv:FILE)")
+    return shifted_to_zero(source.events), source.header
+
+
+def render_audio(production: Production, clock, seconds: float,
+                 options: RenderOptions) -> tuple[np.ndarray, str, int]:
+    """The accompaniment on ``clock`` (the one the recording conducts), as
+    mono float32 samples covering exactly ``seconds``."""
+    from aria.music.fluid import render_best
+    from aria.music.synth import accompaniment_messages
+    notes = list(production.player.accompaniment_notes)
+    if options.melody:
+        notes += production.melody_notes()
+    notes = [n for n in notes if n.beat >= production.start_beat - 1e-9]
+    timed = [(t, m) for t, m in accompaniment_messages(sorted(notes), clock) if t < seconds]
+    length = int(round(seconds * RATE))
+    if not timed:
+        return np.zeros(length, np.float32), "none", 0
+    samples, which = render_best(timed, rate=RATE, start=0.0, soundfont=options.soundfont)
+    out = np.zeros(length, np.float32)
+    n = min(length, len(samples))
+    out[:n] = samples[:n]
+    peak = float(np.abs(out).max()) if length else 0.0
+    if peak > 0.98:
+        out *= 0.98 / peak
+    return out, which, sum(1 for _, m in timed if m.type == "note_on")
+
+
+def duration(production: Production, clock, events) -> float:
+    """The whole performance: to the last note and its tail, or, when the
+    recording stops conducting first (the music holds), to the last event
+    and a short hold."""
+    end = clock.time_of(production.end_beat)
+    last = events[-1].t if events else 0.0
+    if math.isfinite(end):
+        return end + TAIL
+    return last + TAIL
+
+
+def render(score: str | Path | None, output: str | Path, options: RenderOptions = RenderOptions(),
+           progress: Callable[[int, int], None] | None = None, stream=None) -> RenderResult:
+    """Render ``score`` (the default performance when None) to ``output``."""
+    from aria.stage.offscreen import OffscreenStage
+    from aria.music.synth import write_wav
+
+    began = time.perf_counter()
+    events, header = open_recording(options.baton)
+    anticipation = header.get("anticipation") if isinstance(header.get("anticipation"), (int, float)) else None
+    cameras: list[tuple[float, str]] = []
+    production = Production(score, seed=options.seed, fps=options.fps, conducted=True,
+                            start_bar=options.start_bar, anticipation=anticipation,
+                            on_camera=lambda name, t: cameras.append((t, name)))
+    # the whole recording conducted at once: the same clock history the frames build
+    clock = conducted_clock(events, production.settings, production.start_beat)
+    seconds = options.seconds if options.seconds is not None else duration(production, clock, events)
+    frames = max(1, int(round(seconds * options.fps)))
+    seconds = frames / options.fps
+    feeder = EventFeeder(events, production.conductor.handle)
+    production.add_feeder(feeder)
+    layout = production.layout()
+    names = [c.name for c in layout.cameras]
+    if options.camera is not None and options.camera not in names:
+        raise KeyError(f"no camera {options.camera!r} (cameras: {', '.join(names)})")
+    with tempfile.TemporaryDirectory(prefix="aria-render-") as tmp:
+        wav = None
+        which, notes = "none", 0
+        if options.audio:
+            samples, which, notes = render_audio(production, clock, seconds, options)
+            wav = Path(tmp) / "accompaniment.wav"
+            write_wav(wav, samples, RATE)
+        bar = Progress(frames, options.fps, stream) if progress is None else None
+        with OffscreenStage(production.actors, size=options.size, layout=layout, samples=options.samples) as stage, \
+                MuxedVideoWriter(output, options.size, options.fps, audio=wav, preset=options.preset,
+                                 crf=options.crf) as video:
+            for i in range(frames):
+                t = i / options.fps
+                frame = production.show.step(t)
+                camera = options.camera or production.camera
+                video.write(stage.render(frame, camera))
+                if bar is not None:
+                    bar.update(i + 1)
+                else:
+                    progress(i + 1, frames)
+        if bar is not None:
+            bar.finish()
+    return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras)
