@@ -94,18 +94,19 @@ def _open_window(show: Show) -> tuple[Any, str]:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")     # glfw warns before it fails; the reason is printed below
-            return StageWindow(show, title="Aria — IFP " + " ".join(a.name for a in show.actors)), ""
+            window = StageWindow(show, title="Aria — IFP " + " ".join(a.name for a in show.actors))
     except WindowError as exc:
         return None, str(exc)
+    # The operator console, a key (`) away: it drives the show through the same queued commands.
+    from aria.intelligence.console.attach import attach_console
+    from aria.intelligence.console.panels import ConsoleOverlay
+    attach_console(window, ConsoleOverlay(window.ctx, show, visible=False))
+    return window, ""
 
 
 def _run_window(window: Any, seconds: float | None, should_stop: Callable[[], bool]) -> None:
-    # StageWindow.run has no stop hook; SIGTERM must end the show too.
-    with window:
-        while not window.should_close and not should_stop():
-            if seconds is not None and window.clock.now() >= seconds:
-                break
-            window.draw_frame()
+    with window:      # should_stop: SIGTERM ends the show too
+        window.run(seconds=seconds, should_stop=should_stop)
 
 
 def run(args: argparse.Namespace) -> int:

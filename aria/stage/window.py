@@ -18,7 +18,7 @@ from aria.errors import FileError
 from aria.show import Frame, RealTimeClock, Show
 from aria.stage.context import pin_blas
 from aria.stage.hud import Hud
-from aria.stage.offscreen import RenderTarget, load_actor_assets
+from aria.stage.offscreen import Overlay, RenderTarget, load_actor_assets
 from aria.stage.renderer import Renderer
 from aria.stage.scene import StageLayout, default_layout
 
@@ -82,6 +82,9 @@ class StageWindow:
         self._fullscreen = monitor is not None
         glfw.set_key_callback(self.window, self._on_key)
         self.on_frame: Callable[[Frame], None] | None = None
+        # Drawn over the stage after the HUD, in order (the operator console, the editor);
+        # each has draw(size) and release(); the window releases them when it closes.
+        self.overlays: list[Overlay] = []
 
     # -- input ---------------------------------------------------------------
     def _on_key(self, window, key: int, scancode: int, action: int, mods: int) -> None:
@@ -160,6 +163,8 @@ class StageWindow:
         self.ctx.viewport = (0, 0) + size
         self.hud.tick(t, self.show.compositor.compositions, self.camera)
         self.hud.draw(size)
+        for overlay in self.overlays:
+            overlay.draw(size)
         glfw.swap_buffers(self.window)
         glfw.poll_events()
         self.frames += 1
@@ -186,6 +191,9 @@ class StageWindow:
         if self.target is not None:
             self.target.release()
         self.hud.release()
+        for overlay in self.overlays:
+            overlay.release()
+        self.overlays.clear()
         self.renderer.release()
         self.ctx.release()
         glfw.destroy_window(self.window)

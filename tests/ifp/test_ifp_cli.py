@@ -139,6 +139,11 @@ def test_serve_in_a_window_steps_through_the_stage(monkeypatch, capsys):
             self.frames += 1
             time.sleep(0.01)
 
+        def run(self, frames=None, seconds=None, should_stop=None):
+            while not (should_stop and should_stop()) and not (seconds and self.clock.now() >= seconds):
+                self.draw_frame()
+            return self.frames
+
         def __enter__(self):
             return self
 

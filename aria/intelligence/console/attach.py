@@ -1,11 +1,6 @@
-"""Putting an ImGui layer (console, editor) on the stage's window without
-changing the window: chain onto its glfw callbacks and draw in its HUD's slot.
-
-The window draws its HUD last, over the screen, right before swapping
-buffers (``StageWindow.draw_frame``); its ``on_frame`` runs after the swap,
-too late to draw. So the layer takes the HUD's place behind a small proxy
-that draws the HUD and then the layer — same moment, same framebuffer.
-Input goes to the layer first; what it does not use (the mouse outside its
+"""Putting an ImGui layer (console, editor) on the stage's window: it joins the
+window's overlays (drawn after the HUD, right before the buffers swap) and
+chains onto its glfw callbacks. Input goes to the layer first; what it does not use (the mouse outside its
 panels, keys while no text field is active) still reaches the window's own
 handlers (cameras, HUD, quit)."""
 
@@ -18,17 +13,15 @@ import glfw
 from aria.intelligence.console.overlay import ImGuiLayer
 
 
-class _HudAndLayer:
-    """Stands in for the window's HUD: everything the window asks of the HUD
-    goes to it, and ``draw`` draws the layer after it."""
+class _WindowScaled:
+    """The layer as one of the window's overlays, told the framebuffer-to-window
+    scale each frame (HiDPI screens) so mouse positions map onto its pixels."""
 
-    def __init__(self, hud: Any, layer: ImGuiLayer, window: Any):
-        self._hud = hud
+    def __init__(self, layer: ImGuiLayer, window: Any):
         self._layer = layer
         self._window = window
 
     def draw(self, size: tuple[int, int]) -> None:
-        self._hud.draw(size)
         win = getattr(self._window, "window", None)
         if win is not None:
             w, h = glfw.get_window_size(win)
@@ -37,17 +30,7 @@ class _HudAndLayer:
         self._layer.draw(size)
 
     def release(self) -> None:
-        self._hud.release()
         self._layer.release()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._hud, name)
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name.startswith("_"):
-            object.__setattr__(self, name, value)
-        else:
-            setattr(self._hud, name, value)
 
 
 def attach_console(window: Any, layer: ImGuiLayer) -> ImGuiLayer:
@@ -57,7 +40,7 @@ def attach_console(window: Any, layer: ImGuiLayer) -> ImGuiLayer:
     to the window unless the layer used it (a text field has focus, or the
     layer's toggle key)."""
     win = window.window
-    window.hud = _HudAndLayer(window.hud, layer, window)
+    window.overlays.append(_WindowScaled(layer, window))
     previous: dict[str, Any] = {}
 
     def chain(name: str, setter, handler) -> None:
