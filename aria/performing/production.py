@@ -58,17 +58,25 @@ class Production:
 
     def __init__(self, score: str | Path | None = None, seed: int | None = 0, fps: float = 30.0,
                  conducted: bool = True, start_bar: int | None = None, anticipation: float | None = None,
-                 on_camera: Callable[[str, float], object] | None = None):
-        self.path = find_performance(score)
-        actors: dict[str, ActorDefinition] = {}
-        for name in _cast_names(self.path):
-            try:
-                actors[name] = load_actor(name)
-            except Exception:      # reported by the performance loader, with the file's line
-                pass
-        self.performance, self.score, self.tracks = prepare(self.path, actors)
+                 on_camera: Callable[[str, float], object] | None = None, prepared: tuple | None = None):
+        """``prepared``: another production's :attr:`prepared` (the same
+        score): its actors and parsed score are reused, so a kiosk starts a
+        fresh performance in milliseconds."""
+        if prepared is not None:
+            self.path, actors, self.performance, self.score, self.tracks = prepared
+        else:
+            self.path = find_performance(score)
+            actors = {}
+            for name in _cast_names(self.path):
+                try:
+                    actors[name] = load_actor(name)
+                except Exception:      # reported by the performance loader, with the file's line
+                    pass
+            self.performance, self.score, self.tracks = prepare(self.path, actors)
         p = self.performance
         cast = [actors.get(c.actor) or load_actor(c.actor) for c in p.cast]
+        actors.update({c.actor: a for c, a in zip(p.cast, cast)})
+        self.prepared = (self.path, actors, self.performance, self.score, self.tracks)
         self.actors: tuple[ActorDefinition, ...] = tuple(cast)
         self.seed = seed
         self.fps = fps

@@ -57,3 +57,112 @@ def audio_samples(path: str | Path) -> np.ndarray:
     out = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-i", str(path),
                           "-vn", "-ac", "1", "-ar", "44100", "-f", "s16le", "-"], capture_output=True, check=True)
     return np.frombuffer(out.stdout, "<i2").astype(np.float32) / 32768.0
+
+
+def start_xvfb():
+    """An Xvfb server on a free display number: (process, ":N"), or None
+    when the binary is missing."""
+    import shutil
+    import time
+    if shutil.which("Xvfb") is None:
+        return None
+    for number in range(141, 199):
+        if not Path(f"/tmp/.X11-unix/X{number}").exists() and not Path(f"/tmp/.X{number}-lock").exists():
+            break
+    proc = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 10
+    while not Path(f"/tmp/.X11-unix/X{number}").exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise RuntimeError("Xvfb did not start")
+        time.sleep(0.05)
+    return proc, f":{number}"
+
+
+def aria_process(*args: str, env: dict | None = None) -> subprocess.Popen:
+    """``python -m aria ARGS`` running, its stderr readable line by line."""
+    return subprocess.Popen([sys.executable, "-m", "aria", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, **(env or {})}, cwd=ROOT, bufsize=1)
+
+
+class Lines:
+    """A child's stderr read in a thread: every line kept, waited for by text."""
+
+    def __init__(self, stream):
+        import threading
+        self.lines: list[str] = []
+        self._cond = threading.Condition()
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream) -> None:
+        for line in stream:
+            with self._cond:
+                self.lines.append(line.rstrip("\n"))
+                self._cond.notify_all()
+
+    def wait_for(self, text: str, timeout: float = 30.0, start: int = 0) -> str:
+        import time
+        deadline = time.monotonic() + timeout
+        with self._cond:
+            while True:
+                for line in self.lines[start:]:
+                    if text in line:
+                        return line
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise AssertionError(f"no line with {text!r} in {timeout:g} s:\n" + "\n".join(self.lines))
+                self._cond.wait(left)
+
+    def text(self) -> str:
+        with self._cond:
+            return "\n".join(self.lines)
+
+
+class VmcReceiver:
+    """UDP sockets on PORT and PORT + 1 (two actors), drained in a thread;
+    each datagram parsed with python-osc."""
+
+    def __init__(self):
+        import socket
+        import threading
+        while True:
+            a = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            a.bind(("127.0.0.1", 0))
+            port = a.getsockname()[1]
+            b = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                b.bind(("127.0.0.1", port + 1))
+            except OSError:
+                a.close()
+                b.close()
+                continue
+            break
+        self.port = port
+        self.messages: list[list[tuple[str, tuple]]] = [[], []]
+        self._stop = threading.Event()
+        self._threads = [threading.Thread(target=self._drain, args=(s, i), daemon=True) for i, s in enumerate((a, b))]
+        self._sockets = (a, b)
+        for s in self._sockets:
+            s.settimeout(0.2)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
+        for t in self._threads:
+            t.start()
+
+    def _drain(self, sock, index: int) -> None:
+        from pythonosc.osc_packet import OscPacket
+        while not self._stop.is_set():
+            try:
+                data = sock.recv(65536)
+            except OSError:
+                continue
+            for timed in OscPacket(data).messages:
+                self.messages[index].append((timed.message.address, tuple(timed.message.params)))
+
+    def close(self) -> None:
+        self._stop.set()
+        for t in self._threads:
+            t.join(2)
+        for s in self._sockets:
+            s.close()

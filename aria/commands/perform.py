@@ -1,0 +1,148 @@
+"""``aria perform [SCORE]``: the main job — the performance live in a window,
+following the conductor."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+from pathlib import Path
+
+from aria.commands.render import parse_size
+
+NAME = "perform"
+HELP = "perform a score live in a window, following a conductor (baton, MIDI, OSC, mouse, taps or a log)"
+
+NO_DISPLAY = ("aria perform: no display here ({why}); to see the performance without one, render it: "
+              "aria render -o performance.mp4")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
+                        help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
+    parser.add_argument("--baton", metavar="SOURCE",
+                        help="the conductor: serial:URL, hid:VID:PID, midi:PORT, osc:PORT, log:FILE, csv:FILE, "
+                             "mouse, tap, or score (no conductor: the score's tempo). Default: the first device "
+                             "a profile in devices/ finds, else the mouse (drag) and the space bar (tap)")
+    parser.add_argument("--profile", metavar="FILE", help="device profile for --baton (devices/*.toml)")
+    parser.add_argument("--record", type=Path, metavar="FILE", help="record every device event to a JSON-lines log")
+    parser.add_argument("--ifp", action="store_true", help="also serve IFP/1.0 (other programs drive the actors)")
+    parser.add_argument("--port", type=int, default=2571, help="IFP port (default 2571; 0 picks a free one)")
+    parser.add_argument("--bind", default="127.0.0.1", metavar="HOST", help="IFP address (default 127.0.0.1)")
+    parser.add_argument("--users", type=Path, metavar="FILE", help="IFP users file (aria passwd): authentication on")
+    parser.add_argument("--vmc-out", metavar="HOST:PORT",
+                        help="send every actor's face as VMC blendshapes each frame (actor i to PORT + i)")
+    parser.add_argument("--midi-out", metavar="PORT", help="send the accompaniment to this MIDI output port")
+    parser.add_argument("--no-audio", action="store_true", help="no live FluidSynth sound")
+    parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
+    parser.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH",
+                        help="window size (default 1280x720)")
+    parser.add_argument("--fullscreen", action="store_true", help="fill the primary monitor")
+    parser.add_argument("--frames", type=int, metavar="N", help="close after N frames")
+    parser.add_argument("--seconds", type=float, metavar="S", help="close after S seconds")
+    parser.add_argument("--seed", type=int, default=None, help="seed for everything random")
+    parser.add_argument("--from", dest="start_bar", type=int, metavar="BAR", help="start at this bar")
+    parser.add_argument("--camera", metavar="NAME",
+                        help="one camera throughout (stage, wide, close, face:<actor>) instead of the cues'")
+    parser.add_argument("--no-console", action="store_true", help="no operator console (` shows it otherwise)")
+    parser.add_argument("--no-hud", action="store_true", help="start with the HUD hidden (H shows it)")
+    parser.add_argument("--no-vsync", action="store_true", help="draw as fast as possible")
+    parser.add_argument("--kiosk", action="store_true",
+                        help="an unattended installation: fullscreen, the console only after typing the unlock "
+                             "word, an attract loop when nobody conducts, back to the start after each performance")
+    parser.add_argument("--idle", type=float, default=30.0, metavar="S",
+                        help="kiosk: seconds without conducting before the attract loop (default 30)")
+    parser.add_argument("--attract", type=Path, metavar="LOG",
+                        help="kiosk: the log the attract loop replays (default devices/logs/baton-default.jsonl)")
+    parser.add_argument("--unlock", default="aria", metavar="WORD",
+                        help="kiosk: typing this word shows or hides the console (default: aria)")
+    parser.add_argument("--windowed", action="store_true", help="kiosk: in a window, not fullscreen")
+
+
+def run(args: argparse.Namespace) -> int:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print(NO_DISPLAY.format(why="DISPLAY is not set"), file=sys.stderr)
+        return 1
+    if args.frames is not None and args.frames < 1 or args.seconds is not None and args.seconds <= 0:
+        print("aria perform: --frames and --seconds must be positive", file=sys.stderr)
+        return 2
+    if args.idle <= 0:
+        print("aria perform: --idle must be positive", file=sys.stderr)
+        return 2
+    if args.attract is not None and not args.attract.is_file():
+        print(f"{args.attract}:0: no such log file", file=sys.stderr)
+        return 1
+    vmc = None
+    if args.vmc_out:
+        from aria.broadcast.vmc import parse_target
+        try:
+            vmc = parse_target(args.vmc_out)
+        except ValueError as exc:
+            print(f"aria perform: --vmc-out {exc}", file=sys.stderr)
+            return 2
+    if args.ifp:
+        from aria.intelligence.ifp.server import is_loopback
+        if args.users is None and not is_loopback(args.bind):
+            print(f"aria perform: refusing to serve IFP on {args.bind} without --users FILE (beyond loopback "
+                  "IFP requires authentication: aria passwd USER --users FILE)", file=sys.stderr)
+            return 2
+
+    from aria.intelligence.devices.profile import load_profile
+    from aria.intelligence.devices.sources import SourceError
+    from aria.performing.baton import open_baton
+    from aria.performing.live import LiveOptions, LiveShow
+
+    profile = load_profile(args.profile) if args.profile else None      # FileError → path:line: message
+    options = LiveOptions(size=args.size, fullscreen=args.fullscreen or (args.kiosk and not args.windowed),
+                          frames=args.frames, seconds=args.seconds, seed=args.seed, start_bar=args.start_bar,
+                          camera=args.camera, record=args.record, ifp=args.ifp, ifp_port=args.port,
+                          ifp_bind=args.bind, users=args.users, vmc_out=vmc, midi_out=args.midi_out,
+                          audio=not args.no_audio, soundfont=args.soundfont, console=not args.no_console,
+                          hud=not args.no_hud, vsync=not args.no_vsync, kiosk=args.kiosk, idle=args.idle,
+                          attract=args.attract, unlock=args.unlock)
+    live = None
+    try:
+        from aria.show import RealTimeClock
+        clock = RealTimeClock()
+        baton = open_baton(args.baton, profile, clock=clock.now)
+        live = LiveShow(args.score, baton, options, clock=clock)
+        if args.camera is not None and args.camera not in [c.name for c in live.production.layout().cameras]:
+            names = ", ".join(c.name for c in live.production.layout().cameras)
+            print(f"aria perform: no camera {args.camera!r} (cameras: {names})", file=sys.stderr)
+            return 2
+        try:
+            from aria.stage.window import WindowError
+            live.open_window()
+        except WindowError as exc:
+            print(NO_DISPLAY.format(why=str(exc)), file=sys.stderr)
+            return 1
+        p = live.production
+        live.say(f"{p.performance.title}: {' '.join(a.name for a in p.actors)}; conductor: {baton.spec}"
+                 + (f" ({baton.note})" if baton.note else "")
+                 + ("; kiosk" if args.kiosk else "; Esc or Q quits, ` the console, C cameras, space taps"))
+        live.start_parts()
+    except SourceError as exc:
+        print(f"aria perform: {exc}", file=sys.stderr)
+        return 2
+    except (RuntimeError, OSError) as exc:
+        print(f"aria perform: {exc}", file=sys.stderr)
+        if live is not None:
+            live.close()
+        return 1
+    previous = signal.signal(signal.SIGTERM, lambda *_: live.stop_event.set())
+    try:
+        drawn = live.run()
+    except KeyboardInterrupt:
+        drawn = live.window.frames if live.window is not None else 0
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    extra = ""
+    if args.record is not None and live.hub.writer is not None:
+        extra = f"; recorded {live.hub.writer.count} events to {args.record}"
+    p = live.production
+    now = live.clock.now()
+    beat = p.clock.beat_at(now)
+    live.say(f"stopped after {drawn} frames at beat {beat:.1f} (bar {p.score.bar_at(beat).number}), "
+             f"{len(p.conductor.beats)} beats conducted{extra}")
+    return 0

@@ -1,0 +1,101 @@
+"""Live sound for ``aria perform`` without a MIDI port: FluidSynth playing
+through its own audio driver (PulseAudio, PipeWire, ALSA), as a mido output
+the accompaniment scheduler sends to. Where there is no FluidSynth,
+soundfont or audio device, the performance goes on silent and says so."""
+
+from __future__ import annotations
+
+import contextlib
+import glob
+import os
+
+import mido
+
+from aria.music.fluid import find_soundfont
+
+
+def _drivers() -> list[str]:
+    """Audio drivers worth trying here (probing the others only prints errors)."""
+    found = []
+    runtime = os.environ.get("XDG_RUNTIME_DIR", "")
+    if os.environ.get("PULSE_SERVER") or (runtime and os.path.exists(os.path.join(runtime, "pulse"))):
+        found.append("pulseaudio")
+    if runtime and glob.glob(os.path.join(runtime, "pipewire-*")):
+        found.append("pipewire")
+    if glob.glob("/dev/snd/pcm*"):
+        found.append("alsa")
+    return found
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """The C library prints its failed attempts on fd 2: hide them."""
+    try:
+        saved = os.dup(2)
+    except OSError:
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
+class FluidSynthPort(mido.ports.BaseOutput):
+    """A mido output port that is a FluidSynth playing through ``driver``."""
+
+    def __init__(self, soundfont: str, driver: str, gain: float = 0.5, **kw):
+        import fluidsynth
+        self._fs = fluidsynth.Synth(gain=gain)
+        self._fs.setting("audio.driver", driver)
+        with _quiet_stderr():
+            self._driver = fluidsynth.new_fluid_audio_driver(self._fs.settings, self._fs.synth)
+        if not self._driver:
+            self._fs.delete()
+            raise OSError(f"FluidSynth cannot open the {driver} audio device")
+        sfid = self._fs.sfload(soundfont)
+        for channel in range(16):
+            if channel != 9:
+                self._fs.program_select(channel, sfid, 0, 0)
+        self.driver = driver
+        super().__init__(name=f"fluidsynth ({driver})", **kw)
+
+    def _send(self, msg: mido.Message) -> None:
+        fs = self._fs
+        if msg.type == "note_on":
+            fs.noteon(msg.channel, msg.note, msg.velocity)
+        elif msg.type == "note_off":
+            fs.noteoff(msg.channel, msg.note)
+        elif msg.type == "control_change":
+            fs.cc(msg.channel, msg.control, msg.value)
+        elif msg.type == "program_change":
+            fs.program_change(msg.channel, msg.program)
+
+    def _close(self) -> None:
+        try:
+            import fluidsynth
+            fluidsynth.delete_fluid_audio_driver(self._driver)
+            self._fs.delete()
+        except Exception:
+            pass
+
+
+def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput | None, str]:
+    """(port, what it is) — or (None, why there is no sound)."""
+    try:
+        import fluidsynth  # noqa: F401
+    except (ImportError, OSError):
+        return None, ("silent: no FluidSynth for live sound (install pyfluidsynth and libfluidsynth3, "
+                      "or use --midi-out PORT; aria render mixes the sound in)")
+    path = find_soundfont(soundfont)
+    if path is None:
+        return None, "silent: no soundfont found (set ARIA_SOUNDFONT, or use --midi-out PORT)"
+    for driver in _drivers():
+        try:
+            return FluidSynthPort(path, driver), f"FluidSynth through {driver}"
+        except Exception:
+            continue
+    return None, "silent: no audio device here (use --midi-out PORT; aria render mixes the sound in)"

@@ -1,0 +1,97 @@
+"""``aria perform`` in a real window (Xvfb, GLX on llvmpipe), conducted by
+the bundled baton log, with IFP, VMC out and the device log recorded."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import time
+
+import pytest
+
+from aria.intelligence.devices.log import read_log
+from aria.performing.production import DEFAULT_LOG
+
+from e2e_fixtures import Lines, VmcReceiver, aria, aria_process, start_xvfb
+
+LOG = f"log:{DEFAULT_LOG}"
+
+
+@pytest.fixture(scope="module")
+def display():
+    started = start_xvfb()
+    if started is None:
+        pytest.skip("Xvfb is not installed")
+    proc, name = started
+    yield name
+    proc.terminate()
+    proc.wait(5)
+
+
+def test_200_frames_of_the_default_performance_and_a_clean_exit(display, e2e_cache, tmp_path):
+    record = tmp_path / "perform.jsonl"
+    done = aria("perform", "--baton", LOG, "--frames", "200", "--size", "320x180", "--no-audio",
+                "--record", str(record), env={"DISPLAY": display}, timeout=120)
+    assert "stopped after 200 frames" in done.stderr and "Traceback" not in done.stderr
+    log = read_log(record)
+    assert log.header["recorded_by"] == "aria perform" and log.malformed == 0
+    assert log.events and all(e.kind == "sample" for e in log.events)
+    times = [e.t for e in log.events]
+    assert times == sorted(times), "recorded in the order handled, on the show's clock"
+
+
+def test_ifp_and_vmc_out_while_the_baton_conducts(display, e2e_cache, tmp_path):
+    from aria.intelligence.ifp.client import Client
+    receiver = VmcReceiver()
+    proc = aria_process("perform", "--baton", LOG, "--seconds", "7", "--size", "320x180", "--no-audio",
+                        "--ifp", "--port", "0", "--vmc-out", f"127.0.0.1:{receiver.port}",
+                        env={"DISPLAY": display})
+    lines = Lines(proc.stderr)
+    try:
+        port = int(re.search(r"IFP/1.0 on 127.0.0.1:(\d+)", lines.wait_for("IFP/1.0 on")).group(1))
+        with Client("127.0.0.1", port) as client:
+            assert client.actors() == ["Giggio", "Valquiria"]
+            client.execute("Valquiria", "Emocoes", "feliz")        # an IFP client drives a singer meanwhile
+        assert proc.wait(60) == 0, lines.text()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        receiver.close()
+    frames = int(re.search(r"stopped after (\d+) frames at beat ([\d.]+)", lines.text()).group(1))
+    beat = float(re.search(r"at beat ([\d.]+)", lines.text()).group(1))
+    assert beat > 4, "the log conducted the clock"
+    for actor in (0, 1):
+        messages = receiver.messages[actor]
+        applies = sum(1 for address, _ in messages if address == "/VMC/Ext/Blend/Apply")
+        assert applies >= 0.95 * frames, (applies, frames)        # one per frame (UDP on loopback)
+        names = {params[0] for address, params in messages if address == "/VMC/Ext/Blend/Val"}
+        assert {"jawOpen", "eyeBlinkLeft", "aa", "blink"} <= names
+        assert any(address == "/VMC/Ext/Bone/Pos" and params[0] == "Head" for address, params in messages)
+
+
+def test_esc_quits(display, e2e_cache):
+    proc = aria_process("perform", "--baton", LOG, "--seconds", "60", "--size", "320x180", "--no-audio",
+                        env={"DISPLAY": display})
+    lines = Lines(proc.stderr)
+    try:
+        lines.wait_for("Esc or Q quits")
+        time.sleep(0.5)
+        subprocess.run(["xdotool", "search", "--sync", "--name", "Aria — Mattinata", "windowfocus", "--sync",
+                        "key", "Escape"], env={**os.environ, "DISPLAY": display}, check=True, timeout=20,
+                       capture_output=True)
+        assert proc.wait(20) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "stopped after" in lines.text()
+
+
+def test_without_a_display_one_line_points_to_render(e2e_cache):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    done = subprocess.run([os.sys.executable, "-m", "aria", "perform"], capture_output=True, text=True, env=env,
+                          timeout=60)
+    assert done.returncode != 0
+    assert done.stderr.strip().count("\n") == 0 and "aria render" in done.stderr
+    done = aria("perform", env={"DISPLAY": ":9999"}, check=False)      # a display that is not there
+    assert done.returncode != 0 and "aria render" in done.stderr and "Traceback" not in done.stderr
