@@ -59,6 +59,8 @@ class Kiosk:
 
     def attract(self, t: float, why: str) -> None:
         live = self.live
+        if self.state != "attract":
+            why += f"; the performance had reached beat {live.production.clock.beat_at(t):.1f}"
         production = live.new_production(conducted=True, events=self.attract_events,
                                          anticipation=self.attract_anticipation)
         live.play(production)

@@ -180,7 +180,8 @@ class LiveShow:
             self.window.camera = name
 
     def _device_lost(self) -> None:
-        self.say("device lost; reconnecting (the show goes on)")
+        beat = self.production.clock.beat_at(self.clock.now())
+        self.say(f"device lost at beat {beat:.1f}; reconnecting (the show goes on)")
         acc = self.production.player.accompaniment
         if acc is not None:
             acc.all_notes_off()

@@ -1,0 +1,77 @@
+"""The parts of a live performance without a window: a device thread that
+crashes is restarted by the supervisor and the conductor keeps getting its
+events; the router hands a new production the visitor's last seconds."""
+
+from __future__ import annotations
+
+import time
+
+from aria.intelligence.devices.base import Adapter
+from aria.intelligence.devices.events import Event
+from aria.performing.baton import Baton
+from aria.performing.live import LiveOptions, LiveShow
+
+
+class Flaky(Adapter):
+    """Samples a baton at rest; its first read after opening crashes with a bug (not DeviceLost)."""
+
+    kind = "test"
+
+    def __init__(self, clock):
+        super().__init__("flaky", clock)
+        self.opens = 0
+        self.crashed = False
+
+    def open(self) -> None:
+        self.opens += 1
+
+    def read(self, timeout: float) -> list[Event]:
+        time.sleep(0.01)
+        if not self.crashed:
+            self.crashed = True
+            raise ZeroDivisionError("a bug in the adapter")
+        return [self._event("sample", {"pos": [0.0, 0.0, 0.4]})]
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_crashed_device_thread_is_restarted(e2e_cache, tmp_path):
+    record = tmp_path / "rec.jsonl"
+    live = LiveShow(None, Baton("test", "device"), LiveOptions(audio=False, record=record))
+    adapter = Flaky(live.clock.now)
+    live.baton.adapter = adapter
+    live.supervisor.initial_delay = 0.05
+    try:
+        live.start_parts()
+        deadline = time.monotonic() + 10
+        while live.router.events < 5 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert live.router.events >= 5, "events flow again after the crash"
+        (state,) = live.supervisor.states()
+        assert state.crashes == 1 and state.starts == 2 and "ZeroDivisionError" in state.last_error
+        live.production.show.step(live.clock.now())          # the show steps on meanwhile
+    finally:
+        live.close()
+    lines = record.read_text().splitlines()
+    assert len(lines) >= 6, "every event recorded through the hub"
+
+
+def test_a_new_production_sees_the_visitors_last_seconds(e2e_cache):
+    live = LiveShow(None, Baton("test", "window"), LiveOptions(audio=False))
+    try:
+        from aria.intelligence.conductor.simulate import Conducting, simulate
+        sim = simulate(Conducting(bpm=90, bars=1, rest=0.3, seed=4))
+        prep_end = 0.3 + 60 / 90 + 0.4          # the preparation and a little more
+        for t, pos in zip(sim.t, sim.pos):
+            if t > prep_end:
+                break
+            live.router.handle(Event(float(t), "baton", "sample", {"pos": [float(v) for v in pos]}))
+        first = live.production
+        assert first.conductor.follower.preparations, "the first production saw the preparation"
+        fresh = live.new_production(conducted=True)
+        live.play(fresh, replay_recent=True)
+        assert fresh is not first and fresh.conductor.follower.preparations, "replayed to the new one"
+        assert fresh.show is not first.show
+    finally:
+        live.close()
