@@ -26,7 +26,10 @@ def run_beats(*argv: str, capsys) -> dict:
     parser = argparse.ArgumentParser()
     beats_command.add_arguments(parser)
     assert beats_command.run(parser.parse_args([*argv, "--json"])) == 0
-    return json.loads(capsys.readouterr().out)
+    # The summary is the first thing printed; a thread left over from another
+    # test may print after it into the same captured stream, so decode only it.
+    summary, _ = json.JSONDecoder().raw_decode(capsys.readouterr().out)
+    return summary
 
 
 def test_bundled_logs_say_they_are_simulated():
