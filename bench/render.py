@@ -29,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=30.0, help="video seconds to render (default 30)")
     parser.add_argument("--size", type=parse_size, default=(1280, 720))
     parser.add_argument("--fps", type=float, default=30.0)
-    parser.add_argument("--preset", default="veryfast")
+    parser.add_argument("--preset", default="superfast")
     parser.add_argument("--samples", type=int, default=0)
     parser.add_argument("--keep", metavar="FILE", help="keep the video here")
     args = parser.parse_args(argv)

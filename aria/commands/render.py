@@ -45,8 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--melody", action="store_true", help="play the singers' lines on the synthesizer too")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
     parser.add_argument("--no-audio", action="store_true", help="video only")
-    parser.add_argument("--preset", default="veryfast",
-                        help="libx264 preset (ultrafast … veryslow; default veryfast)")
+    parser.add_argument("--preset", default="superfast",
+                        help="libx264 preset (ultrafast … veryslow; default superfast)")
     parser.add_argument("--crf", type=int, default=23, help="libx264 quality, lower is better (default 23)")
 
 

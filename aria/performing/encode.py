@@ -26,12 +26,17 @@ def ffmpeg_exe() -> str:
 class MuxedVideoWriter:
     """``with MuxedVideoWriter(path, (w, h), fps, audio=wav) as out: out.write(image)``.
 
-    ``preset``/``crf`` are libx264's (``veryfast`` and 23: a good picture at a
-    fraction of the default preset's time). Images are (h, w, 3) uint8, top
-    row first; sizes must be even (4:2:0 colour)."""
+    ``preset``, ``crf`` and ``threads`` are libx264's: ``superfast``, 23 and
+    one thread by default — a good picture at a fraction of the default
+    preset's time, and one encoder thread leaves the other core to the
+    rasteriser (on two cores more x264 threads made the whole render slower).
+    Images are (h, w, 3) uint8, top row first; sizes must be even (4:2:0)."""
 
     def __init__(self, path: str | Path, size: tuple[int, int], fps: float, audio: str | Path | None = None,
-                 preset: str = "veryfast", crf: int = 23, audio_bitrate: str = "128k", threads: int = 0):
+                 preset: str = "superfast", crf: int = 23, audio_bitrate: str = "128k", threads: int = 1,
+                 bottom_up: bool = False, tune: str | None = None):
+        """``bottom_up``: frames come as OpenGL reads them, bottom row first
+        (ffmpeg flips them, sparing a copy of every frame here)."""
         w, h = size
         if w % 2 or h % 2:
             raise ValueError(f"video size must be even, not {w}x{h}")
@@ -44,10 +49,16 @@ class MuxedVideoWriter:
             cmd += ["-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-b:a", audio_bitrate]
         else:
             cmd += ["-an"]
-        cmd += ["-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-pix_fmt", "yuv420p",
+        if bottom_up:
+            cmd += ["-vf", "vflip"]
+        self.bottom_up = bottom_up
+        cmd += ["-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-pix_fmt", "yuv420p"]
+        if tune:
+            cmd += ["-tune", tune]
+        cmd += [
                 "-threads", str(threads), "-movflags", "+faststart", str(self.path)]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-        self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=3)
+        self._queue: queue.Queue[memoryview | None] = queue.Queue(maxsize=3)
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._pump, name="video-encoder", daemon=True)
         self._thread.start()
@@ -69,12 +80,16 @@ class MuxedVideoWriter:
             pass
 
     def write(self, image: np.ndarray) -> None:
+        """One frame, (h, w, 3) uint8, top row first (bottom row first with
+        ``bottom_up``). The array must not change afterwards (it is sent as is,
+        from the writer thread): the stage returns a fresh one every frame."""
         h, w = image.shape[:2]
         if (w, h) != self.size or image.ndim != 3 or image.shape[2] != 3:
             raise ValueError(f"frame is {w}x{h}, the video is {self.size[0]}x{self.size[1]}")
         if self._error is not None:
             raise EncodeError(f"ffmpeg stopped: {self._stderr()}")
-        self._queue.put(np.ascontiguousarray(image, dtype=np.uint8).tobytes())
+        data = np.ascontiguousarray(image, dtype=np.uint8)      # no copy when it already is
+        self._queue.put(memoryview(data).cast("B"))
         self.frames += 1
 
     def _stderr(self) -> str:

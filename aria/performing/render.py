@@ -40,7 +40,7 @@ class RenderOptions:
     melody: bool = False                  # the singers' lines on the synth too
     soundfont: str | None = None
     audio: bool = True
-    preset: str = "veryfast"
+    preset: str = "superfast"
     crf: int = 23
 
 
@@ -180,12 +180,14 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
         bar = Progress(frames, options.fps, stream) if progress is None else None
         with OffscreenStage(production.actors, size=options.size, layout=layout, samples=options.samples) as stage, \
                 MuxedVideoWriter(output, options.size, options.fps, audio=wav, preset=options.preset,
-                                 crf=options.crf) as video:
+                                 crf=options.crf, bottom_up=True) as video:
             for i in range(frames):
                 t = i / options.fps
                 frame = production.show.step(t)
                 camera = options.camera or production.camera
-                video.write(stage.render(frame, camera))
+                # the stage flips GL's bottom-up rows with a view: flipped back it is the
+                # buffer as read, handed to ffmpeg (which flips it) without a copy
+                video.write(stage.render(frame, camera)[::-1])
                 if bar is not None:
                     bar.update(i + 1)
                 else:
