@@ -121,6 +121,8 @@ class LiveShow:
         self.on_production: list[Callable[[Production], None]] = []
         self.frame_hooks: list[Callable[[Frame], None]] = []
         self.kiosk: Any = None
+        self.recording: EventFeeder | None = None
+        self._held_since: float | None = None
         self._prepared: tuple | None = None
         self.production = self.new_production(conducted=baton.kind != "score")
         self.router = Router(self.production.conductor)
@@ -282,8 +284,8 @@ class LiveShow:
             self.supervisor.add(f"device {self.baton.adapter.name}", lambda stop: runner.run(until=stop.is_set))
         if self.baton.kind == "recording":
             # a recording plays on the show's clock through the hub (recorded again with --record)
-            self.production.add_feeder(EventFeeder(self.baton.events, self.hub.handle,
-                                                   offset=self.clock.now() + 0.05))
+            self.recording = EventFeeder(self.baton.events, self.hub.handle, offset=self.clock.now() + 0.05)
+            self.production.add_feeder(self.recording)
         if o.midi_out is not None:
             import mido
             try:
@@ -361,9 +363,20 @@ class LiveShow:
             if not self.options.kiosk:
                 self.say("the performance has ended" + ("" if self.baton.kind == "recording"
                                                          else " (Esc closes the window)"))
-        if (self.ended_at is not None and not self.options.kiosk and self.baton.kind == "recording"
-                and frame.time - self.ended_at > END_HOLD):
+        if self.options.kiosk or self.recording is None:
+            return
+        if self.ended_at is not None and frame.time - self.ended_at > END_HOLD:
             self.stop_event.set()
+        # a recording that stops conducting before the end: the music holds; close after a while
+        if self.recording.done and not p.clock.running(frame.time):
+            if self._held_since is None:
+                self._held_since = frame.time
+                if self.ended_at is None:
+                    self.say(f"the recording has ended at beat {p.clock.beat_at(frame.time):.1f}; the music holds")
+            elif frame.time - self._held_since > END_HOLD:
+                self.stop_event.set()
+        else:
+            self._held_since = None
 
     def close(self) -> None:
         self.supervisor.stop()

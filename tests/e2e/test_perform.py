@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import subprocess
 import time
 
@@ -95,3 +96,38 @@ def test_without_a_display_one_line_points_to_render(e2e_cache):
     assert done.stderr.strip().count("\n") == 0 and "aria render" in done.stderr
     done = aria("perform", env={"DISPLAY": ":9999"}, check=False)      # a display that is not there
     assert done.returncode != 0 and "aria render" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_recording_that_stops_conducting_closes_the_window_after_the_hold(display, e2e_cache, tmp_path):
+    short = tmp_path / "short.jsonl"
+    short.write_text("".join(DEFAULT_LOG.read_text().splitlines(keepends=True)[:400]))   # 4 s of it
+    done = aria("perform", "--baton", f"log:{short}", "--size", "320x180", "--no-audio",
+                env={"DISPLAY": display}, timeout=60)
+    assert "the recording has ended at beat" in done.stderr and "the music holds" in done.stderr
+    beat = float(re.search(r"stopped after \d+ frames at beat ([\d.]+)", done.stderr).group(1))
+    assert 2 <= beat < 10, "it held where the recording stopped conducting"
+
+
+def test_kiosk_console_only_after_the_unlock_word(display, e2e_cache):
+    proc = aria_process("perform", "--kiosk", "--baton", "mouse", "--seconds", "60", "--no-audio",
+                        env={"DISPLAY": display})
+    lines = Lines(proc.stderr)
+    env = {**os.environ, "DISPLAY": display}
+
+    def keys(*args: str) -> None:
+        subprocess.run(["xdotool", "search", "--sync", "--name", "Aria — Mattinata", "windowfocus", "--sync",
+                        *args], env=env, check=True, timeout=20, capture_output=True)
+    try:
+        lines.wait_for("kiosk: waiting")
+        time.sleep(0.5)
+        keys("key", "grave")                      # the console's usual key does nothing in a kiosk
+        keys("type", "--delay", "60", "aria")
+        lines.wait_for("console shown")
+        keys("type", "--delay", "60", "aria")
+        lines.wait_for("console hidden")
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert lines.text().count("console ") == 2, lines.text()
