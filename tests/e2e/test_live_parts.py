@@ -75,3 +75,25 @@ def test_a_new_production_sees_the_visitors_last_seconds(e2e_cache):
         assert fresh.show is not first.show
     finally:
         live.close()
+
+
+def test_the_ifp_server_is_started_again_when_it_dies(e2e_cache):
+    from aria.intelligence.ifp.client import Client
+    live = LiveShow(None, Baton("test", "window"), LiveOptions(audio=False, ifp=True, ifp_port=0))
+    live.supervisor.initial_delay = 0.05
+    try:
+        live.start_parts()
+        first = live.ifp
+        with Client("127.0.0.1", first.port) as client:
+            assert client.actors() == ["Giggio", "Valquiria"]
+        first.stop()                                   # the server's thread ends (as a crash would)
+        deadline = time.monotonic() + 10
+        while live.ifp is first and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert live.ifp is not first, "a new server thread"
+        with Client("127.0.0.1", live.ifp.port) as client:
+            assert client.actors() == ["Giggio", "Valquiria"]
+        state = next(s for s in live.supervisor.states() if s.name == "ifp")
+        assert state.crashes == 1 and "IFP server stopped" in state.last_error
+    finally:
+        live.close()
