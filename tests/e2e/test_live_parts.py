@@ -97,3 +97,54 @@ def test_the_ifp_server_is_started_again_when_it_dies(e2e_cache):
         assert state.crashes == 1 and "IFP server stopped" in state.last_error
     finally:
         live.close()
+
+
+class VirtualClock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+
+def test_kiosk_back_to_the_start_after_a_performance_then_the_attract_loop(e2e_cache):
+    """On a virtual clock, frame by frame: a visitor conducts the whole of
+    Mattinata (fast), the kiosk goes back to the start, nobody comes, the
+    attract loop plays the bundled log."""
+    import io
+
+    from aria.intelligence.conductor.simulate import Conducting, simulate
+    from aria.performing.kiosk import Kiosk
+    clock = VirtualClock()
+    out = io.StringIO()
+    live = LiveShow(None, Baton("test", "window"), LiveOptions(audio=False, kiosk=True, idle=4.0),
+                    stream=out, clock=clock)
+    try:
+        live.start_parts()
+        kiosk = Kiosk(live)
+        sim = simulate(Conducting(bpm=160, meter="4/4", bars=26, rest=0.5, seed=9, jitter=0.005))
+        events = [Event(float(t) + 1.0, "baton", "sample", {"pos": [float(v) for v in p]})
+                  for t, p in zip(sim.t, sim.pos)]
+        performed = None
+        k = 0
+        fps = 30
+        for i in range(int(62 * fps)):
+            clock.t = t = i / fps
+            while k < len(events) and events[k].t <= t:
+                live.hub.handle(events[k])
+                k += 1
+            frame = live.production.show.step(t)
+            kiosk.tick(frame)
+            if kiosk.state == "performing":
+                performed = live.production
+        states = [s for _, s in kiosk.history]
+        assert states[:4] == ["waiting", "performing", "waiting", "attract"], out.getvalue()
+        assert "the performance has ended" in out.getvalue()
+        sung = [s for s in performed.player.log if s.kind == "vowel"]
+        assert len(sung) > 100 and performed.clock.beat_at(45.0) >= performed.end_beat
+        attract_at = next(t for t, s in kiosk.history if s == "attract")
+        assert live.production is not performed
+        assert live.production.clock.beat_at(clock.t) > 4, "the attract loop's log conducts"
+        assert 62 - attract_at > 6
+    finally:
+        live.close()

@@ -131,3 +131,41 @@ def test_kiosk_console_only_after_the_unlock_word(display, e2e_cache):
         if proc.poll() is None:
             proc.kill()
     assert lines.text().count("console ") == 2, lines.text()
+
+
+def test_the_mouse_and_the_space_bar_conduct_and_are_recorded(display, e2e_cache, tmp_path):
+    record = tmp_path / "mouse.jsonl"
+    proc = aria_process("perform", "--baton", "mouse", "--seconds", "60", "--size", "320x180", "--no-audio",
+                        "--record", str(record), env={"DISPLAY": display})
+    lines = Lines(proc.stderr)
+    env = {**os.environ, "DISPLAY": display}
+
+    def xdo(*args: str) -> None:
+        subprocess.run(["xdotool", *args], env=env, check=True, timeout=20, capture_output=True)
+    try:
+        lines.wait_for("Esc or Q quits")
+        time.sleep(0.5)
+        xdo("search", "--sync", "--name", "Aria — Mattinata", "windowfocus", "--sync")
+        for _ in range(4):
+            xdo("key", "space")
+            time.sleep(0.45)
+        xdo("search", "--name", "Aria — Mattinata", "mousemove", "--window", "%1", "160", "40")
+        xdo("mousedown", "1")
+        for y in (60, 90, 120, 150, 120, 90):
+            xdo("search", "--name", "Aria — Mattinata", "mousemove", "--window", "%1", "160", str(y))
+            time.sleep(0.05)
+        xdo("mouseup", "1")
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    log = read_log(record)
+    taps = [e for e in log.events if e.kind == "tap"]
+    samples = [e for e in log.events if e.kind == "sample" and e.source == "mouse"]
+    assert len(taps) == 4 and len(samples) >= 4, log.events
+    heights = [e.data["pos"][1] for e in samples]
+    assert max(heights) - min(heights) > 0.02, "the pointer's height is the baton's"
+    beats = int(re.search(r"(\d+) beats conducted", lines.text()).group(1))
+    assert beats >= 3, "the taps are followed as beats"
