@@ -115,9 +115,11 @@ def detect_baton(clock: Callable[[], float] | None = None, folder: Path = PROFIL
             present = (d.get("vendor_id"), d.get("product_id")) in hid_found
         elif p.adapter == "midi":
             if midi_inputs is None:
+                from aria.performing.audio import _quiet_stderr
                 try:
                     import mido
-                    midi_inputs = list(mido.get_input_names())
+                    with _quiet_stderr():       # rtmidi prints ALSA's complaints where there is no sequencer
+                        midi_inputs = list(mido.get_input_names())
                 except Exception:
                     midi_inputs = []
             port = d.get("port")
