@@ -5,7 +5,7 @@ headers say so — from the gesture simulator, deterministically from a seed.
     .venv/bin/python tools/simulate_conductor.py [--seed N] [--out devices/logs]
 
 - ``baton-default.jsonl``: a trained conductor (lead 120 ms) beating 4/4 at
-  about 92 BPM with rubato for 16 bars, a Fastrak-like tracker at 100 Hz with
+  about 92 BPM with rubato for 26 bars (long enough for Mattinata), a Fastrak-like tracker at 100 Hz with
   noise and dropouts; the header lists the reference sound beats.
 - ``midi-clock.jsonl``: a sequencer's MIDI clock at 120 then 132 BPM with
   arrival jitter, stop, Song Position, continue.
@@ -29,7 +29,7 @@ SIMULATED = "SIMULATED by tools/simulate_conductor.py: not a recording of a real
 
 
 def baton_log(path: Path, seed: int) -> None:
-    c = Conducting(bpm=92, meter="4/4", bars=16, rate_hz=100, lead=0.12, jitter=0.012, rubato=0.08,
+    c = Conducting(bpm=92, meter="4/4", bars=26, rate_hz=100, lead=0.12, jitter=0.012, rubato=0.08,
                    noise=0.0015, dropout=0.02, burst=0.08, seed=seed)
     perf = simulate(c)
     header = {"simulated": True, "note": SIMULATED, "device": "baton tracker (Fastrak-like, metres, y up)",

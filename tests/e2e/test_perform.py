@@ -77,10 +77,15 @@ def test_esc_quits(display, e2e_cache):
     lines = Lines(proc.stderr)
     try:
         lines.wait_for("Esc or Q quits")
-        time.sleep(0.5)
-        subprocess.run(["xdotool", "search", "--sync", "--name", "Aria — Mattinata", "windowfocus", "--sync",
-                        "key", "Escape"], env={**os.environ, "DISPLAY": display}, check=True, timeout=20,
-                       capture_output=True)
+        # On a loaded machine the window may not be mapped or focusable yet: try a few times.
+        for attempt in range(5):
+            time.sleep(0.5 + attempt)
+            pressed = subprocess.run(["xdotool", "search", "--sync", "--name", "Aria — Mattinata", "windowfocus",
+                                      "--sync", "key", "Escape"], env={**os.environ, "DISPLAY": display},
+                                     timeout=20, capture_output=True)
+            if pressed.returncode == 0:
+                break
+        assert pressed.returncode == 0, pressed.stderr
         assert proc.wait(20) == 0
     finally:
         if proc.poll() is None:

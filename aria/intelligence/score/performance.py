@@ -122,7 +122,9 @@ class Performance:
         what happens when the beats stop), for
         :class:`aria.intelligence.conductor.session.Conductor`."""
         from aria.intelligence.conductor.follower import FollowerSettings
-        return FollowerSettings(anticipation=self.anticipation, on_stop=self.when_beats_stop, **overrides)
+        settings: dict[str, Any] = {"anticipation": self.anticipation, "on_stop": self.when_beats_stop}
+        settings.update(overrides)          # a command line's --anticipation wins over the file
+        return FollowerSettings(**settings)
 
     def layout(self) -> "StageLayout":
         """The stage: each cast member on its mark, the default cameras
