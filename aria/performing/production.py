@@ -82,10 +82,8 @@ class Production:
         self.fps = fps
         self.conducted = conducted
         self.start_bar = start_bar
-        self.settings = p.follower_settings()
-        if anticipation is not None:
-            # (follower_settings(anticipation=…) collides with its own keyword)
-            self.settings = dataclasses.replace(self.settings, anticipation=float(anticipation))
+        self.settings = (p.follower_settings() if anticipation is None
+                         else p.follower_settings(anticipation=float(anticipation)))
         self.show = Show(cast, seed=seed)
         # device events are at show times: commands start exactly at the event's time
         self.dispatcher = Dispatcher(self.show.compositor, time_map=lambda t: t)
