@@ -3,12 +3,15 @@ sub-folder's conftest can shadow)."""
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from aria.actions.actionfile import load_action_file
 from aria.expressions import ExpressionTable
 
 from core_fixtures import DATA, plain_expressions
+from xvfb_server import start_xvfb, stop_xvfb
 
 
 @pytest.fixture
@@ -19,3 +22,21 @@ def expressions() -> ExpressionTable:
 @pytest.fixture
 def tabela_i3(expressions):
     return load_action_file(DATA / "tabela_I3.txt", lambda e: expressions.resolve(e) is not None)
+
+
+@pytest.fixture(scope="module")
+def display():
+    """A fresh Xvfb for one module's window tests, as $DISPLAY while they run
+    (children inherit it); the tests are skipped where Xvfb is not installed."""
+    started = start_xvfb()
+    if started is None:
+        pytest.skip("Xvfb is not installed")
+    proc, name = started
+    old = os.environ.get("DISPLAY")
+    os.environ["DISPLAY"] = name
+    yield name
+    if old is None:
+        os.environ.pop("DISPLAY", None)
+    else:
+        os.environ["DISPLAY"] = old
+    stop_xvfb(proc)

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from aria.actions.compositor import Compositor, UnknownAction, UnknownGroup
-from aria.actions.actionfile import load_action_file
 from aria.actor import ActorDefinition, load_actor
 
 NAME = "trace"

@@ -59,27 +59,6 @@ def audio_samples(path: str | Path) -> np.ndarray:
     return np.frombuffer(out.stdout, "<i2").astype(np.float32) / 32768.0
 
 
-def start_xvfb():
-    """An Xvfb server on a free display number: (process, ":N"), or None
-    when the binary is missing."""
-    import shutil
-    import time
-    if shutil.which("Xvfb") is None:
-        return None
-    for number in range(141, 199):
-        if not Path(f"/tmp/.X11-unix/X{number}").exists() and not Path(f"/tmp/.X{number}-lock").exists():
-            break
-    proc = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 10
-    while not Path(f"/tmp/.X11-unix/X{number}").exists():
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            raise RuntimeError("Xvfb did not start")
-        time.sleep(0.05)
-    return proc, f":{number}"
-
-
 def aria_process(*args: str, env: dict | None = None) -> subprocess.Popen:
     """``python -m aria ARGS`` running, its stderr readable line by line."""
     return subprocess.Popen([sys.executable, "-m", "aria", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,

@@ -8,28 +8,17 @@ from __future__ import annotations
 import re
 import signal
 import socket
-import threading
 import time
 
 import numpy as np
-import pytest
 
 from aria.intelligence.conductor.simulate import Conducting, simulate
 
-from e2e_fixtures import Lines, aria_process, start_xvfb
+from e2e_fixtures import Lines, aria_process
 
 IDLE = 5.0
 
 
-@pytest.fixture(scope="module")
-def display():
-    started = start_xvfb()
-    if started is None:
-        pytest.skip("Xvfb is not installed")
-    proc, name = started
-    yield name
-    proc.terminate()
-    proc.wait(5)
 
 
 def _conducting(bars: int, rest: float, seed: int) -> np.ndarray:

@@ -9,25 +9,15 @@ import signal
 import subprocess
 import time
 
-import pytest
 
 from aria.intelligence.devices.log import read_log
 from aria.performing.production import DEFAULT_LOG
 
-from e2e_fixtures import Lines, VmcReceiver, aria, aria_process, start_xvfb
+from e2e_fixtures import Lines, VmcReceiver, aria, aria_process
 
 LOG = f"log:{DEFAULT_LOG}"
 
 
-@pytest.fixture(scope="module")
-def display():
-    started = start_xvfb()
-    if started is None:
-        pytest.skip("Xvfb is not installed")
-    proc, name = started
-    yield name
-    proc.terminate()
-    proc.wait(5)
 
 
 def test_200_frames_of_the_default_performance_and_a_clean_exit(display, e2e_cache, tmp_path):

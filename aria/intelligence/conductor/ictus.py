@@ -143,7 +143,6 @@ class IctusDetector:
         if apex is not None and apex[1] - low_y >= self.min_rise:
             times = [s[0] for s in self._history]
             values = [s[1] for s in self._history]
-            half = max(min(self.fit_window, t - low_t), 1e-9)
             # at low rates the falling side needs at least two samples
             spacing = (times[-1] - times[-5]) / 4.0 if len(times) >= 5 else 0.0
             when = refine_corner(times, values, low_t, max(self.fit_window, 2.5 * spacing), after=t - low_t)
