@@ -5,7 +5,9 @@ the compositor), rig (face rig, body clips, matrix palettes), morph (CPU
 morph blending and posing the vertices in stage space, one buffer write per
 actor), draw (GL commands until finished) and readback (pixels to numpy).
 The actors idle (breathing, blinking, their idle clip) and half of them
-dance, so every phase has work.
+dance, so every phase has work. One more row repeats 2 actors at 1280×720
+with the operator console open (one actor's panel) and gives the time the
+console adds (goal: ≤ 3 ms).
 
 Run: .venv/bin/python bench/stage.py [--frames N] [--samples S]
 The last line is ``stage p95 ms 2 actors 1280x720: X`` (goal: ≤ 16.7 on
@@ -39,9 +41,13 @@ def cast(n: int) -> list:
 
 
 def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
-        full_detail: bool = False) -> dict[str, np.ndarray]:
+        full_detail: bool = False, console: bool = False) -> dict[str, np.ndarray]:
     actors = cast(n)
     show = Show(actors, seed=11)
+    overlay = None
+    if console:     # the operator console open on the first actor's panel, drawn over the stage
+        from aria.intelligence.console.panels import ConsoleOverlay
+        overlay = ConsoleOverlay(ctx, show, open_actors=[actors[0].name])
     for i, actor in enumerate(actors):
         if i % 2:
             show.body.play(actor.name, "dance")
@@ -50,7 +56,7 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
         if full_detail:
             r.far_below_px = 0      # never the far level of detail
         names = tuple(a.name for a in actors)
-        out = {k: [] for k in PHASES}
+        out = {k: [] for k in PHASES + ("console",)}
         for i in range(frames + 10):
             t = i / 60
             frame = show.step(t)
@@ -64,6 +70,11 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
             r.draw(stage.camera("stage"), stage.target.fbo)
             stage.ctx.finish()
             t3 = time.perf_counter()
+            if overlay is not None:
+                overlay.draw(size)
+                stage.ctx.finish()
+            tc = time.perf_counter()
+            t3, console_ms = tc, (tc - t3) * 1e3
             stage.target.read()
             t4 = time.perf_counter()
             if i < 10:          # warm-up: shader compilation, the set's cached image
@@ -73,6 +84,9 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
             out["morph"].append((t2 - t1) * 1e3)
             out["draw"].append((t3 - t2) * 1e3)
             out["readback"].append((t4 - t3) * 1e3)
+            out["console"].append(console_ms)
+    if overlay is not None:
+        overlay.release()
     return {k: np.array(v) for k, v in out.items()}
 
 
@@ -104,6 +118,14 @@ def main(argv: list[str] | None = None) -> int:
             cells = " | ".join(f"{np.median(times[p]):5.2f} {np.percentile(times[p], 95):5.2f}" for p in PHASES)
             print(f"{n:>6} {size[0]:>4}x{size[1]:<4} | {cells} | {np.median(total):9.2f} "
                   f"{np.percentile(total, 95):5.2f}", flush=True)
+    runs = [run(ctx, 2, (1280, 720), args.frames, args.samples, args.full_detail, console=True)
+            for _ in range(max(1, args.repeat))]
+    times = min(runs, key=lambda r: np.percentile(sum(r[p] for p in PHASES + ("console",)), 95))
+    total = sum(times[p] for p in PHASES + ("console",))
+    cells = " | ".join(f"{np.median(times[p]):5.2f} {np.percentile(times[p], 95):5.2f}" for p in PHASES)
+    print(f"{2:>6} {1280:>4}x{720:<4} | {cells} | {np.median(total):9.2f} {np.percentile(total, 95):5.2f}"
+          f"   with the console open: console med {np.median(times['console']):.2f} "
+          f"p95 {np.percentile(times['console'], 95):.2f} ms", flush=True)
     p95 = float(np.percentile(result[(2, (1280, 720))], 95))
     print(f"stage p95 ms 2 actors 1280x720: {p95:.2f}")
     return 0
