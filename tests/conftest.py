@@ -40,3 +40,17 @@ def display():
     else:
         os.environ["DISPLAY"] = old
     stop_xvfb(proc)
+
+
+@pytest.fixture(scope="session")
+def aria_cache(tmp_path_factory):
+    """A fresh score cache for the session ($ARIA_CACHE_DIR), so tests never
+    read or fill the user's ~/.cache/aria."""
+    folder = tmp_path_factory.mktemp("aria-cache")
+    old = os.environ.get("ARIA_CACHE_DIR")
+    os.environ["ARIA_CACHE_DIR"] = str(folder)
+    yield folder
+    if old is None:
+        os.environ.pop("ARIA_CACHE_DIR", None)
+    else:
+        os.environ["ARIA_CACHE_DIR"] = old

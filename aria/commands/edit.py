@@ -12,24 +12,16 @@ from __future__ import annotations
 import argparse
 import sys
 
+from aria.commands.arguments import parse_size
+
 NAME = "edit"
 HELP = "the Expression Creation module: sliders over ACTOR's basic library, save created expressions"
-
-
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-        if w <= 0 or h <= 0:
-            raise ValueError
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size must look like 1280x720, not {text!r}") from None
-    return w, h
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("actor", metavar="ACTOR", help="actor name (under actors/) or folder")
     parser.add_argument("--load", metavar="NAME", help="start with this created expression in the sliders")
-    parser.add_argument("--size", type=_size, default=(1280, 720), help="window size, e.g. 1280x720")
+    parser.add_argument("--size", type=parse_size, default=(1280, 720), help="window size, e.g. 1280x720")
     parser.add_argument("--samples", type=int, default=4, help="multisampling (0 is fastest on a CPU renderer)")
     parser.add_argument("--frames", type=int, help="close after this many frames")
     parser.add_argument("--png", metavar="FILE", help="no window: render the editor offscreen once to FILE")

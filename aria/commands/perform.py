@@ -9,7 +9,7 @@ import signal
 import sys
 from pathlib import Path
 
-from aria.commands.render import parse_size
+from aria.commands.arguments import parse_size
 
 NAME = "perform"
 HELP = "perform a score live in a window, following a conductor (baton, MIDI, OSC, mouse, taps or a log)"

@@ -4,23 +4,13 @@ conducted by a recorded log, to an MP4 with the accompaniment as AAC."""
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 
+from aria.commands.arguments import parse_size
 from aria.performing.production import DEFAULT_LOG
 
 NAME = "render"
 HELP = "render a performance offscreen to an MP4 video with sound, conducted by a recorded log"
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
-    if not m:
-        raise argparse.ArgumentTypeError(f"size must look like 1280x720, not {text!r}")
-    w, h = int(m.group(1)), int(m.group(2))
-    if not (16 <= w <= 7680 and 16 <= h <= 4320) or w % 2 or h % 2:
-        raise argparse.ArgumentTypeError(f"size must be even numbers between 16x16 and 7680x4320, not {text!r}")
-    return w, h
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -5,23 +5,15 @@ from __future__ import annotations
 
 import argparse
 
+from aria.commands.arguments import parse_size
+
 NAME = "show"
 HELP = "open the stage with ACTORs idling (keys: C camera, H HUD, F fullscreen, R reload, Esc quit)"
 
 
-def _size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-        if w <= 0 or h <= 0:
-            raise ValueError
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size must look like 1280x720, not {text!r}") from None
-    return w, h
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("actors", nargs="+", metavar="ACTOR", help="actor names (under actors/) or folders")
-    parser.add_argument("--size", type=_size, default=(1280, 720), help="window size, e.g. 1280x720")
+    parser.add_argument("--size", type=parse_size, default=(1280, 720), help="window size, e.g. 1280x720")
     parser.add_argument("--fullscreen", action="store_true", help="fill the primary monitor (kiosks)")
     parser.add_argument("--camera", default="stage", help="first camera: stage, wide, close or face:<actor>")
     parser.add_argument("--samples", type=int, default=None,

@@ -52,10 +52,7 @@ def render_fluidsynth(timed: Iterable[tuple[float, mido.Message]], soundfont: st
         return np.zeros(0, dtype=np.float32)
     fs = fluidsynth.Synth(gain=gain, samplerate=float(rate))
     try:
-        sfid = fs.sfload(path)
-        for channel in range(16):
-            if channel != 9:
-                fs.program_select(channel, sfid, 0, 0)
+        select_general_midi(fs, path)
         origin = timed[0][0] if start is None else start
         chunks: list[np.ndarray] = []
         done = 0
@@ -64,14 +61,7 @@ def render_fluidsynth(timed: Iterable[tuple[float, mido.Message]], soundfont: st
             if frame > done:
                 chunks.append(fs.get_samples(frame - done))
                 done = frame
-            if msg.type == "note_on":
-                fs.noteon(msg.channel, msg.note, msg.velocity)
-            elif msg.type == "note_off":
-                fs.noteoff(msg.channel, msg.note)
-            elif msg.type == "control_change":
-                fs.cc(msg.channel, msg.control, msg.value)
-            elif msg.type == "program_change":
-                fs.program_change(msg.channel, msg.program)
+            send_message(fs, msg)
         chunks.append(fs.get_samples(int(tail * rate)))
     finally:
         fs.delete()
@@ -86,3 +76,23 @@ def render_best(timed: Iterable[tuple[float, mido.Message]], rate: int = 44100, 
     if fluidsynth_available(soundfont):
         return render_fluidsynth(timed, soundfont, rate, start), "fluidsynth"
     return synth.render(timed, rate, start), "builtin"
+
+
+def select_general_midi(fs, soundfont: str) -> None:
+    """Load the soundfont and give every channel but the drums (10) piano."""
+    sfid = fs.sfload(soundfont)
+    for channel in range(16):
+        if channel != 9:
+            fs.program_select(channel, sfid, 0, 0)
+
+
+def send_message(fs, msg: mido.Message) -> None:
+    """Play one MIDI message on a pyfluidsynth ``Synth`` (other kinds are ignored)."""
+    if msg.type == "note_on":
+        fs.noteon(msg.channel, msg.note, msg.velocity)
+    elif msg.type == "note_off":
+        fs.noteoff(msg.channel, msg.note)
+    elif msg.type == "control_change":
+        fs.cc(msg.channel, msg.control, msg.value)
+    elif msg.type == "program_change":
+        fs.program_change(msg.channel, msg.program)

@@ -11,7 +11,7 @@ import os
 
 import mido
 
-from aria.music.fluid import find_soundfont
+from aria.music.fluid import find_soundfont, select_general_midi, send_message
 
 
 def _drivers() -> list[str]:
@@ -56,23 +56,12 @@ class FluidSynthPort(mido.ports.BaseOutput):
         if not self._driver:
             self._fs.delete()
             raise OSError(f"FluidSynth cannot open the {driver} audio device")
-        sfid = self._fs.sfload(soundfont)
-        for channel in range(16):
-            if channel != 9:
-                self._fs.program_select(channel, sfid, 0, 0)
+        select_general_midi(self._fs, soundfont)
         self.driver = driver
         super().__init__(name=f"fluidsynth ({driver})", **kw)
 
     def _send(self, msg: mido.Message) -> None:
-        fs = self._fs
-        if msg.type == "note_on":
-            fs.noteon(msg.channel, msg.note, msg.velocity)
-        elif msg.type == "note_off":
-            fs.noteoff(msg.channel, msg.note)
-        elif msg.type == "control_change":
-            fs.cc(msg.channel, msg.control, msg.value)
-        elif msg.type == "program_change":
-            fs.program_change(msg.channel, msg.program)
+        send_message(self._fs, msg)
 
     def _close(self) -> None:
         try:

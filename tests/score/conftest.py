@@ -3,23 +3,14 @@ through a cache folder of the session's own (the user's cache untouched)."""
 
 from __future__ import annotations
 
-import os
-
 import pytest
 
 from score_fixtures import shared
 
 
 @pytest.fixture(scope="session")
-def score_cache(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("aria-cache")
-    old = os.environ.get("ARIA_CACHE_DIR")
-    os.environ["ARIA_CACHE_DIR"] = str(folder)
-    yield folder
-    if old is None:
-        os.environ.pop("ARIA_CACHE_DIR", None)
-    else:
-        os.environ["ARIA_CACHE_DIR"] = old
+def score_cache(aria_cache):
+    return aria_cache
 
 
 @pytest.fixture(scope="session")

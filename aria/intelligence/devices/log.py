@@ -9,52 +9,29 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from aria.intelligence.devices.events import BadEvent, Event
+from aria.jsonlines import JsonLinesWriter
 
 LOG_VERSION = 1
 
 
-class LogWriter:
+class LogWriter(JsonLinesWriter):
     """Appends events from any thread; each line is flushed as written so a
     crash loses at most the line being written."""
 
     def __init__(self, path: str | Path, header: dict[str, Any] | None = None):
-        self.path = Path(path)
-        self._lock = threading.Lock()
-        self._out: IO[str] = open(self.path, "w", encoding="utf-8")
-        head = {"aria_log": LOG_VERSION}
-        head.update(header or {})
-        self._out.write(json.dumps(head) + "\n")
-        self._out.flush()
-        self.count = 0
+        super().__init__(path, {"aria_log": LOG_VERSION, **(header or {})})
 
     def write(self, event: Event) -> None:
-        line = event.to_json()
-        with self._lock:
-            if self._out.closed:
-                return
-            self._out.write(line + "\n")
-            self._out.flush()
-            self.count += 1
+        self.write_line(event.to_json())
 
     __call__ = write
-
-    def close(self) -> None:
-        with self._lock:
-            self._out.close()
-
-    def __enter__(self) -> "LogWriter":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 @dataclass

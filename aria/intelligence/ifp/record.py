@@ -21,51 +21,28 @@ from __future__ import annotations
 
 import json
 import re
-import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from aria.errors import FileError, Problem
+from aria.jsonlines import JsonLinesWriter
 from aria.intelligence.ifp.server import IFPServer, ShowLike
 
 LOG_VERSION = 1
 _STOP_BY_ID = re.compile(r"(ACTOR\s+\S+\s+StopAction\s+)(\d+)\s*\Z", re.IGNORECASE)
 
 
-class SessionRecorder:
+class SessionRecorder(JsonLinesWriter):
     """Appends recorded commands to a file; each line flushed as written, so
     a crash loses at most the line in progress. Pass it as ``recorder=``."""
 
     def __init__(self, path: str | Path, header: dict[str, Any] | None = None):
-        self.path = Path(path)
-        self._lock = threading.Lock()
-        self._out: IO[str] = open(self.path, "w", encoding="utf-8")
-        head: dict[str, Any] = {"aria_ifp_log": LOG_VERSION}
-        head.update(header or {})
-        self._out.write(json.dumps(head) + "\n")
-        self._out.flush()
-        self.count = 0
+        super().__init__(path, {"aria_ifp_log": LOG_VERSION, **(header or {})})
 
     def __call__(self, record: dict[str, Any]) -> None:
-        line = json.dumps(record, separators=(",", ":"))
-        with self._lock:
-            if self._out.closed:
-                return
-            self._out.write(line + "\n")
-            self._out.flush()
-            self.count += 1
-
-    def close(self) -> None:
-        with self._lock:
-            self._out.close()
-
-    def __enter__(self) -> "SessionRecorder":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+        self.write_line(json.dumps(record, separators=(",", ":")))
 
 
 @dataclass(frozen=True)
