@@ -225,8 +225,9 @@ class Compositor:
         self._by_name: dict[str, _Actor] = {}
         self._instances: dict[int, _Instance] = {}
         self._slots = 0
-        self._slot_transparency = np.zeros(0)
-        self._slot_additive = np.zeros(0, dtype=bool)
+        # Per group slot, plus a last "empty" slot (fully transparent) that pads short group orders.
+        self._slot_transparency = np.ones(1)
+        self._slot_additive = np.zeros(1, dtype=bool)
         self._time = -math.inf
         self._inst = _Rows({
             "start": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
@@ -274,8 +275,8 @@ class Compositor:
     def _new_group(self, actor: _Actor, name: str, transparency: float, definition: GroupDef | None) -> _Group:
         group = _Group(name, actor, self._slots, transparency, OVER, definition)
         self._slots += 1
-        self._slot_transparency = np.append(self._slot_transparency, transparency)
-        self._slot_additive = np.append(self._slot_additive, False)
+        self._slot_transparency = np.insert(self._slot_transparency, group.slot, transparency)
+        self._slot_additive = np.insert(self._slot_additive, group.slot, False)
         actor.groups[name] = group
         if definition is None or not actor.order or actor.order[-1].name != ALL_GROUP:
             actor.order.append(group)
@@ -721,8 +722,8 @@ class Compositor:
                 matrix[a.index, : len(a.order)] = [grp.slot for grp in a.order]
             self._order_matrix = matrix
         order = self._order_matrix
-        transparency = np.append(self._slot_transparency, 1.0)[order]
-        additive = np.append(self._slot_additive, False)[order]
+        transparency = self._slot_transparency[order]
+        additive = self._slot_additive[order]
         return composite_groups(g[order], k[order], transparency, additive)
 
 

@@ -211,11 +211,9 @@ class Impulse(Curve):
             raise ValueError("impulse duration must not be negative")
         self._above = Noise(self.params[0], self.params[1], -self.params[2])
 
-    def rises(self, t0, t1, seed=0):
-        return self._above.latest_rise(t0, t1, seed)
-
     def latest_rise(self, t0, t1, seed=0):
-        return self.rises(t0, t1, seed)
+        # The impulse rises exactly where the noise crosses the reference upwards.
+        return self._above.latest_rise(t0, t1, seed)
 
     def grid_step(self):
         return self._above.grid_step()
@@ -225,7 +223,7 @@ class Impulse(Curve):
         t = np.asarray(t, dtype=float)
         if duration <= 0:
             return np.zeros(t.shape)
-        edge = self.rises(t - duration, t, seed)
+        edge = self.latest_rise(t - duration, t, seed)
         return np.where(np.isnan(edge), 0.0, 1.0)
 
 
