@@ -11,7 +11,8 @@ from hypothesis import given, settings, strategies as st
 
 from aria.intelligence.conductor.clock import MusicalClock, catch_up_rate
 from aria.intelligence.conductor.fmeasure import f_measure, match_beats
-from aria.intelligence.conductor.ictus import IctusDetector, Ictus, Preparation, refine_minimum
+from aria.intelligence.conductor.ictus import (IctusDetector, Ictus, Preparation, corner_across_gap,
+                                              refine_minimum)
 from aria.intelligence.conductor.tempo import TempoEstimator, fold_period, limit_change, snap_interval
 
 
@@ -104,6 +105,57 @@ def test_detector_refractory_and_bad_samples():
     assert d.feed(0.25, 0.0) == []             # out of time order
     assert d.feed(0.4, float("nan")) == []
     assert d.ignored == 2
+
+
+def test_corner_across_gap_extrapolates_the_fall_to_the_bottom_level():
+    # falling at 1 m/s into a bottom at height 0 at t = 0; samples every
+    # 33 ms, and the bottom lost in a 130 ms dropout
+    t = [-0.132, -0.099, -0.066, -0.033, 0.1, 0.133]
+    y = [0.132, 0.099, 0.066, 0.033, 0.2, 0.25]
+    assert corner_across_gap(t, y, lowest=3, gap=3, level=0.0, span=0.1) == pytest.approx(0.0, abs=1e-9)
+    # a bottom level of 1 cm up is reached 10 ms sooner
+    assert corner_across_gap(t, y, lowest=3, gap=3, level=0.01, span=0.1) == pytest.approx(-0.01, abs=1e-9)
+    # never past the first sample after the gap
+    assert corner_across_gap(t, y, lowest=3, gap=3, level=-1.0, span=0.1) == pytest.approx(0.1)
+
+
+def test_corner_across_gap_sees_a_lowest_sample_already_on_the_rebound():
+    # the fall reaches 0 at t = 0 (lost in the gap before the lowest
+    # sample); the lowest sample at +0.02 is 4 cm up, on the rebound
+    t = [-0.099, -0.066, -0.033, 0.02, 0.12, 0.15]
+    y = [0.099, 0.066, 0.033, 0.04, 0.3, 0.32]
+    assert corner_across_gap(t, y, lowest=3, gap=3, level=0.0, span=0.1) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_dropout_at_the_bottom_still_places_the_beat():
+    # 100 BPM V strokes at 30 Hz: fall at 1 m/s, bounce at 2 m/s; every
+    # third bottom falls into a 120 ms dropout
+    period, bottoms = 0.6, [0.5 + 0.6 * k for k in range(9)]
+    t = np.arange(0.0, 6.0, 1 / 30)
+
+    def height(x):
+        dt = (x - bottoms[0]) % period
+        return 2.0 * dt if dt < 0.125 else 0.25 if dt < 0.35 else 0.25 - (dt - 0.35)
+
+    lost = bottoms[2::3]
+    keep = [x for x in t if not any(b - 0.06 < x < b + 0.06 for b in lost)]
+    d = IctusDetector()
+    found = [e.time for x in keep for e in d.feed(float(x), float(height(x))) if isinstance(e, Ictus)]
+    errors = [min(abs(f - b) for f in found) for b in bottoms[1:-1]]
+    assert len(found) >= len(bottoms) - 2
+    assert max(errors) < 0.025
+
+
+def test_the_follower_shortens_the_refractory_time_at_fast_tempi():
+    from aria.intelligence.conductor.follower import BeatFollower, FollowerSettings
+    f = BeatFollower(FollowerSettings(refractory=0.25))
+    for k in range(6):
+        f.tap(1.0 + k / 3.0)      # 180 BPM
+    assert f.detector.refractory == pytest.approx(0.6 / 3.0, rel=0.05)
+    slow = BeatFollower(FollowerSettings(refractory=0.25))
+    for k in range(6):
+        slow.tap(1.0 + k)         # 60 BPM: the configured time stands
+    assert slow.detector.refractory == 0.25
 
 
 def test_preparation_predicts_downbeat():

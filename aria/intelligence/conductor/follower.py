@@ -181,6 +181,8 @@ class BeatFollower:
                 clock.hold(now, cap)
         else:
             clock.plan(now, target, sound + s.catch_up * period, period, cap=cap)
+        # a hurried beat at a fast tempo may come sooner than the configured refractory time
+        self.detector.refractory = min(s.refractory, 0.6 * period)
         beat = Beat(time=sound, ictus=ictus, detected_at=now, index=self._index,
                     bpm=60.0 / period, dynamics=dynamics)
         self.beats.append(beat)

@@ -6,9 +6,13 @@ it (2 cm, as open implementations do), an apex once it has fallen
 ``min_rise`` below it. Hysteresis, not a velocity sign, so tracker noise of a
 few millimetres never makes a beat, at any sample rate. A bottom is a beat
 when the stroke that led into it fell at least ``min_rise`` and the previous
-beat is at least ``refractory`` seconds before it. Its time is refined below
-the sample spacing by a least-squares parabola over the samples around the
-lowest one, so 30 Hz trackers place beats as well as 240 Hz ones.
+beat is at least ``refractory`` seconds before it (the follower shortens that
+to 60 % of the beat at fast tempi, where a hurried beat of a 180 BPM
+conductor comes 250 ms after the one before). Its time is refined below the
+sample spacing as the corner of the V the baton draws (:func:`refine_corner`),
+so 30 Hz trackers place beats nearly as well as 240 Hz ones. When a dropout
+swallowed the bottom and only one sample of the rebound has arrived, the beat
+waits for the next sample: one line through one point has no slope.
 
 The preparatory gesture (the conductor's "breath" before the first
 downbeat) is a rise of at least ``prep_travel`` from rest to an apex; the
@@ -18,6 +22,7 @@ as the first beat period."""
 from __future__ import annotations
 
 import math
+import statistics
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -97,6 +102,8 @@ class IctusDetector:
         self._last_bottom: tuple[float, float] | None = None
         self._last_beat: float = -math.inf
         self._last_t: float = -math.inf
+        self._pending: tuple[tuple[float, float], tuple[float, float]] | None = None   # (low, apex)
+        self._levels: deque[float] = deque(maxlen=5)   # heights of the recent well-seen bottoms
         self.ignored = 0   # samples out of time order or not finite
 
     def feed(self, t: float, y: float) -> list[Ictus | Preparation]:
@@ -110,6 +117,10 @@ class IctusDetector:
         while self._history and self._history[0][0] < horizon:
             self._history.popleft()
         out: list[Ictus | Preparation] = []
+        if self._pending is not None:
+            low, apex = self._pending
+            self._pending = None
+            self._emit(low, apex, t, out)
         if self._mode == "unknown":
             if self._low is None or y < self._low[1]:
                 self._low = (t, y)
@@ -141,17 +152,47 @@ class IctusDetector:
         low_t, low_y = self._low
         apex = self._last_apex
         if apex is not None and apex[1] - low_y >= self.min_rise:
-            times = [s[0] for s in self._history]
-            values = [s[1] for s in self._history]
-            # at low rates the falling side needs at least two samples
-            spacing = (times[-1] - times[-5]) / 4.0 if len(times) >= 5 else 0.0
-            when = refine_corner(times, values, low_t, max(self.fit_window, 2.5 * spacing), after=t - low_t)
-            if when - self._last_beat >= self.refractory:
-                out.append(Ictus(time=when, detected_at=t, size=apex[1] - low_y))
-                self._last_beat = when
+            rising = sum(1 for st, _ in self._history if st > low_t)
+            if rising < 2 and t - low_t > 2.0 * self._spacing():
+                self._pending = (self._low, apex)   # a gap at the bottom: wait for a second rising sample
+            else:
+                self._emit(self._low, apex, t, out)
         self._last_bottom = self._low
         self._mode = "up"
         self._high = (t, self._history[-1][1])
+
+    def _spacing(self) -> float:
+        """Typical sample spacing: the median of the last few, so one dropout does not stretch it."""
+        times = [self._history[i][0] for i in range(max(0, len(self._history) - 6), len(self._history))]
+        gaps = sorted(b - a for a, b in zip(times, times[1:]))
+        return gaps[len(gaps) // 2] if gaps else 0.0
+
+    def _emit(self, low: tuple[float, float], apex: tuple[float, float], now: float, out: list) -> None:
+        low_t, low_y = low
+        times = [s[0] for s in self._history]
+        values = [s[1] for s in self._history]
+        spacing = self._spacing()
+        i = times.index(low_t)
+        # at low rates each side of the V needs at least two samples
+        half = max(self.fit_window, 2.5 * spacing)
+        # a gap matters where the baton was still at the bottom's level on one side of it
+        near = [j for j in range(max(0, i - 3), min(len(times) - 1, i + 3))
+                if min(values[j], values[j + 1]) <= low_y + 0.2 * self.min_rise]
+        widest, gap = max(((times[j + 1] - times[j], j) for j in near), default=(0.0, i))
+        if spacing > 0 and widest > max(1.5 * spacing, 0.025):
+            # a dropout took the bottom: no V to fit across it
+            level = statistics.median(self._levels) if self._levels else low_y
+            when = corner_across_gap(times, values, i, gap, level, span=half, tolerance=0.2 * self.min_rise)
+        else:
+            fit = corner_fit(times, values, low_t, half, after=now - low_t)
+            if fit is None:
+                when = refine_minimum(times, values, low_t, half)
+            else:
+                when = fit[0]
+                self._levels.append(fit[1])
+        if when - self._last_beat >= self.refractory:
+            out.append(Ictus(time=when, detected_at=now, size=apex[1] - low_y))
+            self._last_beat = when
 
     def _apex_confirmed(self, t: float, out: list) -> None:
         apex = self._high
@@ -198,6 +239,14 @@ def refine_corner(times: Sequence[float], values: Sequence[float], centre: float
     do not make a V. ``after`` widens the rising side's window (at
     confirmation only the samples up to now exist, so the falling side may
     look further back than the rising side looks forward)."""
+    fit = corner_fit(times, values, centre, half_width, after)
+    return refine_minimum(times, values, centre, half_width) if fit is None else fit[0]
+
+
+def corner_fit(times: Sequence[float], values: Sequence[float], centre: float, half_width: float,
+               after: float | None = None) -> tuple[float, float] | None:
+    """The V corner of :func:`refine_corner` as ``(time, height)``, or None
+    when no V fits."""
     t = np.asarray(times, dtype=float)
     y = np.asarray(values, dtype=float)
     after = half_width if after is None else after
@@ -218,10 +267,50 @@ def refine_corner(times: Sequence[float], values: Sequence[float], centre: float
             continue
         residual = r1 + r2
         if best is None or residual < best[0]:
-            best = (residual, centre + x)
+            best = (residual, centre + x, a1 * x + b1)
     if best is None:
-        return refine_minimum(times, values, centre, half_width)
-    return float(best[1])
+        return None
+    return float(best[1]), float(best[2])
+
+
+def corner_across_gap(times: Sequence[float], values: Sequence[float], lowest: int, gap: int, level: float,
+                      span: float, tolerance: float = 0.004) -> float:
+    """Time of a bottom that fell into a dropout between samples ``gap`` and
+    ``gap + 1`` (``lowest`` is the index of the lowest sample).
+
+    The baton comes into the ictus at a steady speed and rebounds sharply on
+    a curve, so the fall, not the rebound, says where the bottom was: a line
+    through the falling samples of the last ``span`` seconds before the
+    bottom, extrapolated down to ``level`` (where the recent bottoms were),
+    kept inside the gap. A lowest sample more than ``tolerance`` above the
+    line through the samples before it is already on the rebound, and the
+    bottom lies before it."""
+    t = np.asarray(times, dtype=float)
+    y = np.asarray(values, dtype=float)
+    i, end = int(lowest), int(gap)
+    if end >= i > 0:
+        line = _fall_line(t, y, i - 1, span)
+        if line is not None and y[i] > line[1] + line[0] * (t[i] - t[i - 1]) + tolerance:
+            end = i - 1
+    line = _fall_line(t, y, end, span)
+    if line is None or line[0] >= 0:
+        return float(t[end])
+    slope, height = line
+    latest = t[end + 1] if end + 1 < t.size else math.inf
+    return float(min(t[end] + max(0.0, height - level) / -slope, latest))
+
+
+def _fall_line(t: np.ndarray, y: np.ndarray, end: int, span: float) -> tuple[float, float] | None:
+    """Slope and fitted height at ``t[end]`` of a line through the samples
+    of the ``span`` seconds up to ``t[end]`` (at least two)."""
+    side = (t >= t[end] - span - 1e-12) & (t <= t[end])
+    side[end + 1:] = False
+    if side.sum() < 2:
+        side[max(0, end - 1): end + 1] = True
+    if side.sum() < 2:
+        return None
+    (slope, intercept), _ = _line(t[side] - t[end], y[side])
+    return slope, intercept
 
 
 def _line(x: np.ndarray, y: np.ndarray) -> tuple[tuple[float, float], float]:
