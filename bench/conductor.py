@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import statistics
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -72,19 +74,84 @@ def pooled_f(counts: list[tuple[int, int, int]]) -> float:
     return 2.0 * precision * recall / (precision + recall)
 
 
-def scheduling_jitter(seconds: float = 3.0) -> tuple[float, float, float]:
-    """Sixteenth notes at 132 BPM in real time; lateness of each send against
-    the time the clock says its beat is."""
+PROBE = r"""
+import json, os, sys, time
+try:   # ahead of any busy process, so only a pause of the whole machine makes it late
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(20))
+except (AttributeError, OSError):
+    pass
+due = json.loads(sys.stdin.readline())
+late = []
+for d in due:
+    while d - time.perf_counter() > 0.0015:
+        time.sleep(min(0.002, d - time.perf_counter() - 0.0015))
+    while time.perf_counter() < d:
+        pass
+    late.append(time.perf_counter() - d)
+print(json.dumps(late))
+"""
+
+
+def scheduling_jitter(seconds: float = 10.0, realtime: bool = False, probe: bool = False,
+                      load: int = 0) -> dict[str, float]:
+    """Thirty-second notes at 132 BPM in real time; lateness of each send
+    against the time the clock says its beat is (ms). With ``probe`` a
+    separate process wakes at the same instants with the plainest possible
+    loop: where it is late too, the machine itself was paused (a virtual
+    machine's host taking the CPUs), which no scheduler can help. ``load``
+    busy processes compete for the cores."""
+    import json
+    import subprocess
     clock = MusicalClock()
-    start = time.perf_counter() + 0.05
-    clock.start(start - 0.05, period=60.0 / 132, at=start)
-    beats = int(seconds * 132 / 60 * 4)
-    out = CaptureOutput()
-    acc = Accompaniment([Note(k / 4, 0.2, 60 + k % 7) for k in range(beats)], clock, out)
-    acc.run()
-    ons = [t for t, m in out.messages if m.type == "note_on"]
-    late = np.array([t - clock.time_of(k / 4) for k, t in enumerate(ons)]) * 1000
-    return float(np.median(np.abs(late))), float(np.percentile(np.abs(late), 99)), float(np.max(np.abs(late)))
+    start = time.perf_counter() + 0.3
+    clock.start(start - 0.3, period=60.0 / 132, at=start)
+    count = int(seconds * 132 / 60 * 8)
+    beats = [k / 8 for k in range(count)]
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
+    checker = None
+    if probe:
+        checker = subprocess.Popen([sys.executable, "-c", PROBE], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                   text=True)
+        checker.stdin.write(json.dumps([clock.time_of(b) for b in beats]) + "\n")
+        checker.stdin.flush()
+    woke = [0.0]
+
+    def sleep(seconds: float) -> None:
+        time.sleep(seconds)
+        woke[0] = time.perf_counter()   # when the thread could act again
+
+    sends: list[tuple[float, float]] = []   # (sent, last woken before it)
+    try:
+        out = CaptureOutput()
+        acc = Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, out,
+                            on_send=lambda msg, now, beat: sends.append((time.perf_counter(), woke[0]))
+                            if msg.type == "note_on" else None)
+        # in a thread of its own: a real-time priority stays with the thread that asked for it
+        player = threading.Thread(target=acc.run, kwargs={"realtime": realtime, "sleep": sleep})
+        player.start()
+        player.join()
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+    due = np.array([clock.time_of(b) for b in beats])
+    sent = np.array([t for t, _ in sends])
+    late = (sent - due) * 1000
+    # the scheduler's own part: from the due time, or from when the OS let
+    # the thread run again if that was later, to the send
+    own = (sent - np.maximum(due, [w for _, w in sends])) * 1000
+    result = {"median": float(np.median(np.abs(late))), "p99": float(np.percentile(np.abs(late), 99)),
+              "max": float(np.max(np.abs(late))), "priority": acc.priority, "notes": int(late.size),
+              "own_p99": float(np.percentile(np.abs(own), 99)), "woke_late": int(np.sum(late - own > 2.0))}
+    if checker is not None:
+        try:
+            reference = np.array(json.loads(checker.communicate(timeout=30)[0])) * 1000
+        except (ValueError, subprocess.TimeoutExpired):
+            checker.kill()
+            reference = np.array([math.nan])
+        result["probe_p99"] = float(np.percentile(reference, 99))
+        result["probe_late"] = int(np.sum(reference > 2.0))
+    return result
 
 
 def clock_accuracy(seeds: int = 6) -> tuple[float, float, float]:
@@ -152,9 +219,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"clock vs sound beats, trained conductor with rubato: median {med_c:.1f} ms, p95 {p95_c:.1f} ms, "
           f"max {max_c:.1f} ms")
     print(f"±20 % tempo step: worst clock error from two beats after the change: {tempo_step_error():.1f} ms (goal ≤ 30)")
-    med, p99, worst_late = scheduling_jitter()
-    print(f"MIDI scheduling jitter against the clock: median {med:.2f} ms, p99 {p99:.2f} ms, max {worst_late:.2f} ms "
-          f"(goal ≤ 2)")
+    print("MIDI scheduling jitter against the clock (goal ≤ 2 ms), 32nd notes at 132 BPM for 8 s. 'own' is the")
+    print("scheduler's part: from the due time, or from when the OS let its thread run again if later, to the send.")
+    print("The probe is the plainest wake-up loop, in another process at real-time priority, at the same instants.")
+    for label, realtime, load in (("quiet machine", False, 0), ("quiet machine", True, 0),
+                                  ("two busy processes", False, 2), ("two busy processes", True, 2)):
+        r = scheduling_jitter(seconds=8.0, realtime=realtime, probe=True, load=load)
+        print(f"  {label}, {r['priority']}: median {r['median']:.2f} ms, p99 {r['p99']:.2f} ms, "
+              f"max {r['max']:.2f} ms; own p99 {r['own_p99']:.2f} ms; the OS woke it > 2 ms late for "
+              f"{r['woke_late']} of {r['notes']} notes; probe p99 {r['probe_p99']:.1f} ms, "
+              f"> 2 ms late at {r['probe_late']}")
     print(f"conductor beat F-measure: {worst:.4f}")
     return 0
 

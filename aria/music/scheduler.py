@@ -55,6 +55,7 @@ class Accompaniment:
         self.on_send = on_send
         self.sounding: set[tuple[int, int]] = set()
         self.sent = 0
+        self.priority = "normal priority"
         self._lock = threading.RLock()
         self._stop = threading.Event()
 
@@ -126,12 +127,18 @@ class Accompaniment:
         self.all_notes_off()
 
     def run(self, now: Callable[[], float] = time.perf_counter, sleep: Callable[[float], None] = time.sleep,
-            until: Callable[[], bool] = lambda: False) -> None:
-        """Play until the notes run out, :meth:`stop`, or ``until()``."""
+            until: Callable[[], bool] = lambda: False, realtime: bool = False) -> None:
+        """Play until the notes run out, :meth:`stop`, or ``until()``. With
+        ``realtime`` the calling thread first asks for real-time scheduling
+        (:func:`aria.music.realtime.raise_priority`; ``self.priority`` says
+        what it got)."""
+        if realtime:
+            from aria.music.realtime import raise_priority
+            self.priority = raise_priority()
         self._stop.clear()
         while not self._stop.is_set() and not until() and not self.finished:
             t = now()
-            self.tick(t)
+            sent = self.tick(t)
             wait = self.next_due() - now()
             if math.isinf(wait):
                 sleep(self.max_sleep)          # held or stopped: look again soon
@@ -141,6 +148,10 @@ class Accompaniment:
                 sleep(min(self.max_sleep, wait - self.spin))
             elif wait > 0:
                 sleep(0)
+            elif not sent:
+                # due by the plan but not by the clock (rounding, a clock not
+                # yet started): a real sleep, never a busy loop at real-time priority
+                sleep(0.0005)
 
 
 class CaptureOutput(mido.ports.BaseOutput):

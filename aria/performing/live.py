@@ -165,7 +165,7 @@ class LiveShow:
             production.start_autonomous(now)
         port = self.midi_port or self.audio_port
         if port is not None:
-            production.player.play_accompaniment(port, now=self.clock.now)
+            production.player.play_accompaniment(port, now=self.clock.now, realtime=True)
         if self.window is not None:
             self.window.show = production.show
         if self.overlay is not None:

@@ -203,3 +203,43 @@ def test_render_best_falls_back_to_the_builtin_synth(monkeypatch):
     assert which == "builtin"
     assert np.array_equal(samples, render(_notes_messages(), 8000))
     assert fluid.find_soundfont("/no/such/font.sf2") is None
+
+
+def test_a_realtime_accompaniment_thread_asks_for_priority_and_its_children_do_not_inherit_it():
+    import os
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    from aria.intelligence.conductor.clock import MusicalClock
+    from aria.music.notes import Note
+    from aria.music.scheduler import Accompaniment, CaptureOutput
+    clock = MusicalClock()
+    now = time.perf_counter()
+    clock.start(now, period=0.1, at=now + 0.02)
+    out = CaptureOutput()
+    child_policy = []
+    acc = Accompaniment([Note(k, 0.05, 60) for k in range(4)], clock, out,
+                        on_send=lambda msg, t, beat: child_policy.append(subprocess.run(
+                            [sys.executable, "-c", "import os; print(os.sched_getscheduler(0))"],
+                            capture_output=True, text=True).stdout.strip()) if beat == 0 and msg.type == "note_on"
+                        else None)
+    policies = []
+    main_before = os.sched_getscheduler(0)
+
+    def play():
+        acc.run(realtime=True)
+        policies.append(os.sched_getscheduler(0) & ~getattr(os, "SCHED_RESET_ON_FORK", 0))
+
+    thread = threading.Thread(target=play)
+    thread.start()
+    thread.join(10)
+    assert not thread.is_alive()
+    assert len([m for _, m in out.messages if m.type == "note_on"]) == 4
+    assert acc.priority.startswith(("real-time priority", "nice", "normal priority"))
+    if acc.priority.startswith("real-time"):
+        assert policies == [os.SCHED_FIFO]
+    # the calling thread alone was raised, and a program it starts runs at the ordinary policy
+    assert os.sched_getscheduler(0) == main_before
+    assert child_policy == [str(os.SCHED_OTHER)]

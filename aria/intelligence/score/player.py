@@ -111,19 +111,21 @@ class ScorePlayer:
         self._attached = False
 
     def play_accompaniment(self, output: "mido.ports.BaseOutput", now: Callable[[], float] | None = None,
-                           melody: bool = False) -> Accompaniment:
+                           melody: bool = False, realtime: bool = False) -> Accompaniment:
         """Send the accompaniment (and the singers' lines with ``melody``) to
         ``output`` (a mido port, the synthesizer's recorder) through the
         player's clock. With ``now`` (the show's time source) it runs in its
         own thread with the scheduler's fine timing; without, it is sent from
-        the frame hook (offscreen renders, tests)."""
+        the frame hook (offscreen renders, tests). ``realtime`` asks for
+        real-time scheduling of that thread (live performances)."""
         notes = self.accompaniment_notes + (self.melody_notes() if melody else ())
         self.accompaniment = Accompaniment(sorted(notes), self.clock, output)
         if now is None:
             self._accompaniment_in_frames = True
         else:
             self._accompaniment_thread = threading.Thread(
-                target=self.accompaniment.run, kwargs={"now": now}, name="score-accompaniment", daemon=True)
+                target=self.accompaniment.run, kwargs={"now": now, "realtime": realtime}, name="score-accompaniment",
+                daemon=True)
             self._accompaniment_thread.start()
         return self.accompaniment
 
