@@ -5,7 +5,9 @@ A beat's *sound* time is its ictus plus the profile's anticipation
 (conductors lead the sound by 50–150 ms), so a beat is usually known before
 the music must play it and the clock can be on time. After every beat the
 clock is planned to meet the conductor's line ``catch_up`` beats later
-(phase corrections spread over about that many beats); in ``hold`` mode it
+(phase corrections spread over two beats, so one hurried beat moves the
+music half as much) — or ``catch_up_after_change`` beats (one) when this beat
+changed the tempo estimate, since a conductor who moves on means it; in ``hold`` mode it
 never runs more than ``hold_beats`` past the beat that should follow the last
 conducted one (one missed beat is played through at tempo), so when the beats
 stop the music waits (fermata) and continues with the next ictus."""
@@ -47,7 +49,8 @@ class FollowerSettings:
     max_change: float = 0.3
     tempo_trend: float = 0.5       # 0: plain median; 1: follow the recent intervals' trend fully
     initial_bpm: float = 90.0
-    catch_up: float = 1.0
+    catch_up: float = 2.0              # beats over which a phase error is spread
+    catch_up_after_change: float = 1.0   # … and after a tempo change, which is followed at once
     on_stop: str = "hold"          # or "continue"
     hold_beats: float = 1.0
     dynamics_scale: float = 0.4    # stroke height (m) that is full dynamics
@@ -152,6 +155,8 @@ class BeatFollower:
         s = self.settings
         clock = self.clock
         held = self._started and self._index >= 0 and not clock.running(now) and clock.rate_at(now) == 0.0
+        before = self.tempo.period
+        restart = not self._started or held   # the music sets off again: be on the beat at once
         if not self._started:
             # no preparation seen: the first beat starts the music at the last
             # tempo known, on the next whole beat of the clock (0 at the start,
@@ -172,7 +177,9 @@ class BeatFollower:
             return None
         self._index = index if index is not None else self._index + count
         period = self.period
-        target = self._index + s.catch_up
+        changed = restart or (before is not None and abs(period - before) > 0.05 * before)
+        catch_up = s.catch_up_after_change if changed else s.catch_up
+        target = self._index + catch_up
         cap = self._index + 1 + s.hold_beats if s.on_stop == "hold" else None
         if not clock.started(now) and clock.beat_at(now) <= self._index:
             # still waiting for the downbeat: set off on it, not at once
@@ -180,7 +187,7 @@ class BeatFollower:
             if cap is not None:
                 clock.hold(now, cap)
         else:
-            clock.plan(now, target, sound + s.catch_up * period, period, cap=cap)
+            clock.plan(now, target, sound + catch_up * period, period, cap=cap)
         # a hurried beat at a fast tempo may come sooner than the configured refractory time
         self.detector.refractory = min(s.refractory, 0.6 * period)
         beat = Beat(time=sound, ictus=ictus, detected_at=now, index=self._index,
