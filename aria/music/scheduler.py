@@ -56,6 +56,7 @@ class Accompaniment:
         self.sounding: set[tuple[int, int]] = set()
         self.sent = 0
         self.priority = "normal priority"
+        self._timed = callable(getattr(output, "send_at", None))
         self._lock = threading.RLock()
         self._stop = threading.Event()
 
@@ -93,7 +94,13 @@ class Accompaniment:
 
     def _send(self, msg: mido.Message, now: float, beat: float) -> None:
         try:
-            self.output.send(msg)
+            if self._timed:
+                # an output that places sound by time (the live synth): give it
+                # the due time, so a late wake-up is not heard
+                due = self.clock.time_of(beat)
+                self.output.send_at(msg, due if math.isfinite(due) and due <= now else now)
+            else:
+                self.output.send(msg)
         except (OSError, IOError, ValueError):
             return   # a vanished port: the show goes on, all notes off when it returns
         self.sent += 1

@@ -37,13 +37,20 @@ def midi_hz(pitch: int) -> float:
 def render_note(pitch: int, velocity: int, length: float, rate: int, voice: Voice = Voice()) -> np.ndarray:
     """One note of ``length`` seconds (plus its release)."""
     n = max(1, int(round((length + voice.release) * rate)))
-    t = np.arange(n) / rate
+    return note_samples(pitch, velocity, np.arange(n) / rate, length, rate, voice)
+
+
+def note_samples(pitch: int, velocity: int, t: np.ndarray, length: float, rate: int,
+                 voice: Voice = Voice()) -> np.ndarray:
+    """A note's samples at times ``t`` (seconds from its onset, any slice of
+    them): the offline renderer takes them all at once, the live one a block
+    at a time with ``length`` infinite until the note-off comes."""
     f = midi_hz(pitch)
-    wave_ = np.zeros(n)
+    wave_ = np.zeros(t.shape)
     for k, amp in enumerate(voice.harmonics, 1):
         if f * k < rate / 2:   # nothing above Nyquist: no aliasing
             wave_ += amp * np.sin(2 * np.pi * f * k * t) * np.exp(-t * k / voice.decay)
-    env = np.minimum(1.0, t / voice.attack) if voice.attack > 0 else np.ones(n)
+    env = np.minimum(1.0, t / voice.attack) if voice.attack > 0 else np.ones(t.shape)
     after = t > length
     env[after] *= np.maximum(0.0, 1.0 - (t[after] - length) / voice.release)
     return (voice.gain * velocity / 127.0) * wave_ * env

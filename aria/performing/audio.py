@@ -1,13 +1,17 @@
 """Live sound for ``aria perform`` without a MIDI port: FluidSynth playing
 through its own audio driver (PulseAudio, PipeWire, ALSA), as a mido output
-the accompaniment scheduler sends to. Where there is no FluidSynth,
-soundfont or audio device, the performance goes on silent and says so."""
+the accompaniment scheduler sends to; without FluidSynth or a soundfont,
+the built-in synthesizer through a player program (``pw-cat``, ``pacat``,
+``aplay``; or the command in ``$ARIA_AUDIO_PLAYER``, which reads raw mono
+float32 at 44.1 kHz). Where there is no audio device either, the
+performance goes on silent and says so."""
 
 from __future__ import annotations
 
 import contextlib
 import glob
 import os
+import shlex
 
 import mido
 
@@ -74,17 +78,39 @@ class FluidSynthPort(mido.ports.BaseOutput):
 
 def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput | None, str]:
     """(port, what it is) — or (None, why there is no sound)."""
+    why = _fluidsynth_missing(soundfont)
+    if why is None and not os.environ.get("ARIA_AUDIO_PLAYER"):
+        path = find_soundfont(soundfont)
+        for driver in _drivers():
+            try:
+                return FluidSynthPort(path, driver), f"FluidSynth through {driver}"
+            except Exception:
+                continue
+    port, what = open_builtin_synth()
+    if port is not None:
+        return port, what if why is None else f"{what} ({why})"
+    return None, f"silent: {what}" + (f"; {why}" if why else "") + " (use --midi-out PORT; aria render mixes the sound in)"
+
+
+def _fluidsynth_missing(soundfont: str | None) -> str | None:
     try:
         import fluidsynth  # noqa: F401
     except (ImportError, OSError):
-        return None, ("silent: no FluidSynth for live sound (install pyfluidsynth and libfluidsynth3, "
-                      "or use --midi-out PORT; aria render mixes the sound in)")
-    path = find_soundfont(soundfont)
-    if path is None:
-        return None, "silent: no soundfont found (set ARIA_SOUNDFONT, or use --midi-out PORT)"
-    for driver in _drivers():
-        try:
-            return FluidSynthPort(path, driver), f"FluidSynth through {driver}"
-        except Exception:
-            continue
-    return None, "silent: no audio device here (use --midi-out PORT; aria render mixes the sound in)"
+        return "no FluidSynth (install pyfluidsynth and libfluidsynth3)"
+    if find_soundfont(soundfont) is None:
+        return "no soundfont (set ARIA_SOUNDFONT)"
+    return None
+
+
+def open_builtin_synth(rate: int = 44100) -> tuple[mido.ports.BaseOutput | None, str]:
+    """The built-in synthesizer playing live through a player program."""
+    from aria.music.stream import LiveSynthPort, PlayerSink, player_command
+    custom = os.environ.get("ARIA_AUDIO_PLAYER")
+    command = shlex.split(custom) if custom else player_command(rate)
+    if not command:
+        return None, "no audio device or player program (pw-cat, pacat, aplay) here"
+    try:
+        sink = PlayerSink(command)
+    except OSError as e:
+        return None, f"cannot start {command[0]}: {e.strerror or e}"
+    return LiveSynthPort(sink, rate=rate), f"built-in synthesizer through {os.path.basename(command[0])}"

@@ -1,0 +1,143 @@
+"""The built-in synthesizer, live: block rendering matches the offline
+renderer, notes start on their own frame whatever the block size, and the
+live port writes to a real player process with every note exactly
+``latency`` after its due time, however late the scheduler woke."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import mido
+import numpy as np
+import pytest
+
+from aria.intelligence.conductor.clock import MusicalClock
+from aria.music import synth
+from aria.music.notes import Note
+from aria.music.scheduler import Accompaniment
+from aria.music.stream import LiveSynthPort, PlayerSink, StreamingSynth, player_command
+
+RATE = 44100
+
+
+def _timed():
+    # times on whole frames (10 ms = 441 frames), so both renderers see the same onsets
+    on = lambda p, v=100: mido.Message("note_on", note=p, velocity=v)
+    off = lambda p: mido.Message("note_off", note=p)
+    return [(0.0, on(60)), (0.1, on(64, 80)), (0.3, off(60)), (0.35, on(60, 60)), (0.5, off(64)),
+            (0.6, mido.Message("control_change", control=123, value=0)), (0.62, on(67)), (0.8, off(67))]
+
+
+def _stream(timed, block: int, frames: int) -> np.ndarray:
+    s = StreamingSynth(RATE)
+    for t, msg in timed:
+        s.schedule(int(round(t * RATE)), msg)
+    return np.concatenate([s.render(block) for _ in range(frames // block + 1)])[:frames]
+
+
+def test_block_rendering_matches_the_offline_renderer():
+    timed = _timed()
+    offline = synth.render(timed, RATE, start=0.0)
+    live = _stream(timed, 256, offline.size)
+    assert np.max(np.abs(offline)) > 0.1
+    assert np.max(np.abs(live - offline)) < 1e-5
+
+
+def test_notes_start_on_their_frame_whatever_the_block_size():
+    timed = _timed()
+    a = _stream(timed, 64, RATE)
+    b = _stream(timed, 1000, RATE)
+    assert np.array_equal(a, b)
+    # the first note's first audible sample is right after frame 0; the second's after frame 4410
+    assert np.all(_stream([(0.1, mido.Message("note_on", note=72))], 128, 4410) == 0.0)
+
+
+def test_a_message_after_its_frame_was_rendered_plays_at_once_and_is_counted():
+    s = StreamingSynth(RATE)
+    s.render(1000)
+    s.schedule(10, mido.Message("note_on", note=60))
+    block = s.render(100)
+    assert s.late == 1
+    assert np.abs(block[1:]).max() > 0      # sounding from the first frame of the next block
+
+
+def _onsets(samples: np.ndarray, quiet: int = 2000) -> list[int]:
+    """First audible frame of each note that follows silence."""
+    loud = np.flatnonzero(np.abs(samples) > 1e-7)
+    out = []
+    for i in loud:
+        if not out or i - last > quiet:
+            out.append(int(i))
+        last = i
+    return out
+
+
+def test_the_live_port_writes_each_note_exactly_latency_after_its_due_time(tmp_path):
+    path = tmp_path / "out.f32"
+    sink = PlayerSink(["sh", "-c", f"cat > '{path}'"])
+    latency = 0.15    # wide: a loaded shared machine can pause a thread for tens of ms
+    port = LiveSynthPort(sink, rate=RATE, latency=latency, preroll=0.0)
+    clock = MusicalClock()
+    start = time.perf_counter() + 0.1
+    clock.start(start - 0.1, period=0.25, at=start)      # 240 BPM
+    notes = [Note(k, 0.05, 60 + k) for k in range(6)]     # short notes, silence between
+    late_sleep = {"n": 0}
+
+    def sleep(s):
+        time.sleep(s)
+        if late_sleep["n"] < 3 and s > 0:
+            late_sleep["n"] += 1
+            time.sleep(0.02)    # wake late on purpose: the sound must not move
+
+    acc = Accompaniment(notes, clock, port)
+    acc.run(sleep=sleep)
+    time.sleep(latency + 0.3)
+    port.close()
+    samples = np.fromfile(path, dtype="<f4")
+    onsets = _onsets(samples)
+    expected = [port.frame_of(clock.time_of(k)) for k in range(6)]
+    assert len(onsets) == 6
+    # the first audible sample is one frame after the onset (the attack starts at 0)
+    assert np.max(np.abs(np.array(onsets) - np.array(expected) - 1)) <= 1
+    assert port.synth.late == 0
+    assert port.silent_since is None
+
+
+def test_a_player_that_dies_makes_the_port_silent_not_the_show():
+    port = LiveSynthPort(PlayerSink([sys.executable, "-c", "pass"]), rate=RATE, latency=0.01)
+    deadline = time.time() + 5
+    while port.silent_since is None and time.time() < deadline:
+        port.send(mido.Message("note_on", note=60))
+        time.sleep(0.02)
+    assert port.silent_since is not None
+    port.send(mido.Message("note_off", note=60))   # still accepts messages
+    port.close()
+
+
+def test_player_command_picks_the_sound_system_present():
+    where = {"pw-cat": "/usr/bin/pw-cat", "aplay": "/usr/bin/aplay"}
+    assert player_command(48000, ["pipewire", "alsa"], where.get)[:2] == ["/usr/bin/pw-cat", "--playback"]
+    cmd = player_command(44100, ["pulseaudio", "alsa"], where.get)      # no pacat: aplay
+    assert cmd[0] == "/usr/bin/aplay" and "FLOAT_LE" in cmd and "44100" in cmd
+    assert player_command(44100, [], where.get) is None
+
+
+def test_live_audio_without_fluidsynth_plays_the_builtin_synth_through_the_player(tmp_path, monkeypatch):
+    from aria.performing.audio import open_live_synth
+    path = tmp_path / "live.f32"
+    monkeypatch.setenv("ARIA_AUDIO_PLAYER", f"sh -c 'cat > {path}'")
+    port, what = open_live_synth()
+    assert port is not None, what
+    assert what.startswith("built-in synthesizer through sh")
+    port.send(mido.Message("note_on", note=69, velocity=100))
+    time.sleep(0.3)
+    port.send(mido.Message("note_off", note=69))
+    time.sleep(0.3)
+    port.close()
+    samples = np.fromfile(path, dtype="<f4")
+    assert samples.size > 0.4 * RATE
+    # an A: the spectrum's peak is at 440 Hz
+    spectrum = np.abs(np.fft.rfft(samples))
+    assert abs(np.argmax(spectrum) * RATE / samples.size - 440.0) < 5.0
