@@ -154,6 +154,45 @@ def scheduling_jitter(seconds: float = 10.0, realtime: bool = False, probe: bool
     return result
 
 
+def live_synth_jitter(seconds: float = 6.0, load: int = 0) -> dict[str, float]:
+    """Notes through the built-in live synthesizer into a real player
+    process: where each note-on landed in the samples against the frame of
+    its due time plus the port's latency (ms)."""
+    import subprocess
+    import tempfile
+
+    from aria.music.stream import LiveSynthPort, PlayerSink
+    clock = MusicalClock()
+    start = time.perf_counter() + 0.3
+    clock.start(start - 0.3, period=60.0 / 132, at=start)
+    beats = [k / 8 for k in range(int(seconds * 132 / 60 * 8))]
+    with tempfile.TemporaryDirectory() as folder:
+        port = LiveSynthPort(PlayerSink(["sh", "-c", f"cat > '{folder}/out.f32'"]), latency=0.03)
+        placed: list[int] = []
+        schedule = port.synth.schedule
+
+        def record(frame: int, msg) -> None:
+            if msg.type == "note_on":
+                placed.append(max(frame, port.synth.position))   # where it lands: a late one plays at once
+            schedule(frame, msg)
+
+        port.synth.schedule = record
+        hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
+        try:
+            acc = Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, port)
+            player = threading.Thread(target=acc.run, kwargs={"realtime": True})
+            player.start()
+            player.join()
+        finally:
+            for hog in hogs:
+                hog.kill()
+                hog.wait()
+            port.close()
+    error = (np.array(placed) - np.array([port.frame_of(clock.time_of(b)) for b in beats])) / port.rate * 1000
+    return {"p99": float(np.percentile(np.abs(error), 99)), "max": float(np.max(np.abs(error))),
+            "late": int(np.sum(error > 0.5)), "notes": int(error.size), "latency": 1000 * port.latency}
+
+
 def clock_accuracy(seeds: int = 6) -> tuple[float, float, float]:
     """How close the accompaniment's beats (the clock) land to the sound
     beats of a trained conductor with rubato: median, p95, max in ms."""
@@ -229,6 +268,11 @@ def main(argv: list[str] | None = None) -> int:
               f"max {r['max']:.2f} ms; own p99 {r['own_p99']:.2f} ms; the OS woke it > 2 ms late for "
               f"{r['woke_late']} of {r['notes']} notes; probe p99 {r['probe_p99']:.1f} ms, "
               f"> 2 ms late at {r['probe_late']}")
+    for label, load in (("quiet machine", 0), ("two busy processes", 2)):
+        r = live_synth_jitter(load=load)
+        print(f"built-in live synthesizer, {label}: note onsets in the samples against due time + "
+              f"{r['latency']:.0f} ms: p99 {r['p99']:.2f} ms, max {r['max']:.2f} ms "
+              f"({r['late']} of {r['notes']} notes came after their frame was rendered)")
     print(f"conductor beat F-measure: {worst:.4f}")
     return 0
 
