@@ -10,14 +10,26 @@ APT_PACKAGES=(
   espeak-ng                                     # phonemes for lyrics other than Italian (run as a program)
   libfluidsynth3 timgm6mb-soundfont             # FluidSynth and a small General MIDI soundfont
 )
+# a real MIDI system for tests (JACK's dummy driver, no hardware); without
+# its recommends, which would pull in the Qt of qjackctl
+APT_NO_RECOMMENDS=(jackd2)
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   missing=()
   for p in "${APT_PACKAGES[@]}"; do
     dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
   done
-  if [ ${#missing[@]} -gt 0 ]; then
+  bare=()
+  for p in "${APT_NO_RECOMMENDS[@]}"; do
+    dpkg -s "$p" >/dev/null 2>&1 || bare+=("$p")
+  done
+  if [ $((${#missing[@]} + ${#bare[@]})) -gt 0 ]; then
     apt-get update -qq
+  fi
+  if [ ${#missing[@]} -gt 0 ]; then
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+  fi
+  if [ ${#bare[@]} -gt 0 ]; then
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${bare[@]}" >/dev/null
   fi
 fi
 

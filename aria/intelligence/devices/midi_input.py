@@ -22,20 +22,37 @@ from aria.intelligence.devices.mapping import apply_mapping, matches, validate_m
 from aria.tomlfile import TomlDocument, dumps, write_atomically
 
 
+# A profile's ``device.api``: which of rtmidi's MIDI systems to open ports on.
+MIDI_APIS = {"alsa": "LINUX_ALSA", "jack": "UNIX_JACK", "coremidi": "MACOSX_CORE", "windows": "WINDOWS_MM"}
+
+
+def midi_backend(api: str | None) -> Any:
+    """The mido backend for ``api`` (one of :data:`MIDI_APIS`), or mido's
+    default (``$MIDO_BACKEND``, else rtmidi's first) for None/"default"."""
+    if api in (None, "", "default"):
+        return mido
+    if api not in MIDI_APIS:
+        raise ValueError(f"unknown MIDI api {api!r} (known: default, {', '.join(MIDI_APIS)})")
+    return mido.Backend(f"mido.backends.rtmidi/{MIDI_APIS[api]}", load=True)
+
+
 class MidiInput(Adapter):
     kind = "midi"
 
     def __init__(self, port: str | None, mappings: Iterable[dict[str, Any]] = (),
                  opener: Callable[[str | None], Any] | None = None, name: str | None = None,
                  clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
-                 names: Callable[[], Iterable[str]] | None = None, check_every: float = 1.0):
+                 names: Callable[[], Iterable[str]] | None = None, check_every: float = 1.0,
+                 api: str | None = None):
         super().__init__(name or f"midi:{port or 'default'}", clock)
         self.port_name = None if port == "default" else port
         self.mappings = [dict(m) for m in mappings]
-        self.opener = opener or (lambda n: mido.open_input(n))
+        self.api = api
+        self.opener = opener or (lambda n: midi_backend(api).open_input(n))
         # rtmidi says nothing when a USB device is unplugged: the port just
         # falls silent. Looking for its name now and then notices.
-        self.names = names if names is not None else (mido.get_input_names if opener is None else None)
+        self.names = names if names is not None else (
+            (lambda: midi_backend(api).get_input_names()) if opener is None else None)
         self.check_every = check_every
         self.sleep = sleep
         self._port = None
@@ -83,7 +100,11 @@ class MidiInput(Adapter):
             return
         self._checked = now
         try:
-            present = self.port_name in list(self.names())
+            # ask the open port's own client: listing through mido makes two
+            # new MIDI clients each time, and under JACK each new client
+            # reshuffles the graph and can drop that cycle's MIDI
+            listing = getattr(getattr(self._port, "_rt", None), "get_ports", None)
+            present = self.port_name in list(listing() if callable(listing) else self.names())
         except Exception:   # the MIDI system itself went away
             present = False
         if not present:

@@ -32,7 +32,7 @@ def _hid(p: Profile, clock: Callable[[], float], **kw: Any) -> Adapter:
 def _midi(p: Profile, clock: Callable[[], float], **kw: Any) -> Adapter:
     from aria.intelligence.devices.midi_input import MidiInput
     return MidiInput(kw.get("port", p.device.get("port")), p.mappings, opener=kw.get("opener"),
-                     name=p.name, clock=clock)
+                     name=p.name, clock=clock, api=p.device.get("api"))
 
 
 def _osc(p: Profile, clock: Callable[[], float], **kw: Any) -> Adapter:

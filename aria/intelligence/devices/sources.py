@@ -77,7 +77,8 @@ def open_source(spec: str, profile: Profile | None = None,
     if scheme == "midi":
         from aria.intelligence.devices.midi_input import MidiInput
         mappings = profile.mappings if profile is not None else ()
-        return MidiInput(None if rest == "default" else rest, mappings, clock=clock)
+        api = profile.device.get("api") if profile is not None else None
+        return MidiInput(None if rest == "default" else rest, mappings, clock=clock, api=api)
     from aria.intelligence.devices.osc_input import OscInput
     try:
         port = int(rest)
