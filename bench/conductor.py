@@ -92,6 +92,31 @@ print(json.dumps(late))
 """
 
 
+def thirty_seconds(seconds: float) -> tuple[MusicalClock, list[float]]:
+    """A clock at 132 BPM setting off 0.3 s from now, and the beats of
+    ``seconds`` of thirty-second notes on it."""
+    clock = MusicalClock()
+    start = time.perf_counter() + 0.3
+    clock.start(start - 0.3, period=60.0 / 132, at=start)
+    return clock, [k / 8 for k in range(int(seconds * 132 / 60 * 8))]
+
+
+def play_in_thread(acc: Accompaniment, load: int = 0, **run: object) -> None:
+    """Play ``acc`` to the end in a thread of its own (a real-time priority
+    stays with the thread that asked for it) while ``load`` busy processes
+    compete for the cores."""
+    import subprocess
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
+    try:
+        player = threading.Thread(target=acc.run, kwargs=run)
+        player.start()
+        player.join()
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+
+
 def scheduling_jitter(seconds: float = 10.0, realtime: bool = False, probe: bool = False,
                       load: int = 0) -> dict[str, float]:
     """Thirty-second notes at 132 BPM in real time; lateness of each send
@@ -102,12 +127,7 @@ def scheduling_jitter(seconds: float = 10.0, realtime: bool = False, probe: bool
     busy processes compete for the cores."""
     import json
     import subprocess
-    clock = MusicalClock()
-    start = time.perf_counter() + 0.3
-    clock.start(start - 0.3, period=60.0 / 132, at=start)
-    count = int(seconds * 132 / 60 * 8)
-    beats = [k / 8 for k in range(count)]
-    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
+    clock, beats = thirty_seconds(seconds)
     checker = None
     if probe:
         checker = subprocess.Popen([sys.executable, "-c", PROBE], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -121,19 +141,10 @@ def scheduling_jitter(seconds: float = 10.0, realtime: bool = False, probe: bool
         woke[0] = time.perf_counter()   # when the thread could act again
 
     sends: list[tuple[float, float]] = []   # (sent, last woken before it)
-    try:
-        out = CaptureOutput()
-        acc = Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, out,
-                            on_send=lambda msg, now, beat: sends.append((time.perf_counter(), woke[0]))
-                            if msg.type == "note_on" else None)
-        # in a thread of its own: a real-time priority stays with the thread that asked for it
-        player = threading.Thread(target=acc.run, kwargs={"realtime": realtime, "sleep": sleep})
-        player.start()
-        player.join()
-    finally:
-        for hog in hogs:
-            hog.kill()
-            hog.wait()
+    acc = Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, CaptureOutput(),
+                        on_send=lambda msg, now, beat: sends.append((time.perf_counter(), woke[0]))
+                        if msg.type == "note_on" else None)
+    play_in_thread(acc, load, realtime=realtime, sleep=sleep)
     due = np.array([clock.time_of(b) for b in beats])
     sent = np.array([t for t, _ in sends])
     late = (sent - due) * 1000
@@ -158,14 +169,10 @@ def live_synth_jitter(seconds: float = 6.0, load: int = 0) -> dict[str, float]:
     """Notes through the built-in live synthesizer into a real player
     process: where each note-on landed in the samples against the frame of
     its due time plus the port's latency (ms)."""
-    import subprocess
     import tempfile
 
     from aria.music.stream import LiveSynthPort, PlayerSink
-    clock = MusicalClock()
-    start = time.perf_counter() + 0.3
-    clock.start(start - 0.3, period=60.0 / 132, at=start)
-    beats = [k / 8 for k in range(int(seconds * 132 / 60 * 8))]
+    clock, beats = thirty_seconds(seconds)
     with tempfile.TemporaryDirectory() as folder:
         port = LiveSynthPort(PlayerSink(["sh", "-c", f"cat > '{folder}/out.f32'"]), latency=0.03)
         placed: list[int] = []
@@ -177,16 +184,10 @@ def live_synth_jitter(seconds: float = 6.0, load: int = 0) -> dict[str, float]:
             schedule(frame, msg)
 
         port.synth.schedule = record
-        hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(load)]
         try:
-            acc = Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, port)
-            player = threading.Thread(target=acc.run, kwargs={"realtime": True})
-            player.start()
-            player.join()
+            play_in_thread(Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, port),
+                           load, realtime=True)
         finally:
-            for hog in hogs:
-                hog.kill()
-                hog.wait()
             port.close()
     error = (np.array(placed) - np.array([port.frame_of(clock.time_of(b)) for b in beats])) / port.rate * 1000
     return {"p99": float(np.percentile(np.abs(error), 99)), "max": float(np.max(np.abs(error))),
