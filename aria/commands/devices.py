@@ -24,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--learn", metavar="PROFILE",
                         help="wait for a MIDI note or control change and add a mapping for it to PROFILE")
     parser.add_argument("--port", metavar="NAME", help="MIDI input port for --learn (default: the first)")
+    parser.add_argument("--api", metavar="NAME", default=None,
+                        help="MIDI system: default, alsa, jack, coremidi, windows (default: $MIDO_BACKEND or rtmidi's first)")
     parser.add_argument("--map", metavar="KEY=VALUE", nargs="+", default=[],
                         help="what the learned control does, e.g. event=action actor=Giggio group=emocoes action=feliz")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds to wait when learning")
@@ -45,12 +47,12 @@ def hid_devices() -> list[dict]:
              "path": (d.get("path") or b"").decode("utf-8", "replace")} for d in found]
 
 
-def midi_ports() -> dict:
-    import mido
+def midi_ports(api: str | None = None) -> dict:
+    from aria.intelligence.devices.midi_input import midi_backend
     out: dict = {}
-    for kind, get in (("inputs", mido.get_input_names), ("outputs", mido.get_output_names)):
+    for kind, get in (("inputs", "get_input_names"), ("outputs", "get_output_names")):
         try:
-            out[kind] = list(get())
+            out[kind] = list(getattr(midi_backend(api), get)())
         except Exception as exc:   # rtmidi raises SystemError without an ALSA sequencer
             out[kind] = []
             out["error"] = f"{type(exc).__name__}: {exc}".strip()
@@ -81,7 +83,7 @@ def _learn(args: argparse.Namespace) -> int:
             return 2
         target[key] = int(value) if value.isdigit() else value
     learn = MidiLearn(target)
-    midi = MidiInput(args.port)
+    midi = MidiInput(args.port, api=args.api)
     try:
         midi.open()
     except DeviceLost as exc:
@@ -107,9 +109,13 @@ def _learn(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    from aria.intelligence.devices.midi_input import MIDI_APIS
+    if args.api not in (None, "default", *MIDI_APIS):
+        print(f"aria devices: --api must be one of default, {', '.join(MIDI_APIS)}, got {args.api!r}", file=sys.stderr)
+        return 2
     if args.learn:
         return _learn(args)
-    report = {"serial": serial_ports(), "hid": hid_devices(), "midi": midi_ports(),
+    report = {"serial": serial_ports(), "hid": hid_devices(), "midi": midi_ports(args.api),
               "profiles": profiles(args.profiles)}
     if args.json:
         print(json.dumps(report, indent=2))

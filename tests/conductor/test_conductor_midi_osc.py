@@ -184,6 +184,24 @@ def test_midi_learn_writes_the_profile(tmp_path):
     assert [e.kind for e in again.read(0.01)] == ["note", "action"]
 
 
+def test_learning_edits_the_profile_and_keeps_its_comments(tmp_path):
+    path = tmp_path / "pads.toml"
+    path.write_text('# my pads\n[device]\nadapter = "midi"   # the USB one\n\n'
+                    '# kick pad: lips closed\n[[mapping]]\ninput = "note"\nnumber = 36\nevent = "mouth"\n'
+                    'actor = "Giggio"\nshape = "MBP"\n\n'
+                    '[[mapping]]\ninput = "cc"\nnumber = 7\nevent = "transparency"\nactor = "Giggio"\n'
+                    'group = "All"\n\n[conductor]\nanticipation = 0.0\n')
+    add_mapping_to_profile(path, {"input": "cc", "number": 7, "event": "dynamics"})        # replaces the cc 7 one
+    add_mapping_to_profile(path, {"input": "note", "number": 38, "event": "tap"})          # a new one
+    text = path.read_text()
+    assert text.startswith('# my pads\n[device]\nadapter = "midi"   # the USB one\n')
+    assert "# kick pad: lips closed\n[[mapping]]\ninput = \"note\"\nnumber = 36" in text
+    p = load_profile(path)
+    assert [(m["input"], m["number"], m["event"]) for m in p.mappings] == [
+        ("note", 36, "mouth"), ("cc", 7, "dynamics"), ("note", 38, "tap")]
+    assert p.conductor.anticipation == 0.0 and text.count("[conductor]") == 1
+
+
 # -- OSC ------------------------------------------------------------------------
 def test_osc_to_events_rejects_bad_messages():
     for address, args in (("/aria/tempo", ["fast"]), ("/aria/action", ["Giggio"]),

@@ -238,3 +238,35 @@ def test_a_profile_names_the_midi_api_and_a_wrong_one_is_a_file_line_error(tmp_p
     with pytest.raises(FileError) as err:
         load_profile(bad)
     assert f"{bad}:4:" in str(err.value) and "api must be one of" in str(err.value)
+
+
+def test_aria_devices_lists_jack_ports_and_learns_a_controller_through_one(jack, tmp_path):
+    out, port_name = _sender(jack, "aria-lightning")
+    listed = subprocess.run([sys.executable, "-m", "aria", "devices", "--api", "jack", "--json"],
+                            capture_output=True, text=True, cwd=ROOT, timeout=60)
+    assert listed.returncode == 0, listed.stderr
+    assert port_name in json.loads(listed.stdout)["midi"]["inputs"]
+    profile = tmp_path / "lightning.toml"
+    profile.write_text('# a Buchla Lightning over JACK\n[device]\nadapter = "midi"\nport = "default"\napi = "jack"\n')
+    learner = subprocess.Popen([sys.executable, "-m", "aria", "devices", "--learn", str(profile), "--api", "jack",
+                                "--port", port_name, "--map", "event=transparency", "actor=Giggio", "group=All",
+                                "--timeout", "20"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               cwd=ROOT)
+    try:
+        _wait_connected(port_name, timeout=20)
+        out.send(mido.Message("control_change", channel=2, control=21, value=90))
+        stdout, stderr = learner.communicate(timeout=30)
+    finally:
+        if learner.poll() is None:
+            learner.kill()
+        out.close()
+    assert learner.returncode == 0, stderr
+    learned = json.loads(stdout)
+    assert learned == {"input": "cc", "channel": 3, "number": 21, "event": "transparency", "actor": "Giggio",
+                       "group": "All"}
+    saved = load_profile(profile)
+    assert saved.mappings == (learned,)
+    assert profile.read_text().startswith("# a Buchla Lightning over JACK\n")    # the rest of the file kept
+    bad = subprocess.run([sys.executable, "-m", "aria", "devices", "--api", "jak"], capture_output=True, text=True,
+                         cwd=ROOT, timeout=60)
+    assert bad.returncode == 2 and "--api must be one of" in bad.stderr

@@ -9,6 +9,7 @@ whatever the profile's mappings make of them."""
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -21,6 +22,8 @@ from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.mapping import apply_mapping, matches, validate_mapping
 from aria.tomlfile import TomlDocument, dumps, write_atomically
 
+
+_TABLE_HEADER = re.compile(r"^\s*\[")
 
 # A profile's ``device.api``: which of rtmidi's MIDI systems to open ports on.
 MIDI_APIS = {"alsa": "LINUX_ALSA", "jack": "UNIX_JACK", "coremidi": "MACOSX_CORE", "windows": "WINDOWS_MM"}
@@ -200,12 +203,33 @@ class MidiLearn:
 
 def add_mapping_to_profile(path: str | Path, mapping: dict[str, Any]) -> None:
     """Append a learned mapping to a profile, replacing one for the same
-    input, and write it atomically (comments in the file are not kept: it
-    is rewritten from its data)."""
+    input, and write it atomically. The file is edited, not rewritten: its
+    comments, order and layout stay; only the replaced ``[[mapping]]`` table
+    goes and the new one is added at the end."""
+    import tomllib
     doc = TomlDocument.load(path)
-    data = doc.data
-    kept = [m for m in data.get("mapping", [])
-            if not (m.get("input") == mapping["input"] and m.get("number") == mapping["number"]
-                    and m.get("channel") == mapping.get("channel"))]
-    data["mapping"] = kept + [mapping]
+    existing = doc.data.get("mapping", [])
+    same = [i for i, m in enumerate(existing)
+            if m.get("input") == mapping["input"] and m.get("number") == mapping["number"]
+            and m.get("channel") == mapping.get("channel")]
+    wanted = [m for i, m in enumerate(existing) if i not in same] + [mapping]
+    lines = doc.text.splitlines(keepends=True)
+    heads = doc.headers("mapping")
+    if len(heads) == len(existing):   # one [[mapping]] header per entry: edit the text
+        starts = [i for i, line in enumerate(lines) if _TABLE_HEADER.match(line)]
+        drop: set[int] = set()
+        for i in same:
+            first = heads[i] - 1
+            later = [j for j in starts if j > first]
+            drop.update(range(first, later[0] if later else len(lines)))
+        text = "".join(line for j, line in enumerate(lines) if j not in drop).rstrip("\n")
+        text = (text + "\n\n" if text else "") + "[[mapping]]\n" + dumps(mapping)
+        try:
+            if tomllib.loads(text).get("mapping") == wanted:
+                write_atomically(path, text)
+                return
+        except tomllib.TOMLDecodeError:
+            pass
+    data = dict(doc.data)   # an inline array of mappings: rewrite from the data
+    data["mapping"] = wanted
     write_atomically(path, dumps(data))
