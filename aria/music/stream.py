@@ -128,6 +128,11 @@ class PlayerSink:
             self.alive = False
             return False
 
+    def kill(self) -> None:
+        """Stop the player at once (a write blocked on a player that hangs fails)."""
+        self.process.kill()
+        self.alive = False
+
     def close(self) -> None:
         try:
             self.process.stdin.close()
@@ -217,4 +222,7 @@ class LiveSynthPort(mido.ports.BaseOutput):
     def _close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2)
+        if self._thread.is_alive() and hasattr(self.sink, "kill"):
+            self.sink.kill()   # stuck writing to a player that stopped reading
+            self._thread.join(timeout=2)
         self.sink.close()

@@ -141,3 +141,14 @@ def test_live_audio_without_fluidsynth_plays_the_builtin_synth_through_the_playe
     # an A: the spectrum's peak is at 440 Hz
     spectrum = np.abs(np.fft.rfft(samples))
     assert abs(np.argmax(spectrum) * RATE / samples.size - 440.0) < 5.0
+
+
+def test_closing_does_not_hang_on_a_player_that_stopped_reading():
+    # a player that never reads: the pipe fills and the render thread's write blocks
+    port = LiveSynthPort(PlayerSink([sys.executable, "-c", "import time; time.sleep(60)"]), rate=RATE,
+                         latency=0.01, preroll=1.0)
+    time.sleep(0.5)
+    started = time.monotonic()
+    port.close()
+    assert time.monotonic() - started < 8
+    assert port.sink.process.poll() is not None
