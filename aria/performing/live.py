@@ -172,8 +172,7 @@ class LiveShow:
             from aria.intelligence.console.panels import OperatorConsole
             self.overlay.console = OperatorConsole(production.show, production.clock, self.hub.runners)
         if self.ifp is not None:
-            self.ifp.server.show = production.show
-            production.show.before_frame(self.ifp.server._frame_started)
+            self.ifp.server.attach(production.show)
         for hook in self.on_production:
             hook(production)
 

@@ -9,7 +9,9 @@ import time
 
 import pytest
 
+from aria.actor import load_actor
 from aria.intelligence.ifp import Client, IFPError
+from aria.show import Show
 
 ACTION_GROUPS = ["NaoIntencionais", "Emocoes", "Labial", "Olhos", "Cabeca", "All"]
 
@@ -392,3 +394,25 @@ def test_sync_client_named_methods(client, show):
     client.stop_all("Valquiria")
     assert client.wait_ended([cabeca, other], timeout=5)
     assert client.expressions("Valquiria")[:2] == ["ahh", "ohh"]
+
+
+def test_attach_moves_the_server_to_the_next_show(server, client, make_stepper):
+    # a kiosk or a live performance puts the next production on stage: the
+    # same server, the same connection, commands now go to the new show
+    first = server.server.show
+    second = Show([load_actor("giggio"), load_actor("valquiria")], seed=8)
+    stepper = make_stepper(second)
+    r = client.request("ACTOR Giggio ExecuteAction Emocoes feliz IFP/1.0")
+    assert r.code == 200
+    old_id = int(r.body[0].split("ActionId: ")[1])
+    server.server.attach(second)
+    r = client.request("ACTOR Giggio ExecuteAction Emocoes triste IFP/1.0")
+    assert r.code == 200
+    new_id = int(r.body[0].split("ActionId: ")[1])
+    stepper.wait_frames(3)
+    assert new_id in second.compositor.running()
+    assert old_id in first.compositor.running() and old_id not in second.compositor.running()
+    # commands are stamped on the new show's frames
+    assert server.server.now() is not None and abs(server.server.now() - second.compositor.time) < 0.3
+    # an id from the show that left the stage is not this server's to stop any more
+    assert client.request(f"ACTOR Giggio StopAction {old_id}").code != 200

@@ -150,6 +150,17 @@ class IFPServer:
         if hook is not None:
             hook(self._frame_started)
 
+    def attach(self, show: ShowLike) -> None:
+        """Drive ``show`` from now on (a kiosk or a live performance moving to
+        the next production): commands are stamped on its frames, and the
+        instance ids started on the previous show are forgotten."""
+        self.show = show
+        self._anchor = None
+        self._owners.clear()
+        hook = getattr(show, "before_frame", None)
+        if hook is not None:
+            hook(self._frame_started)
+
     @property
     def auth_required(self) -> bool:
         return self.users is not None
