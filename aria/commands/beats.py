@@ -33,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")
     parser.add_argument("--accompany", metavar="MIDI", help="a MIDI file to play on the conducted clock …")
     parser.add_argument("--wav", metavar="FILE", help="… rendered offline to this WAV (FluidSynth or the built-in synth)")
+    parser.add_argument("--play", action="store_true",
+                        help="… or played live while following (FluidSynth, else the built-in synth, on the audio "
+                             "device; a log or CSV is then replayed at live speed)")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
 
 
@@ -50,7 +53,13 @@ def run(args: argparse.Namespace) -> int:
             and isinstance(source.header.get("anticipation"), (int, float))):
         # a log that says how far its conductor leads (the bundled ones do)
         settings = dataclasses.replace(settings, anticipation=float(source.header["anticipation"]))
+    if args.play and (not args.accompany or args.wav):
+        print("aria beats: --play needs --accompany MIDI (and no --wav)", file=sys.stderr)
+        return 2
     conductor = Conductor(settings)
+    live = _LiveAccompaniment.open(args, conductor) if args.play else None
+    if args.play and live is None:
+        return 1
     writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"}) if args.record else None
     sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))
     malformed = 0
@@ -59,7 +68,11 @@ def run(args: argparse.Namespace) -> int:
             if args.speed is not None and args.speed <= 0:
                 print("aria beats: --speed must be positive", file=sys.stderr)
                 return 2
-            replay(source.events, sink, speed=args.speed)
+            if live is not None:
+                # heard as it is conducted: live speed, on the clock the music plays by
+                replay(source.events, sink, speed=1.0, restamp=True)
+            else:
+                replay(source.events, sink, speed=args.speed)
             malformed = source.malformed
         else:
             runner = DeviceRunner(source, sink)
@@ -72,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if writer is not None:
             writer.close()
+        if live is not None:
+            live.close()
     summary = conductor.summary()
     if args.json:
         print(json.dumps(summary))
@@ -80,7 +95,9 @@ def run(args: argparse.Namespace) -> int:
         for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
             print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
         print(f"{len(conductor.beats)} beats", file=sys.stderr)
-    if args.accompany and args.wav:
+    if args.accompany and args.play:
+        pass   # already heard
+    elif args.accompany and args.wav:
         from aria.music.fluid import render_best
         from aria.music.notes import read_midi_file
         from aria.music.synth import accompaniment_messages, write_wav
@@ -95,3 +112,44 @@ def run(args: argparse.Namespace) -> int:
     if malformed or conductor.errors:
         print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
     return 0
+
+
+class _LiveAccompaniment:
+    """``--play``: the MIDI file on the conductor's clock, to live sound, in
+    a thread of its own while the beats are followed."""
+
+    def __init__(self, accompaniment, port, thread):
+        self.accompaniment = accompaniment
+        self.port = port
+        self.thread = thread
+
+    @classmethod
+    def open(cls, args: argparse.Namespace, conductor: Conductor) -> "_LiveAccompaniment | None":
+        import threading
+
+        from aria.errors import FileError
+        from aria.music.notes import read_midi_file
+        from aria.music.scheduler import Accompaniment
+        from aria.performing.audio import open_live_synth
+        try:
+            notes = read_midi_file(args.accompany)
+        except FileError as exc:
+            print(f"aria beats: {exc}", file=sys.stderr)
+            return None
+        port, what = open_live_synth(args.soundfont)
+        if port is None:
+            print(f"aria beats: no live sound: {what}", file=sys.stderr)
+            return None
+        print(f"aria beats: {len(notes)} notes to {what}, on the conducted clock", file=sys.stderr)
+        acc = Accompaniment(notes, conductor.clock, port)
+        # device events and restamped logs are on time.monotonic: the music reads the same clock
+        thread = threading.Thread(target=acc.run, kwargs={"now": time.monotonic, "realtime": True},
+                                  name="beats-accompaniment", daemon=True)
+        thread.start()
+        return cls(acc, port, thread)
+
+    def close(self, tail: float = 0.5) -> None:
+        time.sleep(tail)   # the last note's release
+        self.accompaniment.stop()
+        self.thread.join(2)
+        self.port.close()

@@ -95,8 +95,8 @@ class Accompaniment:
     def _send(self, msg: mido.Message, now: float, beat: float) -> None:
         try:
             if self._timed:
-                # an output that places sound by time (the live synth): give it
-                # the due time, so a late wake-up is not heard
+                # given the due time, so a late wake-up is not heard (on the
+                # scheduler's clock, which run() gave the output)
                 due = self.clock.time_of(beat)
                 self.output.send_at(msg, due if math.isfinite(due) and due <= now else now)
             else:
@@ -142,6 +142,8 @@ class Accompaniment:
         if realtime:
             from aria.music.realtime import raise_priority
             self.priority = raise_priority()
+        if self._timed and callable(getattr(self.output, "use_clock", None)):
+            self.output.use_clock(now)   # due times are on this clock
         self._stop.clear()
         while not self._stop.is_set() and not until() and not self.finished:
             t = now()

@@ -188,8 +188,7 @@ class LiveSynthPort(mido.ports.BaseOutput):
         self.rate = int(rate)
         self.latency = float(latency)
         self.block = int(block)
-        self.clock = clock
-        self.origin = clock()
+        self._base = (clock, clock())   # (time base, its time at frame 0): replaced as one
         self.silent_since: float | None = None
         self.preroll = float(preroll)
         self._stop = threading.Event()
@@ -197,11 +196,24 @@ class LiveSynthPort(mido.ports.BaseOutput):
         super().__init__(name="built-in synthesizer", **kw)
         self._thread.start()
 
+    @property
+    def clock(self) -> Callable[[], float]:
+        return self._base[0]
+
     def frame_of(self, t: float) -> int:
-        return int(round((t - self.origin + self.latency) * self.rate))
+        _, origin = self._base
+        return int(round((t - origin + self.latency) * self.rate))
+
+    def use_clock(self, clock: Callable[[], float]) -> None:
+        """Take ``clock`` (the scheduler's: a show's time, ``time.monotonic``)
+        as the time base of :meth:`send_at`, the frames going on without a
+        break."""
+        old_clock, old_origin = self._base
+        self._base = (clock, clock() - (old_clock() - old_origin))
 
     def send_at(self, msg: mido.Message, when: float) -> None:
-        """Sound ``msg`` exactly ``latency`` after ``when`` (its due time)."""
+        """Sound ``msg`` exactly ``latency`` after ``when`` (its due time on
+        this port's clock)."""
         self.synth.schedule(self.frame_of(when), msg.copy())
 
     def _send(self, msg: mido.Message) -> None:
@@ -210,7 +222,8 @@ class LiveSynthPort(mido.ports.BaseOutput):
     def _run(self) -> None:
         self._write(np.zeros(int(self.preroll * self.rate), dtype=np.float32))
         while not self._stop.is_set():
-            ahead = int((self.clock() - self.origin) * self.rate) + self.block
+            clock, origin = self._base
+            ahead = int((clock() - origin) * self.rate) + self.block
             while self.synth.position < ahead and not self._stop.is_set():
                 self._write(self.synth.render(self.block))
             self._stop.wait(self.block / self.rate / 2)

@@ -74,13 +74,17 @@ def _onsets(samples: np.ndarray, quiet: int = 2000) -> list[int]:
     return out
 
 
-def test_the_live_port_writes_each_note_exactly_latency_after_its_due_time(tmp_path):
+@pytest.mark.parametrize("offset", [0.0, -12345.0])
+def test_the_live_port_writes_each_note_exactly_latency_after_its_due_time(tmp_path, offset):
+    # offset: the scheduler runs on another time base (a show's time from 0),
+    # which the port takes from it
+    show_time = lambda: time.perf_counter() + offset   # noqa: E731
     path = tmp_path / "out.f32"
     sink = PlayerSink(["sh", "-c", f"cat > '{path}'"])
     latency = 0.15    # wide: a loaded shared machine can pause a thread for tens of ms
     port = LiveSynthPort(sink, rate=RATE, latency=latency, preroll=0.0)
     clock = MusicalClock()
-    start = time.perf_counter() + 0.1
+    start = show_time() + 0.1
     clock.start(start - 0.1, period=0.25, at=start)      # 240 BPM
     notes = [Note(k, 0.05, 60 + k) for k in range(6)]     # short notes, silence between
     late_sleep = {"n": 0}
@@ -92,7 +96,7 @@ def test_the_live_port_writes_each_note_exactly_latency_after_its_due_time(tmp_p
             time.sleep(0.02)    # wake late on purpose: the sound must not move
 
     acc = Accompaniment(notes, clock, port)
-    acc.run(sleep=sleep)
+    acc.run(now=show_time, sleep=sleep)
     time.sleep(latency + 0.3)
     port.close()
     samples = np.fromfile(path, dtype="<f4")
@@ -152,3 +156,40 @@ def test_closing_does_not_hang_on_a_player_that_stopped_reading():
     port.close()
     assert time.monotonic() - started < 8
     assert port.sink.process.poll() is not None
+
+
+def test_aria_beats_plays_the_accompaniment_live_as_it_is_conducted(tmp_path):
+    """``aria beats --accompany MIDI --play`` over a simulated 120 BPM
+    conductor (a CSV trajectory, replayed at live speed): every note is
+    heard, a beat apart, through the player program."""
+    import json
+    import subprocess
+    from pathlib import Path
+
+    from aria.intelligence.conductor.simulate import Conducting, simulate
+    perf = simulate(Conducting(bpm=120, meter="4/4", bars=2, rate_hz=100, lead=0.1, jitter=0.002, rest=0.5,
+                               seed=4))
+    trajectory = tmp_path / "baton.csv"
+    trajectory.write_text("".join(f"{t:.4f},{p[0]:.5f},{p[1]:.5f},{p[2]:.5f}\n" for t, p in zip(perf.t, perf.pos)))
+    song = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack()
+    song.tracks.append(track)
+    for k in range(8):
+        track.append(mido.Message("note_on", note=72, velocity=100, time=0 if k == 0 else 360))
+        track.append(mido.Message("note_off", note=72, time=120))    # a sixteenth: silence between the notes
+    midi = tmp_path / "song.mid"
+    song.save(str(midi))
+    audio = tmp_path / "heard.f32"
+    done = subprocess.run([sys.executable, "-m", "aria", "beats", "--baton", f"csv:{trajectory}", "--accompany",
+                           str(midi), "--play", "--json"], capture_output=True, text=True, timeout=120,
+                          cwd=Path(__file__).resolve().parents[2],
+                          env={**os.environ, "ARIA_AUDIO_PLAYER": f"sh -c 'cat > {audio}'"})
+    assert done.returncode == 0, done.stderr
+    assert "8 notes to built-in synthesizer through sh" in done.stderr
+    beats = json.loads(done.stdout)["beats"]
+    assert len(beats) == 8
+    onsets = np.array(_onsets(np.fromfile(audio, dtype="<f4"), quiet=4000)) / RATE
+    assert len(onsets) == 8
+    # the music went at the conductor's tempo: a beat (0.5 s) apart, as the beats were
+    assert np.median(np.diff(onsets)) == pytest.approx(np.median(np.diff(beats)), abs=0.02)
+    assert np.median(np.diff(onsets)) == pytest.approx(0.5, abs=0.03)
