@@ -164,3 +164,18 @@ def test_the_mouse_and_the_space_bar_conduct_and_are_recorded(display, e2e_cache
     assert max(heights) - min(heights) > 0.02, "the pointer's height is the baton's"
     beats = int(re.search(r"(\d+) beats conducted", lines.text()).group(1))
     assert beats >= 3, "the taps are followed as beats"
+
+
+def test_live_sound_from_the_builtin_synthesizer_through_a_player(display, e2e_cache, tmp_path):
+    # no FluidSynth audio device here: the built-in synthesizer plays the
+    # accompaniment live, into the player program named in $ARIA_AUDIO_PLAYER
+    import numpy as np
+    heard = tmp_path / "heard.f32"
+    done = aria("perform", "--baton", LOG, "--seconds", "6", "--size", "320x180",
+                env={"DISPLAY": display, "ARIA_AUDIO_PLAYER": f"sh -c 'cat > {heard}'"}, timeout=120)
+    assert "accompaniment: built-in synthesizer through sh" in done.stderr, done.stderr[-2000:]
+    samples = np.fromfile(heard, dtype="<f4")
+    rate = 44100
+    assert samples.size > 3 * rate                          # rendered on the clock for the whole run
+    assert np.abs(samples[: rate]).max() == 0.0            # silence before the conductor's first beat
+    assert np.abs(samples[2 * rate:]).max() > 0.05          # and the accompaniment after it
