@@ -194,6 +194,39 @@ def live_synth_jitter(seconds: float = 6.0, load: int = 0) -> dict[str, float]:
             "late": int(np.sum(error > 0.5)), "notes": int(error.size), "latency": 1000 * port.latency}
 
 
+def live_fluidsynth_jitter(seconds: float = 6.0, load: int = 0) -> dict[str, float] | None:
+    """Notes through live FluidSynth (its file driver, which renders at a
+    sound card's pace): the sequencer tick each note-on was given against
+    its due time, relative to the first note (ms). None without FluidSynth."""
+    import tempfile
+
+    from aria.music.fluid import fluidsynth_available, find_soundfont
+    if not fluidsynth_available():
+        return None
+    from aria.performing.audio import FluidSynthPort
+    clock, beats = thirty_seconds(seconds)
+    with tempfile.TemporaryDirectory() as folder:
+        port = FluidSynthPort(find_soundfont(), "file", file=f"{folder}/out.raw")
+        ticks: list[int] = []
+        schedule = port._schedule
+
+        def record(msg, tick: int) -> None:
+            if msg.type == "note_on":
+                ticks.append(tick)
+            schedule(msg, tick)
+
+        port._schedule = record
+        try:
+            play_in_thread(Accompaniment([Note(b, 0.05, 60 + k % 7) for k, b in enumerate(beats)], clock, port),
+                           load, realtime=True)
+        finally:
+            port.close()
+    due = np.array([clock.time_of(b) for b in beats]) * 1000
+    error = (np.array(ticks) - ticks[0]) - (due - due[0])
+    return {"p99": float(np.percentile(np.abs(error), 99)), "max": float(np.max(np.abs(error))),
+            "notes": int(error.size)}
+
+
 def clock_accuracy(seeds: int = 6) -> tuple[float, float, float]:
     """How close the accompaniment's beats (the clock) land to the sound
     beats of a trained conductor with rubato: median, p95, max in ms."""
@@ -274,6 +307,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"built-in live synthesizer, {label}: note onsets in the samples against due time + "
               f"{r['latency']:.0f} ms: p99 {r['p99']:.2f} ms, max {r['max']:.2f} ms "
               f"({r['late']} of {r['notes']} notes came after their frame was rendered)")
+    for label, load in (("quiet machine", 0), ("two busy processes", 2)):
+        r = live_fluidsynth_jitter(load=load)
+        if r is None:
+            print("live FluidSynth: not installed here")
+            break
+        print(f"live FluidSynth, {label}: each note's sequencer tick against its due time (relative to the first): "
+              f"p99 {r['p99']:.2f} ms, max {r['max']:.2f} ms over {r['notes']} notes (ticks are 1 ms)")
     print(f"conductor beat F-measure: {worst:.4f}")
     return 0
 

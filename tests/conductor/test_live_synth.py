@@ -193,3 +193,58 @@ def test_aria_beats_plays_the_accompaniment_live_as_it_is_conducted(tmp_path):
     # the music went at the conductor's tempo: a beat (0.5 s) apart, as the beats were
     assert np.median(np.diff(onsets)) == pytest.approx(np.median(np.diff(beats)), abs=0.02)
     assert np.median(np.diff(onsets)) == pytest.approx(0.5, abs=0.03)
+
+
+def _energy_onsets(samples: np.ndarray, window: int = 128, hop: int = 8) -> list[float]:
+    """Seconds at which the energy of the next ``window`` samples jumps over
+    that of the window before (a piano's tail never falls silent), to ``hop``."""
+    power = np.concatenate(([0.0], np.cumsum(samples.astype(float) ** 2)))
+    out: list[float] = []
+    for i in range(window, samples.size - window, hop):
+        after, before = power[i + window] - power[i], power[i] - power[i - window] + 1e-12
+        if after / window > 1e-6 and after / before > 4 and (not out or i / RATE - out[-1] > 0.1):
+            out.append(i / RATE)
+    return out
+
+
+def test_live_fluidsynth_places_notes_at_their_due_time_on_its_own_sample_clock(tmp_path):
+    fluidsynth = pytest.importorskip("fluidsynth")   # noqa: F841  (setup.sh installs it)
+    from aria.music.fluid import find_soundfont
+    from aria.performing.audio import FluidSynthPort
+    soundfont = find_soundfont()
+    assert soundfont is not None, "scripts/setup.sh installs timgm6mb-soundfont"
+    path = tmp_path / "live.raw"
+    # FluidSynth's file driver renders at real-time pace, as for a sound card
+    port = FluidSynthPort(soundfont, "file", file=str(path))
+    scheduled: list[tuple[int, str]] = []
+    schedule = port._schedule
+    port._schedule = lambda msg, tick: (scheduled.append((tick, msg.type)), schedule(msg, tick))
+    clock = MusicalClock()
+    start = time.perf_counter() + 0.3
+    clock.start(start - 0.3, period=0.3, at=start)     # 200 BPM
+    late = {"n": 0}
+
+    def sleep(s):
+        time.sleep(s)
+        if late["n"] < 3 and s > 0:
+            late["n"] += 1
+            time.sleep(0.015)    # wake late on purpose
+
+    acc = Accompaniment([Note(k, 0.1, 60) for k in range(5)], clock, port)   # one key: one attack shape
+    acc.run(sleep=sleep)
+    time.sleep(0.5)
+    port.close()
+    ons = np.array([tick for tick, kind in scheduled if kind == "note_on"]) / 1000.0
+    assert len(ons) == 5
+    # placed a beat (0.3 s) apart on the synthesizer's clock, the late wake-ups not heard
+    assert np.max(np.abs(np.diff(ons) - 0.3)) < 0.002, np.diff(ons)
+    # and heard where they were placed: the file's samples are the sequencer's
+    # clock (tick 0 is where the sequencer joined the running synthesizer),
+    # to FluidSynth's 64-sample blocks and the onset finder's 8-sample hop
+    samples = np.fromfile(path, dtype="<f4").reshape(-1, 2).mean(axis=1)
+    heard = np.array(_energy_onsets(samples))
+    assert len(heard) == 5, heard
+    lag = heard - ons
+    # (the file driver renders on a timer thread: a shared machine's pause of
+    # that thread can move one note of the file, never the ticks above)
+    assert np.sum(np.abs(lag - np.median(lag)) < 0.0015) >= 4, lag
