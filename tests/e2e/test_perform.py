@@ -65,18 +65,29 @@ def test_esc_quits(display, e2e_cache):
     proc = aria_process("perform", "--baton", LOG, "--seconds", "60", "--size", "320x180", "--no-audio",
                         env={"DISPLAY": display})
     lines = Lines(proc.stderr)
+    started = time.monotonic()
     try:
         lines.wait_for("Esc or Q quits")
-        # On a loaded machine the window may not be mapped or focusable yet: try a few times.
+        # On a loaded machine the window may not be mapped or focusable yet: try a few times,
+        # until the show says it stopped (xdotool may report an error for a window that
+        # closed under it: the key did arrive). No --sync on windowfocus: without a window
+        # manager the new window may have the focus already, and xdotool would wait forever.
         for attempt in range(5):
             time.sleep(0.5 + attempt)
-            pressed = subprocess.run(["xdotool", "search", "--sync", "--name", "Aria — Mattinata", "windowfocus",
-                                      "--sync", "key", "Escape"], env={**os.environ, "DISPLAY": display},
-                                     timeout=20, capture_output=True)
-            if pressed.returncode == 0:
+            try:
+                subprocess.run(["xdotool", "search", "--sync", "--name", "Aria — Mattinata", "windowfocus", "%1",
+                                "key", "Escape"], env={**os.environ, "DISPLAY": display}, timeout=10,
+                               capture_output=True)
+            except subprocess.TimeoutExpired:
+                pass
+            deadline = time.monotonic() + 3
+            while "stopped after" not in lines.text() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            if "stopped after" in lines.text():
                 break
-        assert pressed.returncode == 0, pressed.stderr
+        assert "stopped after" in lines.text(), "Escape did not close the window"
         assert proc.wait(20) == 0
+        assert time.monotonic() - started < 45, "closed by --seconds, not by Escape:\n" + lines.text()
     finally:
         if proc.poll() is None:
             proc.kill()
