@@ -232,7 +232,10 @@ def test_live_fluidsynth_places_notes_at_their_due_time_on_its_own_sample_clock(
 
     acc = Accompaniment([Note(k, 0.1, 60) for k in range(5)], clock, port)   # one key: one attack shape
     acc.run(sleep=sleep)
-    time.sleep(0.5)
+    # until the synthesizer has rendered past the last note (a loaded machine may hold its thread back)
+    deadline = time.monotonic() + 20
+    while port._seq.get_tick() < max(tick for tick, _ in scheduled) + 400 and time.monotonic() < deadline:
+        time.sleep(0.02)
     port.close()
     ons = np.array([tick for tick, kind in scheduled if kind == "note_on"]) / 1000.0
     assert len(ons) == 5
