@@ -13,14 +13,17 @@ APT_PACKAGES=(
 # a real MIDI system for tests (JACK's dummy driver, no hardware); without
 # its recommends, which would pull in the Qt of qjackctl
 APT_NO_RECOMMENDS=(jackd2)
+installed() {   # "dpkg -s" also answers for a package removed with its config files left
+  [ "$(dpkg-query -W -f='${Status}' "$1" 2>/dev/null)" = "install ok installed" ]
+}
 if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
   missing=()
   for p in "${APT_PACKAGES[@]}"; do
-    dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+    installed "$p" || missing+=("$p")
   done
   bare=()
   for p in "${APT_NO_RECOMMENDS[@]}"; do
-    dpkg -s "$p" >/dev/null 2>&1 || bare+=("$p")
+    installed "$p" || bare+=("$p")
   done
   if [ $((${#missing[@]} + ${#bare[@]})) -gt 0 ]; then
     apt-get update -qq
