@@ -14,7 +14,7 @@ from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
 from aria.expressions.rig import MicroExpression, Node, Rig
-from aria.tomlfile import TomlDocument
+from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 ACTOR_FILE = "actor.toml"
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -92,9 +92,7 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
     for i, entry in enumerate(data.get("node", [])):
         line = doc.line_of("name", "node", i)
         try:
-            unknown = sorted(set(entry) - _NODE_KEYS)
-            if unknown:
-                raise ValueError(f"unknown node field {unknown[0]!r}")
+            reject_unknown_keys(entry, _NODE_KEYS, "node")
             if not isinstance(entry.get("name"), str) or not entry["name"]:
                 raise ValueError("node needs a name")
             parent = entry.get("parent") or None
@@ -117,9 +115,7 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
     for i, entry in enumerate(data.get("micro", [])):
         line = doc.line_of("expression", "micro", i)
         try:
-            unknown = sorted(set(entry) - _MICRO_KEYS)
-            if unknown:
-                raise ValueError(f"unknown micro-expression field {unknown[0]!r}")
+            reject_unknown_keys(entry, _MICRO_KEYS, "micro-expression")
             expression, obj = entry.get("expression"), entry.get("object")
             if expression not in channels:
                 raise ValueError(f"micro-expression for unknown basic expression {expression!r}")

@@ -70,6 +70,14 @@ class TomlDocument:
         return start if start else 1
 
 
+def reject_unknown_keys(table: dict[str, Any], known: set[str] | frozenset[str], what: str) -> None:
+    """ValueError naming the first key of ``table`` not in ``known`` (a typo
+    in a hand-written file), as ``unknown WHAT field 'KEY'``."""
+    unknown = sorted(set(table) - set(known))
+    if unknown:
+        raise ValueError(f"unknown {what} field {unknown[0]!r}")
+
+
 def write_atomically(path: str | Path, text: str) -> None:
     """Write through a temporary file in the same folder and rename it into
     place, so a crash never leaves a half-written file."""

@@ -1,5 +1,6 @@
-"""Fixtures for the core tests (helpers live in core_fixtures.py, a name no
-sub-folder's conftest can shadow)."""
+"""Fixtures for the core tests and for every folder: the shipped actors and
+one EGL context per session (creating contexts is slow on llvmpipe).
+Helpers live in core_fixtures.py, a name no sub-folder's conftest can shadow."""
 
 from __future__ import annotations
 
@@ -8,10 +9,30 @@ import os
 import pytest
 
 from aria.actions.actionfile import load_action_file
+from aria.actor import load_actor
 from aria.expressions import ExpressionTable
 
 from core_fixtures import DATA, plain_expressions
 from xvfb_server import start_xvfb, stop_xvfb
+
+
+@pytest.fixture(scope="session")
+def giggio():
+    return load_actor("giggio")
+
+
+@pytest.fixture(scope="session")
+def valquiria():
+    return load_actor("valquiria")
+
+
+@pytest.fixture(scope="session")
+def ctx():
+    """A headless (EGL) OpenGL context for the session."""
+    from aria.stage.context import headless_context
+    context = headless_context()
+    yield context
+    context.release()
 
 
 @pytest.fixture

@@ -6,15 +6,16 @@ mido-style output that records what the scheduler sends on its clock, and
 
 from __future__ import annotations
 
-import time
 import wave
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import mido
 import numpy as np
+
+from aria.music.scheduler import CaptureOutput
 
 if TYPE_CHECKING:
     from aria.intelligence.conductor.clock import MusicalClock
@@ -96,16 +97,8 @@ def render(timed: Iterable[tuple[float, mido.Message]], rate: int = 44100, start
     return np.tanh(out).astype(np.float32)   # soft limit: chords never clip hard
 
 
-class SynthOutput(mido.ports.BaseOutput):
+class SynthOutput(CaptureOutput):
     """What the scheduler sends, kept with times from ``clock``, to render."""
-
-    def __init__(self, clock: Callable[[], float] = time.perf_counter, **kw):
-        self.clock = clock
-        self.messages: list[tuple[float, mido.Message]] = []
-        super().__init__(**kw)
-
-    def _send(self, msg: mido.Message) -> None:
-        self.messages.append((self.clock(), msg.copy()))
 
     def render(self, rate: int = 44100, start: float | None = None) -> np.ndarray:
         return render(self.messages, rate, start)

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from aria.intelligence.conductor.session import Conductor
+from aria.intelligence.devices.base import close_quietly
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
 from aria.performing.baton import Baton
@@ -389,10 +390,6 @@ class LiveShow:
         for sender in self.vmc:
             sender.close()
         for port in (self.midi_port, self.audio_port):
-            if port is not None:
-                try:
-                    port.close()
-                except Exception:
-                    pass
+            close_quietly(port)
         if self.window is not None:
             self.window.close()

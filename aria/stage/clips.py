@@ -31,7 +31,7 @@ import numpy as np
 from aria.errors import FileError, Problem
 from aria.expressions.rig import Rig, RigPose
 from aria.expressions.transforms import quaternion_matrix, rotation_x, rotation_y, rotation_z
-from aria.tomlfile import TomlDocument
+from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 if TYPE_CHECKING:
     from aria.actor import ActorDefinition
@@ -188,9 +188,7 @@ def load_clips_file(path: str | Path, rig: Rig) -> dict[str, Clip]:
     for i, entry in enumerate(doc.data.get("clip", [])):
         line = doc.line_of("name", "clip", i)
         try:
-            unknown = sorted(set(entry) - {"name", "loop", "fade", "interpolation", "track"})
-            if unknown:
-                raise ValueError(f"unknown clip field {unknown[0]!r}")
+            reject_unknown_keys(entry, {"name", "loop", "fade", "interpolation", "track"}, "clip")
             name = entry.get("name")
             if not isinstance(name, str) or not name:
                 raise ValueError("a clip needs a name")
@@ -214,9 +212,7 @@ def load_clips_file(path: str | Path, rig: Rig) -> dict[str, Clip]:
 
 
 def _toml_track(track: dict[str, Any], neutral: dict, interpolation: str) -> list[Track]:
-    unknown = sorted(set(track) - {"node", "rotation", "translation", "scale"})
-    if unknown:
-        raise ValueError(f"unknown track field {unknown[0]!r}")
+    reject_unknown_keys(track, {"node", "rotation", "translation", "scale"}, "track")
     node = track.get("node")
     if node not in neutral:
         raise ValueError(f"track for unknown node {node!r}")

@@ -66,12 +66,11 @@ def test_a_message_after_its_frame_was_rendered_plays_at_once_and_is_counted():
 def _onsets(samples: np.ndarray, quiet: int = 2000) -> list[int]:
     """First audible frame of each note that follows silence."""
     loud = np.flatnonzero(np.abs(samples) > 1e-7)
-    out = []
-    for i in loud:
-        if not out or i - last > quiet:
-            out.append(int(i))
-        last = i
-    return out
+    if loud.size == 0:
+        return []
+    # a note starts at the first loud sample and wherever a silence of more than ``quiet`` ends
+    starts = np.concatenate(([loud[0]], loud[1:][np.diff(loud) > quiet]))
+    return [int(i) for i in starts]
 
 
 @pytest.mark.parametrize("offset", [0.0, -12345.0])
@@ -208,7 +207,7 @@ def _energy_onsets(samples: np.ndarray, window: int = 128, hop: int = 8) -> list
 
 
 def test_live_fluidsynth_places_notes_at_their_due_time_on_its_own_sample_clock(tmp_path):
-    fluidsynth = pytest.importorskip("fluidsynth")   # noqa: F841  (setup.sh installs it)
+    pytest.importorskip("fluidsynth")   # setup.sh installs it
     from aria.music.fluid import find_soundfont
     from aria.performing.audio import FluidSynthPort
     soundfont = find_soundfont()

@@ -20,7 +20,7 @@ import pytest
 
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.midi_input import MidiInput, midi_backend
-from aria.intelligence.devices.profile import load_profile, profile_from_document
+from aria.intelligence.devices.profile import load_profile
 from aria.intelligence.devices.registry import adapter_from_profile
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,25 +1,11 @@
-"""Fixtures for the console tests: the shipped actors, one EGL context."""
+"""Fixtures for the console tests (the actors come from tests/conftest.py)."""
 
 from __future__ import annotations
 
 import pytest
 
-from aria.actor import load_actor
-
 
 @pytest.fixture(scope="session")
-def giggio():
-    return load_actor("giggio")
-
-
-@pytest.fixture(scope="session")
-def valquiria():
-    return load_actor("valquiria")
-
-
-@pytest.fixture(scope="session")
-def gl():
-    from aria.stage.context import headless_context
-    context = headless_context()
-    yield context
-    context.release()
+def gl(ctx):
+    """The session's EGL context, by the name the console tests use."""
+    return ctx

@@ -12,20 +12,20 @@ import pytest
 from aria.expressions.library import ChannelSet
 from aria.expressions.rig import Node, Rig
 from aria.show import Show
+from aria.performing.encode import MuxedVideoWriter
 from aria.stage.assets import build_asset
 from aria.stage.gltf import GlbWriter, MeshData, load_gltf
 from aria.stage.hud import Hud, RateMeter, text_image
 from aria.stage.offscreen import OffscreenStage, RenderTarget
 from aria.stage.renderer import Renderer
 from aria.stage.scene import Camera, Placement, StageLayout
-from aria.stage.video import FrameWriter
 
 
 def test_frames_stream_to_mp4(ctx, giggio, tmp_path):
     show = Show([giggio], seed=2)
     path = tmp_path / "idle.mp4"
     with OffscreenStage([giggio], size=(160, 120), samples=0, ctx=ctx) as stage, \
-            FrameWriter(path, stage.size, fps=30) as video:
+            MuxedVideoWriter(path, stage.size, fps=30) as video:
         for i in range(12):
             video.write(stage.render(show.step(i / 30)))
     assert video.frames == 12
@@ -36,7 +36,7 @@ def test_frames_stream_to_mp4(ctx, giggio, tmp_path):
     assert meta["size"] == (160, 120) and len(decoded) == 12
     assert decoded[5].mean() > 10, "real pictures, not black frames"
     with pytest.raises(ValueError):
-        FrameWriter(tmp_path / "odd.mp4", (161, 120))
+        MuxedVideoWriter(tmp_path / "odd.mp4", (161, 120), fps=30)
 
 
 def test_rate_meter_counts_per_second():

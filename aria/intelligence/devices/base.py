@@ -24,6 +24,15 @@ class DeviceLost(Exception):
     """The device disconnected or cannot be opened; the runner will retry."""
 
 
+def close_quietly(port: object | None) -> None:
+    """Close a port that may already be gone: closing never raises."""
+    if port is not None:
+        try:
+            port.close()
+        except Exception:
+            pass
+
+
 @dataclass
 class AdapterStats:
     records: int = 0        # good records / messages

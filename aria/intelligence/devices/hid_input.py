@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from aria.intelligence.devices.base import Adapter, DeviceLost
+from aria.intelligence.devices.base import Adapter, DeviceLost, close_quietly
 from aria.intelligence.devices.events import KINDS, Event
 
 WIIMOTE_VENDOR, WIIMOTE_PRODUCT = 0x057E, 0x0306
@@ -147,10 +147,7 @@ class HidAdapter(Adapter):
         raise NotImplementedError
 
     def close(self) -> None:
-        try:
-            self.transport.close()
-        except Exception:
-            pass
+        close_quietly(self.transport)
 
 
 # -- Wii Remote -------------------------------------------------------------------

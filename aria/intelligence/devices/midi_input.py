@@ -17,7 +17,7 @@ from typing import Any
 
 import mido
 
-from aria.intelligence.devices.base import Adapter, DeviceLost
+from aria.intelligence.devices.base import Adapter, DeviceLost, close_quietly
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.mapping import apply_mapping, matches, validate_mapping
 from aria.tomlfile import TomlDocument, dumps, write_atomically
@@ -172,11 +172,7 @@ class MidiInput(Adapter):
 
     def close(self) -> None:
         port, self._port = self._port, None
-        if port is not None:
-            try:
-                port.close()
-            except Exception:
-                pass
+        close_quietly(port)
 
 
 class MidiLearn:

@@ -79,10 +79,12 @@ def _finite(values) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-class FastrakAscii(RecordParser):
-    name = "fastrak-ascii"
-    SIZE = 47
-    FIELD = 7
+class _FastrakRecords(RecordParser):
+    """Fastrak records, ASCII or binary: ``SIZE`` bytes starting with ``0``,
+    checked whole by ``parse``; a start that does not parse is skipped by one
+    byte, so the next ``0`` is tried."""
+
+    SIZE = 0
 
     def _next(self):
         buf = self._buf
@@ -93,11 +95,20 @@ class FastrakAscii(RecordParser):
             return "skip", None, start
         if len(buf) < self.SIZE:
             return "need", None, 0
-        record = bytes(buf[:self.SIZE])
-        parsed = self.parse(record)
+        parsed = self.parse(bytes(buf[:self.SIZE]))
         if parsed is None:
             return "skip", None, 1
         return "ok", parsed, self.SIZE
+
+    @classmethod
+    def parse(cls, record: bytes) -> Record | None:   # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class FastrakAscii(_FastrakRecords):
+    name = "fastrak-ascii"
+    SIZE = 47
+    FIELD = 7
 
     @classmethod
     def parse(cls, record: bytes) -> Record | None:
@@ -126,25 +137,11 @@ class FastrakAscii(RecordParser):
         return f"0{station}{status}{fields}\r\n".encode("ascii")
 
 
-class FastrakBinary(RecordParser):
+class FastrakBinary(_FastrakRecords):
     name = "fastrak-binary"
     SIZE = 31
     _floats = struct.Struct("<7f")
     LIMIT = 400.0     # inches: well beyond the Fastrak's range, so anything past it is noise
-
-    def _next(self):
-        buf = self._buf
-        start = buf.find(b"0")
-        if start < 0:
-            return ("skip", None, len(buf)) if buf else ("need", None, 0)
-        if start > 0:
-            return "skip", None, start
-        if len(buf) < self.SIZE:
-            return "need", None, 0
-        parsed = self.parse(bytes(buf[:self.SIZE]))
-        if parsed is None:
-            return "skip", None, 1
-        return "ok", parsed, self.SIZE
 
     @classmethod
     def parse(cls, record: bytes) -> Record | None:

@@ -8,7 +8,7 @@ from collections.abc import Callable, Sequence
 
 import serial
 
-from aria.intelligence.devices.base import Adapter, DeviceLost
+from aria.intelligence.devices.base import Adapter, DeviceLost, close_quietly
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.profile import Axes, Profile
 from aria.intelligence.devices.records import make_parser
@@ -95,8 +95,4 @@ class SerialTracker(Adapter):
 
     def close(self) -> None:
         port, self._port = self._port, None
-        if port is not None:
-            try:
-                port.close()
-            except Exception:
-                pass
+        close_quietly(port)
