@@ -33,10 +33,3 @@ def raise_priority(priority: int = 20) -> str:
     except (AttributeError, PermissionError, OSError):
         return "normal priority (no permission to raise it)"
 
-
-def current_policy() -> str:
-    """The calling thread's scheduling policy, by name."""
-    policy = os.sched_getscheduler(0) & ~getattr(os, "SCHED_RESET_ON_FORK", 0)
-    names = {getattr(os, n): n for n in ("SCHED_OTHER", "SCHED_FIFO", "SCHED_RR", "SCHED_BATCH", "SCHED_IDLE")
-             if hasattr(os, n)}
-    return names.get(policy, str(policy))

@@ -86,10 +86,6 @@ class StreamingSynth:
             self.position = end
         return np.tanh(out).astype(np.float32)   # the offline renderer's soft limit
 
-    @property
-    def sounding(self) -> int:
-        return sum(1 for v in self._voices if v.off is None)
-
     def _apply(self, frame: int, msg: mido.Message) -> None:
         if msg.type == "note_on" and msg.velocity > 0:
             key = (msg.channel, msg.note)

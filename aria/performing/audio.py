@@ -200,7 +200,10 @@ def open_builtin_synth(rate: int = 44100) -> tuple[mido.ports.BaseOutput | None,
     """The built-in synthesizer playing live through a player program."""
     from aria.music.stream import LiveSynthPort, PlayerSink, player_command
     custom = os.environ.get("ARIA_AUDIO_PLAYER")
-    command = shlex.split(custom) if custom else player_command(rate)
+    try:
+        command = shlex.split(custom) if custom else player_command(rate)
+    except ValueError as exc:   # unbalanced quotes in $ARIA_AUDIO_PLAYER
+        return None, f"ARIA_AUDIO_PLAYER is not a command line ({exc})"
     if not command:
         return None, "no audio device or player program (pw-cat, pacat, aplay) here"
     try:

@@ -146,6 +146,16 @@ def test_live_audio_without_fluidsynth_plays_the_builtin_synth_through_the_playe
     assert abs(np.argmax(spectrum) * RATE / samples.size - 440.0) < 5.0
 
 
+def test_a_player_command_that_cannot_run_is_a_one_line_reason(monkeypatch):
+    from aria.performing.audio import open_live_synth
+    monkeypatch.setenv("ARIA_AUDIO_PLAYER", "sh -c 'cat > x")          # unbalanced quote
+    port, why = open_live_synth()
+    assert port is None and "ARIA_AUDIO_PLAYER is not a command line" in why and "\n" not in why
+    monkeypatch.setenv("ARIA_AUDIO_PLAYER", "/nonexistent/player --raw")
+    port, why = open_live_synth()
+    assert port is None and why.startswith("silent: cannot start /nonexistent/player")
+
+
 def test_closing_does_not_hang_on_a_player_that_stopped_reading():
     # a player that never reads: the pipe fills and the render thread's write blocks
     port = LiveSynthPort(PlayerSink([sys.executable, "-c", "import time; time.sleep(60)"]), rate=RATE,

@@ -9,7 +9,7 @@ when the stroke that led into it fell at least ``min_rise`` and the previous
 beat is at least ``refractory`` seconds before it (the follower shortens that
 to 60 % of the beat at fast tempi, where a hurried beat of a 180 BPM
 conductor comes 250 ms after the one before). Its time is refined below the
-sample spacing as the corner of the V the baton draws (:func:`refine_corner`),
+sample spacing as the corner of the V the baton draws (:func:`corner_fit`),
 so 30 Hz trackers place beats nearly as well as 240 Hz ones. When a dropout
 swallowed the bottom and only one sample of the rebound has arrived, the beat
 waits for the next sample: one line through one point has no slope.
@@ -224,29 +224,21 @@ class IctusDetector:
         self._low = (t, self._history[-1][1])
 
 
-def refine_corner(times: Sequence[float], values: Sequence[float], centre: float, half_width: float,
-                  after: float | None = None) -> float:
-    """Time of a stroke's bottom as the corner of a V: a line fitted to the
-    falling samples and one to the rising samples, intersected.
+def corner_fit(times: Sequence[float], values: Sequence[float], centre: float, half_width: float,
+               after: float | None = None) -> tuple[float, float] | None:
+    """A stroke's bottom as the corner of a V, ``(time, height)``: a line
+    fitted to the falling samples and one to the rising samples, intersected.
 
     A baton bounces off the ictus (its velocity flips within a few
     milliseconds), so the bottom is a corner, not a parabola, and the two
     sides have different slopes; a parabola's vertex leans towards the
-    gentler side. The lowest sample may belong to either side: both
-    assignments are tried and the one with the smaller residual kept. The
-    corner also lands inside a dropout that swallowed the bottom. Falls back
-    to :func:`refine_minimum` when a side has under two samples or the lines
-    do not make a V. ``after`` widens the rising side's window (at
-    confirmation only the samples up to now exist, so the falling side may
-    look further back than the rising side looks forward)."""
-    fit = corner_fit(times, values, centre, half_width, after)
-    return refine_minimum(times, values, centre, half_width) if fit is None else fit[0]
-
-
-def corner_fit(times: Sequence[float], values: Sequence[float], centre: float, half_width: float,
-               after: float | None = None) -> tuple[float, float] | None:
-    """The V corner of :func:`refine_corner` as ``(time, height)``, or None
-    when no V fits."""
+    gentler side. The lowest sample (at ``centre``) may belong to either
+    side: both assignments are tried and the one with the smaller residual
+    kept. None when a side has under two samples or the lines do not make a
+    V (the detector then falls back to :func:`refine_minimum`). ``after``
+    widens the rising side's window (at confirmation only the samples up to
+    now exist, so the falling side may look further back than the rising
+    side looks forward)."""
     t = np.asarray(times, dtype=float)
     y = np.asarray(values, dtype=float)
     after = half_width if after is None else after
