@@ -6,9 +6,13 @@ offline rendering; otherwise the built-in synthesizer. The soundfont is the
 
 from __future__ import annotations
 
+import contextlib
 import glob
+import io
 import os
+import sys
 from collections.abc import Iterable
+from types import ModuleType
 
 import mido
 import numpy as np
@@ -31,9 +35,21 @@ def find_soundfont(soundfont: str | None = None) -> str | None:
     return None
 
 
+def load_fluidsynth() -> ModuleType:
+    """The ``fluidsynth`` module (pyfluidsynth). Imported with stdout held
+    back: with ``$CI`` set, pyfluidsynth prints where it found the library on
+    stdout, which would corrupt ``--json`` output and piped audio. Only the
+    first import prints, so later calls leave stdout alone."""
+    if "fluidsynth" in sys.modules:
+        return sys.modules["fluidsynth"]
+    with contextlib.redirect_stdout(io.StringIO()):
+        import fluidsynth
+    return fluidsynth
+
+
 def fluidsynth_available(soundfont: str | None = None) -> bool:
     try:
-        import fluidsynth  # noqa: F401
+        load_fluidsynth()
     except (ImportError, OSError):   # OSError: the module is there, the C library is not
         return False
     return find_soundfont(soundfont) is not None
@@ -43,7 +59,7 @@ def render_fluidsynth(timed: Iterable[tuple[float, mido.Message]], soundfont: st
                       rate: int = 44100, start: float | None = None, tail: float = 0.8,
                       gain: float = 0.5) -> np.ndarray:
     """(time, message) pairs → mono float32 samples, played by FluidSynth."""
-    import fluidsynth
+    fluidsynth = load_fluidsynth()
     path = find_soundfont(soundfont)
     if path is None:
         raise FileNotFoundError("no soundfont found (set ARIA_SOUNDFONT)")

@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import mido
 
-from aria.music.fluid import find_soundfont, select_general_midi, send_message
+from aria.music.fluid import find_soundfont, load_fluidsynth, select_general_midi, send_message
 
 
 def _drivers() -> list[str]:
@@ -65,7 +65,7 @@ class FluidSynthPort(mido.ports.BaseOutput):
 
     def __init__(self, soundfont: str, driver: str, gain: float = 0.5, latency: float = 0.03,
                  file: str | None = None, clock: Callable[[], float] = time.perf_counter, **kw):
-        import fluidsynth
+        fluidsynth = load_fluidsynth()
         self._fs = fluidsynth.Synth(gain=gain)
         self._fs.setting("audio.driver", driver)
         if file is not None:
@@ -128,7 +128,7 @@ class FluidSynthPort(mido.ports.BaseOutput):
             self._observe()
 
     def _schedule(self, msg: mido.Message, tick: int) -> None:
-        import fluidsynth as f
+        f = load_fluidsynth()
         if msg.type == "note_on" and msg.velocity > 0:
             self._seq.note_on(tick, msg.channel, msg.note, msg.velocity, dest=self._dest)
         elif msg.type in ("note_on", "note_off"):
@@ -149,7 +149,7 @@ class FluidSynthPort(mido.ports.BaseOutput):
         self._stop.set()
         self._watch.join(1)
         try:
-            import fluidsynth
+            fluidsynth = load_fluidsynth()
             self._seq.delete()
             fluidsynth.delete_fluid_audio_driver(self._driver)
             self._fs.delete()
@@ -163,7 +163,7 @@ def _control_change():
     the note events only)."""
     from ctypes import c_int, c_short, c_void_p
 
-    import fluidsynth
+    fluidsynth = load_fluidsynth()
     if not hasattr(fluidsynth, "cfunc"):
         return None
     return fluidsynth.cfunc("fluid_event_control_change", None, ("evt", c_void_p, 1), ("channel", c_int, 1),
@@ -188,7 +188,7 @@ def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput
 
 def _fluidsynth_missing(soundfont: str | None) -> str | None:
     try:
-        import fluidsynth  # noqa: F401
+        load_fluidsynth()
     except (ImportError, OSError):
         return "no FluidSynth (install pyfluidsynth and libfluidsynth3)"
     if find_soundfont(soundfont) is None:

@@ -192,7 +192,8 @@ def test_aria_beats_plays_the_accompaniment_live_as_it_is_conducted(tmp_path):
     done = subprocess.run([sys.executable, "-m", "aria", "beats", "--baton", f"csv:{trajectory}", "--accompany",
                            str(midi), "--play", "--json"], capture_output=True, text=True, timeout=120,
                           cwd=Path(__file__).resolve().parents[2],
-                          env={**os.environ, "ARIA_AUDIO_PLAYER": f"sh -c 'cat > {audio}'"})
+                          # CI=1 makes pyfluidsynth print on import; stdout must stay pure JSON
+                          env={**os.environ, "CI": "1", "ARIA_AUDIO_PLAYER": f"sh -c 'cat > {audio}'"})
     assert done.returncode == 0, done.stderr
     assert "8 notes to built-in synthesizer through sh" in done.stderr
     beats = json.loads(done.stdout)["beats"]
