@@ -71,12 +71,14 @@ class FluidSynthPort(mido.ports.BaseOutput):
         if file is not None:
             for key, value in (("audio.file.name", file), ("audio.file.type", "raw"), ("audio.file.format", "float")):
                 self._fs.setting(key, value)
+        # the soundfont before the driver: a driver rendering while it loads
+        # has put non-finite samples out (seen with the file driver)
+        select_general_midi(self._fs, soundfont)
         with _quiet_stderr():
             self._driver = fluidsynth.new_fluid_audio_driver(self._fs.settings, self._fs.synth)
         if not self._driver:
             self._fs.delete()
             raise OSError(f"FluidSynth cannot open the {driver} audio device")
-        select_general_midi(self._fs, soundfont)
         # the synthesizer's sample clock drives the sequencer: its ticks (ms)
         # are the samples rendered, which advance in bursts of the driver's period
         self._seq = fluidsynth.Sequencer(time_scale=1000, use_system_timer=False)
@@ -117,8 +119,12 @@ class FluidSynthPort(mido.ports.BaseOutput):
 
     def _observe(self) -> float:
         with self._lock:
+            tick = self._seq.get_tick()
+            # the clock read after the tick: a pause between the two can only
+            # lower this offset, and the highest is kept (reading the clock
+            # first, a pause raised it: notes 2-3 ms late, seen here)
             now = self.clock() * 1000.0
-            self._offsets.append((now, self._seq.get_tick() - now))
+            self._offsets.append((now, tick - now))
             while self._offsets and self._offsets[0][0] < now - 2000.0:
                 self._offsets.popleft()
             return max(o for _, o in self._offsets)

@@ -389,7 +389,8 @@ class ClipPlayer:
         with self._lock:
             self._actors[name] = state
             if state.default is not None:
-                self._pending.append((None, name, state.default, 1.0))
+                # before any command timed in the past (a chase): those supersede it
+                self._pending.append((-math.inf, name, state.default, 1.0))
 
     def set_clips(self, actor: str, clips: dict[str, Clip]) -> None:
         """Replace an actor's clips (an artist re-exported them) at the next
@@ -438,7 +439,10 @@ class ClipPlayer:
                 if fresh.default is not None:
                     fresh.start(fresh.clips[fresh.default], t, 1.0)
                 continue
-            start = t if at is None else max(at, self._time if math.isfinite(self._time) else at)
+            if at is None or at == -math.inf:
+                start = t
+            else:
+                start = max(at, self._time if math.isfinite(self._time) else at)
             state.start(state.clips[name], start, scale)
         for state in self._actors.values():
             state.advance(t)

@@ -274,6 +274,19 @@ def test_clock_hold_and_stop():
     assert c.beat_at(2.5) == 10.0
 
 
+def test_after_a_jump_back_the_beats_played_before_it_are_due_again():
+    c = MusicalClock()
+    c.start(0.0, period=0.5)                # beat 8 at 4 s
+    assert c.time_of(8.0) == pytest.approx(4.0)
+    c.stop(6.0)                             # at beat 12
+    assert c.locate(6.0, 2.0)               # back to beat 2
+    c.start(7.0, period=0.5, beat=2.0)
+    assert c.time_of(8.0) == pytest.approx(7.0 + 3.0)     # the new pass, not the old one
+    assert c.time_of(2.0) == pytest.approx(7.0)
+    assert c.beat_at(3.0) == pytest.approx(6.0)            # history stays as it was
+    assert c.beat_at(6.5) == pytest.approx(2.0)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.01, 0.5), st.floats(-3, 8), st.floats(0.25, 2.0)), min_size=1, max_size=20))
 def test_clock_is_monotonic_and_continuous_under_any_plans(plans):

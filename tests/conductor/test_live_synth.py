@@ -224,8 +224,10 @@ def test_live_fluidsynth_places_notes_at_their_due_time_on_its_own_sample_clock(
     soundfont = find_soundfont()
     assert soundfont is not None, "scripts/setup.sh installs timgm6mb-soundfont"
     path = tmp_path / "live.raw"
-    # FluidSynth's file driver renders at real-time pace, as for a sound card
-    port = FluidSynthPort(soundfont, "file", file=str(path))
+    # FluidSynth's file driver renders at real-time pace, as for a sound card;
+    # 100 ms of latency: a shared machine's pauses of the scheduling thread
+    # (seen up to 90 ms here) are absorbed, as the 15 ms late wake-ups below are
+    port = FluidSynthPort(soundfont, "file", file=str(path), latency=0.1)
     scheduled: list[tuple[int, str]] = []
     schedule = port._schedule
     port._schedule = lambda msg, tick: (scheduled.append((tick, msg.type)), schedule(msg, tick))
@@ -255,6 +257,7 @@ def test_live_fluidsynth_places_notes_at_their_due_time_on_its_own_sample_clock(
     # clock (tick 0 is where the sequencer joined the running synthesizer),
     # to FluidSynth's 64-sample blocks and the onset finder's 8-sample hop
     samples = np.fromfile(path, dtype="<f4").reshape(-1, 2).mean(axis=1)
+    assert np.isfinite(samples).all()       # nothing but sound reaches the device, from the first block
     heard = np.array(_energy_onsets(samples))
     assert len(heard) == 5, heard
     lag = heard - ons

@@ -87,7 +87,13 @@ def test_the_mouth_moves_on_sung_notes_and_stays_still_on_rests(tmp_path, e2e_ca
     vowels = [s for s in mouth if s.kind == "vowel" and s.name in ("AI", "O", "E")]
     assert first > 1.5 and len(vowels) >= 4, "a rest, then singing, inside the five seconds"
     open_ = np.array([openness(f, c) for f, c in zip(frames, centres)])
-    rest = open_[: int((first - 0.1) * FPS)]
+    # the look-around cued at bar 3 is chased: at bar 6 it is still fading,
+    # and the head turns until it ends
+    look = next(s for s in production.player.log if s.actor == "Giggio" and s.name == "olhar_em_volta")
+    action = production.show.actor("Giggio").actions.group("Cabeca").action("olhar_em_volta")
+    settled = look.time + action.tin + action.tdur + action.tout
+    assert look.time < 0 < settled < first - 0.5
+    rest = open_[int(np.ceil(settled * FPS)): int((first - 0.1) * FPS)]
     # the frame two frames after each open vowel's start (past the 35 ms crossfade)
     sung = np.array([open_[min(len(open_) - 1, int(np.ceil(v.time * FPS)) + 2)] for v in vowels])
     baseline = np.median(rest)

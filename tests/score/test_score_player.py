@@ -195,7 +195,12 @@ def test_seek_to_a_bar_and_stop(actors, mattinata):
     first_vowel = next(s for s in player.log if s.kind == "vowel")
     assert first_vowel.beat >= score.beat_of(24)
     fired = [s for s in player.log if s.kind in ("action", "camera", "transparency", "animation")]
-    assert fired and min(s.beat for s in fired) >= score.beat_of(24)
+    # the cues from bar 24 on fire as it plays; the earlier ones only to chase
+    # the stage's state, at the times they would have had, before the start
+    played = [s for s in fired if s.time >= 0.0]
+    chased = [s for s in fired if s.time < 0.0]
+    assert played and min(s.beat for s in played) >= score.beat_of(24)
+    assert chased and max(s.beat for s in chased) < score.beat_of(24)
     assert not player.seek(4.0, 1)                     # running: a transport refuses to seek
     player.stop(4.0)
     assert player.seek(4.5, 1)
@@ -204,6 +209,88 @@ def test_seek_to_a_bar_and_stop(actors, mattinata):
     player.start(5.0)
     player.start(6.0, bar=28)
     assert player.clock.beat_at(6.0) == pytest.approx(score.beat_of(28))
+
+
+def _stage_state(show, player, groups):
+    comp = show.compositor
+    state = {}
+    for actor, group in groups:
+        g = next(g for g in comp.groups(actor) if g.name == group)
+        level = max((r.level for r in g.running if r.active), default=0.0)
+        state[(actor, group)] = (g.active, round(level, 2), g.transparency)
+    return state, player.camera
+
+
+@pytest.mark.parametrize("bar", [3, 10, 20, 27])
+def test_starting_from_a_bar_shows_the_stage_as_playing_from_the_top_does(actors, mattinata, bar):
+    """``--from BAR`` chases the earlier cues: at the start the camera, each
+    cued group's action (at the same point of its envelope) and transparency
+    are those the performance played from the top has there."""
+    performance, score, tracks = mattinata
+    target = score.beat_of(bar)
+    groups = {(c.actor, c.group) for c in performance.cues if c.kind in ("action", "transparency", "stop")}
+    show, player = make(actors, mattinata)
+    player.start(0.0)
+    t = 0.0
+    show.step(t)
+    while player.clock.beat_at(t) < target:      # to the first frame at the bar
+        t += 1.0 / FPS
+        show.step(t)
+    from_the_top = _stage_state(show, player, groups)
+    show, player = make(actors, mattinata)
+    player.start(10.0, bar=bar)
+    show.step(10.0)
+    from_the_bar = _stage_state(show, player, groups)
+    assert from_the_bar[1] == from_the_top[1]
+    for key, (active, level, transparency) in from_the_top[0].items():
+        chased = from_the_bar[0][key]
+        assert chased[0] == active, key
+        assert chased[1] == pytest.approx(level, abs=0.05), key
+        assert chased[2] == pytest.approx(transparency), key
+    # somewhere the chase matters: Valquiria sleeps, head bowed, until bar 24
+    if bar < 24:
+        assert from_the_bar[0][("Valquiria", "Cabeca")][0] == "curvar"
+
+
+def test_a_jump_back_mid_show_restores_the_cued_state_and_its_holds_end_on_time(actors, mattinata):
+    """A transport jump from bar 27 back to bar 10: the actions cued since
+    stop (defaults return), the standing ones play again, transparency is
+    back, and an action held for beats still ends where the score says."""
+    performance, score, tracks = mattinata
+    groups = {(c.actor, c.group) for c in performance.cues if c.kind in ("action", "transparency", "stop")}
+    show, player = make(actors, mattinata)
+    player.start(10.0, bar=10)
+    show.step(10.0)
+    at_bar_10 = _stage_state(show, player, groups)
+    show, player = make(actors, mattinata)
+    player.start(0.0, bar=26)
+    t = 0.0
+    while player.clock.beat_at(t) < score.beat_of(27):
+        show.step(t)
+        t += 1.0 / FPS
+    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] != "curvar"    # awake
+    t += 1.0 / FPS
+    player.start(t, bar=10)
+    jumped = t
+    for _ in range(3):
+        show.step(t)
+        t += 1.0 / FPS
+    state = _stage_state(show, player, groups)
+    assert state[1] == at_bar_10[1]
+    for key, (active, _, transparency) in at_bar_10[0].items():
+        assert state[0][key][0] == active, key
+        assert state[0][key][2] == pytest.approx(transparency), key
+    # asleep again, until bar 24 as cued
+    assert state[0][("Valquiria", "Cabeca")][0] == "curvar"
+    wakes = jumped + player.clock.time_of(score.beat_of(24)) - player.clock.time_of(score.beat_of(10))
+    while t < wakes - 0.1:
+        show.step(t)
+        t += 1.0 / FPS
+    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] == "curvar"
+    while t < wakes + 2.0:
+        show.step(t)
+        t += 1.0 / FPS
+    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] != "curvar"
 
 
 def test_a_smiling_singer_keeps_the_smile_while_the_mouth_opens(actors, mattinata):

@@ -86,6 +86,22 @@ def test_default_clip_plays_and_once_clips_hand_back(player, giggio):
     assert player.playing("Giggio") == "idle", "after a clip that plays once, the default clip returns"
 
 
+def test_a_clip_timed_before_the_first_frame_plays_from_its_own_frame_over_the_default(player, giggio):
+    """A chase (``--from BAR``) starts a clip at the time it would have had:
+    on the first frame it is already that far in, and the default clip,
+    which starts with the show, does not cover it."""
+    bow = player.clip("Giggio", "bow")
+    assert bow.fade < 0.8 < bow.duration
+    player.play("Giggio", "bow", at=-0.5)
+    chased = _pose(player, giggio, 0.3)
+    assert player.playing("Giggio") == "bow"
+    reference = ClipPlayer()
+    reference.add_actor("Giggio", giggio.rig, load_actor_clips(giggio))
+    reference.play("Giggio", "bow", at=0.0)
+    _pose(reference, giggio, 0.0)
+    assert np.allclose(chased.local, _pose(reference, giggio, 0.8).local, atol=1e-9)
+
+
 def test_time_scale_two_plays_twice_as_slowly(giggio):
     def torso_angle(scale, t):
         p = ClipPlayer()

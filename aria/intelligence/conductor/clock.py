@@ -59,6 +59,7 @@ class MusicalClock:
         self._t: list[float] = [-math.inf]
         self._seg: list[Segment] = [Segment(-math.inf, float(start_beat), 0.0)]
         self._committed = -math.inf
+        self._epoch = 0           # the segment of the latest locate: the history before it is another run
         self.max_ratio = 2.0
 
     # -- reading ---------------------------------------------------------------
@@ -87,12 +88,16 @@ class MusicalClock:
         return self.rate_at(t) > 0.0
 
     def time_of(self, beat: float) -> float:
-        """First time the clock is at ``beat`` as far as is known now (history
-        for the past, the current plan for the future); ``inf`` if the plan
-        never gets there (stopped or holding before it)."""
+        """First time since the latest locate that the clock is at ``beat``,
+        as far as is known now (history for the past, the current plan for
+        the future); ``inf`` if the plan never gets there (stopped or holding
+        before it). After a jump back, a beat played before the jump is due
+        again when the clock comes back to it."""
         with self._lock:
             moved = False   # before the first beat the clock waits: that is not "being at" a beat
-            for i, s in enumerate(self._seg):
+            first = min(self._epoch, len(self._seg) - 1)
+            for i in range(first, len(self._seg)):
+                s = self._seg[i]
                 end_t = self._seg[i + 1].t0 if i + 1 < len(self._seg) else math.inf
                 if s.rate > 0.0:
                     end_b = s.b0 + s.rate * (end_t - s.t0) if math.isfinite(end_t) else math.inf
@@ -134,6 +139,7 @@ class MusicalClock:
                 return False
             now = self._commit(now)
             self._append(now, float(beat), 0.0)
+            self._epoch = len(self._seg) - 1
             return True
 
     def start(self, now: float, period: float, beat: float = 0.0, at: float | None = None) -> None:

@@ -14,6 +14,7 @@ the performance file says."""
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import threading
@@ -24,6 +25,7 @@ from typing import TYPE_CHECKING
 
 from aria.actions.compositor import Overrides, UnknownAction
 from aria.intelligence.conductor.clock import MusicalClock
+from aria.intelligence.score.chase import seconds_between, standing_cues
 from aria.intelligence.score.lipsync import MIN_SHAPE, LipTrack, MouthPlacer, Placed, Silence, Syllable
 from aria.intelligence.score.musicxml import Score
 from aria.intelligence.score.performance import Cue, Performance
@@ -102,6 +104,8 @@ class ScorePlayer:
             self.singers.append(_Singer(name, tracks[member.part], member.lipsync_group))
         self.cues: tuple[Cue, ...] = performance.cues
         self._cue = 0
+        self._chase_at: float | None = None          # a seek's beat, chased at the next frame
+        self._cue_instances: dict[tuple[str, str], int] = {}    # (actor, group) → the cue's running instance
         self._tempo_events = self._tempo_plan()
         self._tempo = 0
         self.accompaniment_notes: tuple[Note, ...] = self._accompaniment()
@@ -238,12 +242,15 @@ class ScorePlayer:
                                              Overrides(time_in=0.1, time_dur=HOLD, time_out=CROSSFADE), at=now)
 
     def seek(self, now: float, bar: int, beat: float = 1.0, occurrence: int = 1) -> bool:
-        """Go to ``bar:beat`` (only while the clock is stopped, as on a transport)."""
+        """Go to ``bar:beat`` (only while the clock is stopped, as on a
+        transport). The cues before it are chased at the next frame: the
+        stage takes the state they would have left there."""
         with self._lock:
             target = self.score.beat_of(bar, beat, occurrence)
             if not self.clock.locate(now, target):
                 return False
             self._reposition(target)
+            self._chase_at = target
             return True
 
     def _reposition(self, beat: float) -> None:
@@ -262,6 +269,9 @@ class ScorePlayer:
     # -- the frame hook ---------------------------------------------------------
     def frame(self, t: float) -> None:
         with self._lock:
+            if self._chase_at is not None:
+                self._chase(t, self._chase_at)
+                self._chase_at = None
             if self.autonomous:
                 self._drive_tempo(t)
             if not self.clock.started(t + self.horizon):
@@ -367,16 +377,20 @@ class ScorePlayer:
             self._cue += 1
             self._fire(cue, max(when, t))
 
-    def _fire(self, cue: Cue, at: float) -> None:
+    def _fire(self, cue: Cue, at: float, overrides: Overrides | None = None) -> None:
+        """Fire ``cue`` at ``at``; ``overrides``: an action's, worked out by a chase."""
         comp = self.show.compositor
         if cue.kind == "action":
-            dur = cue.time_dur
-            if cue.length is not None:
-                # a length in beats becomes seconds at the tempo of this moment
-                rate = self.clock.rate_at(at) or self.bpm_at_beat(cue.beat) / 60.0
-                dur = max(0.0, cue.length / rate - (cue.time_in or 0.0))
-            comp.execute(cue.actor, cue.group, cue.name,
-                         Overrides(cue.intensity, 0.0, cue.time_in, dur, cue.time_out), at=at)
+            if overrides is None:
+                held = None
+                if cue.length is not None:
+                    # a length in beats becomes seconds at the tempo of this moment
+                    rate = self.clock.rate_at(at) or self.bpm_at_beat(cue.beat) / 60.0
+                    held = cue.length / rate
+                overrides = self._action_overrides(cue, held) or Overrides(cue.intensity, 0.0, cue.time_in,
+                                                                             cue.time_dur, cue.time_out)
+            self._cue_instances[(cue.actor, cue.group)] = comp.execute(cue.actor, cue.group, cue.name, overrides,
+                                                                       at=at)
         elif cue.kind == "animation":
             try:
                 self.show.body.play(cue.actor, cue.name, cue.time_scale, at)
@@ -389,7 +403,92 @@ class ScorePlayer:
             comp.set_transparency(cue.actor, cue.group, cue.value, at=at)
         elif cue.kind == "stop":
             comp.stop_group(cue.actor, cue.group, at=at)
+            self._cue_instances.pop((cue.actor, cue.group), None)
         self.log.append(Scheduled(at, cue.beat, cue.actor, cue.kind, cue.name))
+
+    # -- chasing the cues before a start point -------------------------------------
+    def _chase(self, now: float, beat: float) -> None:
+        """Put the stage where the cues before ``beat`` left it, ``beat``
+        being at ``now``. Each standing cue fires at the time it would have
+        had on the score's tempo plan: before the first frame the compositor
+        and the clip player take those times as they are (an action is at
+        the right point of its envelope, a clip at the right frame); after
+        it (a jump mid-show) they take them as now."""
+        comp = self.show.compositor
+        standing = standing_cues(self.cues, beat)
+        groups = {(c.actor, c.group) for c in standing if c.kind in ("action", "stop")}
+        for key in [k for k in self._cue_instances if k not in groups]:
+            comp.stop(self._cue_instances.pop(key), at=now)     # a cue from elsewhere in the score: its default returns
+        chased_transparency = {(c.actor, c.group) for c in standing if c.kind == "transparency"}
+        for cue in self.cues:
+            if cue.kind == "transparency" and (cue.actor, cue.group) not in chased_transparency:
+                chased_transparency.add((cue.actor, cue.group))
+                comp.set_transparency(cue.actor, cue.group, self._initial_transparency(cue.actor, cue.group), at=now)
+        if not any(c.kind == "camera" for c in standing) and self.camera != "stage":
+            self._pending_cameras.append((now, "stage"))
+        for cue in standing:
+            at = now - seconds_between(self._tempo_events, cue.beat, beat, self.bpm_at_beat(cue.beat))
+            if cue.kind == "action":
+                overrides = self._standing_action(cue, at, now)
+                if overrides is not None:
+                    self._fire(cue, max(at, comp.time), overrides)
+            elif cue.kind != "animation" or self._clip_stands(cue, at, now):
+                self._fire(cue, at)
+
+    def _standing_action(self, cue: Cue, at: float, now: float) -> Overrides | None:
+        """The overrides that play the rest of the action ``cue`` (due at
+        ``at``) from where it would be at ``now``; None when it has ended.
+        Mid-show the compositor starts it no earlier than its last frame:
+        its hold is shortened by as much, so it still ends on time."""
+        held = None
+        if cue.length is not None:
+            held = seconds_between(self._tempo_events, cue.beat, cue.beat + cue.length, self.bpm_at_beat(cue.beat))
+        o = self._action_overrides(cue, held)
+        if o is None:
+            return None
+        if o.time_in == 0 and o.time_dur == 0 and o.time_out == 0:
+            return o                                  # an action that never ends (Tabela I.3)
+        if at + o.time_in + o.time_dur + o.time_out <= now:
+            return None
+        late = max(0.0, self.show.compositor.time - at)
+        return dataclasses.replace(o, time_dur=max(0.0, o.time_dur - late))
+
+    def _action_overrides(self, cue: Cue, held: float | None) -> Overrides | None:
+        """The action cue's intensity and times, the action's own where the
+        cue sets none; ``held``: seconds from its start to the end of its hold
+        (a length in beats). None for an action the actor lacks."""
+        try:
+            actions = self.show.compositor.actor_actions(cue.actor)     # as reloaded, if it was
+        except KeyError:
+            return None
+        group = actions.group(cue.group) if cue.group else None
+        definition = group.action(cue.name) if group is not None else actions.find_action(cue.name)
+        if definition is None:
+            return None
+        tin = definition.tin if cue.time_in is None else cue.time_in
+        tdur = definition.tdur if cue.time_dur is None else cue.time_dur
+        tout = definition.tout if cue.time_out is None else cue.time_out
+        if held is not None:
+            tdur = max(0.0, held - tin)
+        return Overrides(cue.intensity, 0.0, tin, tdur, tout)
+
+    def _clip_stands(self, cue: Cue, at: float, now: float) -> bool:
+        """Whether the body clip of ``cue`` fired at ``at`` still plays at ``now``."""
+        clip_of = getattr(self.show.body, "clip", None)
+        if clip_of is None:
+            return False
+        try:
+            clip = clip_of(cue.actor, cue.name)
+        except KeyError:
+            return False
+        return clip.loop or (now - at) / cue.time_scale < clip.duration
+
+    def _initial_transparency(self, actor: str, group: str) -> float:
+        try:
+            definition = self.show.compositor.actor_actions(actor).group(group)
+        except KeyError:
+            return 1.0
+        return definition.alpha if definition is not None else 1.0
 
 
 def prepare(performance_path: "str | Path", actors: dict | None = None,
