@@ -12,12 +12,22 @@ that wakes a few milliseconds late still sounds exactly on time, and a
 thread renders the blocks as the clock reaches them. The samples go to a
 :class:`PlayerSink`, a player program reading raw float32 from a pipe
 (``pw-cat``, ``pacat`` or ``aplay``): no audio library in the package, and a
-player that dies makes the port silent, never the show."""
+player that dies makes the port silent, never the show.
+
+The sound card's clock is not the system's: over hours a card a little slow
+would fill the pipe (latency growing), a fast one would drain it (the
+player starving). The port watches how much its player has not read yet and
+moves its time base to keep ``preroll`` seconds there (:meth:`LiveSynthPort.follow`);
+a player that reads everything at once (a file, ``cat``) leaves the pipe
+empty and is not followed."""
 
 from __future__ import annotations
 
+import fcntl
 import shutil
+import struct
 import subprocess
+import termios
 import threading
 import time
 from collections.abc import Callable
@@ -124,6 +134,15 @@ class PlayerSink:
             self.alive = False
             return False
 
+    def queued(self) -> int | None:
+        """Samples written that the player has not read yet (None when the
+        pipe cannot say: the player has gone)."""
+        try:
+            answer = fcntl.ioctl(self.process.stdin.fileno(), termios.FIONREAD, b"\0\0\0\0")
+        except (OSError, ValueError):
+            return None
+        return struct.unpack("i", answer)[0] // 4
+
     def kill(self) -> None:
         """Stop the player at once (a write blocked on a player that hangs fails)."""
         self.process.kill()
@@ -167,6 +186,22 @@ def player_command(rate: int = 44100, drivers: list[str] | None = None,
     return None
 
 
+FOLLOW_WINDOW = 0.5        # s: how often the pipe's fill is looked at
+FOLLOW_DEADBAND = 0.003    # s: smaller errors are left alone (the card's read bursts)
+
+
+def fill_correction(lowest: int | None, target: int, rate: int, deadband: float = FOLLOW_DEADBAND) -> float:
+    """Seconds to move a live port's time base, from the lowest number of
+    samples its player left unread over a window: positive (write later)
+    when samples pile up, negative when the player eats into its cushion.
+    None or 0 says nothing (a pipe that cannot tell, a reader that takes
+    everything at once) and moves nothing."""
+    if not lowest:
+        return 0.0
+    error = (lowest - target) / rate
+    return error if abs(error) >= deadband else 0.0
+
+
 class LiveSynthPort(mido.ports.BaseOutput):
     """A mido output that is the built-in synthesizer playing live.
 
@@ -185,6 +220,8 @@ class LiveSynthPort(mido.ports.BaseOutput):
         self.latency = float(latency)
         self.block = int(block)
         self._base = (clock, clock())   # (time base, its time at frame 0): replaced as one
+        self._base_lock = threading.Lock()
+        self.followed = 0.0             # s the time base has moved to follow the player's clock
         self.silent_since: float | None = None
         self.preroll = float(preroll)
         self._stop = threading.Event()
@@ -204,8 +241,22 @@ class LiveSynthPort(mido.ports.BaseOutput):
         """Take ``clock`` (the scheduler's: a show's time, ``time.monotonic``)
         as the time base of :meth:`send_at`, the frames going on without a
         break."""
-        old_clock, old_origin = self._base
-        self._base = (clock, clock() - (old_clock() - old_origin))
+        with self._base_lock:
+            old_clock, old_origin = self._base
+            self._base = (clock, clock() - (old_clock() - old_origin))
+
+    def follow(self, lowest: int | None) -> float:
+        """Keep ``preroll`` seconds unread in the player's pipe, given the
+        lowest count seen over a window: the time base moves by the
+        difference, so the frames are written as the card takes them and
+        each note still sounds ``latency`` after its due time, on the card."""
+        shift = fill_correction(lowest, int(round(self.preroll * self.rate)), self.rate)
+        if shift:
+            with self._base_lock:
+                clock, origin = self._base
+                self._base = (clock, origin + shift)
+            self.followed += shift
+        return shift
 
     def send_at(self, msg: mido.Message, when: float) -> None:
         """Sound ``msg`` exactly ``latency`` after ``when`` (its due time on
@@ -217,11 +268,20 @@ class LiveSynthPort(mido.ports.BaseOutput):
 
     def _run(self) -> None:
         self._write(np.zeros(int(self.preroll * self.rate), dtype=np.float32))
+        queued = getattr(self.sink, "queued", lambda: None)
+        lowest: int | None = None
+        window_end = time.monotonic() + FOLLOW_WINDOW
         while not self._stop.is_set():
             clock, origin = self._base
             ahead = int((clock() - origin) * self.rate) + self.block
             while self.synth.position < ahead and not self._stop.is_set():
                 self._write(self.synth.render(self.block))
+            unread = queued()
+            if unread is not None:
+                lowest = unread if lowest is None else min(lowest, unread)
+            if time.monotonic() >= window_end:
+                self.follow(lowest)
+                lowest, window_end = None, time.monotonic() + FOLLOW_WINDOW
             self._stop.wait(self.block / self.rate / 2)
 
     def _write(self, samples: np.ndarray) -> None:

@@ -156,6 +156,70 @@ def test_a_player_command_that_cannot_run_is_a_one_line_reason(monkeypatch):
     assert port is None and why.startswith("silent: cannot start /nonexistent/player")
 
 
+# A sound card whose clock runs at ``speed`` times the system's: it takes
+# 1024-sample chunks, each when the one before has played, and keeps what it
+# played; the first line of the file is the time it started playing.
+CARD = """
+import sys, time
+out, rate = open(sys.argv[1], "wb"), float(sys.argv[2]) * float(sys.argv[3])
+start, played = None, 0
+while True:
+    data = sys.stdin.buffer.read(4096)
+    if not data:
+        break
+    if start is None:
+        start = time.monotonic()
+        open(sys.argv[1] + ".start", "w").write(repr(start))
+    out.write(data)
+    played += len(data) // 4
+    time.sleep(max(0.0, start + played / rate - time.monotonic()))
+"""
+
+
+@pytest.mark.parametrize("speed", [0.98, 1.02])
+def test_the_live_port_follows_a_sound_card_whose_clock_drifts(tmp_path, speed):
+    """A card 2 % slow (or fast) against the system clock: unfollowed, the
+    notes would come 100 ms later (earlier) in five seconds. The port keeps
+    its cushion in the pipe, so each note sounds a fixed time after its due
+    time on the card's own clock."""
+    from aria.music.stream import FOLLOW_DEADBAND
+    path = tmp_path / "card.f32"
+    port = LiveSynthPort(PlayerSink([sys.executable, "-c", CARD, str(path), str(RATE), str(speed)]), rate=RATE,
+                         latency=0.05, preroll=0.04, clock=time.monotonic)
+    due = []
+    first = time.monotonic() + 0.5
+    for k in range(11):
+        when = first + 0.5 * k
+        time.sleep(max(0.0, when - time.monotonic()))
+        port.send_at(mido.Message("note_on", note=69, velocity=100), when)
+        port.send_at(mido.Message("note_off", note=69), when + 0.1)
+        due.append(when)
+    time.sleep(0.4)
+    port.close()
+    samples = np.fromfile(path, dtype="<f4")
+    start = float((tmp_path / "card.f32.start").read_text())
+    heard = start + np.array(_onsets(samples, quiet=4000)) / (RATE * speed)    # on the card's clock
+    assert len(heard) == 11
+    lag = heard - np.array(due)
+    # no trend where unfollowed it would be 20 ms a second (a slope of 0.02),
+    # and within the follower's dead band and the card's 23 ms chunks (a loaded
+    # machine wakes the card late now and then) where 100 ms would drift
+    slope = np.polyfit(np.array(due) - due[0], lag, 1)[0]
+    assert abs(slope) < 0.004, (slope, lag)
+    assert lag.max() - lag.min() < 2 * FOLLOW_DEADBAND + 0.024, lag
+    assert np.sign(port.followed) == (1 if speed < 1 else -1)
+    assert abs(port.followed) == pytest.approx(0.02 * 5.0, abs=0.03)
+
+
+def test_the_follower_moves_by_the_fill_error_outside_its_dead_band():
+    from aria.music.stream import fill_correction
+    assert fill_correction(1764 + 441, 1764, 44100) == pytest.approx(0.01)      # 10 ms piled up: write later
+    assert fill_correction(1764 - 441, 1764, 44100) == pytest.approx(-0.01)     # eating the cushion
+    assert fill_correction(1764 + 44, 1764, 44100) == 0.0                       # 1 ms: the dead band
+    assert fill_correction(0, 1764, 44100) == 0.0        # a reader that takes everything says nothing
+    assert fill_correction(None, 1764, 44100) == 0.0
+
+
 def test_closing_does_not_hang_on_a_player_that_stopped_reading():
     # a player that never reads: the pipe fills and the render thread's write blocks
     port = LiveSynthPort(PlayerSink([sys.executable, "-c", "import time; time.sleep(60)"]), rate=RATE,
