@@ -23,8 +23,10 @@ empty and is not followed."""
 
 from __future__ import annotations
 
+import collections
 import fcntl
 import shutil
+import statistics
 import struct
 import subprocess
 import termios
@@ -187,6 +189,7 @@ def player_command(rate: int = 44100, drivers: list[str] | None = None,
 
 
 FOLLOW_WINDOW = 0.5        # s: how often the pipe's fill is looked at
+FOLLOW_WINDOWS = 3         # the median of this many windows' lowest fills is followed
 FOLLOW_DEADBAND = 0.003    # s: smaller errors are left alone (the card's read bursts)
 
 
@@ -222,6 +225,7 @@ class LiveSynthPort(mido.ports.BaseOutput):
         self._base = (clock, clock())   # (time base, its time at frame 0): replaced as one
         self._base_lock = threading.Lock()
         self.followed = 0.0             # s the time base has moved to follow the player's clock
+        self._fills: collections.deque[float] = collections.deque(maxlen=FOLLOW_WINDOWS)
         self.silent_since: float | None = None
         self.preroll = float(preroll)
         self._stop = threading.Event()
@@ -249,13 +253,24 @@ class LiveSynthPort(mido.ports.BaseOutput):
         """Keep ``preroll`` seconds unread in the player's pipe, given the
         lowest count seen over a window: the time base moves by the
         difference, so the frames are written as the card takes them and
-        each note still sounds ``latency`` after its due time, on the card."""
-        shift = fill_correction(lowest, int(round(self.preroll * self.rate)), self.rate)
+        each note still sounds ``latency`` after its due time, on the card.
+        The median of the last windows is followed, so one window that a
+        paused thread spoilt moves nothing."""
+        if not lowest:
+            self._fills.clear()            # a reader that takes everything, or a pipe that cannot say
+            return 0.0
+        self._fills.append(float(lowest))
+        if len(self._fills) < FOLLOW_WINDOWS:
+            return 0.0
+        shift = fill_correction(int(round(statistics.median(self._fills))), int(round(self.preroll * self.rate)),
+                                self.rate)
         if shift:
             with self._base_lock:
                 clock, origin = self._base
                 self._base = (clock, origin + shift)
             self.followed += shift
+            # writing ``shift`` later leaves that much less unread from now on
+            self._fills = collections.deque((f - shift * self.rate for f in self._fills), maxlen=FOLLOW_WINDOWS)
         return shift
 
     def send_at(self, msg: mido.Message, when: float) -> None:

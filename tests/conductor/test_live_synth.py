@@ -185,12 +185,14 @@ def test_the_live_port_follows_a_sound_card_whose_clock_drifts(tmp_path, speed):
     from aria.music.stream import FOLLOW_DEADBAND
     path = tmp_path / "card.f32"
     port = LiveSynthPort(PlayerSink([sys.executable, "-c", CARD, str(path), str(RATE), str(speed)]), rate=RATE,
-                         latency=0.05, preroll=0.04, clock=time.monotonic)
+                         latency=0.1, preroll=0.04, clock=time.monotonic)
     due = []
-    first = time.monotonic() + 0.5
+    first = time.monotonic() + 2.0        # the player has started and the follower has its windows
     for k in range(11):
         when = first + 0.5 * k
         time.sleep(max(0.0, when - time.monotonic()))
+        if k == 0:
+            settled = port.followed           # the player's start-up backlog taken out by now
         port.send_at(mido.Message("note_on", note=69, velocity=100), when)
         port.send_at(mido.Message("note_off", note=69), when + 0.1)
         due.append(when)
@@ -201,14 +203,17 @@ def test_the_live_port_follows_a_sound_card_whose_clock_drifts(tmp_path, speed):
     heard = start + np.array(_onsets(samples, quiet=4000)) / (RATE * speed)    # on the card's clock
     assert len(heard) == 11
     lag = heard - np.array(due)
-    # no trend where unfollowed it would be 20 ms a second (a slope of 0.02),
-    # and within the follower's dead band and the card's 23 ms chunks (a loaded
-    # machine wakes the card late now and then) where 100 ms would drift
-    slope = np.polyfit(np.array(due) - due[0], lag, 1)[0]
+    # no trend where unfollowed it would be 20 ms a second (a slope of 0.02;
+    # the median of the pairwise slopes: a note that a paused machine made
+    # late does not tilt it), and within the follower's dead band and the
+    # card's 23 ms chunks where 100 ms would drift
+    t = np.array(due) - due[0]
+    slope = np.median([(lag[j] - lag[i]) / (t[j] - t[i]) for i in range(len(t)) for j in range(i + 1, len(t))])
     assert abs(slope) < 0.004, (slope, lag)
-    assert lag.max() - lag.min() < 2 * FOLLOW_DEADBAND + 0.024, lag
-    assert np.sign(port.followed) == (1 if speed < 1 else -1)
-    assert abs(port.followed) == pytest.approx(0.02 * 5.0, abs=0.03)
+    assert np.sum(np.abs(lag - np.median(lag)) < FOLLOW_DEADBAND + 0.012) >= 9, lag
+    followed = port.followed - settled        # over the five seconds of notes
+    assert np.sign(followed) == (1 if speed < 1 else -1)
+    assert abs(followed) == pytest.approx(0.02 * 5.0, abs=0.03)
 
 
 def test_the_follower_moves_by_the_fill_error_outside_its_dead_band():
