@@ -69,7 +69,7 @@ def main() -> int:
         results = []
         for name, path, language in scores:
             cold, shapes = ready(path, language)
-            cached = statistics.median(ready(path, language)[0] for _ in range(args.repeat))
+            cached = statistics.median(ready(path, language)[0] for _repeat in range(args.repeat))
             results.append((name, cold, cached, shapes))
             print(f"{name:<45} cold {cold:7.1f} ms   cached {cached:6.1f} ms   {shapes:4d} shapes")
         # a fresh interpreter each time: imports included (music21 is only

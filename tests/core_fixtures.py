@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from aria.actions.actionfile import load_action_file, parse_action_file
+from aria.actions.actionfile import parse_action_file
 from aria.expressions import ChannelSet, CreatedExpression, ExpressionTable
 
 DATA = Path(__file__).parent / "data"

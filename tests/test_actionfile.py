@@ -4,7 +4,7 @@ from aria.actions.actionfile import ALL_GROUP, load_action_file, parse_action_fi
 from aria.actions.curves import Impulse, Noise, Sine, Spline
 from aria.errors import FileError
 
-from core_fixtures import DATA, actions
+from core_fixtures import actions
 
 
 def test_tabela_i3_loads_as_printed(tabela_i3):

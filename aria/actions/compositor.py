@@ -186,7 +186,7 @@ class _Rows:
         return self._free.pop()
 
     def give(self, row: int) -> None:
-        for name, (shape, dtype, fill) in self._spec.items():
+        for name, (_, _, fill) in self._spec.items():
             self.arrays[name][row] = fill
         self._free.append(row)
 

@@ -83,7 +83,7 @@ def render(timed: Iterable[tuple[float, mido.Message]], rate: int = 44100, start
                 s, v = on.pop(k)
                 spans.append((s, t, k[1], v))
     end = timed[-1][0]
-    for (ch, pitch), (s, v) in on.items():
+    for (_, pitch), (s, v) in on.items():
         spans.append((s, end, pitch, v))
     total = int((end - origin + tail + voice.release) * rate) + 1
     out = np.zeros(total)

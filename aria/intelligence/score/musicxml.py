@@ -382,7 +382,7 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
                 else:
                     items.append((off, n, int(n.pitch.midi), n.tie))
             items.sort(key=lambda x: (x[0], x[2]))
-        for off, n, pitch, tie_obj in items:
+        for _, n, pitch, tie_obj in items:
             dur = float(n.duration.quarterLength)
             if dur <= 0:
                 continue                      # grace notes: no time of their own
