@@ -371,6 +371,11 @@ class _ReplaceClips:
     clips: dict
 
 
+# A default clip's time: it starts at the first frame, but before any command
+# timed in the past (a chase of the cues before a start bar), which supersede it.
+FROM_THE_START = -math.inf
+
+
 class ClipPlayer:
     """The stage's body animator: plays each actor's clips, crossfading, and
     combines them with the face rig's pose in the show's frame step."""
@@ -389,8 +394,7 @@ class ClipPlayer:
         with self._lock:
             self._actors[name] = state
             if state.default is not None:
-                # before any command timed in the past (a chase): those supersede it
-                self._pending.append((-math.inf, name, state.default, 1.0))
+                self._pending.append((FROM_THE_START, name, state.default, 1.0))
 
     def set_clips(self, actor: str, clips: dict[str, Clip]) -> None:
         """Replace an actor's clips (an artist re-exported them) at the next
@@ -439,7 +443,7 @@ class ClipPlayer:
                 if fresh.default is not None:
                     fresh.start(fresh.clips[fresh.default], t, 1.0)
                 continue
-            if at is None or at == -math.inf:
+            if at is None or at == FROM_THE_START:
                 start = t
             else:
                 start = max(at, self._time if math.isfinite(self._time) else at)

@@ -419,11 +419,9 @@ class ScorePlayer:
         groups = {(c.actor, c.group) for c in standing if c.kind in ("action", "stop")}
         for key in [k for k in self._cue_instances if k not in groups]:
             comp.stop(self._cue_instances.pop(key), at=now)     # a cue from elsewhere in the score: its default returns
-        chased_transparency = {(c.actor, c.group) for c in standing if c.kind == "transparency"}
-        for cue in self.cues:
-            if cue.kind == "transparency" and (cue.actor, cue.group) not in chased_transparency:
-                chased_transparency.add((cue.actor, cue.group))
-                comp.set_transparency(cue.actor, cue.group, self._initial_transparency(cue.actor, cue.group), at=now)
+        cued = {(c.actor, c.group) for c in self.cues if c.kind == "transparency"}
+        for actor, group in sorted(cued - {(c.actor, c.group) for c in standing if c.kind == "transparency"}):
+            comp.set_transparency(actor, group, self._initial_transparency(actor, group), at=now)
         if not any(c.kind == "camera" for c in standing) and self.camera != "stage":
             self._pending_cameras.append((now, "stage"))
         for cue in standing:
