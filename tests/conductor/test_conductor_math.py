@@ -89,6 +89,20 @@ def test_detector_finds_bottoms(rate):
         assert b.size == pytest.approx(0.15, abs=0.01)
 
 
+def test_a_baton_resting_at_the_bottom_longer_than_the_history_keeps_giving_beats():
+    """A fermata held at the bottom for 3 s (the detector keeps 2 s of
+    samples): the beat is where the baton arrived, and the strokes after it
+    are beats as before."""
+    d = IctusDetector()
+    samples = [(i / 100, 0.3 - 0.3 * i / 30) for i in range(31)]            # down to the bottom at 0.3 s
+    samples += [(0.3 + i / 100, 0.0) for i in range(1, 301)]               # rests 3 s
+    t, y = _v_stroke(100, [4.0, 4.6, 5.2, 5.8])                            # then rises at 4 s, strokes on
+    samples += [(float(tt), float(yy)) for tt, yy in zip(t, y) if tt > 3.305]
+    beats = [e for tt, yy in samples for e in d.feed(tt, yy) if isinstance(e, Ictus)]
+    assert beats[0].time == pytest.approx(0.3)
+    assert [round(b.time, 2) for b in beats[1:]] == pytest.approx([4.6, 5.2, 5.8], abs=0.012)
+
+
 def test_detector_ignores_noise_below_rise():
     rng = np.random.default_rng(1)
     d = IctusDetector()

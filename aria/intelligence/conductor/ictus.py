@@ -168,7 +168,18 @@ class IctusDetector:
         return gaps[len(gaps) // 2] if gaps else 0.0
 
     def _emit(self, low: tuple[float, float], apex: tuple[float, float], now: float, out: list) -> None:
+        when = self._corner(low, now)
+        if when - self._last_beat >= self.refractory:
+            out.append(Ictus(time=when, detected_at=now, size=apex[1] - low[1]))
+            self._last_beat = when
+
+    def _corner(self, low: tuple[float, float], now: float) -> float:
+        """When the baton turned at the bottom ``low`` (its lowest sample)."""
         low_t, low_y = low
+        if not self._history or low_t < self._history[0][0]:
+            # it rested at the bottom longer than the history (a fermata): no V to fit,
+            # the ictus is where it arrived
+            return low_t
         times = [s[0] for s in self._history]
         values = [s[1] for s in self._history]
         spacing = self._spacing()
@@ -182,17 +193,12 @@ class IctusDetector:
         if spacing > 0 and widest > max(1.5 * spacing, 0.025):
             # a dropout took the bottom: no V to fit across it
             level = statistics.median(self._levels) if self._levels else low_y
-            when = corner_across_gap(times, values, i, gap, level, span=half, tolerance=0.2 * self.min_rise)
-        else:
-            fit = corner_fit(times, values, low_t, half, after=now - low_t)
-            if fit is None:
-                when = refine_minimum(times, values, low_t, half)
-            else:
-                when = fit[0]
-                self._levels.append(fit[1])
-        if when - self._last_beat >= self.refractory:
-            out.append(Ictus(time=when, detected_at=now, size=apex[1] - low_y))
-            self._last_beat = when
+            return corner_across_gap(times, values, i, gap, level, span=half, tolerance=0.2 * self.min_rise)
+        fit = corner_fit(times, values, low_t, half, after=now - low_t)
+        if fit is None:
+            return refine_minimum(times, values, low_t, half)
+        self._levels.append(fit[1])
+        return fit[0]
 
     def _apex_confirmed(self, t: float, out: list) -> None:
         apex = self._high
