@@ -40,6 +40,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.speed is not None and args.speed <= 0:
+        print("aria beats: --speed must be positive", file=sys.stderr)
+        return 2
+    if args.play and (not args.accompany or args.wav):
+        print("aria beats: --play needs --accompany MIDI (and no --wav)", file=sys.stderr)
+        return 2
+    if not args.play and bool(args.accompany) != bool(args.wav):
+        print("aria beats: --accompany and --wav go together", file=sys.stderr)
+        return 2
     profile = load_profile(args.profile) if args.profile else None
     settings = profile.conductor if profile is not None else FollowerSettings()
     if args.anticipation is not None:
@@ -53,21 +62,23 @@ def run(args: argparse.Namespace) -> int:
             and isinstance(source.header.get("anticipation"), (int, float))):
         # a log that says how far its conductor leads (the bundled ones do)
         settings = dataclasses.replace(settings, anticipation=float(source.header["anticipation"]))
-    if args.play and (not args.accompany or args.wav):
-        print("aria beats: --play needs --accompany MIDI (and no --wav)", file=sys.stderr)
-        return 2
+    writer = None
+    if args.record:
+        try:
+            writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"})
+        except OSError as exc:
+            print(f"aria beats: cannot write {args.record}: {exc.strerror or exc}", file=sys.stderr)
+            return 1
     conductor = Conductor(settings)
     live = _LiveAccompaniment.open(args, conductor) if args.play else None
     if args.play and live is None:
+        if writer is not None:
+            writer.close()
         return 1
-    writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"}) if args.record else None
     sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))
     malformed = 0
     try:
         if isinstance(source, FileSource):
-            if args.speed is not None and args.speed <= 0:
-                print("aria beats: --speed must be positive", file=sys.stderr)
-                return 2
             if live is not None:
                 # heard as it is conducted: live speed, on the clock the music plays by
                 replay(source.events, sink, speed=1.0, restamp=True)
@@ -95,9 +106,7 @@ def run(args: argparse.Namespace) -> int:
         for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
             print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
         print(f"{len(conductor.beats)} beats", file=sys.stderr)
-    if args.accompany and args.play:
-        pass   # already heard
-    elif args.accompany and args.wav:
+    if args.wav:                 # (with --play the accompaniment was heard as it was conducted)
         from aria.music.fluid import render_best
         from aria.music.notes import read_midi_file
         from aria.music.synth import accompaniment_messages, write_wav
@@ -106,9 +115,6 @@ def run(args: argparse.Namespace) -> int:
                                      soundfont=args.soundfont)
         write_wav(args.wav, samples)
         print(f"aria beats: {len(notes)} notes on the conducted clock → {args.wav} ({which})", file=sys.stderr)
-    elif args.accompany or args.wav:
-        print("aria beats: --accompany and --wav go together", file=sys.stderr)
-        return 2
     if malformed or conductor.errors:
         print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
     return 0

@@ -87,7 +87,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"aria perform: refusing to serve IFP on {args.bind} without --users FILE (beyond loopback "
                   "IFP requires authentication: aria passwd USER --users FILE)", file=sys.stderr)
             return 2
-        sys.setswitchinterval(0.0005)      # as in aria serve: answer between frame computations
+        # the IFP thread shares the interpreter with the frame loop: a switch interval
+        # shorter than the default 5 ms lets it answer between numpy calls
+        sys.setswitchinterval(0.0005)
 
     from aria.intelligence.devices.profile import load_profile
     from aria.intelligence.devices.sources import SourceError

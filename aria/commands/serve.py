@@ -119,9 +119,6 @@ def run(args: argparse.Namespace) -> int:
     if args.max_clients < 1 or args.idle_timeout <= 0:
         print("aria serve: --max-clients and --idle-timeout must be positive", file=sys.stderr)
         return 2
-    # The protocol thread shares the interpreter with the frame loop; a shorter
-    # switch interval than the default 5 ms lets it answer between numpy calls.
-    sys.setswitchinterval(0.0005)
     if args.users is None and not is_loopback(args.bind):
         print(f"aria serve: refusing to listen on {args.bind} without --users FILE: beyond loopback IFP "
               "requires authentication (create users with `aria passwd USER --users FILE`)", file=sys.stderr)

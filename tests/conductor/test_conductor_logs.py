@@ -168,6 +168,22 @@ def test_beats_cli_bad_source(capsys):
     assert "source must be one of" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, code, says", [
+    (["--record", "/no/such/folder/out.jsonl"], 1, "cannot write /no/such/folder/out.jsonl"),
+    (["--speed", "0"], 2, "--speed must be positive"),
+    (["--wav", "x.wav"], 2, "--accompany and --wav go together"),
+    (["--play"], 2, "--play needs --accompany MIDI"),
+])
+def test_beats_cli_bad_arguments_are_one_line_before_anything_runs(argv, code, says, capsys):
+    parser = argparse.ArgumentParser()
+    beats_command.add_arguments(parser)
+    args = parser.parse_args(["--baton", f"log:{LOGS / 'osc-session.jsonl'}", *argv])
+    assert beats_command.run(args) == code
+    captured = capsys.readouterr()
+    assert says in captured.err and "Traceback" not in captured.err
+    assert captured.out == ""                  # no beats were followed
+
+
 def test_beats_renders_a_midi_file_on_the_conducted_clock(tmp_path, capsys):
     import mido
     import wave
