@@ -44,6 +44,8 @@ def test_fastrak_profile_axes_turn_inches_into_metres_up():
     ('[device]\nadapter = "carrier-pigeon"\n', 2, "adapter must be"),
     ('[device]\nadapter = "serial"\n[axes]\nunits = "furlong"\n', 3, "units"),
     ('[device]\nadapter = "serial"\n[conductor]\nanticipation = 0.1\nlead = 2\n', 5, "unknown conductor setting"),
+    ('[device]\nadapter = "serial"\n[conductor]\ncatch_up_after_change = "one"\n', 3, "catch_up_after_change must be"),
+    ('[device]\nadapter = "serial"\n[conductor]\ncatch_up = 0\n', 3, "catch_up must be"),
     ('[device]\nadapter = "midi"\n[[mapping]]\ninput = "note"\nnumber = 200\nevent = "tap"\n', 3, "number"),
     ('[device\n', 1, "TOML"),
     ('name = "x"\n', 1, "[device]"),

@@ -61,6 +61,10 @@ class FollowerSettings:
         lo, hi = self.bpm_range
         if not 0 < lo < hi:
             raise ValueError("bpm_range must be two increasing positive numbers")
+        for name in ("catch_up", "catch_up_after_change"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
+                raise ValueError(f"{name} must be a positive number of beats, got {value!r}")
 
 
 class BeatFollower:

@@ -146,9 +146,7 @@ class IFPServer:
         self._stamp: float | None = None                    # the current command's time
         self._started_now: tuple[int, str] | None = None
         self._connection_numbers = itertools.count(1)
-        hook = getattr(show, "before_frame", None)
-        if hook is not None:
-            hook(self._frame_started)
+        self.attach(show)
 
     def attach(self, show: ShowLike) -> None:
         """Drive ``show`` from now on (a kiosk or a live performance moving to
