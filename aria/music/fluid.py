@@ -47,12 +47,19 @@ def load_fluidsynth() -> ModuleType:
     return fluidsynth
 
 
-def fluidsynth_available(soundfont: str | None = None) -> bool:
+def fluidsynth_missing(soundfont: str | None = None) -> str | None:
+    """Why FluidSynth cannot play here, or None when it can."""
     try:
         load_fluidsynth()
     except (ImportError, OSError):   # OSError: the module is there, the C library is not
-        return False
-    return find_soundfont(soundfont) is not None
+        return "no FluidSynth (install pyfluidsynth and libfluidsynth3)"
+    if find_soundfont(soundfont) is None:
+        return "no soundfont (set ARIA_SOUNDFONT)"
+    return None
+
+
+def fluidsynth_available(soundfont: str | None = None) -> bool:
+    return fluidsynth_missing(soundfont) is None
 
 
 def render_fluidsynth(timed: Iterable[tuple[float, mido.Message]], soundfont: str | None = None,

@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import mido
 
-from aria.music.fluid import find_soundfont, load_fluidsynth, select_general_midi, send_message
+from aria.music.fluid import find_soundfont, fluidsynth_missing, load_fluidsynth, select_general_midi, send_message
 
 
 def _drivers() -> list[str]:
@@ -71,22 +71,32 @@ class FluidSynthPort(mido.ports.BaseOutput):
         if file is not None:
             for key, value in (("audio.file.name", file), ("audio.file.type", "raw"), ("audio.file.format", "float")):
                 self._fs.setting(key, value)
-        # the soundfont before the driver: a driver rendering while it loads
-        # has put non-finite samples out (seen with the file driver)
-        select_general_midi(self._fs, soundfont)
-        with _quiet_stderr():
-            self._driver = fluidsynth.new_fluid_audio_driver(self._fs.settings, self._fs.synth)
-        if not self._driver:
+        self._driver = None
+        try:
+            # the soundfont before the driver: a driver rendering while it loads
+            # has put non-finite samples out (seen with the file driver)
+            select_general_midi(self._fs, soundfont)
+            with _quiet_stderr():
+                self._driver = fluidsynth.new_fluid_audio_driver(self._fs.settings, self._fs.synth)
+            if not self._driver:
+                raise OSError(f"FluidSynth cannot open the {driver} audio device")
+            # the synthesizer's sample clock drives the sequencer: its ticks (ms)
+            # are the samples rendered, which advance in bursts of the driver's period
+            self._seq = fluidsynth.Sequencer(time_scale=1000, use_system_timer=False)
+            self._dest = self._seq.register_fluidsynth(self._fs)
+        except BaseException:
+            # nothing half-open: the next driver (or the built-in synth) gets the device
+            if self._driver:
+                fluidsynth.delete_fluid_audio_driver(self._driver)
             self._fs.delete()
-            raise OSError(f"FluidSynth cannot open the {driver} audio device")
-        # the synthesizer's sample clock drives the sequencer: its ticks (ms)
-        # are the samples rendered, which advance in bursts of the driver's period
-        self._seq = fluidsynth.Sequencer(time_scale=1000, use_system_timer=False)
-        self._dest = self._seq.register_fluidsynth(self._fs)
+            raise
+        self._send_control = _control_change()
         self.latency = float(latency)
         self.clock = clock
         self.driver = driver
         self._lock = threading.Lock()
+        # (clock ms, offset) readings of the last two seconds, offsets falling from
+        # the left: the highest is the first (a sliding-window maximum)
         self._offsets: collections.deque[tuple[float, float]] = collections.deque()
         self._stop = threading.Event()
         self._watch = threading.Thread(target=self._watch_ticks, name="fluidsynth-ticks", daemon=True)
@@ -124,27 +134,30 @@ class FluidSynthPort(mido.ports.BaseOutput):
             # lower this offset, and the highest is kept (reading the clock
             # first, a pause raised it: notes 2-3 ms late, seen here)
             now = self.clock() * 1000.0
-            self._offsets.append((now, tick - now))
-            while self._offsets and self._offsets[0][0] < now - 2000.0:
+            offset = tick - now
+            while self._offsets and self._offsets[-1][1] <= offset:
+                self._offsets.pop()               # never the highest again while this one is in the window
+            self._offsets.append((now, offset))
+            while self._offsets[0][0] < now - 2000.0:
                 self._offsets.popleft()
-            return max(o for _, o in self._offsets)
+            return self._offsets[0][1]
 
     def _watch_ticks(self) -> None:
         while not self._stop.wait(0.002):
             self._observe()
 
     def _schedule(self, msg: mido.Message, tick: int) -> None:
-        f = load_fluidsynth()
         if msg.type == "note_on" and msg.velocity > 0:
             self._seq.note_on(tick, msg.channel, msg.note, msg.velocity, dest=self._dest)
         elif msg.type in ("note_on", "note_off"):
             self._seq.note_off(tick, msg.channel, msg.note, dest=self._dest)
-        elif msg.type == "control_change" and _control_change() is not None:
+        elif msg.type == "control_change" and self._send_control is not None:
+            f = load_fluidsynth()
             event = f.new_fluid_event()
             try:
                 f.fluid_event_set_source(event, -1)
                 f.fluid_event_set_dest(event, self._dest)
-                _control_change()(event, msg.channel, msg.control, msg.value)
+                self._send_control(event, msg.channel, msg.control, msg.value)
                 f.fluid_sequencer_send_at(self._seq.sequencer, event, tick, True)
             finally:
                 f.delete_fluid_event(event)
@@ -178,7 +191,7 @@ def _control_change():
 
 def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput | None, str]:
     """(port, what it is) — or (None, why there is no sound)."""
-    why = _fluidsynth_missing(soundfont)
+    why = fluidsynth_missing(soundfont)
     if why is None and not os.environ.get("ARIA_AUDIO_PLAYER"):
         path = find_soundfont(soundfont)
         for driver in _drivers():
@@ -190,16 +203,6 @@ def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput
     if port is not None:
         return port, what if why is None else f"{what} ({why})"
     return None, f"silent: {what}" + (f"; {why}" if why else "") + " (use --midi-out PORT; aria render mixes the sound in)"
-
-
-def _fluidsynth_missing(soundfont: str | None) -> str | None:
-    try:
-        load_fluidsynth()
-    except (ImportError, OSError):
-        return "no FluidSynth (install pyfluidsynth and libfluidsynth3)"
-    if find_soundfont(soundfont) is None:
-        return "no soundfont (set ARIA_SOUNDFONT)"
-    return None
 
 
 def open_builtin_synth(rate: int = 44100) -> tuple[mido.ports.BaseOutput | None, str]:
