@@ -25,11 +25,10 @@ def raise_priority(priority: int = 20) -> str:
             # program it starts (ffmpeg, espeak-ng) must not inherit the priority
             os.sched_setscheduler(0, policy | getattr(os, "SCHED_RESET_ON_FORK", 0), os.sched_param(priority))
             return f"real-time priority {priority} (SCHED_FIFO)"
-        except (PermissionError, OSError):
+        except OSError:          # PermissionError without the capability
             pass
     try:
         os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), -10)
         return "nice -10"
-    except (AttributeError, PermissionError, OSError):
+    except (AttributeError, OSError):
         return "normal priority (no permission to raise it)"
-

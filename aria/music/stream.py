@@ -73,29 +73,31 @@ class StreamingSynth:
             self._order += 1
 
     def render(self, frames: int) -> np.ndarray:
-        """The next ``frames`` samples."""
+        """The next ``frames`` samples (from one thread: the voices are its own)."""
         with self._lock:
-            end = self.position + frames
+            # only the hand-over under the lock: the scheduler's (real-time) thread
+            # never waits for the synthesis
+            begin, end = self.position, self.position + frames
             due = sorted(e for e in self._events if e[0] < end)
             self._events = [e for e in self._events if e[0] >= end]
-            for frame, _, msg in due:
-                self._apply(frame, msg)
-            out = np.zeros(frames)
-            frame_index = np.arange(self.position, end)
-            keep = []
-            release = int(np.ceil(self.voice.release * self.rate))
-            for v in self._voices:
-                if v.off is not None and v.off + release <= self.position:
-                    continue   # finished before this block
-                keep.append(v)
-                first = max(v.start, self.position)
-                if first >= end:
-                    continue
-                t = (frame_index[first - self.position:] - v.start) / self.rate
-                length = np.inf if v.off is None else (v.off - v.start) / self.rate
-                out[first - self.position:] += note_samples(v.pitch, v.velocity, t, length, self.rate, self.voice)
-            self._voices = keep
             self.position = end
+        for frame, _, msg in due:
+            self._apply(frame, msg)
+        out = np.zeros(frames)
+        frame_index = np.arange(begin, end)
+        keep = []
+        release = int(np.ceil(self.voice.release * self.rate))
+        for v in self._voices:
+            if v.off is not None and v.off + release <= begin:
+                continue   # finished before this block
+            keep.append(v)
+            first = max(v.start, begin)
+            if first >= end:
+                continue
+            t = (frame_index[first - begin:] - v.start) / self.rate
+            length = np.inf if v.off is None else (v.off - v.start) / self.rate
+            out[first - begin:] += note_samples(v.pitch, v.velocity, t, length, self.rate, self.voice)
+        self._voices = keep
         return np.tanh(out).astype(np.float32)   # the offline renderer's soft limit
 
     def _apply(self, frame: int, msg: mido.Message) -> None:
@@ -119,8 +121,7 @@ class PlayerSink:
     """Raw mono float32 samples to a player program's standard input."""
 
     def __init__(self, command: list[str]):
-        self.command = list(command)
-        self.process = subprocess.Popen(self.command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+        self.process = subprocess.Popen(list(command), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                         stderr=subprocess.DEVNULL)
         self.alive = True
 

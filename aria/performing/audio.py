@@ -192,7 +192,7 @@ def _control_change():
 def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput | None, str]:
     """(port, what it is) — or (None, why there is no sound)."""
     why = fluidsynth_missing(soundfont)
-    if why is None and not os.environ.get("ARIA_AUDIO_PLAYER"):
+    if why is None and not os.environ.get("ARIA_AUDIO_PLAYER", "").strip():
         path = find_soundfont(soundfont)
         for driver in _drivers():
             try:
@@ -208,7 +208,7 @@ def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput
 def open_builtin_synth(rate: int = 44100) -> tuple[mido.ports.BaseOutput | None, str]:
     """The built-in synthesizer playing live through a player program."""
     from aria.music.stream import LiveSynthPort, PlayerSink, player_command
-    custom = os.environ.get("ARIA_AUDIO_PLAYER")
+    custom = os.environ.get("ARIA_AUDIO_PLAYER", "").strip()
     try:
         command = shlex.split(custom) if custom else player_command(rate)
     except ValueError as exc:   # unbalanced quotes in $ARIA_AUDIO_PLAYER
