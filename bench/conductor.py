@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 
 from aria.intelligence.conductor.clock import MusicalClock  # noqa: E402
-from aria.intelligence.conductor.fmeasure import f_measure, match_beats  # noqa: E402
+from aria.intelligence.conductor.fmeasure import f_from_counts, match_beats  # noqa: E402
 from aria.intelligence.conductor.follower import BeatFollower, FollowerSettings  # noqa: E402
 from aria.intelligence.conductor.simulate import Conducting, simulate  # noqa: E402
 from aria.music.notes import Note  # noqa: E402
@@ -59,19 +59,14 @@ def condition(bpm: float, meter: str, rate: float, style: str, seed: int) -> tup
         f.sample(float(t), float(pos[1]))
     per_sample = (time.perf_counter() - t0) / max(1, len(perf.t))
     estimated = [b.time for b in f.beats]
-    score = f_measure(perf.sound_beats, estimated)
     delay = statistics.median(b.detected_at - b.ictus for b in f.beats) if f.beats else float("nan")
     counts = (len(match_beats(perf.sound_beats, estimated)), len(perf.sound_beats), len(estimated))
-    return score, delay, per_sample, counts
+    return f_from_counts(*counts), delay, per_sample, counts
 
 
 def pooled_f(counts: list[tuple[int, int, int]]) -> float:
     """F over the beats of many performances together: (matches, reference, estimated) summed."""
-    matches, reference, estimated = (sum(c[i] for c in counts) for i in range(3))
-    if matches == 0:
-        return 0.0
-    precision, recall = matches / estimated, matches / reference
-    return 2.0 * precision * recall / (precision + recall)
+    return f_from_counts(*(sum(c[i] for c in counts) for i in range(3)))
 
 
 PROBE = r"""

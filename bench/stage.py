@@ -74,7 +74,6 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
                 overlay.draw(size)
                 stage.ctx.finish()
             tc = time.perf_counter()
-            t3, console_ms = tc, (tc - t3) * 1e3
             stage.target.read()
             t4 = time.perf_counter()
             if i < 10:          # warm-up: shader compilation, the set's cached image
@@ -83,8 +82,8 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
             out["rig"].append(show.timings["rig"] + (t1 - t0) * 1e3)
             out["morph"].append((t2 - t1) * 1e3)
             out["draw"].append((t3 - t2) * 1e3)
-            out["readback"].append((t4 - t3) * 1e3)
-            out["console"].append(console_ms)
+            out["readback"].append((t4 - tc) * 1e3)
+            out["console"].append((tc - t3) * 1e3)
     if overlay is not None:
         overlay.release()
     return {k: np.array(v) for k, v in out.items()}

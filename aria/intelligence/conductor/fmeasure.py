@@ -39,9 +39,13 @@ def f_measure(reference: Sequence[float], estimated: Sequence[float], window: fl
     """F-measure of ``estimated`` beat times against ``reference`` (seconds)."""
     if len(reference) == 0 or len(estimated) == 0:
         return 0.0
-    matches = len(match_beats(reference, estimated, window))
+    return f_from_counts(len(match_beats(reference, estimated, window)), len(reference), len(estimated))
+
+
+def f_from_counts(matches: int, reference: int, estimated: int) -> float:
+    """F from the number of matched beats and the lengths of both lists
+    (summed over many performances, a pooled F)."""
     if matches == 0:
         return 0.0
-    precision = matches / len(estimated)
-    recall = matches / len(reference)
+    precision, recall = matches / estimated, matches / reference
     return 2.0 * precision * recall / (precision + recall)
