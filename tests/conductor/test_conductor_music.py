@@ -237,9 +237,8 @@ def test_a_realtime_accompaniment_thread_asks_for_priority_and_its_children_do_n
     thread.join(10)
     assert not thread.is_alive()
     assert len([m for _, m in out.messages if m.type == "note_on"]) == 4
-    assert acc.priority.startswith(("real-time priority", "nice", "normal priority"))
-    if acc.priority.startswith("real-time"):
-        assert policies == [os.SCHED_FIFO]
+    # the thread runs at the policy its report names (FIFO where allowed, else the ordinary one)
+    assert policies == [os.SCHED_FIFO if acc.priority.startswith("real-time") else os.SCHED_OTHER], acc.priority
     # the calling thread alone was raised, and a program it starts runs at the ordinary policy
     assert os.sched_getscheduler(0) == main_before
     assert child_policy == [str(os.SCHED_OTHER)]

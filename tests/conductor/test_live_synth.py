@@ -50,8 +50,9 @@ def test_notes_start_on_their_frame_whatever_the_block_size():
     a = _stream(timed, 64, RATE)
     b = _stream(timed, 1000, RATE)
     assert np.array_equal(a, b)
-    # the first note's first audible sample is right after frame 0; the second's after frame 4410
-    assert np.all(_stream([(0.1, mido.Message("note_on", note=72))], 128, 4410) == 0.0)
+    # a note due at 0.1 s is silent through frame 4410 and sounds right after it
+    x = _stream([(0.1, mido.Message("note_on", note=72))], 128, 4500)
+    assert np.all(x[:4411] == 0.0) and np.abs(x[4411:4420]).max() > 0.0
 
 
 def test_a_message_after_its_frame_was_rendered_plays_at_once_and_is_counted():

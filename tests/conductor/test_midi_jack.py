@@ -6,6 +6,7 @@ and into ``aria beats``, and pull a port out from under it and put it back.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -93,6 +94,26 @@ def _wait_connected(port: str, timeout: float = 10.0) -> None:
     raise AssertionError(f"no reader connected to {port!r}")
 
 
+@contextlib.contextmanager
+def _child(args: list[str], out):
+    """A child process (its output piped) and the port that sends to it,
+    both ended however the test leaves."""
+    child = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    try:
+        yield child
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.communicate()
+        out.close()
+
+
+def _step_until(runner: DeviceRunner, done, timeout: float) -> None:
+    end = time.monotonic() + timeout
+    while not done() and time.monotonic() < end:
+        runner.step()
+
+
 def _sleep_until(t: float) -> None:
     while (left := t - time.monotonic()) > 0:
         time.sleep(left)
@@ -153,28 +174,20 @@ def test_a_jack_port_that_vanishes_is_reopened_when_it_returns(jack):
         runner.step()
         _wait_connected(port_name)
         out.send(mido.Message("start"))
-        end = time.monotonic() + 3
-        while not events and time.monotonic() < end:
-            runner.step()
+        _step_until(runner, lambda: events, 3)
         assert [e.kind for e in events] == ["start"]
         out.close()                                    # the sending program quits
-        end = time.monotonic() + 3
-        while not lost and time.monotonic() < end:
-            runner.step()
+        _step_until(runner, lambda: lost, 3)
         assert lost and adapter.stats.losses == 1
         for _ in range(3):
             runner.step()                              # refused while it is away
         assert not runner.is_open
         out, _ = _sender(jack, "aria-vanish")         # and comes back under the same name
-        end = time.monotonic() + 5
-        while not runner.is_open and time.monotonic() < end:
-            runner.step()
+        _step_until(runner, lambda: runner.is_open, 5)
         assert runner.is_open and adapter.stats.reconnects == 1
         _wait_connected(port_name)
         out.send(mido.Message("stop"))
-        end = time.monotonic() + 3
-        while len(events) < 2 and time.monotonic() < end:
-            runner.step()
+        _step_until(runner, lambda: len(events) >= 2, 3)
         assert [e.kind for e in events] == ["start", "stop"]
     finally:
         adapter.close()
@@ -188,7 +201,7 @@ def test_aria_beats_follows_midi_clock_from_a_jack_port(jack, tmp_path):
                        '\n[conductor]\nanticipation = 0.0\n')
     ready = tmp_path / "ready"
     # the child opens the port, then the test sends; `aria beats` stops after --seconds
-    child = subprocess.Popen(
+    with _child(
         [sys.executable, "-c",
          "import sys, pathlib; from aria.cli import main; "
          "import aria.intelligence.devices.midi_input as m; "
@@ -198,12 +211,10 @@ def test_aria_beats_follows_midi_clock_from_a_jack_port(jack, tmp_path):
          "m.MidiInput.open = open_and_say\n"
          "sys.exit(main(['beats', '--baton', 'midi:' + sys.argv[2], '--profile', sys.argv[3], '--json', "
          "'--seconds', '4']))",
-         str(ready), port_name, str(profile)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    try:
+         str(ready), port_name, str(profile)], out) as child:
         deadline = time.monotonic() + 20
         while not ready.exists():
-            assert time.monotonic() < deadline and child.poll() is None, child.stderr.read() if child.poll() else ""
+            assert time.monotonic() < deadline and child.poll() is None, child.stderr.read() if child.poll() is not None else ""
             time.sleep(0.05)
         _wait_connected(port_name)
         out.send(mido.Message("start"))
@@ -212,10 +223,6 @@ def test_aria_beats_follows_midi_clock_from_a_jack_port(jack, tmp_path):
             _sleep_until(first + i * 0.6 / 24)
             out.send(mido.Message("clock"))
         stdout, stderr = child.communicate(timeout=30)
-    finally:
-        if child.poll() is None:
-            child.kill()
-        out.close()
     assert child.returncode == 0, stderr
     result = json.loads(stdout)
     beats = result["beats"]
@@ -248,18 +255,12 @@ def test_aria_devices_lists_jack_ports_and_learns_a_controller_through_one(jack,
     assert port_name in json.loads(listed.stdout)["midi"]["inputs"]
     profile = tmp_path / "lightning.toml"
     profile.write_text('# a Buchla Lightning over JACK\n[device]\nadapter = "midi"\nport = "default"\napi = "jack"\n')
-    learner = subprocess.Popen([sys.executable, "-m", "aria", "devices", "--learn", str(profile), "--api", "jack",
-                                "--port", port_name, "--map", "event=transparency", "actor=Giggio", "group=All",
-                                "--timeout", "20"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               cwd=ROOT)
-    try:
+    with _child([sys.executable, "-m", "aria", "devices", "--learn", str(profile), "--api", "jack", "--port",
+                 port_name, "--map", "event=transparency", "actor=Giggio", "group=All", "--timeout", "20"],
+                out) as learner:
         _wait_connected(port_name, timeout=20)
         out.send(mido.Message("control_change", channel=2, control=21, value=90))
         stdout, stderr = learner.communicate(timeout=30)
-    finally:
-        if learner.poll() is None:
-            learner.kill()
-        out.close()
     assert learner.returncode == 0, stderr
     learned = json.loads(stdout)
     assert learned == {"input": "cc", "channel": 3, "number": 21, "event": "transparency", "actor": "Giggio",
