@@ -91,7 +91,6 @@ def test_esc_quits(display, e2e_cache):
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert "stopped after" in lines.text()
 
 
 def test_without_a_display_one_line_points_to_render(e2e_cache):

@@ -27,8 +27,7 @@ def loaded(score_cache):
 
 
 @pytest.fixture(scope="session")
-def actors():
-    from aria.actor import load_actor
-    return {"giggio": load_actor("giggio"), "valquiria": load_actor("valquiria")}
+def actors(giggio, valquiria):
+    return {"giggio": giggio, "valquiria": valquiria}
 
 
