@@ -109,9 +109,10 @@ def _learn(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from aria.intelligence.devices.midi_input import MIDI_APIS
-    if args.api not in (None, "default", *MIDI_APIS):
-        print(f"aria devices: --api must be one of default, {', '.join(MIDI_APIS)}, got {args.api!r}", file=sys.stderr)
+    from aria.intelligence.devices.midi_input import midi_api_problem
+    problem = midi_api_problem(args.api)
+    if problem is not None:
+        print(f"aria devices: --{problem}", file=sys.stderr)
         return 2
     if args.learn:
         return _learn(args)

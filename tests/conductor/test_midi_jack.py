@@ -245,6 +245,12 @@ def test_a_profile_names_the_midi_api_and_a_wrong_one_is_a_file_line_error(tmp_p
     with pytest.raises(FileError) as err:
         load_profile(bad)
     assert f"{bad}:4:" in str(err.value) and "api must be one of" in str(err.value)
+    # any profile's api is checked: a midi: source takes it whatever the adapter
+    other = tmp_path / "other.toml"
+    other.write_text('[device]\nadapter = "serial"\napi = "jak"\n')
+    with pytest.raises(FileError) as err:
+        load_profile(other)
+    assert f"{other}:3:" in str(err.value) and "api must be one of" in str(err.value)
 
 
 def test_aria_devices_lists_jack_ports_and_learns_a_controller_through_one(jack, tmp_path):

@@ -29,13 +29,21 @@ _TABLE_HEADER = re.compile(r"^\s*\[")
 MIDI_APIS = {"alsa": "LINUX_ALSA", "jack": "UNIX_JACK", "coremidi": "MACOSX_CORE", "windows": "WINDOWS_MM"}
 
 
+def midi_api_problem(api: object) -> str | None:
+    """Why ``api`` names no MIDI system (a profile's ``api``, ``--api``), or None."""
+    if api in (None, "", "default") or api in MIDI_APIS:
+        return None
+    return f"api must be one of default, {', '.join(MIDI_APIS)}, got {api!r}"
+
+
 def midi_backend(api: str | None) -> Any:
     """The mido backend for ``api`` (one of :data:`MIDI_APIS`), or mido's
     default (``$MIDO_BACKEND``, else rtmidi's first) for None/"default"."""
+    problem = midi_api_problem(api)
+    if problem is not None:
+        raise ValueError(problem)
     if api in (None, "", "default"):
         return mido
-    if api not in MIDI_APIS:
-        raise ValueError(f"unknown MIDI api {api!r} (known: default, {', '.join(MIDI_APIS)})")
     return mido.Backend(f"mido.backends.rtmidi/{MIDI_APIS[api]}", load=True)
 
 

@@ -102,11 +102,11 @@ def profile_from_document(doc: TomlDocument) -> Profile:
     if adapter not in ADAPTERS:
         raise FileError.single(doc.path, doc.line_of("adapter", "device"),
                                f"adapter must be one of {', '.join(ADAPTERS)}, got {adapter!r}")
-    if adapter == "midi" and "api" in device:
-        from aria.intelligence.devices.midi_input import MIDI_APIS
-        if device["api"] not in ("default", *MIDI_APIS):
-            raise FileError.single(doc.path, doc.line_of("api", "device"),
-                                   f"api must be one of default, {', '.join(MIDI_APIS)}, got {device['api']!r}")
+    if "api" in device:             # the MIDI system (a midi: source may take it from any profile)
+        from aria.intelligence.devices.midi_input import midi_api_problem
+        problem = midi_api_problem(device["api"])
+        if problem is not None:
+            raise FileError.single(doc.path, doc.line_of("api", "device"), problem)
     axes_table = data.get("axes", {})
     try:
         units = axes_table.get("units", "m")
