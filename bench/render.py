@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from aria.commands.render import parse_size  # noqa: E402
+from aria.commands.arguments import parse_size  # noqa: E402
 from aria.performing.encode import probe  # noqa: E402
 from aria.performing.render import RenderOptions, render  # noqa: E402
 
