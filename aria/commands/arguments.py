@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import re
+from pathlib import Path
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -16,3 +17,17 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (16 <= w <= 7680 and 16 <= h <= 4320) or w % 2 or h % 2:
         raise argparse.ArgumentTypeError(f"size must be even numbers between 16x16 and 7680x4320, not {text!r}")
     return w, h
+
+
+def prepare_output(path: str | Path) -> str | None:
+    """Make the folders an output file goes in (``out/`` on a fresh clone);
+    the reason, as one line naming the path, when they cannot be made."""
+    parent = Path(path).parent
+    blocking = next((p for p in (parent, *parent.parents) if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        return f"{blocking}: is a file, not a folder (the output {path} goes inside it)"
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"{parent}: cannot make the output folder: {exc.strerror or exc}"
+    return None

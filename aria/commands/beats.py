@@ -8,6 +8,7 @@ import json
 import sys
 import time
 
+from aria.commands.arguments import prepare_output
 from aria.intelligence.conductor.follower import FollowerSettings
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
@@ -64,6 +65,10 @@ def run(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, anticipation=float(source.header["anticipation"]))
     writer = None
     if args.record:
+        problem = prepare_output(args.record)
+        if problem:
+            print(f"aria beats: {problem}", file=sys.stderr)
+            return 1
         try:
             writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"})
         except OSError as exc:

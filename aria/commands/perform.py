@@ -9,7 +9,7 @@ import signal
 import sys
 from pathlib import Path
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import parse_size, prepare_output
 
 NAME = "perform"
 HELP = "perform a score live in a window, following a conductor (baton, MIDI, OSC, mouse, taps or a log)"
@@ -72,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.attract is not None and not args.attract.is_file():
         print(f"{args.attract}:0: no such log file", file=sys.stderr)
+        return 1
+    problem = prepare_output(args.record) if args.record is not None else None
+    if problem:
+        print(f"aria perform: {problem}", file=sys.stderr)
         return 1
     vmc = None
     if args.vmc_out:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import parse_size, prepare_output
 from aria.performing.production import DEFAULT_LOG
 
 NAME = "render"
@@ -54,6 +54,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.output.lower().endswith((".mp4", ".m4v", ".mov", ".mkv")):
         print(f"aria render: {args.output}: the output must be an .mp4 (or .mov/.mkv) file", file=sys.stderr)
         return 2
+    problem = prepare_output(args.output)
+    if problem:
+        print(f"aria render: {problem}", file=sys.stderr)
+        return 1
     options = RenderOptions(size=args.size, fps=args.fps, seconds=args.seconds, seed=args.seed, baton=args.baton,
                             start_bar=args.start_bar, camera=args.camera, samples=args.samples,
                             melody=args.melody, soundfont=args.soundfont, audio=not args.no_audio,

@@ -69,9 +69,14 @@ def run(args: argparse.Namespace) -> int:
 def _png(show, actors, args) -> int:
     import sys
 
+    from aria.commands.arguments import prepare_output
     from aria.stage.hud import Hud
     from aria.stage.offscreen import OffscreenStage, save_png
 
+    problem = prepare_output(args.png)
+    if problem:
+        print(f"aria show: {problem}", file=sys.stderr)
+        return 1
     seconds = args.seconds if args.seconds is not None else 1.0
     samples = 4 if args.samples is None else args.samples     # a still picture: smooth edges
     with OffscreenStage(actors, size=args.size, samples=samples) as stage:

@@ -14,6 +14,7 @@ import numpy as np
 
 from aria.actions.compositor import Compositor, UnknownAction, UnknownGroup
 from aria.actor import ActorDefinition, load_actor
+from aria.commands.arguments import prepare_output
 
 NAME = "trace"
 HELP = "composite an actor's actions over time and write every channel as CSV and a plot"
@@ -146,6 +147,11 @@ def run(args: argparse.Namespace) -> int:
     if not (args.seconds > 0 and math.isfinite(args.seconds)):
         print("aria trace: --seconds must be a positive number", file=sys.stderr)
         return 2
+    for output in (args.csv, args.png):
+        problem = prepare_output(output) if output else None
+        if problem:
+            print(f"aria trace: {problem}", file=sys.stderr)
+            return 1
     actor = load_actor(args.actor, args.actions)
     try:
         times, values = trace(actor, args.run, args.stop, args.transparency, args.seconds, args.fps,
