@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+from aria.commands.arguments import prepare_output
+
 NAME = "lipsync"
 HELP = "export a vocal part's mouth shapes (Preston Blair) as tsv, json or Moho dat"
 FORMATS = ("tsv", "json", "dat")
@@ -60,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     from aria.errors import FileError
     from aria.intelligence.score.cache import load_score
     from aria.intelligence.score.lipsync import TempoMap, cues, realize
-    from aria.intelligence.score.musicxml import language_from_name
+    from aria.intelligence.score.language import musicxml_language
     from aria.intelligence.score.performance import MUSICXML_SUFFIXES, find_performance, load_performance
 
     fmt = args.format
@@ -73,16 +75,24 @@ def run(args: argparse.Namespace) -> int:
     if args.tempo is not None and not 10 <= args.tempo <= 400:
         print("aria lipsync: --tempo must be between 10 and 400 BPM", file=sys.stderr)
         return 2
+    problem = prepare_output(args.output) if args.output else None
+    if problem:
+        print(f"aria lipsync: {problem}", file=sys.stderr)
+        return 1
     path = find_performance(args.score)
     part = args.part
     tempo = args.tempo
     use_cache = not args.no_cache
     if path.suffix.lower() in MUSICXML_SUFFIXES:
         music, verse = path, args.verse or 1
-        language = args.language or language_from_name(path)
+        found = None if args.language else musicxml_language(path)
+        language = args.language or (found.code if found else None)
+        if found is not None and found.source == "lyrics' words":
+            print(f"aria lipsync: {path}: the file names no language; its lyrics' words read as {found.code!r} "
+                  "(use --language to say otherwise)", file=sys.stderr)
         if language is None:
-            print(f"aria lipsync: {path}: no language given; reading the lyrics as Italian (use --language)",
-                  file=sys.stderr)
+            print(f"aria lipsync: {path}: no language given or found; reading the lyrics as Italian "
+                  "(use --language)", file=sys.stderr)
             language = "it"
     else:
         performance = load_performance(path, use_cache=use_cache)

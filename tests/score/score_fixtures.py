@@ -11,13 +11,15 @@ from aria.intelligence.score.lipsync import (MIN_CONSONANT, MIN_SHAPE, LipTrack,
                                              realize)
 
 REPO = Path(__file__).resolve().parents[2]
-SHARED_SCORES = REPO / ".." / "shared" / "scores"
+# The five real (CC0) scores, all inside the repository so the tests run on a
+# plain clone: two are the shipped performances' music, three are test data.
+TEST_SCORES = REPO / "tests" / "data" / "scores"
 SHARED = {
-    "mattinata": "it_leoncavallo_mattinata__openscore_lc29421746.mxl",
-    "serment": "fr_gail_le_serment_soprano_tenor_duet__openscore_lc6604249.mxl",
-    "lost_chord": "en_sullivan_the_lost_chord__openscore_lc6205441.mxl",
-    "home": "en_bishop_clari_home_sweet_home__openscore_lc6486038.mxl",
-    "mignon": "de_schubert_mignon_und_der_harfner_duet__openscore_lc5093434.mxl",
+    "mattinata": REPO / "scores" / "mattinata" / "mattinata.mxl",
+    "serment": REPO / "scores" / "le-serment" / "le-serment.mxl",
+    "lost_chord": TEST_SCORES / "en_sullivan_the_lost_chord__openscore_lc6205441.mxl",
+    "home": TEST_SCORES / "en_bishop_clari_home_sweet_home__openscore_lc6486038.mxl",
+    "mignon": TEST_SCORES / "de_schubert_mignon_und_der_harfner_duet__openscore_lc5093434.mxl",
 }
 FRAME = 1.0 / 60.0
 EPS = 1e-6
@@ -25,7 +27,7 @@ VOWELS = {"AI", "E", "O", "U"}
 
 
 def shared(name: str) -> Path:
-    return SHARED_SCORES / SHARED[name]
+    return SHARED[name]
 
 
 def timing_violations(track: LipTrack, time_of: Callable[[float], float],

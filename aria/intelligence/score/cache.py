@@ -22,7 +22,7 @@ from aria.intelligence.score.musicxml import Score, load_musicxml
 from aria.intelligence.score.phonemes import espeak_program
 
 FORMAT = 1
-_SOURCES = ("musicxml.py", "phonemes.py", "visemes.py", "lipsync.py", "cache.py")
+_SOURCES = ("musicxml.py", "language.py", "phonemes.py", "visemes.py", "lipsync.py", "cache.py")
 
 
 def cache_dir() -> Path | None:

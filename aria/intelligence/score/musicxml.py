@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aria.errors import FileError
+from aria.intelligence.score.language import musicxml_language
 from aria.music.notes import Note
 
 # punctuation sung by nobody: stripped from both ends of every word piece
@@ -99,7 +100,7 @@ class Score:
     tempos: tuple[tuple[float, float], ...]   # (beat, quarter-note BPM), first at beat 0
     bars: tuple[Bar, ...]
     length: float                              # beats
-    language: str | None                       # from the file name prefix (it_, fr_ …) if any
+    language: str | None                       # what the file says or shows (language.musicxml_language)
     fermatas: tuple[float, ...] = ()            # beats where any part has a fermata
 
     def part(self, name: str | int | None = None) -> VocalPart:
@@ -178,11 +179,6 @@ def _only_edge_apostrophe(piece: str) -> bool:
     # "'Mid" keeps its apostrophe (ch'io, l'u: inside); a quote mark around a
     # whole word ("'tis'") is punctuation — keep leading ones, drop trailing
     return piece.endswith("'") and not piece.startswith("'")
-
-
-def language_from_name(path: Path) -> str | None:
-    m = re.match(r"^([a-z]{2})_", path.name)
-    return m.group(1) if m else None
 
 
 def _fermata(n) -> bool:
@@ -275,8 +271,10 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     # one mark per beat: keep the first (parts repeat the same mark)
     length = max((b.beat + b.length for b in bars), default=0.0)
     title = _title(parsed, path)
+    language = musicxml_language(path)
     return Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
-                 tuple(tempo_list), tuple(bars), length, language_from_name(path), tuple(sorted(fermatas)))
+                 tuple(tempo_list), tuple(bars), length, language.code if language else None,
+                 tuple(sorted(fermatas)))
 
 
 def _has_repeats(parsed) -> bool:

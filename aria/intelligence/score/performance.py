@@ -284,8 +284,9 @@ def load_performance(path: str | Path, actors: dict | None = None, use_cache: bo
     # the score (only when the file names one that exists)
     score = tracks = None
     if language is None and music is not None:
-        from aria.intelligence.score.musicxml import language_from_name
-        language = language_from_name(music)
+        from aria.intelligence.score.language import musicxml_language
+        found = musicxml_language(music)
+        language = found.code if found else None
     language = (language or "it").lower()
     if music is not None:
         try:
@@ -502,10 +503,11 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
     the higher Valquiria's, the soprano; they stand side by side."""
     from aria.actor import load_actor
     from aria.intelligence.score.cache import load_score
-    from aria.intelligence.score.musicxml import language_from_name
+    from aria.intelligence.score.language import musicxml_language
 
     music = Path(music)
-    language = (language or language_from_name(music) or "it").lower()
+    found = musicxml_language(music)
+    language = (language or (found.code if found else None) or "it").lower()
     score, _ = load_score(music, 1, language, use_cache)
     loaded = dict(actors or {})
     cast, names = [], {}
