@@ -212,6 +212,9 @@ class Compositor:
         self._lock = threading.RLock()           # state: held for a whole evaluate
         self._queue_lock = threading.Lock()      # the pending commands only, so senders never wait a frame
         self._pending: list[tuple[float | None, float, int, Callable[[float], None]]] = []
+        # started actions a frame has not applied yet: id → (actor, group, action), so a
+        # query right after ExecuteAction sees them (under the queue lock)
+        self._queued: dict[int, tuple[str, str, str]] = {}
         self._events: list[tuple[float, int, Callable[[float], None]]] = []
         self._order_counter = itertools.count()
         seeds = np.random.SeedSequence(seed)
@@ -343,8 +346,14 @@ class Compositor:
         if definition is None:
             raise UnknownAction(action)
         instance_id = next(_INSTANCE_IDS)
-        self._enqueue(at, lambda t: self._start(a, g, definition, overrides, instance_id, t),
-                      delay=overrides.time_start)
+
+        def start(t: float) -> None:
+            with self._queue_lock:
+                self._queued.pop(instance_id, None)
+            self._start(a, g, definition, overrides, instance_id, t)
+        with self._queue_lock:
+            self._queued[instance_id] = (a.name, g.name, definition.name)
+        self._enqueue(at, start, delay=overrides.time_start)
         return instance_id
 
     def execute_random(self, actor: int | str, group: str, overrides: Overrides = Overrides(),
@@ -476,6 +485,13 @@ class Compositor:
                 tuple(RunningAction(i.id, i.action.name, float(level[i.row]), i is g.active)
                       for i in sorted(g.instances, key=lambda i: i.id)))
                 for g in a.order if not g.orphan)
+
+    def queued(self, actor: int | str) -> tuple[tuple[str, str, int], ...]:
+        """The actor's started actions no frame has applied yet (the next frame
+        will, or their TimeStart has not come): (group, action, id), oldest first."""
+        name = self._actor(actor).name
+        with self._queue_lock:
+            return tuple((g, action, i) for i, (who, g, action) in sorted(self._queued.items()) if who == name)
 
     def running(self) -> tuple[int, ...]:
         with self._lock:

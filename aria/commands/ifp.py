@@ -55,9 +55,31 @@ def _authenticate(client: Client, user: str) -> bool:
     return True
 
 
+# The prompt's own "help" (no server has a HELP request): every request the
+# server answers, in the forms docs/ifp.md describes.
+PROMPT_HELP = """IFP/1.0 requests (IFP/1.0 at the end is added for you; docs/ifp.md has them all):
+  GET Actors
+  GET Actions <Actor>            GET ActionFile <Actor>
+  GET Expressions <Actor>        GET ExpressionFile <Actor>
+  GET Animations <Actor>
+  GET Groups <Actor>             transparency, mode, default, active and queued actions
+  ACTOR <Actor> ExecuteAction <Group> <Action> [Intensity v] [TimeStart s] [TimeIn s] [TimeDur s] [TimeOut s]
+  ACTOR <Actor> ExecuteActionFromActionGroup <Group> [the same overrides]
+  ACTOR <Actor> StopAction <ActionId>    ACTOR <Actor> StopAction <Group> <Action>
+  ACTOR <Actor> StopActionGroup <Group>
+  ACTOR <Actor> StopAll
+  ACTOR <Actor> ExecuteAnimation <Animation> [TimeScale factor]
+  ACTOR <Actor> SetTransparency <Group> <0..1>
+  ACTOR <Actor> SetMode <Group> over|add
+  ACTOR <Actor> SetOrder <Group> … (lowest priority first)
+  AUTH <login> <secret>
+  QUIT
+help or ? shows this (answered here, not sent)."""
+
+
 def _interactive(client: Client) -> int:
-    print(f"IFP/1.0 at {client.host}:{client.port}. One request per line; QUIT or end of input leaves.",
-          file=sys.stderr)
+    print(f"IFP/1.0 at {client.host}:{client.port}. One request per line; help lists them; "
+          "QUIT or end of input leaves.", file=sys.stderr)
     # A reader thread prints every message as it arrives, so "Action … ended."
     # shows up while the prompt waits; this thread only writes.
     answered = threading.Event()
@@ -84,6 +106,9 @@ def _interactive(client: Client) -> int:
         except EOFError:
             return 0
         if not line.strip():
+            continue
+        if line.strip().lower() in ("help", "?"):
+            print(PROMPT_HELP, flush=True)
             continue
         try:
             data = format_request(line)

@@ -509,12 +509,15 @@ class IFPServer:
 
     def _get_groups(self, actor: str) -> list[str]:
         groups = self.compositor.groups(actor)
+        queued = self.compositor.queued(actor)
         body = [f"Number of ActionGroups: {len(groups)}"]
         for g in groups:
             active = next((r for r in g.running if r.active), None)
+            waiting = "; ".join(f"{action} ActionId: {i}" for group, action, i in queued if group == g.name)
             body += [f"ActionGroup: {g.name}", f"Transparency: {format_number(g.transparency)}",
                      f"Mode: {g.mode}", f"Default: {g.default or ''}".rstrip(),
-                     (f"Active: {active.action} ActionId: {active.instance}" if active else "Active:")]
+                     (f"Active: {active.action} ActionId: {active.instance}" if active else "Active:"),
+                     f"Queued: {waiting}".rstrip()]
         return body
 
     _GET: dict[str, Callable[["IFPServer", str], list[str]]] = {
@@ -542,11 +545,25 @@ class IFPServer:
         except UnknownActor:
             raise ProtocolError(ACTOR_NOT_FOUND, f"no actor {shorten(actor)!r}") from None
         except UnknownGroup as exc:
-            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {_key(exc)!r}") from None
+            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {_key(exc)!r}; "
+                                + self._known_groups(actor)) from None
         except UnknownAction as exc:
-            raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: no action {_key(exc)!r}") from None
+            raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: no action {_key(exc)!r}; "
+                                + self._known_actions(actor, args[2] if len(args) > 2 else None)) from None
         except ValueError as exc:
             raise bad(shorten(str(exc), 200)) from None
+
+    def _known_groups(self, actor: str) -> str:
+        return "groups: " + shorten(" ".join(g.name for g in self.compositor.groups(actor)), 200)
+
+    def _known_actions(self, actor: str, group: str | None) -> str:
+        """The actions a client could have meant: the group's, or every one."""
+        actions = self.compositor.actor_actions(actor)
+        definition = actions.group(group) if group is not None else None
+        names = (definition.action_names if definition is not None
+                 else tuple(a.name for a in actions.all_actions()))
+        where = f"in {group}" if definition is not None else "of " + actor
+        return f"actions {where}: " + shorten(" ".join(names), 200)
 
     def _started(self, conn: _Connection, actor: str, group: str, action: str, instance: int) -> list[str]:
         # Registered before the response is written and before any frame's
@@ -594,7 +611,8 @@ class IFPServer:
             known = (actions.find_action(action) if group == ALL_GROUP
                      else definition.action(action) if definition is not None else None)
             if known is None:
-                raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: group {group} has no action {shorten(action)!r}")
+                raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: group {group} has no action {shorten(action)!r}; "
+                                    + self._known_actions(actor, group))
             self.compositor.stop_action(actor, group, action, at=self._stamp)
             return OK, []
         raise bad("StopAction takes an ActionId, or a group and an action")
@@ -657,7 +675,8 @@ class IFPServer:
         current = [g.name for g in self.compositor.groups(actor)]
         for name in args:
             if name not in current:
-                raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}")
+                raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}; "
+                                + self._known_groups(actor))
         if len(set(args)) != len(args):
             raise bad("SetOrder names a group twice")
         order = list(args)
@@ -671,7 +690,8 @@ class IFPServer:
 
     def _group(self, actor: str, name: str) -> str:
         if name not in {g.name for g in self.compositor.groups(actor)}:
-            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}")
+            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}; "
+                                + self._known_groups(actor))
         return name
 
     _ACTOR: dict[str, Callable[..., tuple[int, list[str]]]] = {
