@@ -30,24 +30,34 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 
+# One rule for every command, shown at the end of every --help.
+EXIT_STATUS = ("exit status: 0 done; 1 a bad file or device (one line: path:line: message); "
+               "2 a usage error (bad or missing arguments, a name the file does not have); 130 interrupted")
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:
-    parser = argparse.ArgumentParser(prog="aria", description="Aria: virtual singers that follow a conductor.")
+    parser = argparse.ArgumentParser(prog="aria", description="Aria: virtual singers that follow a conductor.",
+                                     epilog=EXIT_STATUS)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     modules = {}
     for name in COMMAND_MODULES:
         module = importlib.import_module(name)
-        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
+        command = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP, epilog=EXIT_STATUS)
         module.add_arguments(command)
+        command.set_defaults(command_parser=command)
         modules[module.NAME] = module
     return parser, modules
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser, modules = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
     if args.command is None:
         parser.print_help()
         return 2
+    if extra:
+        # the command's own usage, not the top level's (argparse's default)
+        args.command_parser.error("unrecognized arguments: " + " ".join(extra))
     try:
         return int(modules[args.command].run(args) or 0)
     except FileError as exc:

@@ -60,12 +60,13 @@ def test_trace_replacement_action_file(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--run", "Nope/feliz"], "no action group 'Nope'"),
-    (["--run", "Emocoes/nope"], "no action 'nope'"),
+    (["--run", "Nope/feliz"], "no action group 'Nope' (groups: NaoIntencionais Emocoes"),
+    (["--run", "Emocoes/nope"], "no action 'nope' in Emocoes (actions: Espirro triste feliz"),
 ])
 def test_trace_bad_names(args, message):
+    # a name the actor's file does not have: the argument is wrong (2), the file is fine
     result = aria("trace", "giggio", "--seconds", "1", *args)
-    assert result.returncode == 1 and message in result.stderr
+    assert result.returncode == 2 and message in result.stderr
     assert "Traceback" not in result.stderr
 
 

@@ -84,6 +84,13 @@ class ActionFile:
         for group in self.groups:
             yield from group.actions
 
+    def action_names_of(self, group: str | None) -> tuple[str, ...]:
+        """The names of a group's actions; every action's when the group is
+        not one of the file's (None, All): what an unknown name could have meant."""
+        definition = self.group(group) if group is not None else None
+        actions = definition.actions if definition is not None else tuple(self.all_actions())
+        return tuple(a.name for a in actions)
+
     def find_action(self, name: str) -> ActionDef | None:
         """An action by name in any group (first in file order), for the All group."""
         return next((a for a in self.all_actions() if a.name == name), None)

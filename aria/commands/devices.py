@@ -48,14 +48,20 @@ def hid_devices() -> list[dict]:
 
 
 def midi_ports(api: str | None = None) -> dict:
+    """The MIDI ports; what the MIDI system's C library printed meanwhile is
+    kept under "library_messages" (in --json), not sprayed on the terminal."""
     from aria.intelligence.devices.midi_input import midi_backend
+    from aria.intelligence.devices.native_stderr import native_stderr_held
     out: dict = {}
-    for kind, get in (("inputs", "get_input_names"), ("outputs", "get_output_names")):
-        try:
-            out[kind] = list(getattr(midi_backend(api), get)())
-        except Exception as exc:   # rtmidi raises SystemError without an ALSA sequencer
-            out[kind] = []
-            out["error"] = f"{type(exc).__name__}: {exc}".strip()
+    with native_stderr_held() as noise:
+        for kind, get in (("inputs", "get_input_names"), ("outputs", "get_output_names")):
+            try:
+                out[kind] = list(getattr(midi_backend(api), get)())
+            except Exception as exc:   # rtmidi raises SystemError without an ALSA sequencer
+                out[kind] = []
+                out["error"] = f"{type(exc).__name__}: {exc}".strip()
+    if noise:
+        out["library_messages"] = list(dict.fromkeys(noise))
     return out
 
 

@@ -20,8 +20,9 @@ FORMATS = ("tsv", "json", "dat")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("score", metavar="SCORE_OR_MUSICXML",
-                        help="a score name under scores/, its folder or performance.toml, or a MusicXML file")
+    parser.add_argument("score", nargs="+", metavar="SCORE_OR_MUSICXML",
+                        help="a score name under scores/, its folder or performance.toml, or a MusicXML file "
+                             "(a folder's files, scores/NAME/*, read as its performance.toml)")
     parser.add_argument("--part", default="auto",
                         help="vocal part: its name, MusicXML id or number (default auto: the first one sung)")
     parser.add_argument("--tempo", type=float, metavar="BPM",
@@ -58,8 +59,23 @@ def export(cues, fmt: str, fps: float = 24.0, metadata: dict | None = None) -> s
     raise ValueError(f"unknown format {fmt!r}")
 
 
+def pick_score(given: list[str]) -> str | None:
+    """The one score among the words given: itself when one; of several files
+    (a folder's ``*``), the one performance file, else the one MusicXML file;
+    None when that does not say which."""
+    from aria.intelligence.score.performance import MUSICXML_SUFFIXES, PERFORMANCE_FILE
+    if len(given) == 1:
+        return given[0]
+    for chosen in ([g for g in given if Path(g).name == PERFORMANCE_FILE],
+                   [g for g in given if Path(g).suffix.lower() in MUSICXML_SUFFIXES]):
+        if len(chosen) == 1:
+            return chosen[0]
+        if chosen:
+            return None
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
-    from aria.errors import FileError
     from aria.intelligence.score.cache import load_score
     from aria.intelligence.score.lipsync import TempoMap, cues, realize
     from aria.intelligence.score.language import musicxml_language
@@ -75,11 +91,18 @@ def run(args: argparse.Namespace) -> int:
     if args.tempo is not None and not 10 <= args.tempo <= 400:
         print("aria lipsync: --tempo must be between 10 and 400 BPM", file=sys.stderr)
         return 2
+    score = pick_score(args.score)
+    if score is None:
+        print(f"aria lipsync: one score at a time, not {len(args.score)}: {' '.join(args.score)} "
+              "(give its name, its folder, its performance.toml or one MusicXML file)", file=sys.stderr)
+        return 2
+    if len(args.score) > 1:
+        print(f"aria lipsync: reading {score} (of the {len(args.score)} files given)", file=sys.stderr)
     problem = prepare_output(args.output) if args.output else None
     if problem:
         print(f"aria lipsync: {problem}", file=sys.stderr)
         return 1
-    path = find_performance(args.score)
+    path = find_performance(score)
     part = args.part
     tempo = args.tempo
     use_cache = not args.no_cache
@@ -104,8 +127,9 @@ def run(args: argparse.Namespace) -> int:
     score, tracks = load_score(music, verse, language, use_cache)
     try:
         vocal = score.part(None if part == "auto" else part)
-    except KeyError as exc:
-        raise FileError.single(music, 0, str(exc.args[0])) from None
+    except KeyError as exc:          # a part the file does not have: the argument is wrong
+        print(f"aria lipsync: {music}: {exc.args[0]}", file=sys.stderr)
+        return 2
     track = tracks[vocal.name]
     tempo_map = TempoMap.of(score, tempo)
     end = tempo_map.time_of(score.length)

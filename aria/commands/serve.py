@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         if loaded is None:
             print(f"aria serve: {name}: neither an actor nor a performance (a name under actors/ or "
                   "scores/, or a folder with actor.toml or performance.toml)", file=sys.stderr)
-            return 2
+            return 1        # no such file, as for every command
         single = _is_actor(name)
         for actor in loaded:
             if single and actor.name in by_hand:

@@ -156,12 +156,17 @@ def run(args: argparse.Namespace) -> int:
     try:
         times, values = trace(actor, args.run, args.stop, args.transparency, args.seconds, args.fps,
                               args.seed, defaults=not args.no_defaults)
-    except UnknownGroup as exc:
-        print(f"aria trace: {actor.actions_path}: no action group {exc.args[0]!r}", file=sys.stderr)
-        return 1
+    except UnknownGroup as exc:       # a name the file does not have: the argument is wrong (2)
+        groups = " ".join(g.name for g in actor.actions.groups)
+        print(f"aria trace: {actor.actions_path}: no action group {exc.args[0]!r} (groups: {groups})",
+              file=sys.stderr)
+        return 2
     except UnknownAction as exc:
-        print(f"aria trace: {actor.actions_path}: no action {exc.args[0]!r} in that group", file=sys.stderr)
-        return 1
+        group = next((r.group for r in [*args.run, *args.stop] if r.name == exc.args[0]), None)
+        names = " ".join(actor.actions.action_names_of(group))
+        print(f"aria trace: {actor.actions_path}: no action {exc.args[0]!r} in {group} (actions: {names})",
+              file=sys.stderr)
+        return 2
     channels = actor.channels.names
     if args.csv:
         write_csv(args.csv, channels, times, values)

@@ -165,7 +165,9 @@ def test_serve_in_a_window_steps_through_the_stage(monkeypatch, capsys):
     (["giggio", "--actor", "giggio"], "named twice"),
 ])
 def test_serve_bad_arguments_are_one_line_errors(args, message, capsys):
-    assert cli.main(["serve", "--headless", "--seconds", "0.1", *args]) == 2
+    # usage errors exit 2; no such actor or performance is a missing file: 1
+    code = 1 if "neither" in message else 2
+    assert cli.main(["serve", "--headless", "--seconds", "0.1", *args]) == code
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
 

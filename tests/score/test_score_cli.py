@@ -64,9 +64,9 @@ def test_export_formats_from_cues():
 
 
 def test_errors(tmp_path, score_cache, capsys):
-    assert main(["lipsync", "mattinata", "--part", "Piano"]) == 1
+    assert main(["lipsync", "mattinata", "--part", "Piano"]) == 2        # a part the file does not have
     err = capsys.readouterr().err
-    assert "mattinata.mxl:0: no vocal part 'Piano' (vocal parts: Flute)" in err
+    assert "mattinata.mxl: no vocal part 'Piano' (vocal parts: Flute)" in err
     assert main(["lipsync", str(tmp_path / "nothing.mxl")]) == 1
     assert "no such score" in capsys.readouterr().err
     assert main(["lipsync", "mattinata", "--fps", "0"]) == 2

@@ -559,11 +559,8 @@ class IFPServer:
     def _known_actions(self, actor: str, group: str | None) -> str:
         """The actions a client could have meant: the group's, or every one."""
         actions = self.compositor.actor_actions(actor)
-        definition = actions.group(group) if group is not None else None
-        names = (definition.action_names if definition is not None
-                 else tuple(a.name for a in actions.all_actions()))
-        where = f"in {group}" if definition is not None else "of " + actor
-        return f"actions {where}: " + shorten(" ".join(names), 200)
+        where = f"in {group}" if group is not None and actions.group(group) is not None else "of " + actor
+        return f"actions {where}: " + shorten(" ".join(actions.action_names_of(group)), 200)
 
     def _started(self, conn: _Connection, actor: str, group: str, action: str, instance: int) -> list[str]:
         # Registered before the response is written and before any frame's
