@@ -247,9 +247,9 @@ def test_starting_from_a_bar_shows_the_stage_as_playing_from_the_top_does(actors
         assert chased[0] == active, key
         assert chased[1] == pytest.approx(level, abs=0.05), key
         assert chased[2] == pytest.approx(transparency), key
-    # somewhere the chase matters: Valquiria sleeps, head bowed, until bar 24
+    # somewhere the chase matters: Valquiria sleeps (dormir: eyes shut, head dropped) until bar 24
     if bar < 24:
-        assert from_the_bar[0][("Valquiria", "Cabeca")][0] == "curvar"
+        assert from_the_bar[0][("Valquiria", "Cabeca")][0] == "dormir"
 
 
 def test_a_jump_back_mid_show_restores_the_cued_state_and_its_holds_end_on_time(actors, mattinata):
@@ -268,7 +268,7 @@ def test_a_jump_back_mid_show_restores_the_cued_state_and_its_holds_end_on_time(
     while player.clock.beat_at(t) < score.beat_of(27):
         show.step(t)
         t += 1.0 / FPS
-    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] != "curvar"    # awake
+    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] != "dormir"    # awake
     t += 1.0 / FPS
     player.start(t, bar=10)
     jumped = t
@@ -281,16 +281,16 @@ def test_a_jump_back_mid_show_restores_the_cued_state_and_its_holds_end_on_time(
         assert state[0][key][0] == active, key
         assert state[0][key][2] == pytest.approx(transparency), key
     # asleep again, until bar 24 as cued
-    assert state[0][("Valquiria", "Cabeca")][0] == "curvar"
+    assert state[0][("Valquiria", "Cabeca")][0] == "dormir"
     wakes = jumped + player.clock.time_of(score.beat_of(24)) - player.clock.time_of(score.beat_of(10))
     while t < wakes - 0.1:
         show.step(t)
         t += 1.0 / FPS
-    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] == "curvar"
+    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] == "dormir"
     while t < wakes + 2.0:
         show.step(t)
         t += 1.0 / FPS
-    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] != "curvar"
+    assert _stage_state(show, player, groups)[0][("Valquiria", "Cabeca")][0] != "dormir"
 
 
 def test_a_smiling_singer_keeps_the_smile_while_the_mouth_opens(actors, mattinata):

@@ -1,0 +1,68 @@
+"""The default performance's staging reads: Valquiria sleeps through the
+first verse (eyes shut, head dropped, turned from the audience) and wakes at
+bar 24, "Metti anche tu la veste bianca", to look at Giggio."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aria.performing.production import DEFAULT_LOG, EventFeeder, Production
+from aria.performing.render import open_recording
+
+FPS = 10.0
+
+
+def head_state(production: Production, frame) -> tuple[float, float, float]:
+    """(eyes shut 0..1, degrees the face turns from the audience, degrees it drops)."""
+    names = production.show.compositor.actor_channels("Valquiria").names
+    vector = frame.vector("Valquiria")
+    shut = min(float(vector[names.index("blink_left")]), float(vector[names.index("blink_right")]))
+    pose = frame.pose("Valquiria")
+    place = production.layout().placements["Valquiria"].matrix()
+    forward = (place @ pose.world[pose.node_index("head")])[:3, 2]
+    forward = forward / np.linalg.norm(forward)
+    away = math.degrees(math.atan2(forward[0], forward[2]))       # 0: straight at the audience (+z)
+    drop = math.degrees(math.asin(-forward[1]))
+    return shut, away, drop
+
+
+def test_asleep_through_the_first_verse_of_the_default_render():
+    events, header = open_recording(f"log:{DEFAULT_LOG}")
+    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"))
+    production.add_feeder(EventFeeder(events, production.conductor.handle))
+    score = production.score
+    first_verse = (score.beat_of(6), score.beat_of(23))        # "L'aurora…" to "…a cantar"
+    seen = []
+    for i in range(int(66 * FPS)):
+        frame = production.show.step(i / FPS)
+        beat = production.clock.beat_at(i / FPS)
+        if first_verse[0] <= beat < first_verse[1]:
+            seen.append(head_state(production, frame))
+    assert len(seen) > 30 * FPS, "the render covers most of the first verse"
+    shut, away, drop = (np.array(column) for column in zip(*seen))
+    assert shut.min() > 0.99, "eyes shut throughout"
+    assert np.abs(away).min() > 40, f"turned from the audience ({np.abs(away).min():.0f}° at least)"
+    assert drop.min() > 15, f"head dropped ({drop.min():.0f}° at least)"
+
+
+def test_she_wakes_at_bar_24_and_looks_up():
+    production = Production(None, fps=FPS, conducted=False, start_bar=22)
+    production.start_autonomous(0.0)
+    score = production.score
+    asleep = awake = None
+    for i in range(int(20 * FPS)):
+        t = i / FPS
+        frame = production.show.step(t)
+        beat = production.clock.beat_at(t)
+        if asleep is None and beat >= score.beat_of(23):
+            asleep = head_state(production, frame)
+        if beat >= score.beat_of(25, 4):
+            awake = head_state(production, frame)
+            break
+    assert asleep is not None and awake is not None
+    assert asleep[0] > 0.99 and abs(asleep[1]) > 40, asleep
+    shut, away, drop = awake
+    assert shut < 0.3, "eyes open"
+    assert abs(away) < 35 and drop < 12, f"awake, the face up and to the front ({away:.0f}°, {drop:.0f}°)"
