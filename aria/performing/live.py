@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from aria.intelligence.conductor.session import Conductor
+from aria.intelligence.conductor.status import BatonTrace, ConductingStatus, conducting_status, source_words
 from aria.intelligence.devices.base import close_quietly
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
@@ -75,6 +76,7 @@ class Router:
     def __init__(self, target: Conductor):
         self._lock = threading.Lock()
         self.target = target
+        self.trace = BatonTrace()                    # the baton's recent path, for the conductor's HUD
         self.recent: collections.deque[Event] = collections.deque()
         self.last_activity: float | None = None      # time of the last beat or preparation
         self.events = 0
@@ -82,6 +84,7 @@ class Router:
     def handle(self, event: Event) -> list:
         with self._lock:
             self.events += 1
+            self.trace.add(event)
             self.recent.append(event)
             while self.recent and self.recent[0].t < event.t - RECENT:
                 self.recent.popleft()
@@ -98,6 +101,33 @@ class Router:
             if replay_recent:
                 for event in list(self.recent):
                     target.handle(event)
+
+
+def production_status(production: Production, now: float, source: str, device_lost: bool = False,
+                      hovering: bool = False) -> ConductingStatus:
+    """The conductor's status in ``production`` at ``now``: its follower's
+    beats, the tempo (the last beat's, else the clock's) and the score's bar:beat."""
+    bar, in_bar, _ = production.score.bar_beat(max(0.0, production.clock.beat_at(now)))
+    beats = production.conductor.beats
+    bpm = beats[-1].bpm if beats else production.clock.bpm_at(now)
+    return conducting_status(beats, now, bpm, (bar, int(in_bar)), source, device_lost=device_lost,
+                             hovering=hovering, autonomous=not production.conducted)
+
+
+class ConsoleInputs:
+    """The console's device list: the device runners, then the mouse and the
+    keyboard once they have conducted (a console that says "no devices"
+    while the mouse conducts tells the operator nothing)."""
+
+    def __init__(self, live: "LiveShow"):
+        self.live = live
+
+    def __iter__(self):
+        from aria.intelligence.console.logic import DeviceStatus
+        yield from self.live.hub.runners
+        if self.live.mouse is not None:
+            for name, state, detail in self.live.mouse.statuses(self.live.clock.now()):
+                yield DeviceStatus(name, state, detail)
 
 
 class LiveShow:
@@ -171,7 +201,7 @@ class LiveShow:
             self.window.show = production.show
         if self.overlay is not None:
             from aria.intelligence.console.panels import OperatorConsole
-            self.overlay.console = OperatorConsole(production.show, production.clock, self.hub.runners)
+            self.overlay.console = OperatorConsole(production.show, production.clock, self.inputs)
         if self.ifp is not None:
             self.ifp.server.attach(production.show)
         for hook in self.on_production:
@@ -204,8 +234,34 @@ class LiveShow:
         self.window.clock = self.clock          # one time base: window, devices, conductor, scheduler
         self.window.on_frame = self._on_frame
         self._input()
+        self._conductor_hud()
         if self.options.console:
             self._console()
+
+    def _conductor_hud(self) -> None:
+        """Beat light, baton trace, tempo, bar:beat and the baton's state, with
+        the window's other HUD (H hides both; a kiosk shows neither)."""
+        from aria.stage.conductor_hud import ConductorHud
+        hud = self.window.hud
+        self.window.overlays.append(ConductorHud(self.window.ctx, self.conducting_status, self.router.trace,
+                                                 self.clock.now, visible=lambda: hud.visible))
+
+    def conducting_status(self, now: float) -> ConductingStatus:
+        """What the conductor's HUD says at ``now`` about the production playing."""
+        from aria.intelligence.console.logic import device_status
+        default = {"device": getattr(self.baton.adapter, "name", self.baton.spec),
+                   "recording": self.baton.spec, "score": "the score's tempo"}.get(self.baton.kind,
+                                                                                  "mouse drag or space bar")
+        lost = any(device_status(r).state == "reconnecting" for r in self.hub.runners)
+        mouse = self.mouse
+        hovering = (mouse is not None and not mouse.dragging and mouse.hovered_at is not None
+                    and now - mouse.hovered_at < 1.5)
+        return production_status(self.production, now, source_words(self.router.trace.source, default),
+                                 device_lost=lost, hovering=hovering)
+
+    @property
+    def inputs(self) -> "ConsoleInputs":
+        return ConsoleInputs(self)
 
     def _input(self) -> None:
         """The mouse as a baton (drag) and the space bar as a tap, always there."""
@@ -248,7 +304,7 @@ class LiveShow:
             return
         p = self.production
         visible = False
-        self.overlay = ConsoleOverlay(self.window.ctx, p.show, clock=p.clock, devices=self.hub.runners,
+        self.overlay = ConsoleOverlay(self.window.ctx, p.show, clock=p.clock, devices=self.inputs,
                                       visible=visible)
         if self.options.kiosk:
             self.overlay.toggle_key = None      # only the typed sequence shows it

@@ -92,9 +92,11 @@ void main() { frag = texture(text, vec2(v_uv.x, 1.0 - v_uv.y)); }
 class Hud:
     """Frames per second, compositions per second and the camera, top left."""
 
-    def __init__(self, ctx: moderngl.Context, scale: int = 2):
+    def __init__(self, ctx: moderngl.Context, scale: int = 2, corner: str = "top-left"):
+        """``corner``: where the panel sits, 8 pixels in (top-left, bottom-left)."""
         self.ctx = ctx
         self.scale = scale
+        self.corner = corner
         self.visible = True
         self.fps = RateMeter()
         self.cps = RateMeter()
@@ -122,6 +124,11 @@ class Hud:
                            f"camera {camera}"])
 
     @property
+    def panel_size(self) -> tuple[int, int]:
+        """The text panel's size in pixels (0, 0 before any text)."""
+        return self._texture.size if self._texture is not None else (0, 0)
+
+    @property
     def text(self) -> list[str]:
         return list(self._text)
 
@@ -142,6 +149,8 @@ class Hud:
         w, h = size
         tw, th = self._texture.size
         x0, y1 = -1 + 2 * 8 / w, 1 - 2 * 8 / h
+        if self.corner == "bottom-left":
+            y1 = -1 + 2 * (8 + th) / h
         x1, y0 = x0 + 2 * tw / w, y1 - 2 * th / h
         self._program["rect"].value = (x0, y0, x1, y1)
         ctx = self.ctx

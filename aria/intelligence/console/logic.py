@@ -147,7 +147,7 @@ class DeviceStatus:
 
     @property
     def ok(self) -> bool:
-        return self.state == "connected"
+        return self.state in ("connected", "conducting")
 
 
 def device_status(device: Any) -> DeviceStatus:

@@ -21,6 +21,10 @@ class MouseBaton:
         self.source = source
         self.dragging = False
         self.samples = 0
+        self.taps = 0
+        self.last_sample: float | None = None
+        self.last_tap: float | None = None
+        self.hovered_at: float | None = None     # the last motion without the button: conducts nothing
 
     def press(self, t: float, x: float, y: float) -> None:
         self.dragging = True
@@ -32,13 +36,28 @@ class MouseBaton:
 
     def motion(self, t: float, x: float, y: float) -> None:
         if not self.dragging:
+            self.hovered_at = t
             return
         self.samples += 1
+        self.last_sample = t
         self.sink(Event(t, self.source, "sample", {"pos": [x * self.scale, -y * self.scale, 0.0]}))
 
     def key(self, t: float, name: str) -> bool:
         """True when the key was a tap."""
         if name.lower() in self.tap_keys:
+            self.taps += 1
+            self.last_tap = t
             self.sink(Event(t, "keyboard", "tap", {}))
             return True
         return False
+
+    def statuses(self, now: float, recent: float = 2.0) -> list[tuple[str, str, str]]:
+        """(name, state, detail) for the mouse and the keyboard once they have
+        conducted: "conducting" within ``recent`` seconds, else "idle"."""
+        rows = []
+        for name, count, last, unit in (("mouse (drag)", self.samples, self.last_sample, "samples"),
+                                        ("keyboard (space)", self.taps, self.last_tap, "taps")):
+            if count:
+                state = "conducting" if last is not None and now - last <= recent else "idle"
+                rows.append((name, state, f"{count} {unit}"))
+        return rows

@@ -1,0 +1,144 @@
+"""The conductor's HUD: the status it shows (waiting, following, lost, the
+hints), drawn offscreen over the default performance conducted by the
+bundled log (beat light, the baton's path with its ictuses, the panel), and
+the console listing the mouse and the keyboard once they conduct."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from aria.intelligence.conductor.follower import Beat
+from aria.intelligence.conductor.status import (HINT_HOVER, HINT_WAITING, BatonTrace, conducting_status)
+from aria.intelligence.console.logic import device_statuses
+from aria.intelligence.devices.events import Event
+from aria.intelligence.devices.pointer import MouseBaton
+from aria.performing.live import ConsoleInputs, production_status
+from aria.performing.production import DEFAULT_LOG, EventFeeder, Production
+from aria.performing.render import open_recording
+from aria.stage.conductor_hud import TRACE_SIZE, ConductorHud
+from aria.stage.offscreen import OffscreenStage
+
+FPS = 30.0
+SIZE = (640, 360)
+
+
+def beats_at(times, bpm=90.0):
+    return [Beat(t, t - 0.1, t - 0.05, i, bpm, 0.5) for i, t in enumerate(times)]
+
+
+def test_waiting_following_lost_and_the_hints():
+    period = 60 / 90
+    waiting = conducting_status([], 1.0, 0.0, (1, 1), "mouse drag")
+    assert (waiting.state, waiting.hint, waiting.flash) == ("waiting", HINT_WAITING, 0.0)
+    assert waiting.lines() == ["waiting  mouse drag", "  --- bpm   bar 1:1", HINT_WAITING]
+    beats = beats_at([2.0, 2.0 + period, 2.0 + 2 * period])
+    on_the_beat = conducting_status(beats, beats[-1].time, 90.0, (3, 2), "mouse drag")
+    assert (on_the_beat.state, on_the_beat.hint, on_the_beat.flash) == ("following", "", 1.0)
+    assert on_the_beat.lines()[1] == " 90.0 bpm   bar 3:2"
+    assert on_the_beat.ictuses == tuple(b.ictus for b in beats)
+    between = conducting_status(beats, beats[-1].time + period / 2, 90.0, (3, 2), "x")
+    assert between.state == "following" and between.flash < 0.05
+    # a beat detected before it sounds: no flash yet, and not heard before its detection
+    early = conducting_status(beats, beats[-1].detected_at, 90.0, (3, 2), "x")
+    assert early.flash == 0.0
+    assert conducting_status(beats, beats[0].detected_at - 0.01, 0.0, (1, 1), "x").state == "waiting"
+    lost = conducting_status(beats, beats[-1].time + 2.6 * period, 90.0, (3, 3), "x")
+    assert (lost.state, lost.hint) == ("lost", HINT_WAITING)
+    assert conducting_status(beats, beats[-1].time + 2.4 * period, 90.0, (3, 3), "x").state == "following"
+    assert conducting_status(beats, beats[-1].time, 90.0, (3, 3), "x", device_lost=True).state == "lost"
+    hover = conducting_status([], 1.0, 0.0, (1, 1), "mouse drag", hovering=True)
+    assert hover.hint == HINT_HOVER
+    autonomous = conducting_status([], 1.0, 80.0, (1, 1), "the score's tempo", autonomous=True)
+    assert (autonomous.state, autonomous.hint) == ("following", "")
+
+
+def test_the_trace_keeps_the_last_seconds_of_samples_and_the_source():
+    trace = BatonTrace(seconds=1.0)
+    for i in range(300):
+        trace.add(Event(i / 100, "fastrak", "sample", {"pos": [0.0, np.sin(i / 10), 0.0]}))
+    trace.add(Event(3.0, "keyboard", "tap", {}))
+    trace.add(Event(3.0, "osc", "action", {"actor": "Giggio"}))     # not a baton event
+    assert trace.source == "keyboard" and trace.last_input == 3.0
+    # the tap at 3.0 let go of the samples before 2.0; the window ends where asked
+    window = trace.window(2.99)
+    assert len(window) == 100 and window[0][0] == pytest.approx(2.0) and window[-1][0] == pytest.approx(2.99)
+
+
+def test_the_mouse_and_the_keyboard_are_listed_once_they_conduct():
+    mouse = MouseBaton(lambda e: None)
+    live = SimpleNamespace(hub=SimpleNamespace(runners=[]), mouse=mouse, clock=SimpleNamespace(now=lambda: 10.0))
+    assert device_statuses(ConsoleInputs(live)) == []
+    mouse.motion(9.0, 10, 10)                       # no button: conducts nothing
+    assert mouse.samples == 0 and mouse.hovered_at == 9.0
+    mouse.press(9.5, 10, 10)
+    mouse.motion(9.6, 10, 40)
+    mouse.release(9.7, 10, 50)
+    mouse.key(5.0, "space")
+    rows = device_statuses(ConsoleInputs(live))
+    assert [(r.name, r.state, r.detail, r.ok) for r in rows] == [
+        ("mouse (drag)", "conducting", "3 samples", True), ("keyboard (space)", "idle", "1 taps", False)]
+
+
+@pytest.fixture(scope="module")
+def conducted():
+    """The default performance on the bundled log, stepped to a frame just
+    after a beat some 14 s in, with the trace fed as the window's hub feeds it."""
+    events, header = open_recording(f"log:{DEFAULT_LOG}")
+    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"))
+    trace = BatonTrace()
+
+    def handle(event):
+        trace.add(event)
+        production.conductor.handle(event)
+    production.add_feeder(EventFeeder(events, handle))
+    frames = {}
+    for i in range(int(16 * FPS)):
+        t = i / FPS
+        frame = production.show.step(t)
+        if i == int(1.0 * FPS):
+            frames["waiting"] = (t, frame, production_status(production, t, "log"))
+        status = production_status(production, t, "log")
+        if t > 14 and status.flash > 0.7 and "following" not in frames:
+            frames["following"] = (t, frame, status)
+            break
+    return production, trace, frames
+
+
+def test_the_hud_drawn_over_the_conducted_stage(conducted, ctx):
+    production, trace, frames = conducted
+    t, frame, status = frames["following"]
+    assert status.state == "following" and 80 < status.bpm < 110
+    bar, beat, _ = production.score.bar_beat(production.clock.beat_at(t))
+    assert (status.bar, status.beat) == (bar, int(beat)) and bar >= 6
+    with OffscreenStage(production.actors, size=SIZE, layout=production.layout(), samples=0, ctx=ctx) as stage:
+        plain = stage.render(frame, "stage")
+        hud = ConductorHud(stage.ctx, lambda now: production_status(production, now, "log"), trace, now=lambda: t)
+        try:
+            drawn = stage.render(frame, "stage", overlay=hud)
+            panel_w, panel_h = hud.panel.panel_size
+        finally:
+            hud.release()
+    h = SIZE[1]
+    # the strip: 8 px in from the left, above the text panel
+    bottom = h - 8 - panel_h - 8
+    strip = drawn[bottom - TRACE_SIZE[1]:bottom, 8:8 + TRACE_SIZE[0]].astype(int)
+    white = (strip.min(axis=2) > 200).sum()
+    orange = ((strip[..., 0] > 200) & (strip[..., 1] > 100) & (strip[..., 1] < 170) & (strip[..., 2] < 80)).sum()
+    assert white > 150, "the baton's path is drawn"
+    assert orange >= 3 * 40, "an ictus mark (8x8) for each of the strip's beats"
+    light = drawn[bottom - 25:bottom - 3, 8 + TRACE_SIZE[0] + 11:8 + TRACE_SIZE[0] + 33].astype(int)
+    r, g, b = light[..., 0].mean(), light[..., 1].mean(), light[..., 2].mean()
+    assert g > 150 and g > r + 40 and g > b + 40, "the beat light flashes green while following"
+    text = drawn[h - 8 - panel_h:h - 8, 8:8 + panel_w].astype(int)
+    assert (text.min(axis=2) > 240).sum() > 300 and not np.array_equal(text, plain[h - 8 - panel_h:h - 8,
+                                                                              8:8 + panel_w])
+    assert hud.last.lines()[0] == "following  log"
+
+
+def test_before_the_first_beat_it_says_what_to_do(conducted):
+    production, _, frames = conducted
+    _, _, status = frames["waiting"]
+    assert status.state == "waiting" and status.hint == HINT_WAITING
