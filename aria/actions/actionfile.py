@@ -23,6 +23,26 @@ ALL_GROUP = "All"   # the group the system adds, holding every action (thesis 3.
 TRIGGER_WORDS = ("triggered_by", "trigged_by")   # the thesis spells it both ways
 
 
+KEYWORDS = ("actiongroup", "action")
+
+
+def expression_name_problem(name: str) -> str | None:
+    """Why ``name`` cannot stand first on a micro-action line (one
+    whitespace-free token, not a comment, not a keyword, not a number), or
+    None when an action file can use it."""
+    if not name:
+        return "give the expression a name"
+    if any(ch.isspace() for ch in name):
+        return f"{name!r}: a name is one word (an action file splits its lines at spaces)"
+    if name.startswith("#"):
+        return f"{name!r}: a line starting with # is a comment in an action file"
+    if name.casefold() in KEYWORDS or name.casefold() in TRIGGER_WORDS:
+        return f"{name!r} is an action-file keyword"
+    if _is_number(name):
+        return f"{name!r}: a name cannot be a number"
+    return None
+
+
 @dataclass(frozen=True)
 class MicroActionDef:
     expression: str

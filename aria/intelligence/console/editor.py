@@ -1,6 +1,8 @@
 """The Expression Creation module (thesis 3.2.2, 5.2.2): one slider per
-basic-library channel, −5..+5 with typed values beyond, a menu of the
-actor's created expressions, save under a name, back to neutral, undo/redo.
+basic-library channel, −5..+5 with typed values beyond (Shift+drag for fine
+steps, − / + buttons by the typed field), a menu of the actor's created
+expressions, save under a name an action file can use (checked as it is
+typed), back to neutral, undo/redo.
 
 :class:`ExpressionEditor` is the editor's state and what its buttons do,
 plain Python; :class:`EditorPanel` draws it with ImGui; :class:`PreviewShow`
@@ -16,6 +18,7 @@ import moderngl
 import numpy as np
 from imgui_bundle import imgui
 
+from aria.actions.actionfile import expression_name_problem
 from aria.actor import ActorDefinition
 from aria.expressions.created import CreatedExpression, ExpressionTable
 from aria.intelligence.console.overlay import ImGuiLayer
@@ -26,6 +29,25 @@ from aria.stage.scene import Camera, StageLayout, default_layout
 
 SLIDER_RANGE = 5.0      # thesis 5.2.2: sliders from −5 to +5; typed values may go beyond
 DECIMALS = 3            # slider values are kept at 1/1000: saved files stay readable
+FINE = 0.1              # with Shift held a drag moves the value a tenth as far
+STEP, STEP_FAST = 0.01, 0.1   # the typed field's − / + buttons (Ctrl: the larger step)
+_WARN = imgui.ImVec4(0.95, 0.65, 0.25, 1.0)
+
+
+def slider_travel(width: float) -> float:
+    """The pixels an ImGui slider's grab travels over its whole range: the
+    frame less 2 px of padding each side and the grab itself."""
+    return width - 4.0 - imgui.get_style().grab_min_size
+
+
+def fine_value(anchor_value: float, anchor_x: float, mouse_x: float, width: float,
+               scale: float = FINE) -> float:
+    """A slider's value in a fine drag: from where the drag (or the Shift key)
+    began, the mouse's travel over the slider's ``width`` (its grab's travel)
+    covers ``scale`` of the slider's range (−5..+5), as a plain drag covers all of it."""
+    if width <= 0:
+        return anchor_value
+    return anchor_value + (mouse_x - anchor_x) / width * 2 * SLIDER_RANGE * scale
 
 
 class ExpressionEditor:
@@ -113,16 +135,22 @@ class ExpressionEditor:
         return True
 
     # -- saving --------------------------------------------------------------
+    def name_problem(self, name: str) -> str | None:
+        """Why ``name`` cannot be saved (an action file could not name it, or
+        it is a channel's), or None: checked as the name is typed."""
+        name = name.strip()
+        problem = expression_name_problem(name)
+        if problem is None and name in self.channels:
+            problem = f"{name!r} is a basic-library channel; choose another name"
+        return problem
+
     def save(self, name: str | None = None) -> Path:
         """Write the sliders as expression ``name`` into the actor's file
         (surgically, atomically) and into the editor's table."""
         name = (name if name is not None else self.name).strip()
-        if not name:
-            raise ValueError("give the expression a name")
-        if any(ch in name for ch in "\n\r"):
-            raise ValueError("a name is one line")
-        if name in self.channels:
-            raise ValueError(f"{name!r} is a basic-library channel; choose another name")
+        problem = self.name_problem(name)
+        if problem is not None:
+            raise ValueError(problem)
         weights = self.as_dict()
         replaced = name in self.table
         save_expression(self.path, name, weights)
@@ -141,6 +169,8 @@ class EditorPanel:
         self.width = width
         self._name_buffer = ""
         self._filter = ""
+        self._fine: tuple[str, float, float] | None = None   # (channel, mouse x, value) where Shift began
+        self.row_y: dict[str, float] = {}    # where each channel's row was drawn (tests: nothing moves)
 
     def build(self) -> None:
         e = self.editor
@@ -168,20 +198,32 @@ class EditorPanel:
             self._name_buffer = e.name
         imgui.set_next_item_width(self.width - 140)
         _, self._name_buffer = imgui.input_text("##name", self._name_buffer)
+        problem = e.name_problem(self._name_buffer) if self._name_buffer.strip() else None
         imgui.same_line()
+        imgui.begin_disabled(problem is not None)
         if imgui.button("Save as name"):
             try:
                 e.save(self._name_buffer)
             except (ValueError, OSError) as exc:
                 e.status = str(exc)
-        if e.status:
+        imgui.end_disabled()
+        # the status has a place of its own, two lines high whatever it says:
+        # a message never pushes the sliders down
+        imgui.begin_child("##status", imgui.ImVec2(0, imgui.get_text_line_height_with_spacing() * 2),
+                          imgui.ChildFlags_.none, imgui.WindowFlags_.no_scrollbar)
+        if problem is not None:
+            imgui.push_style_color(imgui.Col_.text, _WARN)
+            imgui.text_wrapped(problem)
+            imgui.pop_style_color()
+        elif e.status:
             imgui.text_wrapped(e.status)
+        imgui.end_child()
         imgui.separator()
-        imgui.text_disabled("drag: -5..+5   ctrl+click: type any value")
+        imgui.text_disabled("drag: -5..+5   shift+drag: fine   ctrl+click: type")
         if imgui.begin_table("channels", 3, imgui.TableFlags_.sizing_stretch_prop):
             imgui.table_setup_column("channel", imgui.TableColumnFlags_.width_fixed, 120)
             imgui.table_setup_column("slider", imgui.TableColumnFlags_.width_stretch)
-            imgui.table_setup_column("value", imgui.TableColumnFlags_.width_fixed, 70)
+            imgui.table_setup_column("value", imgui.TableColumnFlags_.width_fixed, 130)
             for channel in e.channels:
                 self._channel_row(channel)
             imgui.end_table()
@@ -193,19 +235,30 @@ class EditorPanel:
         imgui.push_id(channel)
         imgui.table_next_row()
         imgui.table_next_column()
+        self.row_y[channel] = imgui.get_cursor_screen_pos().y
         imgui.align_text_to_frame_padding()
         imgui.text(channel)
         imgui.table_next_column()
         imgui.set_next_item_width(-1)
         # no AlwaysClamp: a value typed beyond ±5 (ctrl+click) is kept, extrapolation (5.2.2)
         changed, new = imgui.slider_float("##slider", value, -SLIDER_RANGE, SLIDER_RANGE, "%.3f")
+        io = imgui.get_io()
+        if imgui.is_item_active() and io.key_shift:
+            # fine: the mouse's travel from where Shift began, a tenth as far
+            if self._fine is None or self._fine[0] != channel:
+                self._fine = (channel, io.mouse_pos.x, value)
+            travel = slider_travel(imgui.get_item_rect_size().x)
+            new = fine_value(self._fine[2], self._fine[1], io.mouse_pos.x, travel)
+            changed = round(new, DECIMALS) != value
+        elif self._fine is not None and self._fine[0] == channel:
+            self._fine = None
         if changed:
             e.set_weight(channel, new, key=channel)      # one drag, one undo step
         if imgui.is_item_deactivated():
             e.end_drag()
         imgui.table_next_column()
         imgui.set_next_item_width(-1)
-        changed, typed = imgui.input_float("##typed", value, 0.0, 0.0, "%.3f",
+        changed, typed = imgui.input_float("##typed", value, STEP, STEP_FAST, "%.3f",
                                            imgui.InputTextFlags_.enter_returns_true)
         if changed:
             e.set_weight(channel, typed)
