@@ -67,6 +67,49 @@ def hud_png(path: Path, seconds: float) -> None:
     print(f"wrote {path} ({hud.last.state}, {hud.last.bpm:.1f} bpm, bar {hud.last.bar}:{hud.last.beat}, t {t:.2f} s)")
 
 
+def console_png(path: Path, seconds: float) -> None:
+    """The window as it is with the console open: the stage beside the dock
+    column (its camera widened to keep the actors in view), the console's
+    windows in the column, the conductor's HUD over the stage."""
+    import numpy as np
+
+    from aria.intelligence.console.panels import ConsoleOverlay
+    from aria.performing.live import production_status
+    from aria.stage.conductor_hud import ConductorHud
+    from aria.stage.dock import fit_camera, stage_viewport
+    from aria.stage.offscreen import OffscreenStage, RenderTarget, save_png
+
+    production, trace, frame = conducted(seconds)
+    t = frame.time
+    layout = production.layout()
+    with OffscreenStage(production.actors, size=SIZE, layout=layout, samples=4) as full:
+        console = ConsoleOverlay(full.ctx, production.show, clock=production.clock,
+                                 open_actors=[a.name for a in production.actors], position=production.position)
+        target = RenderTarget(full.ctx, SIZE, 0)
+        try:
+            for _ in range(3):              # ImGui sizes auto-resized windows over a few frames
+                target.use()
+                full.ctx.viewport = (0, 0) + SIZE
+                full.ctx.clear(0.08, 0.08, 0.1)
+                console.draw(SIZE)
+            window = target.read()
+            stage_size = stage_viewport(SIZE, console.reserved_right)
+        finally:
+            console.release()
+            target.release()
+    with OffscreenStage(production.actors, size=stage_size, layout=layout, samples=4) as stage:
+        hud = ConductorHud(stage.ctx, lambda now: production_status(production, now, "log baton-default.jsonl"),
+                           trace, now=lambda: t)
+        try:
+            picture = stage.render(frame, fit_camera(layout.camera("stage"), SIZE, stage_size), overlay=hud)
+        finally:
+            hud.release()
+    window = np.array(window)
+    window[:, :stage_size[0]] = picture
+    save_png(path, window)
+    print(f"wrote {path} (stage {stage_size[0]}x{stage_size[1]} beside a {console.reserved_right} px column)")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "docs")
@@ -75,6 +118,7 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     hud_png(args.out / "hud-conducting.png", args.at)
     hud_png(args.out / "hud-waiting.png", 1.0)
+    console_png(args.out / "console-beside-actors.png", args.at)
     return 0
 
 

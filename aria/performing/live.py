@@ -107,11 +107,10 @@ def production_status(production: Production, now: float, source: str, device_lo
                       hovering: bool = False) -> ConductingStatus:
     """The conductor's status in ``production`` at ``now``: its follower's
     beats, the tempo (the last beat's, else the clock's) and the score's bar:beat."""
-    bar, in_bar, _ = production.score.bar_beat(max(0.0, production.clock.beat_at(now)))
     beats = production.conductor.beats
     bpm = beats[-1].bpm if beats else production.clock.bpm_at(now)
-    return conducting_status(beats, now, bpm, (bar, int(in_bar)), source, device_lost=device_lost,
-                             hovering=hovering, autonomous=not production.conducted)
+    return conducting_status(beats, now, bpm, production.position(production.clock.beat_at(now)), source,
+                             device_lost=device_lost, hovering=hovering, autonomous=not production.conducted)
 
 
 class ConsoleInputs:
@@ -201,7 +200,8 @@ class LiveShow:
             self.window.show = production.show
         if self.overlay is not None:
             from aria.intelligence.console.panels import OperatorConsole
-            self.overlay.console = OperatorConsole(production.show, production.clock, self.inputs)
+            self.overlay.console = OperatorConsole(production.show, production.clock, self.inputs,
+                                                   position=production.position)
         if self.ifp is not None:
             self.ifp.server.attach(production.show)
         for hook in self.on_production:
@@ -305,7 +305,7 @@ class LiveShow:
         p = self.production
         visible = False
         self.overlay = ConsoleOverlay(self.window.ctx, p.show, clock=p.clock, devices=self.inputs,
-                                      visible=visible)
+                                      visible=visible, position=p.position)
         if self.options.kiosk:
             self.overlay.toggle_key = None      # only the typed sequence shows it
         attach_console(self.window, self.overlay)

@@ -125,6 +125,11 @@ class Production:
     def finished(self, t: float) -> bool:
         return self.clock.beat_at(t) >= self.end_beat - 1e-9
 
+    def position(self, beat: float) -> tuple[int, int]:
+        """The score's bar and beat of the bar at a clock position."""
+        bar, in_bar, _ = self.score.bar_beat(max(0.0, beat))
+        return bar, int(in_bar)
+
     def layout(self):
         return self.performance.layout()
 

@@ -17,6 +17,7 @@ import moderngl
 from aria.errors import FileError
 from aria.show import Frame, RealTimeClock, Show
 from aria.stage.context import pin_blas
+from aria.stage.dock import fit_camera, reserved_right, stage_viewport
 from aria.stage.hud import Hud
 from aria.stage.offscreen import Overlay, RenderTarget, load_actor_assets
 from aria.stage.renderer import Renderer
@@ -151,14 +152,20 @@ class StageWindow:
         frame = self.show.step(t)
         size = glfw.get_framebuffer_size(self.window)
         size = (max(1, size[0]), max(1, size[1]))
-        if self.target is None or self.target.size != size:    # the window was resized
+        # docked panels (the console) reserve a column: the stage is drawn beside it
+        stage = stage_viewport(size, reserved_right(self.overlays))
+        if self.target is None or self.target.size != stage:    # resized, or panels docked
             if self.target is not None:
                 self.target.release()
-            self.target = RenderTarget(self.ctx, size, self.samples)
+            self.target = RenderTarget(self.ctx, stage, self.samples)
         self.renderer.prepare(frame.actors, frame.poses)
-        self.renderer.draw(self.layout.camera(self.camera), self.target.fbo)
+        self.renderer.draw(fit_camera(self.layout.camera(self.camera), size, stage), self.target.fbo)
         screen = self.ctx.screen
-        self.ctx.copy_framebuffer(screen, self.target.fbo)    # resolves multisampling too
+        if stage != size:
+            screen.use()
+            self.ctx.viewport = (0, 0) + size
+            self.ctx.clear(0.08, 0.08, 0.1)
+        self.ctx.copy_framebuffer(screen, self.target.fbo)    # resolves multisampling too; to the left
         screen.use()
         self.ctx.viewport = (0, 0) + size
         self.hud.tick(t, self.show.compositor.compositions, self.camera)

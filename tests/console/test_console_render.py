@@ -67,7 +67,7 @@ def test_console_screenshot(stage, giggio, valquiria, tmp_path_factory):
         assert panel_drawn(image, bare, main) > 0.5, "the main console window is drawn"
         assert panel_drawn(image, bare, panel) > 0.5, "Giggio's panel is drawn"
         # and the stage outside the panels is untouched
-        assert panel_drawn(image, bare, (700, 400, 900, 700)) == 0.0
+        assert panel_drawn(image, bare, (300, 400, 700, 700)) == 0.0
         # a live bar: the progress colour (ImGui's plot_histogram, yellow) is in the panel
         x0, y0, x1, y1 = panel
         region = image[y0:y1, x0:x1].astype(int)
@@ -135,7 +135,7 @@ def test_synthetic_glfw_input(gl, giggio):
         overlay.handle_scroll(None, 0.0, -1.0)
         frame()
         # away from the panels the window keeps the mouse and the keys
-        overlay.handle_cursor_pos(None, 790, 590)
+        overlay.handle_cursor_pos(None, 100, 590)      # the stage, left of the docked column
         frame()
         assert not overlay.wants_mouse
         assert overlay.handle_key(None, glfw.KEY_C, 0, glfw.PRESS, 0) is False

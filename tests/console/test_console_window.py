@@ -26,7 +26,8 @@ def _xdotool(display: str, title: str, *command: str) -> None:
 
 
 def _screen(window) -> np.ndarray:
-    w, h = window.target.size
+    import glfw
+    w, h = glfw.get_framebuffer_size(window.window)
     return np.frombuffer(window.ctx.screen.read(components=3, alignment=1), np.uint8).reshape(h, w, 3)[::-1]
 
 
@@ -51,9 +52,14 @@ def window_checks(display: str) -> None:
         window.run(frames=2)
         assert window.camera == window.camera_names[1], "the stage's keys still reach the window"
 
+        from aria.intelligence.console.panels import DOCK_WIDTH
+        assert window.target.size == (900 - DOCK_WIDTH, 600), ("the stage is drawn beside the docked console",
+                                                             window.target.size, overlay.reserved_right)
+        assert main[0] >= 900 - DOCK_WIDTH, "the console's windows are in the dock column"
         _xdotool(display, title, "key", "grave")
         window.run(frames=2)
         assert not overlay.visible, "` hides the console"
+        assert window.target.size == (900, 600), "and the stage has the whole window again"
         _xdotool(display, title, "key", "grave")
         window.run(frames=2)
         assert overlay.visible, "and shows it again"

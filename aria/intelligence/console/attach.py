@@ -29,6 +29,11 @@ class _WindowScaled:
                 self._layer.display_scale = (size[0] / w, size[1] / h)
         self._layer.draw(size)
 
+    @property
+    def reserved_right(self) -> int:
+        """The layer's docked column (the window draws the stage beside it)."""
+        return int(getattr(self._layer, "reserved_right", 0) or 0)
+
     def release(self) -> None:
         self._layer.release()
 

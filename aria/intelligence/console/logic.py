@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -130,13 +130,16 @@ class Tempo:
         return f"{self.bpm:5.1f} BPM   bar {self.bar}  beat {self.beat_in_bar}"
 
 
-def tempo_readout(clock: Clock, t: float, beats_per_bar: int | None = None) -> Tempo:
-    """Tempo and position from a musical clock at time ``t``; a clock that
-    knows its meter (``beats_per_bar``) is read for it, else 4."""
+def tempo_readout(clock: Clock, t: float, beats_per_bar: int | None = None,
+                  position: Callable[[float], tuple[int, int]] | None = None) -> Tempo:
+    """Tempo and position from a musical clock at time ``t``: ``position``
+    (beat → the score's bar and beat of the bar) when given, else bars of
+    the clock's meter (``beats_per_bar``, else 4)."""
     per_bar = int(beats_per_bar or getattr(clock, "beats_per_bar", 4) or 4)
     beat = float(clock.beat_at(t))
     whole = math.floor(beat + 1e-9)
-    return Tempo(float(clock.bpm_at(t)), beat, whole // per_bar + 1, whole % per_bar + 1, beat - whole)
+    bar, in_bar = position(beat) if position is not None else (whole // per_bar + 1, whole % per_bar + 1)
+    return Tempo(float(clock.bpm_at(t)), beat, bar, in_bar, beat - whole)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ Only ImGui calls live here; what each control does is in :mod:`.logic`."""
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import moderngl
@@ -33,6 +33,8 @@ _FALLING = imgui.ImVec4(0.55, 0.55, 0.6, 1.0)
 _ACTIVE = imgui.ImVec4(0.35, 0.75, 0.45, 1.0)
 _WARN = imgui.ImVec4(0.95, 0.65, 0.25, 1.0)
 PANEL_WIDTH = 400      # the content width of an actor's panel, in pixels
+DOCK_WIDTH = PANEL_WIDTH + 40    # the column the console's windows dock in, right of the stage
+DOCK_GAP = 8
 
 
 class OperatorConsole:
@@ -43,18 +45,22 @@ class OperatorConsole:
     list of device runners / objects with ``name`` and ``state``."""
 
     def __init__(self, show: Any, clock: logic.Clock | None = None, devices: Iterable[Any] | None = None,
-                 beats_per_bar: int | None = None):
+                 beats_per_bar: int | None = None, position: Callable[[float], tuple[int, int]] | None = None):
+        """``position``: beat → the score's (bar, beat of the bar), so the
+        console counts bars as the score and the conductor's HUD do."""
         self.show = show
         self.compositor = show.compositor
         self.clock = clock
         self.devices = devices
         self.beats_per_bar = beats_per_bar
+        self.position = position
         self.meter = logic.PerformanceMeter()
         self.open_panels: dict[str, bool] = {}
         self.time_scales: dict[str, float] = {}
         self.message = ""           # the last error a control caused, shown in its panel
         self._dragged: tuple[str, str] | None = None
         self._readout: tuple[float, str, np.ndarray] | None = None
+        self._dock_y = float(DOCK_GAP)      # where the next docked window goes
         # where each actor button was last drawn (ImGui coordinates): synthetic-input tests aim there
         self.actor_button_rects: dict[str, tuple[float, float, float, float]] = {}
 
@@ -69,14 +75,30 @@ class OperatorConsole:
         if now is not None:
             self.meter.tick(now, self.compositor.compositions)
         self.build_main()
-        for name in self.compositor.actor_names:
-            if self.open_panels.get(name):
-                self.build_actor(name)
+        opened = [name for name in self.compositor.actor_names if self.open_panels.get(name)]
+        for i, name in enumerate(opened):
+            self.build_actor(name, share=len(opened) - i)
+
+    def _dock_next(self, share: int = 1) -> None:
+        """Put the next window in the dock column, below the ones above it
+        (the main window, then the open actors' panels in the actors' order),
+        at most its ``share`` of the height left (it scrolls beyond): the
+        window draws the stage beside the column, so no panel covers an actor."""
+        display = imgui.get_io().display_size
+        y = self._dock_y
+        left = display.y - y - DOCK_GAP * share
+        imgui.set_next_window_pos(imgui.ImVec2(display.x - DOCK_WIDTH + DOCK_GAP, y), imgui.Cond_.always)
+        imgui.set_next_window_size_constraints(imgui.ImVec2(DOCK_WIDTH - 2 * DOCK_GAP, 0),
+                                               imgui.ImVec2(DOCK_WIDTH - 2 * DOCK_GAP, max(80.0, left / share)))
+
+    def _end_docked(self) -> None:
+        """End a docked window; the next one goes below it."""
+        self._dock_y = imgui.get_window_pos().y + imgui.get_window_height() + DOCK_GAP
+        imgui.end()
 
     def build_main(self) -> None:
-        display = imgui.get_io().display_size
-        imgui.set_next_window_pos(imgui.ImVec2(display.x - 330, 10), imgui.Cond_.first_use_ever)
-        imgui.set_next_window_size(imgui.ImVec2(320, 0), imgui.Cond_.first_use_ever)
+        self._dock_y = float(DOCK_GAP)
+        self._dock_next()
         imgui.begin("Aria console", None, imgui.WindowFlags_.always_auto_resize)
         imgui.text("Actors")
         for name in self.compositor.actor_names:
@@ -108,13 +130,13 @@ class OperatorConsole:
         imgui.plot_lines("##frame_ms", graph, overlay_text=f"frame {graph[-1]:.1f} ms",
                          scale_min=0.0, scale_max=top, graph_size=imgui.ImVec2(300, 48))
         imgui.text_disabled("` hides the console")
-        imgui.end()
+        self._end_docked()
 
     def _build_tempo(self) -> None:
         if self.clock is None:
             imgui.text_disabled("no musical clock")
             return
-        tempo = logic.tempo_readout(self.clock, self.frame_time(), self.beats_per_bar)
+        tempo = logic.tempo_readout(self.clock, self.frame_time(), self.beats_per_bar, self.position)
         imgui.text(tempo.text())
         # a pulse that empties over each beat, in quarter steps: the beat is
         # felt, not read, and the panel's pixels change only four times a beat
@@ -137,9 +159,8 @@ class OperatorConsole:
             imgui.end_table()
 
     # -- one actor ----------------------------------------------------------
-    def build_actor(self, actor: str) -> None:
-        index = self.compositor.actor_names.index(actor)
-        imgui.set_next_window_pos(imgui.ImVec2(10 + 24 * index, 70 + 24 * index), imgui.Cond_.first_use_ever)
+    def build_actor(self, actor: str, share: int = 1) -> None:
+        self._dock_next(share)
         # sized to its content: on a CPU rasteriser every covered pixel costs
         expanded, still_open = imgui.begin(actor, True, imgui.WindowFlags_.always_auto_resize)
         if not still_open:
@@ -156,7 +177,7 @@ class OperatorConsole:
             for i, group in enumerate(groups):
                 self._build_group(actor, group, i, len(groups))
             self._build_body(actor)
-        imgui.end()
+        self._end_docked()
 
     def _build_group(self, actor: str, group, index: int, count: int) -> None:
         c = self.compositor
@@ -267,11 +288,17 @@ class ConsoleOverlay(ImGuiLayer):
     """The operator console drawn over the stage (window or offscreen)."""
 
     def __init__(self, ctx: moderngl.Context, show: Any, clock: logic.Clock | None = None,
-                 devices: Iterable[Any] | None = None, visible: bool = True, open_actors: Iterable[str] = ()):
+                 devices: Iterable[Any] | None = None, visible: bool = True, open_actors: Iterable[str] = (),
+                 position: Callable[[float], tuple[int, int]] | None = None):
         super().__init__(ctx, visible)
-        self.console = OperatorConsole(show, clock, devices)
+        self.console = OperatorConsole(show, clock, devices, position=position)
         for name in open_actors:
             self.console.open_panels[name] = True
+
+    @property
+    def reserved_right(self) -> int:
+        """The dock column the window keeps free of stage (framebuffer pixels)."""
+        return int(DOCK_WIDTH * self.display_scale[0]) if self.visible else 0
 
     def build(self) -> None:
         self.console.build(self.clock())
