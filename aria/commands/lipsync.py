@@ -31,7 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--format", choices=FORMATS, help="output format (default: from -o's suffix, else tsv)")
     parser.add_argument("-o", "--output", metavar="FILE", help="write here (default: standard output)")
     parser.add_argument("--language", help="lyrics language, e.g. it, fr, en, de (default: the performance's, "
-                                           "else the file name's it_/fr_… prefix, else it)")
+                                           "else the MusicXML's xml:lang or metadata, its file name's it_/fr_… "
+                                           "prefix or its lyrics' words, else it)")
     parser.add_argument("--verse", type=int, default=None, help="lyric verse (default 1)")
     parser.add_argument("--no-cache", action="store_true", help="read the MusicXML again even if cached")
 
