@@ -33,3 +33,12 @@ def plain_expressions(channels: ChannelSet | None = None) -> ExpressionTable:
 def actions(text: str, expressions: ExpressionTable | None = None, path: str = "test.actions"):
     table = expressions or plain_expressions()
     return parse_action_file(text, path, lambda e: table.resolve(e) is not None)
+
+
+def load_tool(name: str):
+    """A script of tools/ as a module (``load_tool("figures").figures()``)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(f"tool_{name}", PROJECT / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -5,7 +5,6 @@ the ones ``tools/figures.py`` computes from the files."""
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import shlex
 import subprocess
@@ -15,19 +14,12 @@ import pytest
 
 from aria.cli import build_parser
 
-from core_fixtures import PROJECT
-
-
-def tool():
-    spec = importlib.util.spec_from_file_location("figures_tool", PROJECT / "tools" / "figures.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+from core_fixtures import PROJECT, load_tool
 
 
 @pytest.fixture(scope="module")
 def figures(aria_cache):
-    figures_of = tool().figures
+    figures_of = load_tool("figures").figures
     return {None: figures_of(None), 6: figures_of(6)}
 
 

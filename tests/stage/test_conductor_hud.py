@@ -16,10 +16,10 @@ from aria.intelligence.console.logic import device_statuses
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.pointer import MouseBaton
 from aria.performing.live import ConsoleInputs, production_status
-from aria.performing.production import DEFAULT_LOG, EventFeeder, Production
-from aria.performing.render import open_recording
 from aria.stage.conductor_hud import TRACE_SIZE, ConductorHud
 from aria.stage.offscreen import OffscreenStage
+
+from core_fixtures import load_tool
 
 FPS = 30.0
 SIZE = (640, 360)
@@ -84,24 +84,17 @@ def test_the_mouse_and_the_keyboard_are_listed_once_they_conduct():
 
 @pytest.fixture(scope="module")
 def conducted():
-    """The default performance on the bundled log, stepped to a frame just
-    after a beat some 14 s in, with the trace fed as the window's hub feeds it."""
-    events, header = open_recording(f"log:{DEFAULT_LOG}")
-    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"))
-    trace = BatonTrace()
-
-    def handle(event):
-        trace.add(event)
-        production.conductor.handle(event)
-    production.add_feeder(EventFeeder(events, handle))
-    frames = {}
-    for i in range(int(16 * FPS)):
-        t = i / FPS
+    """The default performance on the bundled log (fed to the conductor and
+    the trace as the window's hub feeds them) at 1 s, then stepped on to a
+    frame just after a beat some 14 s in."""
+    production, trace, frame = load_tool("screenshots").conducted(1.0)
+    frames = {"waiting": (frame.time, frame, production_status(production, frame.time, "log"))}
+    t = frame.time
+    while t < 16:
+        t += 1 / FPS
         frame = production.show.step(t)
-        if i == int(1.0 * FPS):
-            frames["waiting"] = (t, frame, production_status(production, t, "log"))
         status = production_status(production, t, "log")
-        if t > 14 and status.flash > 0.7 and "following" not in frames:
+        if t > 14 and status.flash > 0.7:
             frames["following"] = (t, frame, status)
             break
     return production, trace, frames
