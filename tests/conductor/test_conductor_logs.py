@@ -169,7 +169,8 @@ def test_beats_cli_bad_source(capsys):
 
 
 @pytest.mark.parametrize("argv, code, says", [
-    (["--record", "/no/such/folder/out.jsonl"], 1, "cannot write /no/such/folder/out.jsonl"),
+    # missing folders are made (a fresh clone has no out/); a file in the way cannot be
+    (["--record", str(LOGS / "osc-session.jsonl" / "out.jsonl")], 1, "osc-session.jsonl: is a file, not a folder"),
     (["--speed", "0"], 2, "--speed must be positive"),
     (["--wav", "x.wav"], 2, "--accompany and --wav go together"),
     (["--play"], 2, "--play needs --accompany MIDI"),
