@@ -86,7 +86,14 @@ def conducting_status(beats: Sequence[Beat], now: float, bpm: float, position: t
     its device is reconnecting, ``hovering`` when the mouse moves without a
     button held (which conducts nothing), ``autonomous`` when the score's own
     tempo plays (nobody to wait for)."""
-    heard = [b for b in beats if b.detected_at <= now]
+    # only the last few beats matter: scan back from the end (a long show has thousands)
+    known = len(beats)
+    while known and beats[known - 1].detected_at > now:
+        known -= 1
+    first = known
+    while first and now - beats[first - 1].ictus <= TRACE_SECONDS:
+        first -= 1
+    heard = beats[first:known] if first < known else beats[max(0, known - 1):known]
     if autonomous and not heard:
         return ConductingStatus("following", bpm, position[0], position[1], source, 0.0)
     if device_lost:
