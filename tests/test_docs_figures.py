@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import re
 import shlex
-import subprocess
-import sys
 
 import pytest
 
-from aria.cli import build_parser
+from aria.cli import build_parser, main
 
 from core_fixtures import PROJECT, load_tool
 
@@ -60,13 +58,12 @@ def test_every_example_line_parses():
         assert args.command == argv[0]
 
 
-def test_the_readme_trace_example_runs_and_writes_its_png(tmp_path):
+def test_the_readme_trace_example_runs_and_writes_its_png(tmp_path, monkeypatch, capsys):
     (trace,) = [a for a in readme_examples() if a[0] == "trace"]
-    done = subprocess.run([sys.executable, "-m", "aria", *trace], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=120)
-    assert done.returncode == 0, done.stderr
+    monkeypatch.chdir(tmp_path)             # as on a fresh clone: no out/ yet
+    assert main(trace) == 0
     png = tmp_path / option(trace, "--png")
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "channels moved" in done.stdout
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "channels moved" in capsys.readouterr().out
 
 
 def test_face_render_examples_show_the_singer_singing(figures):

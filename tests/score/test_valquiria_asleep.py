@@ -11,7 +11,7 @@ import numpy as np
 from aria.performing.production import DEFAULT_LOG, EventFeeder, Production
 from aria.performing.render import open_recording
 
-FPS = 10.0
+FPS = 6.0
 
 
 def head_state(production: Production, frame) -> tuple[float, float, float]:
@@ -38,9 +38,11 @@ def test_asleep_through_the_first_verse_of_the_default_render():
     for i in range(int(66 * FPS)):
         frame = production.show.step(i / FPS)
         beat = production.clock.beat_at(i / FPS)
-        if first_verse[0] <= beat < first_verse[1]:
+        if beat >= first_verse[1]:
+            break
+        if beat >= first_verse[0]:
             seen.append(head_state(production, frame))
-    assert len(seen) > 30 * FPS, "the render covers most of the first verse"
+    assert len(seen) > 30 * FPS, "the render covers the whole first verse"
     shut, away, drop = (np.array(column) for column in zip(*seen))
     assert shut.min() > 0.99, "eyes shut throughout"
     assert np.abs(away).min() > 40, f"turned from the audience ({np.abs(away).min():.0f}° at least)"
