@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 from aria.intelligence.conductor.clock import MusicalClock
+from aria.intelligence.conductor.gesture import StrokeGate
 from aria.intelligence.conductor.ictus import IctusDetector, Preparation
 from aria.intelligence.conductor.tempo import TempoEstimator, fold_period
 
@@ -40,11 +41,17 @@ class Beat:
 
 @dataclass(frozen=True)
 class FollowerSettings:
+    """``min_rise``, ``prep_travel`` and ``dynamics_scale`` are in the
+    tracker's units; left out (None), they are learned from the conductor
+    (:mod:`aria.intelligence.conductor.gesture`), which is what works for
+    any tracker. Given, they are fixed thresholds, as for a metric tracker
+    whose user knows the baton."""
+
     anticipation: float = 0.1
-    min_rise: float = 0.02
+    min_rise: float | None = None
     refractory: float = 0.25
     fit_window: float = 0.06
-    prep_travel: float = 0.20
+    prep_travel: float | None = None
     bpm_range: tuple[float, float] = (30.0, 200.0)
     max_change: float = 0.3
     tempo_trend: float = 0.5       # 0: plain median; 1: follow the recent intervals' trend fully
@@ -53,7 +60,7 @@ class FollowerSettings:
     catch_up_after_change: float = 1.0   # … and after a tempo change, which is followed at once
     on_stop: str = "hold"          # or "continue"
     hold_beats: float = 1.0
-    dynamics_scale: float = 0.4    # stroke height (m) that is full dynamics
+    dynamics_scale: float | None = None   # stroke height that is full dynamics (None: the conductor's largest)
 
     def __post_init__(self) -> None:
         if self.on_stop not in ("hold", "continue"):
@@ -61,6 +68,11 @@ class FollowerSettings:
         lo, hi = self.bpm_range
         if not 0 < lo < hi:
             raise ValueError("bpm_range must be two increasing positive numbers")
+        for name in ("min_rise", "prep_travel", "dynamics_scale"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                      or not 0 < value < math.inf):
+                raise ValueError(f"{name} must be a positive number (or left out to learn it), got {value!r}")
         for name in ("catch_up", "catch_up_after_change"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
@@ -74,9 +86,11 @@ class BeatFollower:
         self.settings = settings
         self.clock = clock if clock is not None else MusicalClock()
         s = settings
-        self.detector = IctusDetector(min_rise=s.min_rise, refractory=s.refractory, fit_window=s.fit_window,
-                                      prep_travel=s.prep_travel, prep_bpm=(max(40.0, s.bpm_range[0]),
-                                                                           min(200.0, s.bpm_range[1])))
+        self.learning = s.min_rise is None   # thresholds from the conductor's own strokes
+        self.gate = StrokeGate()
+        self.detector = IctusDetector(min_rise=s.min_rise or 1e-9, refractory=s.refractory,
+                                      fit_window=s.fit_window, prep_travel=s.prep_travel or math.inf,
+                                      prep_bpm=(max(40.0, s.bpm_range[0]), min(200.0, s.bpm_range[1])))
         self.tempo = TempoEstimator(bpm_range=s.bpm_range, max_change=s.max_change, trend=s.tempo_trend)
         self.beats: list[Beat] = []
         self.preparations: list[Preparation] = []
@@ -84,6 +98,7 @@ class BeatFollower:
         self._dynamics = 0.5
         self._started = False
         self.extra_beats = 0   # bottoms ignored as too close to be beats
+        self.rejected = 0      # bottoms the gate did not take for beats (rebounds, wobbles)
 
     @property
     def period(self) -> float:
@@ -91,19 +106,46 @@ class BeatFollower:
 
     # -- inputs --------------------------------------------------------------
     def sample(self, t: float, height: float) -> list[Beat]:
-        """A baton sample: ``height`` is the vertical position in metres."""
+        """A baton sample: ``height`` is the vertical position, up positive,
+        in any unit (metres, pixels with the sign flipped, frame fractions)."""
+        s = self.settings
+        if not (math.isfinite(t) and math.isfinite(height)) or t <= self.gate.last_sample:
+            self.detector.ignored += 1
+            return []
+        self.gate.sample(t, height)
+        if self.learning:
+            self.detector.min_rise = self.gate.hysteresis(t)
+        if s.prep_travel is None:
+            # a preparation is most of what the hand covered lately: before the
+            # music starts that is the preparation itself
+            self.detector.prep_travel = max(0.6 * self.gate.range(), 2.0 * self.detector.min_rise)
         out: list[Beat] = []
         for found in self.detector.feed(t, height):
             if isinstance(found, Preparation):
                 if not self._started:
                     self.preparations.append(found)
                     self._prepare(found)
-            else:
-                self._dynamics = min(1.0, found.size / self.settings.dynamics_scale)
-                beat = self._beat(found.time + self.settings.anticipation, found.time, t, self._dynamics)
-                if beat is not None:
-                    out.append(beat)
+                continue
+            fall = found.size
+            if self.learning:
+                fall = self.gate.fall_into(found.time, found.level) if math.isfinite(found.level) else found.size
+                if not self.gate.accept(found.time, fall, t, self.tempo.period):
+                    self.rejected += 1
+                    self.detector.release()
+                    continue
+            self.gate.accepted(found.time, fall)
+            self._dynamics = (min(1.0, fall / s.dynamics_scale) if s.dynamics_scale is not None
+                              else self.gate.dynamics(fall))
+            beat = self._beat(found.time + s.anticipation, found.time, t, self._dynamics)
+            if beat is not None:
+                out.append(beat)
         return out
+
+    def state(self, now: float) -> str:
+        """What the hand is doing: ``beating``, ``stopped`` (the conductor
+        holds still), ``lost`` (the tracker sends nothing: it lost the hand)
+        or ``waiting`` (nothing seen yet)."""
+        return self.gate.state(now, self.period)
 
     def tap(self, t: float) -> Beat | None:
         """A tap (key, pedal, MIDI note) marks a beat at its own time."""

@@ -36,7 +36,8 @@ class Ictus:
 
     time: float          # refined time of the bottom of the stroke
     detected_at: float   # time of the sample that confirmed it
-    size: float          # height of the stroke that led into it, metres
+    size: float          # height of the stroke that led into it (the tracker's units)
+    level: float = math.nan   # height of the bottom itself
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,7 @@ class IctusDetector:
         self._last_apex: tuple[float, float] | None = None
         self._last_bottom: tuple[float, float] | None = None
         self._last_beat: float = -math.inf
+        self._before_last: float = -math.inf
         self._last_t: float = -math.inf
         self._pending: tuple[tuple[float, float], tuple[float, float]] | None = None   # (low, apex)
         self._levels: deque[float] = deque(maxlen=5)   # heights of the recent well-seen bottoms
@@ -170,8 +172,13 @@ class IctusDetector:
     def _emit(self, low: tuple[float, float], apex: tuple[float, float], now: float, out: list) -> None:
         when = self._corner(low, now)
         if when - self._last_beat >= self.refractory:
-            out.append(Ictus(time=when, detected_at=now, size=apex[1] - low[1]))
-            self._last_beat = when
+            out.append(Ictus(time=when, detected_at=now, size=apex[1] - low[1], level=low[1]))
+            self._before_last, self._last_beat = self._last_beat, when
+
+    def release(self) -> None:
+        """The last bottom emitted was not taken for a beat (the follower
+        judged it a rebound): the refractory time counts from the beat before."""
+        self._last_beat = self._before_last
 
     def _corner(self, low: tuple[float, float], now: float) -> float:
         """When the baton turned at the bottom ``low`` (its lowest sample)."""

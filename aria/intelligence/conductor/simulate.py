@@ -133,3 +133,144 @@ def simulate(c: Conducting) -> Performance:
             keep &= ~((t >= start) & (t < start + rng.uniform(0.3, 1.0) * c.burst))
     return Performance(t=t[keep], pos=pos[keep], sound_beats=sound, ictus=ictus, sizes=sizes,
                        downbeats=np.arange(0, n, per_bar), settings=c)
+
+
+# -- camera-like human conducting ---------------------------------------------
+# How high the stroke into each beat of a bar starts, as a fraction of the
+# bar's largest (the downbeat falls from the top of the pattern, the beats
+# inside the bar from a smaller rebound), per number of beats shown.
+APEX_SHAPES: dict[int, tuple[float, ...]] = {
+    2: (1.0, 0.6),
+    3: (1.0, 0.55, 0.65),
+    4: (1.0, 0.5, 0.55, 0.7),
+    6: (1.0, 0.45, 0.45, 0.6, 0.45, 0.55),
+}
+
+
+@dataclass
+class HumanConducting:
+    """A person conducting in front of a webcam (see :func:`camera_take`)."""
+
+    bpm: float = 100.0
+    meter: str = "4/4"
+    bars: int = 12
+    fps: float = 30.0
+    stroke: float = 0.3            # metres: the bar's largest stroke, on average
+    amplitude: float = 2.5         # the stroke size wanders over this factor in a take
+    rebound: float = 0.25          # a secondary dip after the rebound, up to this fraction of the stroke
+    jitter: float = 0.02           # ictus timing spread, seconds
+    rubato: float = 0.06
+    drift: float = 0.12            # slow wander of the hand across the frame, frame fractions
+    noise: float = 0.003           # tracker jitter, frame fractions
+    dropout: float = 0.03          # frames lost one by one
+    burst: float = 0.4             # longest run of lost frames (the tracker lost the hand), seconds
+    normalise: str = "frame"       # frame (0..1, y down) | bbox (a box that grows, as a recorder does) | pixels
+    seed: int = 0
+
+    def as_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _smooth_walk(rng: np.random.Generator, n: int, span: float) -> np.ndarray:
+    """A slow random curve over ``n`` beats in [-1, 1] (two sinusoids, random phases)."""
+    k = np.arange(n, dtype=float)
+    p1, p2 = rng.uniform(0, 2 * math.pi, 2)
+    periods = rng.uniform(0.7, 1.3, 2) * np.array([span, span / 2.3])
+    return 0.65 * np.sin(2 * math.pi * k / periods[0] + p1) + 0.35 * np.sin(2 * math.pi * k / periods[1] + p2)
+
+
+def camera_take(h: HumanConducting):
+    """A simulated webcam take (:class:`~aria.intelligence.conductor.takes.Take`):
+    the hand moves in metres in front of a pinhole camera 2.5 m away
+    (perspective: it looks smaller when it leans back), the tracker reports
+    the image position of the wrist at ``fps`` with jitter and lost frames,
+    in frame fractions, pixels or a growing bounding box.
+
+    What makes it human: stroke sizes that wander over ``amplitude`` (2–3×
+    within a take) and follow the bar's shape (:data:`APEX_SHAPES`), a
+    sharp rebound off each ictus that sometimes dips again before the next
+    stroke (``rebound``), ictus timing jitter and rubato, a hand that drifts
+    across the frame, and frames lost singly or in bursts. SIMULATED: never
+    a substitute for the real takes."""
+    from aria.intelligence.conductor.takes import Take, meter_beats
+    rng = np.random.default_rng(h.seed)
+    per_bar = meter_beats(h.meter)
+    shape = APEX_SHAPES.get(per_bar, APEX_SHAPES[4])
+    n = h.bars * per_bar
+    base = 60.0 / h.bpm
+    periods = base * (1.0 + h.rubato * _smooth_walk(rng, n, 16.0))
+    ictus = 1.2 + np.concatenate(([0.0], np.cumsum(periods[:-1]))) + rng.normal(0.0, h.jitter, n)
+    ictus = np.maximum.accumulate(ictus + np.arange(n) * 1e-6)
+    size = h.stroke * np.exp(0.5 * math.log(max(h.amplitude, 1.0)) * _smooth_walk(rng, n, 12.0))
+    fall = np.array([size[k] * shape[k % per_bar] * rng.uniform(0.85, 1.15) for k in range(n)])
+    bottom = rng.normal(0.0, 0.02, n) * size      # the bottoms wander a little too
+    apex = bottom + fall                          # the stroke into beat k starts at apex[k]
+    apex_at = rng.uniform(0.35, 0.5, n)           # where in the beat the rebound turns into the fall
+    dips = rng.uniform(0.0, h.rebound, n) * (rng.uniform(0, 1, n) < 0.5)
+    xs = np.array([PATTERNS.get(h.meter, PATTERNS["4/4"])[k % len(PATTERNS.get(h.meter, PATTERNS["4/4"]))]
+                   for k in range(n)]) * 0.35
+    end = ictus[-1] + 0.6
+    t = np.arange(0.0, end, 1.0 / h.fps) + rng.normal(0.0, 0.002, int(math.ceil(end * h.fps)))[: int(math.ceil(end * h.fps))]
+    t = np.sort(t[t >= 0.0])
+    y = np.full_like(t, float(apex[0]))
+    x = np.zeros_like(t)
+    # before the first ictus: at rest at the top, then the preparation falls into it
+    start = ictus[0] - periods[0]
+    prep = (t >= start) & (t < ictus[0])
+    u = (t[prep] - start) / periods[0]
+    y[t < start] = apex[0]
+    y[prep] = apex[0] - (apex[0] - bottom[0]) * u ** 1.6
+    for k in range(1, n):
+        a, b = ictus[k - 1], ictus[k]
+        sel = (t >= a) & (t < b)
+        phase = (t[sel] - a) / (b - a)
+        turn = apex_at[k]
+        up = phase < turn
+        ru = phase[up] / turn
+        rise = bottom[k - 1] + (apex[k] - bottom[k - 1]) * np.sin(0.5 * math.pi * ru) ** 0.8
+        rise -= dips[k] * fall[k] * np.sin(math.pi * ru) ** 2 * (ru > 0.3)   # the dip after the rebound
+        fu = (phase[~up] - turn) / (1.0 - turn)
+        descent = apex[k] - (apex[k] - bottom[k]) * fu ** 1.6
+        y[sel] = np.concatenate((rise, descent))
+        x[sel] = xs[k - 1] + (xs[k] - xs[k - 1]) * 0.5 * (1 - np.cos(math.pi * phase))
+    last = t >= ictus[-1]
+    y[last] = bottom[-1] + 0.3 * fall[-1] * np.minimum(1.0, (t[last] - ictus[-1]) / 0.3)
+    x[last] = xs[-1]
+    # the body: the hand's centre drifts across the frame and leans in and out
+    seconds = t / 8.0
+    p = rng.uniform(0, 2 * math.pi, 3)
+    cx = h.drift * np.sin(2 * math.pi * seconds / 1.7 + p[0])
+    cy = 0.5 * h.drift * np.sin(2 * math.pi * seconds / 2.3 + p[1])
+    depth = 2.5 + 0.15 * np.sin(2 * math.pi * seconds / 1.3 + p[2])
+    focal = 1.2                                # frame widths per metre at 1 m (a 45° webcam)
+    u_img = 0.5 + cx + focal * x / depth
+    v_img = 0.45 + cy - focal * (y - 0.5 * h.stroke) / depth * (4.0 / 3.0)   # 4:3 frame, y down
+    u_img += rng.normal(0.0, h.noise, t.size)
+    v_img += rng.normal(0.0, h.noise, t.size)
+    keep = rng.uniform(0, 1, t.size) >= h.dropout
+    if h.burst > 0:
+        for s in rng.uniform(ictus[0], end, max(1, int(end // 10))):
+            keep &= ~((t >= s) & (t < s + rng.uniform(0.3, 1.0) * h.burst))
+    t, u_img, v_img = t[keep], u_img[keep], v_img[keep]
+    xy = np.stack([u_img, v_img], axis=1)
+    if h.normalise == "pixels":
+        xy = xy * np.array([640.0, 640.0 * 3.0 / 4.0])
+    elif h.normalise == "bbox":
+        xy = growing_box(xy)
+    elif h.normalise != "frame":
+        raise ValueError(f"normalise must be frame, bbox or pixels, got {h.normalise!r}")
+    return Take(name=f"sim {h.meter} {h.bpm:g} BPM {h.normalise}", t=t, xy=xy, beats=tuple(float(b) for b in ictus),
+                meter=h.meter, source="SIMULATED by aria.intelligence.conductor.simulate.camera_take",
+                notes=h.as_dict())
+
+
+def growing_box(xy: np.ndarray) -> np.ndarray:
+    """Positions normalised to the bounding box of everything seen so far
+    (0.5 while the box is empty), as the Conducting Tutor recorder does: the
+    scale changes under the follower's feet early in a take."""
+    lo = np.minimum.accumulate(xy, axis=0)
+    hi = np.maximum.accumulate(xy, axis=0)
+    span = hi - lo
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(span > 0, (xy - lo) / np.where(span > 0, span, 1.0), 0.5)
+    return out
