@@ -1,7 +1,16 @@
 #!/usr/bin/env python3
-"""Conductor benchmark: beat F-measure (±70 ms, anticipation compensated)
-and median ictus-to-event delay per condition on simulated conductors, and
-MIDI scheduling jitter against the musical clock in real time.
+"""Conductor benchmark: beat F-measure on REAL recordings of human
+conducting and on simulated conductors, each beside a naive lowest-point
+detector; beat delays; MIDI scheduling jitter against the musical clock.
+
+Real takes (webcam-tracked wrists of people conducting 2/4, 3/4, 4/4 with
+the beats marked on a key; ``devices/logs/real/SOURCE.md``) are read from
+``devices/logs/real/conducting-tutor/`` — not redistributable, so fetched by
+``tools/fetch_real_conducting.py`` — and scored at ±70 ms after removing
+each take's constant offset (a key press lags the ictus). Without them the
+real rows say so and the last line reads ``n/a``. The camera-like simulated
+takes (:func:`~aria.intelligence.conductor.simulate.camera_take`) are
+scored the same way; they are SIMULATED and never stand in for the real set.
 
 A condition is a conducting style at a tracker rate, run over 24
 performances (6 tempi × 4 meters). Its F is computed over all of their
@@ -11,11 +20,13 @@ printed beside it, since a 40 BPM run has only 12–36 beats and one beat
 conducted 60 ms off (the untrained style's 18 ms jitter at 3.3 σ) costs it
 0.056.
 
-    .venv/bin/python bench/conductor.py [--quick]
+    .venv/bin/python bench/conductor.py [--quick] [--real DIR]
 
-Goals: F ≥ 0.98 in every condition; median delay ≤ 30 ms at 100 Hz;
-jitter ≤ 2 ms. The last line is ``conductor beat F-measure: X`` with X the
-worst condition's F."""
+Goals: real takes mean F ≥ 0.90 and ≥ 0.15 above the naive detector, none
+below 0.7; simulated conditions F ≥ 0.98 (worst run ≥ 0.95); median delay
+≤ 30 ms at 100 Hz; jitter ≤ 2 ms. The last line is ``conductor real-motion
+F: X (naive Y)``, the real takes' mean F of the follower and of the naive
+detector."""
 
 from __future__ import annotations
 
@@ -35,7 +46,8 @@ import numpy as np  # noqa: E402
 from aria.intelligence.conductor.clock import MusicalClock  # noqa: E402
 from aria.intelligence.conductor.fmeasure import f_from_counts, match_beats  # noqa: E402
 from aria.intelligence.conductor.follower import BeatFollower, FollowerSettings  # noqa: E402
-from aria.intelligence.conductor.simulate import Conducting, simulate  # noqa: E402
+from aria.intelligence.conductor.simulate import Conducting, HumanConducting, camera_take, simulate  # noqa: E402
+from aria.intelligence.conductor.takes import Take, naive_lowest_points, offset_free_f, read_takes  # noqa: E402
 from aria.music.notes import Note  # noqa: E402
 from aria.music.scheduler import Accompaniment, CaptureOutput  # noqa: E402
 
@@ -48,7 +60,8 @@ STYLES = {
 }
 
 
-def condition(bpm: float, meter: str, rate: float, style: str, seed: int) -> tuple[float, float, float, tuple[int, int, int]]:
+def condition(bpm: float, meter: str, rate: float, style: str,
+              seed: int) -> tuple[float, float, float, tuple[int, int, int], tuple[int, int, int]]:
     lead, jitter, rubato, noise, dropout, burst = STYLES[style]
     c = Conducting(bpm=bpm, meter=meter, rate_hz=rate, lead=lead, jitter=jitter, rubato=rubato, noise=noise,
                    dropout=dropout, burst=burst, bars=max(6, int(bpm / 8)), seed=seed)
@@ -61,7 +74,80 @@ def condition(bpm: float, meter: str, rate: float, style: str, seed: int) -> tup
     estimated = [b.time for b in f.beats]
     delay = statistics.median(b.detected_at - b.ictus for b in f.beats) if f.beats else float("nan")
     counts = (len(match_beats(perf.sound_beats, estimated)), len(perf.sound_beats), len(estimated))
-    return f_from_counts(*counts), delay, per_sample, counts
+    naive = naive_lowest_points(perf.t, perf.pos[:, 1])   # scored against the true bottoms (it knows no anticipation)
+    naive_counts = (len(match_beats(perf.ictus, naive)), len(perf.ictus), len(naive))
+    return f_from_counts(*counts), delay, per_sample, counts, naive_counts
+
+
+REAL = Path(__file__).resolve().parent.parent / "devices" / "logs" / "real" / "conducting-tutor"
+
+
+def follow_take(take: Take) -> tuple[float, float, list[float]]:
+    """Follower F and naive F on one take (offset removed), and the
+    follower's delays from its ictus to the sample that confirmed it."""
+    f = BeatFollower(FollowerSettings(anticipation=0.0))
+    for t, h in zip(take.t, take.height):
+        f.sample(float(t), float(h))
+    score = offset_free_f(take.beats, [b.ictus for b in f.beats])[0]
+    naive = offset_free_f(take.beats, naive_lowest_points(take.t, take.height))[0]
+    return score, naive, [b.detected_at - b.ictus for b in f.beats]
+
+
+def true_delays(take: Take) -> list[float]:
+    """Simulated takes know the true ictus: from it to the beat event (the
+    sample that confirmed it; the wait for the camera's next frame is in
+    it)."""
+    f = BeatFollower(FollowerSettings(anticipation=0.0))
+    for t, h in zip(take.t, take.height):
+        f.sample(float(t), float(h))
+    ictus = np.array(take.beats)
+    return [b.detected_at - ictus[np.argmin(np.abs(ictus - b.ictus))] for b in f.beats
+            if np.min(np.abs(ictus - b.ictus)) < 0.07]
+
+
+def real_section(folder: Path) -> tuple[float, float] | None:
+    takes = read_takes(folder)
+    if not takes:
+        print(f"real takes: none in {folder} (run tools/fetch_real_conducting.py where there is a network)")
+        return None
+    print(f"REAL human conducting: {len(takes)} takes from {folder.relative_to(folder.parents[3]) if len(folder.parents) > 3 else folder}"
+          " (webcam pose tracker, wrist, 30 frames/s, growing bounding box; beats = key presses)")
+    print(f"  {'take':<36} {'frames':>6} {'beats':>5} {'F':>6} {'naive':>6}")
+    scores, naives, delays = [], [], []
+    for take in takes:
+        score, naive, delay = follow_take(take)
+        scores.append(score)
+        naives.append(naive)
+        delays += delay
+        print(f"  {take.name:<36} {take.t.size:>6} {len(take.beats):>5} {score:>6.3f} {naive:>6.3f}")
+    mean, nmean = float(np.mean(scores)), float(np.mean(naives))
+    print(f"  mean F {mean:.3f} (naive {nmean:.3f}, +{mean - nmean:.3f}); worst take {min(scores):.3f}; "
+          f"delay ictus→event median {1000 * np.median(delays):.0f} ms, p95 {1000 * np.percentile(delays, 95):.0f} ms "
+          f"(from the follower's own ictus: the true one is not known)")
+    return mean, nmean
+
+
+def camera_section(quick: bool) -> None:
+    tempi = (70, 110, 150) if quick else (60, 80, 100, 120, 140, 160)
+    print("SIMULATED camera-like human conducting (camera_take: 30 frames/s, perspective, drift, stroke sizes over 2.5x,")
+    print("rebound dips, lost frames and bursts; frame fractions / pixels / growing box), F after offset removal:")
+    print(f"  {'normalisation':<14} {'runs':>4} {'F':>6} {'worst':>6} {'naive':>6}")
+    delays = []
+    seed = 500
+    for normalise in ("frame", "pixels", "bbox"):
+        scores, naives = [], []
+        for bpm, meter in itertools.product(tempi, ("2/4", "3/4", "4/4", "6/8")):
+            seed += 1
+            take = camera_take(HumanConducting(bpm=bpm, meter=meter, normalise=normalise, bars=10, seed=seed))
+            score, naive, _ = follow_take(take)
+            scores.append(score)
+            naives.append(naive)
+            if normalise == "frame":
+                delays += true_delays(take)
+        print(f"  {normalise:<14} {len(scores):>4} {np.mean(scores):>6.3f} {min(scores):>6.3f} {np.mean(naives):>6.3f}")
+    print(f"  beat delay at 30 frames/s, true ictus to event: median {1000 * np.median(delays):.0f} ms, "
+          f"p95 {1000 * np.percentile(delays, 95):.0f} ms (a camera that delivers a frame one frame time after "
+          f"exposing it adds 33 ms)")
 
 
 def pooled_f(counts: list[tuple[int, int, int]]) -> float:
@@ -253,21 +339,26 @@ def tempo_step_error() -> float:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="conductor benchmark")
     parser.add_argument("--quick", action="store_true", help="fewer conditions")
+    parser.add_argument("--real", type=Path, default=REAL, metavar="DIR", help="folder of real takes (*.csv)")
     args = parser.parse_args(argv)
+    real = real_section(args.real)
+    camera_section(args.quick)
     tempi = (40, 90, 140, 180) if args.quick else (40, 60, 90, 120, 150, 180)
     meters = ("2/4", "3/4", "4/4", "6/8")
     rates = (30, 100, 240) if args.quick else (30, 60, 100, 240)
-    print(f"{'condition':<34} {'F':>6} {'worst run':>9} {'delay ms':>9}")
+    print("SIMULATED conductors (metres, 30-240 Hz), pooled F per condition:")
+    print(f"{'condition':<34} {'F':>6} {'worst run':>9} {'delay ms':>9} {'naive':>6}")
     worst = 1.0
     rows = []
     per_sample = []
     seed = 0
     for style in STYLES:
         for rate in rates:
-            scores, delays, counts = [], [], []
+            scores, delays, counts, naive_counts = [], [], [], []
             for bpm, meter in itertools.product(tempi, meters):
                 seed += 1
-                score, delay, cost, count = condition(bpm, meter, rate, style, seed)
+                score, delay, cost, count, naive_count = condition(bpm, meter, rate, style, seed)
+                naive_counts.append(naive_count)
                 scores.append(score)
                 delays.append(delay)
                 counts.append(count)
@@ -279,7 +370,8 @@ def main(argv: list[str] | None = None) -> int:
             worst = min(worst, pooled)
             name = f"{style} @ {rate} Hz ({len(scores)} runs)"
             rows.append((style, rate, pooled, statistics.median(delays)))
-            print(f"{name:<34} {pooled:>6.3f} {min(scores):>9.3f} {1000 * statistics.median(delays):>9.1f}")
+            print(f"{name:<34} {pooled:>6.3f} {min(scores):>9.3f} {1000 * statistics.median(delays):>9.1f} "
+                  f"{pooled_f(naive_counts):>6.3f}")
     at100 = [d for s, r, f, d in rows if r == 100]
     print(f"median ictus-to-event delay at 100 Hz: {1000 * statistics.median(at100):.1f} ms (goal ≤ 30)")
     print(f"follower cost: {1e6 * statistics.median(per_sample):.1f} µs per sample")
@@ -309,7 +401,11 @@ def main(argv: list[str] | None = None) -> int:
             break
         print(f"live FluidSynth, {label}: each note's sequencer tick against its due time (relative to the first): "
               f"p99 {r['p99']:.2f} ms, max {r['max']:.2f} ms over {r['notes']} notes (ticks are 1 ms)")
-    print(f"conductor beat F-measure: {worst:.4f}")
+    print(f"conductor beat F-measure (simulated, worst condition): {worst:.4f}")
+    if real is None:
+        print("conductor real-motion F: n/a (naive n/a)")
+    else:
+        print(f"conductor real-motion F: {real[0]:.3f} (naive {real[1]:.3f})")
     return 0
 
 

@@ -98,11 +98,13 @@ def run(args: argparse.Namespace) -> int:
             writer.close()
         if live is not None:
             live.close()
-    summary = conductor.summary()
+    # a file's beats on the file's own clock; a live device's from its first event
+    summary = conductor.summary(from_start=not isinstance(source, FileSource))
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{'beat':>5} {'time (s)':>10} {'tempo':>8} {'dynamics':>8}")
+        clock = "s, the source's clock" if isinstance(source, FileSource) else "s from the start"
+        print(f"{'beat':>5} {'time (' + clock + ')':>10} {'tempo':>8} {'dynamics':>8}")
         for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
             print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
         print(f"{len(conductor.beats)} beats", file=sys.stderr)

@@ -200,3 +200,21 @@ def test_beats_renders_a_midi_file_on_the_conducted_clock(tmp_path, capsys):
         seconds = w.getnframes() / w.getframerate()
     # eight beats of music, starting on the first conducted beat
     assert out["beats"][8] < seconds < out["beats"][8] + 1.5
+
+
+def test_beats_are_on_the_files_own_clock(tmp_path, capsys):
+    """A tracker whose clock reads 5000 s when the file starts: the beats
+    printed are on that clock, not counted from the first sample."""
+    from aria.intelligence.conductor.simulate import Conducting, simulate
+    perf = simulate(Conducting(bpm=100, bars=6, seed=4))
+    path = tmp_path / "late.csv"
+    path.write_text("t,x,y,z\n" + "".join(f"{5000 + t:.4f},{p[0]:.5f},{p[1]:.5f},{p[2]:.5f}\n"
+                                          for t, p in zip(perf.t, perf.pos)))
+    out = run_beats("--baton", f"csv:{path}", "--anticipation", "0.1", capsys=capsys)
+    assert f_measure(5000 + perf.sound_beats, out["beats"]) >= 0.98
+    # the table says the same, on the same clock
+    parser = argparse.ArgumentParser()
+    beats_command.add_arguments(parser)
+    assert beats_command.run(parser.parse_args(["--baton", f"csv:{path}", "--anticipation", "0.1"])) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()[1:]]
+    assert [float(r[1]) for r in rows] == pytest.approx(out["beats"], abs=0.0011)

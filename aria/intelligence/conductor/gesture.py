@@ -47,7 +47,8 @@ def jitter(values: np.ndarray) -> float:
 class GateSettings:
     hysteresis: float = 0.12       # of the stroke: the turn that confirms a bottom or an apex
     on_time: float = 0.2           # of the stroke: a bottom at about the expected time
-    early: float = 0.55            # … one before 70 % of the beat (a real doubling of the tempo still shows)
+    early: float = 0.55            # … one early in the beat (a real doubling of the tempo still shows)
+    early_phase: float = 0.35      # what "early" is, as a fraction of the beat: a dip off the rebound
     overdue: float = 0.12          # … any bottom once a beat is overdue
     unknown: float = 0.3           # … any bottom while the tempo is not known yet
     first: float = 0.45            # of the range covered in the last 2 s: the first beat
@@ -140,7 +141,7 @@ class StrokeGate:
         if period is None or self.beats < s.trusted:
             return fall >= s.unknown * ref
         phase = since / period
-        need = s.early if phase < 0.7 else s.on_time if phase < 1.4 else s.overdue
+        need = s.early if phase < s.early_phase else s.on_time if phase < 1.4 else s.overdue
         return fall >= need * ref
 
     def accepted(self, bottom_t: float, fall: float) -> None:

@@ -122,9 +122,12 @@ class Conductor:
         if self.on_transport is not None:
             self.on_transport(what, t)
 
-    def summary(self) -> dict:
-        """The ``aria beats --json`` object: times in seconds from the source's start."""
-        o = self.origin or 0.0
+    def summary(self, from_start: bool = False) -> dict:
+        """The ``aria beats --json`` object: beat times on the source's own
+        clock (a file's times, a video's frame times), or with
+        ``from_start`` in seconds from the first event (live devices, whose
+        clock is the machine's)."""
+        o = (self.origin or 0.0) if from_start else 0.0
         return {
             "beats": [round(b.time - o, 6) for b in self.beats],
             "tempo": [round(b.bpm, 3) for b in self.beats],
