@@ -1,5 +1,5 @@
-"""``aria devices``: list serial ports, HID devices, MIDI ports and the
-device profiles in ``devices/``; ``--learn`` maps the next MIDI note or
+"""``aria devices``: list serial ports, HID devices, MIDI ports, cameras and
+the device profiles in ``devices/``; ``--learn`` maps the next MIDI note or
 control change onto an event in a profile (MIDI-learn)."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 from aria.errors import FileError
 
 NAME = "devices"
-HELP = "list serial ports, HID devices, MIDI ports and device profiles; MIDI-learn a control"
+HELP = "list serial ports, HID devices, MIDI ports, cameras and device profiles; MIDI-learn a control"
 
 PROFILES = Path(__file__).resolve().parents[2] / "devices"
 
@@ -65,8 +65,9 @@ def profiles(folder: str | Path) -> list[dict]:
     for path in sorted(Path(folder).glob("*.toml")):
         try:
             p = load_profile(path)
-            out.append({"file": str(path), "name": p.name, "adapter": p.adapter,
-                        "where": p.device.get("url") or p.device.get("port") or p.device.get("path") or ""})
+            where = (f"camera:{p.device.get('index', 0)} ({p.device.get('tracker', 'bright')})" if p.adapter == "camera"
+                     else p.device.get("url") or p.device.get("port") or p.device.get("path") or "")
+            out.append({"file": str(path), "name": p.name, "adapter": p.adapter, "where": where})
         except FileError as exc:
             out.append({"file": str(path), "error": str(exc)})
     return out
@@ -116,8 +117,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if args.learn:
         return _learn(args)
+    from aria.intelligence.devices.camera import list_cameras
     report = {"serial": serial_ports(), "hid": hid_devices(), "midi": midi_ports(args.api),
-              "profiles": profiles(args.profiles)}
+              "cameras": list_cameras(), "profiles": profiles(args.profiles)}
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -137,6 +139,9 @@ def run(args: argparse.Namespace) -> int:
     print("MIDI outputs: " + (", ".join(midi["outputs"]) or "(none)"))
     if midi.get("error"):
         print(f"  ({midi['error']})")
+    print("Cameras:")
+    for c in report["cameras"] or [{"device": "(none)", "baton": "", "name": ""}]:
+        print(f"  {c['device']:<20} {c['baton']:<10} {c['name']}".rstrip())
     print("Device profiles:")
     for p in report["profiles"] or [{"file": "(none)"}]:
         if "error" in p:

@@ -90,7 +90,7 @@ def test_beats_from_osc_taps_over_udp(capsys):
 def test_devices_lists_profiles_and_ports(capsys):
     assert run_command(devices_command, ["--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert set(report) == {"serial", "hid", "midi", "profiles"}
+    assert set(report) == {"serial", "hid", "midi", "cameras", "profiles"}
     names = {Path(p["file"]).name for p in report["profiles"]}
     assert {"fastrak-ascii.toml", "osc.toml", "wiimote-ir.toml"} <= names
     assert all("error" not in p for p in report["profiles"])

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from aria.errors import FileError
+from aria.intelligence.devices.camera import CameraBaton
 from aria.intelligence.devices.hid_input import GenericHid, ScriptedHid, WiiRemote
 from aria.intelligence.devices.midi_input import MidiInput
 from aria.intelligence.devices.osc_input import OscInput
@@ -16,7 +17,7 @@ from aria.intelligence.devices.registry import adapter_from_profile
 from aria.intelligence.devices.serial_tracker import SerialTracker
 
 DEVICES = Path(__file__).resolve().parents[2] / "devices"
-KINDS = {"serial": SerialTracker, "midi": MidiInput, "osc": OscInput}
+KINDS = {"serial": SerialTracker, "midi": MidiInput, "osc": OscInput, "camera": CameraBaton}
 
 
 @pytest.mark.parametrize("path", sorted(DEVICES.glob("*.toml")), ids=lambda p: p.name)
@@ -32,7 +33,7 @@ def test_bundled_profiles_load(path):
 
 def test_there_are_profiles_for_every_adapter():
     kinds = {load_profile(p).adapter for p in DEVICES.glob("*.toml")}
-    assert kinds == {"serial", "hid", "midi", "osc"}
+    assert kinds == {"serial", "hid", "midi", "osc", "camera"}
 
 
 def test_fastrak_profile_axes_turn_inches_into_metres_up():

@@ -34,13 +34,13 @@ def jitter(values: np.ndarray) -> float:
     """The tracker's sample-to-sample jitter (a standard deviation) in a
     stretch of heights: from the third differences, which a smooth motion
     (locally a parabola) cancels and white noise of deviation σ turns into
-    deviation √20·σ; their lower quartile, so the moments where the hand
-    moves least speak, scaled back for a normal distribution."""
+    deviation √20·σ; their median (a few corners of the motion do not move
+    it), scaled back for a normal distribution."""
     v = np.asarray(values, dtype=float)
     if v.size < 8:
         return 0.0
     d3 = np.abs(v[3:] - 3.0 * v[2:-1] + 3.0 * v[1:-2] - v[:-3])
-    return float(np.percentile(d3, 25) / (math.sqrt(20.0) * 0.3186))
+    return float(np.median(d3) / (math.sqrt(20.0) * 0.6745))
 
 
 @dataclass(frozen=True)
@@ -52,9 +52,11 @@ class GateSettings:
     overdue: float = 0.12          # … any bottom once a beat is overdue
     unknown: float = 0.3           # … any bottom while the tempo is not known yet
     first: float = 0.45            # of the range covered in the last 2 s: the first beat
+    range_share: float = 0.35      # the stroke is taken as at least this much of that range
     trusted: int = 3               # beats before the tempo is trusted to judge timing
     jitter_floor: float = 6.0      # strokes below this many jitter deviations are never beats
-    first_floor: float = 10.0      # … nor a first beat (the most a hand at rest wanders is about 6)
+    first_floor: float = 12.0      # … nor a first beat (the most a hand at rest wanders is about 6)
+    first_samples: int = 32        # samples before a first beat (to know the jitter)
     memory: int = 6                # accepted strokes the median is taken over
 
 
@@ -67,8 +69,11 @@ class StrokeGate:
         self.horizon = horizon
         self._t: deque[float] = deque()
         self._y: deque[float] = deque()
+        self._highs: deque[tuple[float, float]] = deque()   # sliding maximum: (t, y), y decreasing
+        self._lows: deque[tuple[float, float]] = deque()    # sliding minimum: (t, y), y increasing
         self._falls: deque[float] = deque(maxlen=settings.memory)
         self._largest = 0.0
+        self._stroke: float | None = None
         self._last_beat: float | None = None
         self._jitter: float | None = None
         self._jitter_at = -math.inf
@@ -84,13 +89,24 @@ class StrokeGate:
         self._t.append(t)
         self._y.append(y)
         self.last_sample = t
-        while self._t and self._t[0] < t - self.horizon:
+        while self._highs and self._highs[-1][1] <= y:
+            self._highs.pop()
+        self._highs.append((t, y))
+        while self._lows and self._lows[-1][1] >= y:
+            self._lows.pop()
+        self._lows.append((t, y))
+        start = t - self.horizon
+        while self._t and self._t[0] < start:
             self._t.popleft()
             self._y.popleft()
+        while self._highs[0][0] < start:
+            self._highs.popleft()
+        while self._lows[0][0] < start:
+            self._lows.popleft()
 
     def range(self) -> float:
         """How far the hand went in the last ``horizon`` seconds."""
-        return (max(self._y) - min(self._y)) if self._y else 0.0
+        return self._highs[0][1] - self._lows[0][1] if self._highs else 0.0
 
     def jitter(self, now: float) -> float:
         """Jitter of the recent samples, recomputed at most every half second
@@ -103,11 +119,14 @@ class StrokeGate:
     @property
     def stroke(self) -> float | None:
         """The conductor's typical stroke, once two beats have shown it."""
-        return statistics.median(self._falls) if len(self._falls) >= 2 else None
+        return self._stroke
 
     def reference(self) -> float:
+        """The stroke thresholds are fractions of: the typical stroke, but
+        never under a third of the range the hand covered lately (so a few
+        wobbles taken for beats at the start cannot make wobbles the norm)."""
         s = self.stroke
-        return s if s is not None else self.range()
+        return self.range() if s is None else max(s, self.settings.range_share * self.range())
 
     def hysteresis(self, now: float) -> float:
         """The turn that confirms a bottom or an apex, in the tracker's units."""
@@ -133,7 +152,8 @@ class StrokeGate:
         if len(self._y) < 24 or fall < s.jitter_floor * self.jitter(now):
             return False          # (too few samples to know the jitter: nothing is a stroke yet)
         if self._last_beat is None:
-            return fall >= s.first * self.range() and fall >= s.first_floor * self.jitter(now)
+            return (len(self._y) >= s.first_samples and fall >= s.first * self.range()
+                    and fall >= s.first_floor * self.jitter(now))
         since = bottom_t - self._last_beat
         if since < 0.2:                          # 300 BPM: no conductor, a wobble
             return False
@@ -146,6 +166,7 @@ class StrokeGate:
 
     def accepted(self, bottom_t: float, fall: float) -> None:
         self._falls.append(fall)
+        self._stroke = statistics.median(self._falls) if len(self._falls) >= 2 else None
         # the largest strokes fade slowly, so a conductor who calms down is
         # soon full range again
         self._largest = max(fall, 0.985 * self._largest)

@@ -274,3 +274,34 @@ def growing_box(xy: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.where(span > 0, (xy - lo) / np.where(span > 0, span, 1.0), 0.5)
     return out
+
+
+def render_dot_video(path: str, perf: Performance, fps: float = 30.0, size: tuple[int, int] = (320, 240),
+                     pixels_per_metre: float | None = None, seed: int = 0) -> int:
+    """Write a SIMULATED camera recording of ``perf``: a bright anti-aliased
+    dot (a baton's LED tip) moving over a dark, noisy background, frame
+    ``k`` showing the baton at ``k / fps`` (MJPG in AVI, which OpenCV reads
+    everywhere); half a metre is the frame's height unless
+    ``pixels_per_metre`` says otherwise. Returns the number of frames. For
+    testing camera batons against known ictus times."""
+    import cv2
+    rng = np.random.default_rng(seed)
+    w, h = size
+    pixels_per_metre = pixels_per_metre or h / 0.5
+    writer = cv2.VideoWriter(path, cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
+    if not writer.isOpened():
+        raise OSError(f"{path}: OpenCV cannot write MJPG video here")
+    times = np.arange(0.0, float(perf.t[-1]), 1.0 / fps)
+    x = np.interp(times, perf.t, perf.pos[:, 0])
+    y = np.interp(times, perf.t, perf.pos[:, 1])
+    shift = 4                                     # sub-pixel centres: 1/16 pixel
+    noise = rng.integers(0, 40, (7, h, w, 3), dtype=np.uint8)   # sensor noise, a few frames of it in turn
+    for k in range(times.size):
+        frame = noise[k % len(noise)].copy()
+        cx = w / 2 + x[k] * pixels_per_metre
+        cy = h * 0.85 - y[k] * pixels_per_metre
+        cv2.circle(frame, (int(round(cx * 16)), int(round(cy * 16))), 4 * 16, (255, 255, 255), -1,
+                   lineType=cv2.LINE_AA, shift=shift)
+        writer.write(frame)
+    writer.release()
+    return int(times.size)

@@ -4,7 +4,7 @@ and say how its input maps onto Aria (see docs/devices.md).
 ```toml
 [device]
 name = "Polhemus Fastrak (ASCII)"
-adapter = "serial"              # serial | hid | midi | osc
+adapter = "serial"              # serial | hid | midi | osc | camera
 url = "socket://127.0.0.1:7007" # any pyserial URL, or a port name
 baudrate = 115200
 format = "fastrak-ascii"        # fastrak-binary | liberty | csv
@@ -33,7 +33,7 @@ from aria.intelligence.conductor.follower import FollowerSettings
 from aria.tomlfile import TomlDocument
 
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "in": 0.0254}
-ADAPTERS = ("serial", "hid", "midi", "osc")
+ADAPTERS = ("serial", "hid", "midi", "osc", "camera")
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -126,6 +126,13 @@ def profile_from_document(doc: TomlDocument) -> Profile:
     except (ValueError, AttributeError, TypeError) as exc:
         raise FileError.single(doc.path, doc.headers("axes")[0] if doc.headers("axes") else 1,
                                f"axes: {exc}") from None
+    if adapter == "camera":
+        from aria.intelligence.devices.camera import TrackerSettings
+        try:
+            TrackerSettings.from_device(device)
+        except (TypeError, ValueError) as exc:
+            raise FileError.single(doc.path, doc.headers("device")[0] if doc.headers("device") else 1,
+                                   f"device: {exc}") from None
     conductor = _conductor_settings(doc, data.get("conductor", {}))
     mappings = data.get("mapping", [])
     if not isinstance(mappings, list):

@@ -42,7 +42,14 @@ def _osc(p: Profile, clock: Callable[[], float], **kw: Any) -> Adapter:
                     vmc_actor=d.get("vmc_actor"), blend_map=d.get("blend_map"), name=p.name, clock=clock)
 
 
-FACTORIES: dict[str, Callable[..., Adapter]] = {"serial": _serial, "hid": _hid, "midi": _midi, "osc": _osc}
+def _camera(p: Profile, clock: Callable[[], float], **kw: Any) -> Adapter:
+    from aria.intelligence.devices.camera import CameraBaton, TrackerSettings
+    return CameraBaton(kw.get("index", p.device.get("index", 0)), TrackerSettings.from_device(p.device), name=p.name,
+                       clock=clock, opener=kw.get("opener"))
+
+
+FACTORIES: dict[str, Callable[..., Adapter]] = {"serial": _serial, "hid": _hid, "midi": _midi, "osc": _osc,
+                                                "camera": _camera}
 
 
 def adapter_from_profile(profile: Profile, clock: Callable[[], float] = time.monotonic, **overrides: Any) -> Adapter:

@@ -1,6 +1,7 @@
 """Conductor sources named on the command line: ``csv:FILE``, ``log:FILE``,
-``serial:URL``, ``midi:PORT``, ``osc:PORT``. File sources are lists of
-events on their own (virtual) time; live ones are adapters to run."""
+``video:FILE``, ``serial:URL``, ``midi:PORT``, ``osc:PORT``, ``camera:N``.
+File sources are lists of events on their own (virtual) time; live ones are
+adapters to run."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from aria.intelligence.devices.log import read_log
 from aria.intelligence.devices.profile import Axes, Profile
 from aria.intelligence.devices.records import CsvRecords
 
-SCHEMES = ("csv", "log", "serial", "midi", "osc")
+SCHEMES = ("csv", "log", "video", "serial", "midi", "osc", "camera")
 
 
 class SourceError(ValueError):
@@ -69,6 +70,19 @@ def open_source(spec: str, profile: Profile | None = None,
             raise FileError.single(rest, 0, "no such log file")
         log = read_log(rest)
         return FileSource(log.events, log.malformed, log.header)
+    if scheme in ("video", "camera"):
+        from aria.intelligence.devices.camera import CameraBaton, TrackerSettings, read_video_file
+        try:
+            settings = TrackerSettings.from_device(profile.device) if profile is not None else TrackerSettings()
+        except (TypeError, ValueError) as exc:
+            raise SourceError(f"{profile.path}: {exc}") from None
+        if scheme == "video":
+            return read_video_file(rest, settings)
+        try:
+            index: int | str = int(rest)
+        except ValueError:
+            index = rest             # a device path or a stream URL
+        return CameraBaton(index, settings, clock=clock)
     if scheme == "serial":
         from aria.intelligence.devices.serial_tracker import SerialTracker
         if profile is not None and profile.adapter == "serial":
