@@ -56,7 +56,7 @@ class GateSettings:
     trusted: int = 3               # beats before the tempo is trusted to judge timing
     jitter_floor: float = 6.0      # strokes below this many jitter deviations are never beats
     first_floor: float = 12.0      # … nor a first beat (the most a hand at rest wanders is about 6)
-    first_samples: int = 32        # samples before a first beat (to know the jitter)
+    first_samples: int = 32        # samples seen before a first beat (to know the jitter)
     memory: int = 6                # accepted strokes the median is taken over
 
 
@@ -80,12 +80,14 @@ class StrokeGate:
         self._jitter_n = 0
         self.last_sample = -math.inf
         self._seen_from: float | None = None   # the first sample ever
+        self.samples = 0
         self.beats = 0
 
     # -- learning --------------------------------------------------------------
     def sample(self, t: float, y: float) -> None:
         if self._seen_from is None:
             self._seen_from = t
+        self.samples += 1
         self._t.append(t)
         self._y.append(y)
         self.last_sample = t
@@ -152,7 +154,7 @@ class StrokeGate:
         if len(self._y) < 24 or fall < s.jitter_floor * self.jitter(now):
             return False          # (too few samples to know the jitter: nothing is a stroke yet)
         if self._last_beat is None:
-            return (len(self._y) >= s.first_samples and fall >= s.first * self.range()
+            return (self.samples >= s.first_samples and fall >= s.first * self.range()
                     and fall >= s.first_floor * self.jitter(now))
         since = bottom_t - self._last_beat
         if since < 0.2:                          # 300 BPM: no conductor, a wobble
