@@ -93,6 +93,15 @@ def follow_take(take: Take) -> tuple[float, float, list[float]]:
     return score, naive, [b.detected_at - b.ictus for b in f.beats]
 
 
+def oracle_f(take: Take) -> float:
+    """F of the lowest points nearest to each reference beat (and no others)."""
+    lows = np.array(naive_lowest_points(take.t, take.height))
+    if lows.size == 0:
+        return 0.0
+    chosen = sorted({float(lows[np.argmin(np.abs(lows - b))]) for b in take.beats})
+    return offset_free_f(take.beats, chosen)[0]
+
+
 def true_delays(take: Take) -> list[float]:
     """Simulated takes know the true ictus: from it to the beat event (the
     sample that confirmed it; the wait for the camera's next frame is in
@@ -112,15 +121,19 @@ def real_section(folder: Path) -> tuple[float, float] | None:
         return None
     print(f"REAL human conducting: {len(takes)} takes from {folder.relative_to(folder.parents[3]) if len(folder.parents) > 3 else folder}"
           " (webcam pose tracker, wrist, 30 frames/s, growing bounding box; beats = key presses)")
-    print(f"  {'take':<36} {'frames':>6} {'beats':>5} {'F':>6} {'naive':>6}")
-    scores, naives, delays = [], [], []
+    print(f"  {'take':<36} {'frames':>6} {'beats':>5} {'F':>6} {'naive':>6} {'oracle':>6}")
+    scores, naives, oracles, delays = [], [], [], []
     for take in takes:
         score, naive, delay = follow_take(take)
+        bound = oracle_f(take)
         scores.append(score)
         naives.append(naive)
+        oracles.append(bound)
         delays += delay
-        print(f"  {take.name:<36} {take.t.size:>6} {len(take.beats):>5} {score:>6.3f} {naive:>6.3f}")
+        print(f"  {take.name:<36} {take.t.size:>6} {len(take.beats):>5} {score:>6.3f} {naive:>6.3f} {bound:>6.3f}")
     mean, nmean = float(np.mean(scores)), float(np.mean(naives))
+    print(f"  oracle: for each key press the lowest point nearest to it, nothing else: mean F {np.mean(oracles):.3f} "
+          "(how well the key presses agree with the hand's lowest points at all; sub-frame timing can beat it)")
     print(f"  mean F {mean:.3f} (naive {nmean:.3f}, +{mean - nmean:.3f}); worst take {min(scores):.3f}; "
           f"delay ictus→event median {1000 * np.median(delays):.0f} ms, p95 {1000 * np.percentile(delays, 95):.0f} ms "
           f"(from the follower's own ictus: the true one is not known)")

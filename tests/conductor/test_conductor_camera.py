@@ -123,15 +123,18 @@ def test_a_missing_camera_is_one_line_and_the_runner_reconnects_when_it_returns(
         return cv2.VideoCapture(str(path)) if plugged["n"] in (3, 5) else cv2.VideoCapture()
 
     cam = CameraBaton(0, TrackerSettings(tracker="bright"), opener=opener, clock=iter(np.arange(0, 1e3, 0.01)).__next__)
-    events, lost_with = [], []
+    events, lost_with, said = [], [], []
     runner = DeviceRunner(cam, events.append, sleep=lambda s: None,
-                          on_lost=lambda: lost_with.append(cam.stats.last_error))
+                          on_lost=lambda: lost_with.append(cam.stats.last_error), on_problem=said.append)
     for _ in range(2):
         runner.step()
     assert not runner.is_open and cam.stats.last_error.startswith("camera:0: no camera")
+    assert len(said) == 1 and said[0].startswith("camera:0: no camera")     # two failures, one line
     while plugged["n"] < 5:
         runner.step()
     assert lost_with == ["camera:0: no frame (unplugged?)"] and len(events) > 200
+    assert said[1] == "camera:0: connected" and said[2].startswith("camera:0: no camera") and \
+        said[3] == "camera:0: connected" and len(said) == 4
     got = len(events)
     for _ in range(20):
         runner.step()

@@ -76,11 +76,14 @@ class DeviceRunner:
     """Reads one adapter forever (or until :meth:`stop`), reopening it with
     exponential backoff (``first`` doubling up to ``longest`` seconds) when it
     is lost. ``on_lost`` runs each time the device goes away (the
-    accompaniment sends all notes off there)."""
+    accompaniment sends all notes off there); ``on_problem`` is told, once
+    per different reason, why it cannot be opened, and when it is back (one
+    line for the console: a missing camera is not a flood of messages)."""
 
     def __init__(self, adapter: Adapter, sink: Callable[[Event], object], first: float = 0.05,
                  longest: float = 2.0, sleep: Callable[[float], None] = time.sleep,
-                 on_lost: Callable[[], object] | None = None, read_timeout: float = 0.05):
+                 on_lost: Callable[[], object] | None = None, read_timeout: float = 0.05,
+                 on_problem: Callable[[str], object] | None = None):
         self.adapter = adapter
         self.sink = sink
         self.first = first
@@ -88,6 +91,8 @@ class DeviceRunner:
         self.sleep = sleep
         self.on_lost = on_lost
         self.read_timeout = read_timeout
+        self.on_problem = on_problem
+        self._reported = ""
         self.is_open = False
         self.delay = first
         self.sink_errors = 0
@@ -104,12 +109,15 @@ class DeviceRunner:
                 a.open()
             except DeviceLost as exc:
                 a.stats.last_error = str(exc)
+                self._report(str(exc))
                 self.sleep(self.delay)
                 self.delay = min(self.longest, self.delay * 2.0)
                 return 0
             self.is_open = True
             if self._ever_open:
                 a.stats.reconnects += 1
+            if self._reported:
+                self._report(f"{a.name}: connected")
             self._ever_open = True
         try:
             events = a.read(self.read_timeout)
@@ -125,12 +133,23 @@ class DeviceRunner:
                 self.sink_errors += 1
         return len(events)
 
+    def _report(self, line: str) -> None:
+        if line == self._reported or self.on_problem is None:
+            self._reported = line
+            return
+        self._reported = line
+        try:
+            self.on_problem(line)
+        except Exception:
+            self.sink_errors += 1
+
     def _lost(self, why: str) -> None:
         a = self.adapter
         a.stats.losses += 1
         a.stats.last_error = why
         a.close()
         self.is_open = False
+        self._reported = why          # on_lost says it; a reopening that fails the same way says nothing more
         if self.on_lost is not None:
             try:
                 self.on_lost()

@@ -28,10 +28,12 @@ from aria.intelligence.devices.registry import adapter_from_profile
 class DeviceHub:
     def __init__(self, conductor: Conductor, clock: Callable[[], float] = time.monotonic,
                  record: str | Path | None = None, header: dict[str, Any] | None = None,
-                 on_lost: Callable[[], object] | None = None):
+                 on_lost: Callable[[], object] | None = None,
+                 on_problem: Callable[[str], object] | None = None):
         self.conductor = conductor
         self.clock = clock
         self.on_lost = on_lost
+        self.on_problem = on_problem
         self.runners: list[DeviceRunner] = []
         self.writer = LogWriter(record, header) if record is not None else None
         self._lock = threading.Lock()
@@ -47,6 +49,7 @@ class DeviceHub:
     __call__ = handle
 
     def add(self, adapter: Adapter, **runner: Any) -> DeviceRunner:
+        runner.setdefault("on_problem", self.on_problem)
         r = DeviceRunner(adapter, self.handle, on_lost=self.on_lost, **runner)
         self.runners.append(r)
         return r
