@@ -163,6 +163,30 @@ def camera_section(quick: bool) -> None:
           f"exposing it adds 33 ms)")
 
 
+def video_section() -> None:
+    """A camera source end to end: a SIMULATED baton-tip video with known
+    ictus times (rendered), decoded and tracked through OpenCV (video:FILE)."""
+    import tempfile
+
+    from aria.intelligence.conductor.session import Conductor
+    from aria.intelligence.conductor.simulate import render_dot_video
+    from aria.intelligence.devices.camera import read_video_file
+    perf = simulate(Conducting(bpm=100, bars=8, rate_hz=240, lead=0.1, seed=5))
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "baton.avi"
+        render_dot_video(str(path), perf, fps=30.0, size=(320, 240))
+        source = read_video_file(path)
+    c = Conductor(FollowerSettings(anticipation=0.0))
+    for e in source.events:
+        c.handle(e)
+    nearest = [perf.ictus[np.argmin(np.abs(perf.ictus - b.ictus))] for b in c.beats]
+    delays = np.array([b.detected_at - n for b, n in zip(c.beats, nearest)])
+    f = f_from_counts(len(match_beats(perf.ictus, [b.ictus for b in c.beats])), len(perf.ictus), len(c.beats))
+    print(f"camera source (video:FILE, 30 fps, bright tracker, rendered baton tip with known ictus): F {f:.3f}, "
+          f"beat delay median {1000 * np.median(delays):.0f} ms, p95 {1000 * np.percentile(delays, 95):.0f} ms "
+          "(goal: median <= 60 ms, the wait for the next frame included)")
+
+
 def pooled_f(counts: list[tuple[int, int, int]]) -> float:
     """F over the beats of many performances together: (matches, reference, estimated) summed."""
     return f_from_counts(*(sum(c[i] for c in counts) for i in range(3)))
@@ -356,6 +380,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     real = real_section(args.real)
     camera_section(args.quick)
+    video_section()
     tempi = (40, 90, 140, 180) if args.quick else (40, 60, 90, 120, 150, 180)
     meters = ("2/4", "3/4", "4/4", "6/8")
     rates = (30, 100, 240) if args.quick else (30, 60, 100, 240)

@@ -21,7 +21,8 @@ HELP = "follow the conductor's beats and tempo from a baton, MIDI clock, OSC or 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baton", required=True, metavar="SOURCE",
-                        help="csv:FILE, log:FILE, serial:URL, midi:PORT or osc:PORT")
+                        help="csv:FILE, log:FILE, video:FILE, serial:URL, midi:PORT, osc:PORT or camera:N "
+                             "(a webcam; devices/camera-*.toml pick the tracker)")
     parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
     parser.add_argument("--anticipation", type=float, metavar="S",
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")

@@ -22,8 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
                         help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
     parser.add_argument("--baton", metavar="SOURCE",
-                        help="the conductor: serial:URL, hid:VID:PID, midi:PORT, osc:PORT, log:FILE, csv:FILE, "
-                             "mouse, tap, or score (no conductor: the score's tempo). Default: the first device "
+                        help="the conductor: serial:URL, hid:VID:PID, midi:PORT, osc:PORT, camera:N, log:FILE, "
+                             "csv:FILE, video:FILE, mouse, tap, or score (no conductor: the score's tempo). Default: the first device "
                              "a profile in devices/ finds, else the mouse (drag) and the space bar (tap)")
     parser.add_argument("--profile", metavar="FILE", help="device profile for --baton (devices/*.toml)")
     parser.add_argument("--record", type=Path, metavar="FILE", help="record every device event to a JSON-lines log")
