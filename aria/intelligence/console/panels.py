@@ -26,6 +26,7 @@ from imgui_bundle import imgui
 
 from aria.actions.compositing import BLEND_MODES
 from aria.intelligence.console import logic
+from aria.intelligence.console.camera_preview import camera_previews, draw_preview
 from aria.intelligence.console.overlay import ImGuiLayer
 
 DRAG_TYPE = "ARIA_GROUP"
@@ -135,6 +136,9 @@ class OperatorConsole:
                 imgui.table_next_column()
                 imgui.text_disabled(row.detail)
             imgui.end_table()
+        for name, preview in camera_previews(self.devices):   # what a camera baton sees, and the point it tracks
+            imgui.text_disabled(f"{name}: {'tracking' if preview.point is not None else 'no point'}")
+            draw_preview(preview)
 
     # -- one actor ----------------------------------------------------------
     def build_actor(self, actor: str) -> None:
