@@ -87,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
                 replay(source.events, sink, speed=args.speed)
             malformed = source.malformed
         else:
-            runner = DeviceRunner(source, sink)
+            runner = DeviceRunner(source, sink, on_problem=lambda line: print(f"aria beats: {line}", file=sys.stderr,
+                                                                              flush=True))
             end = None if args.seconds is None else time.monotonic() + args.seconds
             try:
                 runner.run(until=lambda: end is not None and time.monotonic() >= end)

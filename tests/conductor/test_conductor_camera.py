@@ -161,3 +161,10 @@ def test_a_camera_profile_with_a_bad_tracker_is_one_line(tmp_path):
     with pytest.raises(FileError) as err:
         load_profile(bad)
     assert str(err.value) == f"{bad}:1: device: tracker must be one of bright, colour, motion, got 'telepathy'"
+
+
+def test_aria_beats_on_a_missing_camera_says_so_once_and_goes_on():
+    done = aria("beats", "--baton", "camera:97", "--seconds", "1.5")
+    assert done.returncode == 0
+    lines = done.stderr.strip().splitlines()
+    assert lines == ["aria beats: camera:97: no camera (/dev/video97 does not exist)", "0 beats"]
