@@ -21,7 +21,7 @@ from __future__ import annotations
 import csv
 import math
 import statistics
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -154,10 +154,3 @@ def read_takes(folder: str | Path, fps: float = 30.0) -> list[Take]:
     if not folder.is_dir():
         return []
     return [read_tutor_csv(p, fps) for p in sorted(folder.glob("*.csv"))]
-
-
-def sample_events(take: Take, source: str = "camera") -> Iterable:
-    """The take as baton ``sample`` events (height up, image x, z 0)."""
-    from aria.intelligence.devices.events import Event
-    for tt, (x, y) in zip(take.t, take.xy):
-        yield Event(float(tt), source, "sample", {"pos": [float(x), float(-y), 0.0]})
