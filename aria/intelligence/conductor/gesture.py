@@ -56,7 +56,8 @@ class GateSettings:
     trusted: int = 3               # beats before the tempo is trusted to judge timing
     jitter_floor: float = 6.0      # strokes below this many jitter deviations are never beats
     first_floor: float = 12.0      # … nor a first beat (the most a hand at rest wanders is about 6)
-    first_samples: int = 32        # samples seen before a first beat (to know the jitter)
+    first_samples: int = 12        # samples seen before a first beat (to know the jitter) …
+    first_seconds: float = 0.4     # … and seconds
     memory: int = 6                # accepted strokes the median is taken over
 
 
@@ -80,6 +81,7 @@ class StrokeGate:
         self._jitter_n = 0
         self.last_sample = -math.inf
         self._seen_from: float | None = None   # the first sample ever
+        self._last_bottom = -math.inf           # the last bottom asked about
         self.samples = 0
         self.beats = 0
 
@@ -139,7 +141,10 @@ class StrokeGate:
         the last beat (a dip that was no beat does not cut the stroke short).
         Before the first beat a fall from the very first sample is no
         stroke: where the hand came from is not known (0)."""
-        since = self._last_beat if self._last_beat is not None else -math.inf
+        # before the first beat, from the last bottom seen (the first bottoms
+        # of a cold start must not all be measured from one early high point)
+        since = self._last_beat if self._last_beat is not None else self._last_bottom
+        self._last_bottom = bottom_t
         top, top_t = level, bottom_t
         for t, y in zip(self._t, self._y):
             if since < t <= bottom_t and y > top:
@@ -151,10 +156,11 @@ class StrokeGate:
     # -- deciding --------------------------------------------------------------
     def accept(self, bottom_t: float, fall: float, now: float, period: float | None) -> bool:
         s = self.settings
-        if len(self._y) < 24 or fall < s.jitter_floor * self.jitter(now):
-            return False          # (too few samples to know the jitter: nothing is a stroke yet)
+        if fall < s.jitter_floor * self.jitter(now):
+            return False
         if self._last_beat is None:
-            return (self.samples >= s.first_samples and fall >= s.first * self.range()
+            seen = now - self._seen_from if self._seen_from is not None else 0.0
+            return (self.samples >= s.first_samples and seen >= s.first_seconds and fall >= s.first * self.range()
                     and fall >= s.first_floor * self.jitter(now))
         since = bottom_t - self._last_beat
         if since < 0.2:                          # 300 BPM: no conductor, a wobble
