@@ -10,11 +10,13 @@ beats, and before the first beats the range the hand covered in the last
 two seconds. A floor from the tracker's own jitter (:func:`jitter`) keeps a
 hand at rest from making beats at any scale.
 
-The gate also uses time: a bottom that comes early in the beat (a rebound
-that dips again, the sideways turn of a 3/4 pattern, a preparatory wiggle)
-must be a much deeper stroke to count, a bottom on time needs a modest
-one, and once a beat is overdue any clear stroke counts, so the follower
-is never silent for long while the hand keeps beating. Sizes become
+The gate also uses time, once three beats have shown the tempo: a bottom
+in the first third of the beat (a rebound that dips again right after the
+ictus) must be a much deeper stroke to count, a later one needs a modest
+one, and once a beat is overdue any clear stroke counts, so the follower is
+never silent for long while the hand keeps beating. (Judging the middle of
+the beat as "early" too would reject real beats whenever the tempo estimate
+is off by an octave, and keep it off.) Sizes become
 dynamics relative to the largest strokes seen (:meth:`StrokeGate.dynamics`).
 
 :meth:`StrokeGate.state` tells "the conductor stopped" (samples arrive, the
