@@ -22,7 +22,8 @@ HELP = "follow the conductor's beats and tempo from a baton, MIDI clock, OSC or 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baton", required=True, metavar="SOURCE",
-                        help="csv:FILE, log:FILE, serial:URL, midi:PORT or osc:PORT")
+                        help="csv:FILE, log:FILE, video:FILE, serial:URL, midi:PORT, osc:PORT or camera:N "
+                             "(a webcam; devices/camera-*.toml pick the tracker)")
     parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
     parser.add_argument("--anticipation", type=float, metavar="S",
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
@@ -91,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
                 replay(source.events, sink, speed=args.speed)
             malformed = source.malformed
         else:
-            runner = DeviceRunner(source, sink)
+            runner = DeviceRunner(source, sink, on_problem=lambda line: print(f"aria beats: {line}", file=sys.stderr,
+                                                                              flush=True))
             end = None if args.seconds is None else time.monotonic() + args.seconds
             try:
                 runner.run(until=lambda: end is not None and time.monotonic() >= end)
@@ -103,11 +105,13 @@ def run(args: argparse.Namespace) -> int:
             writer.close()
         if live is not None:
             live.close()
-    summary = conductor.summary()
+    # a file's beats on the file's own clock; a live device's from its first event
+    summary = conductor.summary(from_start=not isinstance(source, FileSource))
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{'beat':>5} {'time (s)':>10} {'tempo':>8} {'dynamics':>8}")
+        clock = "s, the source's clock" if isinstance(source, FileSource) else "s from the start"
+        print(f"{'beat':>5} {'time (' + clock + ')':>10} {'tempo':>8} {'dynamics':>8}")
         for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
             print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
         print(f"{len(conductor.beats)} beats", file=sys.stderr)
