@@ -47,6 +47,7 @@ def test_the_console_draws_the_camera_preview_and_the_point(gl, giggio, tmp_path
             for i in range(3):
                 image = stage.render(show.step(i / 30), overlay=overlay)
             save_png(tmp_path / "console-camera.png", image)
+            column = overlay.reserved_right        # the console docks in a column on the right
         finally:
             if overlay is not None:
                 overlay.release()
@@ -55,7 +56,7 @@ def test_the_console_draws_the_camera_preview_and_the_point(gl, giggio, tmp_path
     magenta = (image[..., 0] > 200) & (image[..., 1] < 120) & (image[..., 2] > 150)
     assert magenta.sum() >= 20
     ys, xs = np.nonzero(magenta)
-    assert xs.min() > 960 - 340               # in the console window, at the right
+    assert 0 < column < 960 and xs.min() >= 960 - column   # in the console's column, at the right
     # around it, the camera's picture: grey cells (the video's dark noise), 160 pixels wide
     cy = int(np.median(ys))
     band = image[max(0, cy - 20): cy + 40, :].astype(int)
