@@ -20,7 +20,7 @@ ACTOR_FILE = "actor.toml"
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 _TOP_KEYS = {"name", "voice", "expressions", "actions", "model", "animation_default", "extra_channels",
-             "node", "micro", "clips"}
+             "node", "micro", "clips", "singing"}
 _NODE_KEYS = {"name", "parent", "translation", "rotation", "scale"}
 _MICRO_KEYS = {"expression", "object", "translation", "rotation_x", "rotation_y", "rotation_z", "rotation",
                "scale", "morph", "index", "morph_target", "weight"}
@@ -42,6 +42,7 @@ class ActorDefinition:
     model_path: Path | None
     animation_default: str | None
     data: dict[str, Any]   # the parsed actor.toml, for later layers (clips, stage)
+    singing: Any = None    # the singing voice (aria.voice.types.VoiceType) from [singing] over the voice's preset
 
 
 def find_actor_folder(actor: str | Path) -> Path:
@@ -165,10 +166,14 @@ def load_actor(actor: str | Path, actions_path: str | Path | None = None) -> Act
     actions_file = Path(actions_path) if actions_path is not None else folder / data.get("actions", "actions.txt")
     actions = load_action_file(actions_file, lambda e: expressions.resolve(e) is not None)
     model = data.get("model")
+    from aria.voice.types import parse_singing
+    singing = parse_singing(data.get("singing"), str(data.get("voice", "")), doc.path,
+                            lambda key: doc.line_of(key, "singing") if key != "singing" else doc.line_of(key))
     return ActorDefinition(
         name=str(name), folder=folder, voice=str(data.get("voice", "")), channels=channels, rig=rig,
         expressions=expressions, actions=actions, expressions_path=expressions_path, actions_path=actions_file,
-        model_path=folder / model if model else None, animation_default=data.get("animation_default"), data=data)
+        model_path=folder / model if model else None, animation_default=data.get("animation_default"), data=data,
+        singing=singing)
 
 
 def reload_actions(actor: ActorDefinition) -> ActorDefinition:

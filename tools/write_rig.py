@@ -15,9 +15,10 @@ ROOT = Path(__file__).resolve().parent.parent
 # so faces read from the back of a hall and on a kiosk screen; the stage's
 # geometry (tools/make_actors.py) is built around these numbers.
 SINGERS = {
-    "giggio": dict(title="Giggio", voice="tenor", hips=0.78, torso=0.46, head=0.19, shoulder=0.2,
+    "giggio": dict(title="Giggio", voice="tenor", range=("C3", "C5"), vibrato=(5.6, 50, 0.3), breathiness=0.05, hips=0.78, torso=0.46, head=0.19, shoulder=0.2,
                    upper_arm=0.25, lower_arm=0.22, leg=0.38, eye_x=0.068),
-    "valquiria": dict(title="Valquiria", voice="soprano", hips=0.76, torso=0.44, head=0.18, shoulder=0.175,
+    "valquiria": dict(title="Valquiria", voice="soprano", range=("C4", "C6"), vibrato=(5.8, 55, 0.28),
+                      breathiness=0.08, hips=0.76, torso=0.44, head=0.18, shoulder=0.175,
                       upper_arm=0.23, lower_arm=0.21, leg=0.37, eye_x=0.064),
 }
 
@@ -58,6 +59,13 @@ model = "{key}.glb"
 clips = "clips.toml"
 animation_default = "idle"
 extra_channels = []
+
+[singing]                      # the singing voice over the {p["voice"]} preset (docs/actors.md, docs/voice.md)
+range = ["{p["range"][0]}", "{p["range"][1]}"]
+vibrato_rate = {p["vibrato"][0]:g}              # Hz
+vibrato_cents = {p["vibrato"][1]:g}              # ± cents at full depth
+vibrato_delay = {p["vibrato"][2]:g}            # s into a long note before it starts
+breathiness = {p["breathiness"]:g}
 
 ''']
     tree = [

@@ -47,6 +47,18 @@ def _cast_names(path: Path) -> list[str]:
     return [c["actor"] for c in cast if isinstance(c, dict) and isinstance(c.get("actor"), str)]
 
 
+def load_cast_actors(path: Path) -> dict[str, ActorDefinition]:
+    """The actors a performance file casts, each loaded once (one that
+    fails is left out: the performance loader reports it with its line)."""
+    actors = {}
+    for name in _cast_names(path):
+        try:
+            actors[name] = load_actor(name)
+        except Exception:
+            pass
+    return actors
+
+
 class Production:
     """The show, the score player and the conductor of one performance.
 
@@ -66,12 +78,7 @@ class Production:
             self.path, actors, self.performance, self.score, self.tracks = prepared
         else:
             self.path = find_performance(score)
-            actors = {}
-            for name in _cast_names(self.path):
-                try:
-                    actors[name] = load_actor(name)
-                except Exception:      # reported by the performance loader, with the file's line
-                    pass
+            actors = load_cast_actors(self.path)
             self.performance, self.score, self.tracks = prepare(self.path, actors)
         p = self.performance
         cast = [actors.get(c.actor) or load_actor(c.actor) for c in p.cast]

@@ -25,6 +25,7 @@ squeezed consonants and notes that are themselves shorter; pauses under
 from __future__ import annotations
 
 import math
+import unicodedata
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -39,6 +40,8 @@ CONSONANT_MS = 80.0
 GLIDE_S = 0.085            # an elided vowel or a diphthong's tail
 REST_HOLD = 0.120          # s: shorter pauses hold the mouth as it is
 _PRIORITY = {"MBP": 4, "FV": 3, "WQ": 3, "L": 2, "etc": 1}
+# the vowel a shape stands for, where a syllable made by hand names no phonemes
+SHAPE_SOUND = {"AI": "a", "E": "e", "O": "o", "U": "u", "etc": "ə"}
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,7 @@ class Syllable:
     held: int                    # which of them is held
     notes: tuple[float, ...]     # onsets of its notes (more than one: a melisma)
     bar: int
+    sounds: tuple[str, ...] = ()  # the vowel phoneme of each of ``vowels`` (what the voice sings)
 
     kind = "syllable"
 
@@ -100,6 +104,7 @@ class Placed:
     start: float
     kind: str                    # consonant, vowel, rest
     event: int                   # index of the event it belongs to
+    phoneme: str = ""            # what is sung there (IPA): the voice reads the same placements
 
 
 @dataclass(frozen=True)
@@ -159,15 +164,26 @@ def split_syllable(phonemes: Phonemes) -> tuple[list[str], list[str], list[str]]
 def vowel_shapes(vowels: Sequence[str]) -> tuple[tuple[str, ...], int]:
     """Shapes of a syllable's vowels (diphthong tails added, equal
     neighbours merged) and the index of the held one: the most open."""
+    shapes, _, held = vowel_sounds(vowels)
+    return shapes, held
+
+
+def vowel_sounds(vowels: Sequence[str]) -> tuple[tuple[str, ...], tuple[str, ...], int]:
+    """:func:`vowel_shapes` with the phoneme sung on each shape (a
+    diphthong's tail: its last vowel)."""
     shapes: list[str] = []
+    sounds: list[str] = []
     for v in vowels:
-        for s in (shape_of(v), diphthong_tail(v)):
+        tail = diphthong_tail(v)
+        letters = [ch for ch in v if unicodedata.category(ch) == "Ll"]
+        for s, sound in ((shape_of(v), v), (tail, letters[-1] if tail and letters else "")):
             if s and (not shapes or shapes[-1] != s):
                 shapes.append(s)
+                sounds.append(sound)
     if not shapes:
-        shapes = ["etc"]          # a syllable with no vowel ("hm"): a half-open mouth
+        shapes, sounds = ["etc"], ["ə"]     # a syllable with no vowel ("hm"): a half-open mouth
     held = max(range(len(shapes)), key=lambda i: (OPENNESS.get(shapes[i], -1), -i))
-    return tuple(shapes), held
+    return tuple(shapes), tuple(sounds), held
 
 
 def compile_part(part: VocalPart, phonemizer: Phonemizer, bpm_at: Callable[[float], float],
@@ -197,7 +213,7 @@ def compile_part(part: VocalPart, phonemizer: Phonemizer, bpm_at: Callable[[floa
     events: list[Event] = []
     prev_coda: list[str] = []
     prev_end: float | None = None
-    last_shapes: tuple[tuple[str, ...], int] = (("AI",), 0)
+    last_shapes: tuple[tuple[str, ...], tuple[str, ...], int] = (("AI",), ("a",), 0)
     for lyric_index, members in groups:
         first, last = notes[members[0]], notes[members[-1]]
         if prev_end is not None and first.beat - prev_end > 1e-6:
@@ -208,16 +224,16 @@ def compile_part(part: VocalPart, phonemizer: Phonemizer, bpm_at: Callable[[floa
         if lyric_index >= 0:
             ph = by_note.get(lyric_index, ())
             onset, vowels, coda = split_syllable(ph)
-            shapes, held = vowel_shapes(vowels) if vowels else last_shapes
+            shapes, sounds, held = vowel_sounds(vowels) if vowels else last_shapes
             text = notes[lyric_index].text or ""
         else:
             ph, onset, coda = (), [], []
-            shapes, held = last_shapes
+            shapes, sounds, held = last_shapes
             text = ""
         lead = _merge(_consonants(prev_coda + onset))
         events.append(Syllable(first.beat, last.end, text, tuple(ph), lead, shapes, held,
-                               tuple(notes[m].beat for m in members), first.bar))
-        last_shapes = (shapes, held)
+                               tuple(notes[m].beat for m in members), first.bar, sounds))
+        last_shapes = (shapes, sounds, held)
         prev_coda = coda
         prev_end = last.end
     if prev_end is not None:
@@ -240,6 +256,12 @@ def fit_consonants(consonants: Sequence[Consonant], onset: float, earliest: floa
     proportion but never below 40 ms, dropping the least visible (and,
     among equals, the farthest from the vowel) when even that is too long.
     Returns (shape, start) pairs in order."""
+    return [(c.shape, t) for c, t in fit_consonant_list(consonants, onset, earliest)]
+
+
+def fit_consonant_list(consonants: Sequence[Consonant], onset: float,
+                       earliest: float) -> list[tuple[Consonant, float]]:
+    """:func:`fit_consonants` with the consonants themselves (their phonemes)."""
     cons = list(consonants)
     room = onset - earliest
     while cons:
@@ -255,11 +277,11 @@ def fit_consonants(consonants: Sequence[Consonant], onset: float, earliest: floa
         del cons[drop]
     else:
         return []
-    out: list[tuple[str, float]] = []
+    out: list[tuple[Consonant, float]] = []
     t = onset
     for c, length in zip(reversed(cons), reversed(lengths)):
         t -= length
-        out.append((c.shape, t))
+        out.append((c, t))
     out.reverse()
     return out
 
@@ -274,7 +296,7 @@ class MouthPlacer:
         self.track = track
         self._held_start: float | None = None   # held vowel (or rest) of the previous event
         self._held_min = 0.0
-        self._tail: tuple[str, ...] = ()        # vowel shapes after the held one, not yet placed
+        self._tail: tuple[tuple[str, str], ...] = ()   # (shape, phoneme) after the held one, not yet placed
         self._last_start = -math.inf            # start of the last placed shape
 
     def lead(self, k: int, time_of: Callable[[float], float], commit: bool = True) -> list[Placed]:
@@ -285,7 +307,8 @@ class MouthPlacer:
         if not math.isfinite(onset):
             return []
         earliest = -math.inf if self._held_start is None else self._held_start + self._held_min
-        placed = [Placed(s, t, "consonant", k) for s, t in fit_consonants(e.lead, onset, earliest)]
+        placed = [Placed(c.shape, t, "consonant", k, c.phoneme)
+                  for c, t in fit_consonant_list(e.lead, onset, earliest)]
         # the previous syllable's tail (diphthong end, elided vowel) just before
         # these consonants, if the held vowel keeps its minimum
         stop = placed[0].start if placed else onset
@@ -293,8 +316,8 @@ class MouthPlacer:
         if self._tail and self._held_start is not None:
             room = stop - (self._held_start + max(MIN_SHAPE, self._held_min))
             n = min(len(self._tail), int(room // GLIDE_S + 1e-9))
-            for j, shape in enumerate(self._tail[len(self._tail) - n:]):
-                tail.append(Placed(shape, stop - (n - j) * GLIDE_S, "vowel", k - 1))
+            for j, (shape, sound) in enumerate(self._tail[len(self._tail) - n:]):
+                tail.append(Placed(shape, stop - (n - j) * GLIDE_S, "vowel", k - 1, sound))
         out = tail + placed
         if commit:
             self._tail = ()
@@ -313,16 +336,17 @@ class MouthPlacer:
             return [Placed("rest", onset, "rest", k)]
         end = time_of(e.end)
         sung = end - onset if math.isfinite(end) else math.inf
+        sounds = e.sounds if len(e.sounds) == len(e.vowels) else tuple(SHAPE_SOUND.get(v, "ə") for v in e.vowels)
         pre = e.vowels[:e.held]
         # elided vowels before the held one, when the note leaves the held
         # vowel its minimum; else the held vowel alone, on the onset
         if pre and sung >= len(pre) * GLIDE_S + MIN_SHAPE:
-            out = [Placed(s, onset + j * GLIDE_S, "vowel", k) for j, s in enumerate(pre)]
+            out = [Placed(s, onset + j * GLIDE_S, "vowel", k, sounds[j]) for j, s in enumerate(pre)]
             held_start = onset + len(pre) * GLIDE_S
         else:
             out = []
             held_start = onset
-        out.append(Placed(e.vowels[e.held], held_start, "vowel", k))
+        out.append(Placed(e.vowels[e.held], held_start, "vowel", k, sounds[e.held]))
         self._held_start = held_start
         self._held_min = min(MIN_SHAPE, max(0.0, sung - (held_start - onset)))
         if len(e.notes) > 1:
@@ -332,7 +356,7 @@ class MouthPlacer:
             if math.isfinite(last) and math.isfinite(end):
                 keep = last + min(MIN_SHAPE, end - last) - held_start
                 self._held_min = max(self._held_min, keep)
-        self._tail = e.vowels[e.held + 1:]
+        self._tail = tuple(zip(e.vowels[e.held + 1:], sounds[e.held + 1:]))
         self._last_start = held_start
         return out
 

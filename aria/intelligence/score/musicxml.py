@@ -43,6 +43,8 @@ class SungNote:
     text: str | None          # cleaned syllable ("de al" for an elision)
     syllabic: str | None      # single, begin, middle, end
     fermata: bool = False
+    slur: bool = False        # slurred to the next note (a leap under it is sung with portamento)
+    dynamic: float | None = None   # the loudness mark in force (0–1, music21's volume scale), None: unmarked
 
     @property
     def end(self) -> float:
@@ -351,6 +353,7 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
     notes: list[SungNote] = []
     tempos: list[tuple[float, float]] = []
     open_ties: dict[int, int] = {}        # pitch → index in notes of a note a tie continues
+    dynamic: float | None = None
     for m in part.getElementsByClass("Measure"):
         m_off = float(m.offset)
         occurrence = occurrence_at.get(m_off, 1)
@@ -363,6 +366,7 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
             if bpm:
                 tempos.append((m_off + float(mm.getOffsetInHierarchy(m)), float(bpm)))
         flat = m.flatten()
+        marks = sorted((float(d.offset), d) for d in flat.getElementsByClass("Dynamic")) if vocal else []
         if vocal:
             chosen: dict[float, object] = {}
             for n in flat.notes:
@@ -395,18 +399,39 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
                 prev = notes[i]
                 if abs(prev.end - beat) < 1e-6:
                     notes[i] = SungNote(prev.beat, beat + dur - prev.beat, prev.pitch, prev.bar, prev.text,
-                                        prev.syllabic, prev.fermata or _fermata(n))
+                                        prev.syllabic, prev.fermata or _fermata(n), _slurred(n) if vocal else False,
+                                        prev.dynamic)
                     if tie == "stop":
                         del open_ties[pitch]
                     continue
             syllabic = (lyric.syllabic or "single") if text else None
-            notes.append(SungNote(beat, dur, pitch, number, text, syllabic, _fermata(n)))
+            while marks and marks[0][0] <= float(n.offset) + 1e-6:
+                dynamic = _volume(marks.pop(0)[1], dynamic)
+            notes.append(SungNote(beat, dur, pitch, number, text, syllabic, _fermata(n), _slurred(n), dynamic))
             if tie in ("start", "continue"):
                 open_ties[pitch] = len(notes) - 1
             else:
                 open_ties.pop(pitch, None)
     notes.sort(key=lambda s: (s.beat, s.pitch))
     return _Events(notes, tempos)
+
+
+def _slurred(n) -> bool:
+    """Is ``n`` under a slur that goes on past it?"""
+    try:
+        sites = n.getSpannerSites()
+    except Exception:
+        return False
+    return any("Slur" in sp.classes and not sp.isLast(n) for sp in sites)
+
+
+def _volume(mark, current: float | None) -> float | None:
+    """A dynamic mark's loudness (music21's 0–1 volume scale: p ≈ 0.36, f ≈ 0.78)."""
+    try:
+        value = mark.volumeScalar
+    except Exception:
+        return current
+    return float(value) if value is not None else current
 
 
 def _top(n) -> int:

@@ -28,7 +28,7 @@ from aria.intelligence.conductor.clock import MusicalClock
 from aria.intelligence.score.chase import seconds_between, standing_cues
 from aria.intelligence.score.lipsync import MIN_SHAPE, LipTrack, MouthPlacer, Placed, Silence, Syllable
 from aria.intelligence.score.musicxml import Score
-from aria.intelligence.score.performance import Cue, Performance
+from aria.intelligence.score.performance import Breath, Cue, Performance
 from aria.music.notes import Note, read_midi_file
 from aria.music.scheduler import Accompaniment
 
@@ -56,8 +56,11 @@ class Scheduled:
     name: str
 
 
-class _Singer:
-    """One actor's lip-sync track and where the player is in it."""
+class Singer:
+    """One actor's lip-sync track and where the player is in it. What is
+    due is worked out here, from the clock as it is when asked; the player
+    hands it to the compositor (mouth shapes) and to its listeners (the
+    singing voice), so both follow one placement."""
 
     def __init__(self, actor: str, track: LipTrack, group: str):
         self.actor, self.track, self.group = actor, track, group
@@ -80,6 +83,54 @@ class _Singer:
         self.phase = "lead"
         self.next_entry = next((i for i, b in enumerate(self.entries) if b >= beat - 1e-9), len(self.entries))
 
+    def due(self, time_of: Callable[[float], float], limit: float) -> list[tuple[Placed, float]]:
+        """The shapes (with their phonemes) that start by ``limit``, placed
+        now, each with the beat it belongs to."""
+        events = self.track.events
+        out: list[tuple[Placed, float]] = []
+        while self.k < len(events):
+            k = self.k
+            if self.phase == "lead":
+                placed = self.placer.lead(k, time_of, commit=False)
+                due = placed[0].start if placed else time_of(events[k].beat)
+                if not math.isfinite(due) or due > limit:
+                    break
+                out.extend((p, events[p.event].beat if p.event >= 0 else events[k].beat)
+                           for p in self.placer.lead(k, time_of))
+                self.phase = "body"
+            else:
+                due = time_of(events[k].beat)
+                if not math.isfinite(due) or due > limit:
+                    break
+                out.extend((p, events[k].beat) for p in self.placer.body(k, time_of))
+                self.k += 1
+                self.phase = "lead"
+        return out
+
+    def breaths_due(self, clock: MusicalClock, breath: "Breath", score: Score, t: float,
+                    limit: float) -> list[tuple[float, float]]:
+        """(start, onset) of the breaths before entries that start by
+        ``limit``: ``breath.beats`` counted beats before the entry, never
+        before its rest begins, and only with 150 ms or more to breathe."""
+        out: list[tuple[float, float]] = []
+        if not breath.beats:
+            return out
+        while self.next_entry < len(self.entries):
+            entry = self.entries[self.next_entry]
+            ahead = breath.beats * score.bar_at(entry).beat_unit     # counted beats → quarter notes
+            when = clock.time_of(max(0.0, entry - ahead))
+            rest = self.rest_starts.get(entry, -math.inf)
+            if math.isfinite(rest):
+                when = max(when, clock.time_of(rest) + MIN_SHAPE)
+            if not math.isfinite(when) or when > limit:
+                break
+            self.next_entry += 1
+            onset = clock.time_of(entry)
+            if not math.isfinite(onset) or onset - max(when, t) < 0.15:
+                continue          # no time left to breathe (a seek, a late start)
+            out.append((max(when, t), onset))
+        return out
+
 
 class ScorePlayer:
     """Plays a :class:`Performance` on ``show`` through ``clock``."""
@@ -98,10 +149,12 @@ class ScorePlayer:
         self.log: list[Scheduled] = []
         self._lock = threading.RLock()
         self._pending_cameras: list[tuple[float, str]] = []
-        self.singers: list[_Singer] = []
+        self.singers: list[Singer] = []
+        # told of every mouth shape and breath as it is placed: (actor, kind, Placed or (start, onset))
+        self.listeners: list[Callable[[str, str, object], object]] = []
         for member in performance.singers():
             name = performance.actor_names[member.actor]
-            self.singers.append(_Singer(name, tracks[member.part], member.lipsync_group))
+            self.singers.append(Singer(name, tracks[member.part], member.lipsync_group))
         self.cues: tuple[Cue, ...] = performance.cues
         self._cue = 0
         self._chase_at: float | None = None          # a seek's beat, chased at the next frame
@@ -303,29 +356,13 @@ class ScorePlayer:
                 self.clock.set_tempo(max(when, t), 60.0 / bpm)
                 self.log.append(Scheduled(when, beat, None, "tempo", f"{bpm:g}"))
 
-    def _lipsync(self, singer: _Singer, t: float, limit: float) -> None:
-        events = singer.track.events
-        time_of = self.clock.time_of
-        while singer.k < len(events):
-            k = singer.k
-            if singer.phase == "lead":
-                placed = singer.placer.lead(k, time_of, commit=False)
-                due = placed[0].start if placed else time_of(events[k].beat)
-                if not math.isfinite(due) or due > limit:
-                    return
-                for p in singer.placer.lead(k, time_of):
-                    self._shape(singer, p, t, events[p.event].beat if p.event >= 0 else events[k].beat)
-                singer.phase = "body"
-            else:
-                due = time_of(events[k].beat)
-                if not math.isfinite(due) or due > limit:
-                    return
-                for p in singer.placer.body(k, time_of):
-                    self._shape(singer, p, t, events[k].beat)
-                singer.k += 1
-                singer.phase = "lead"
+    def _lipsync(self, singer: Singer, t: float, limit: float) -> None:
+        for p, beat in singer.due(self.clock.time_of, limit):
+            self._shape(singer, p, t, beat)
+            for listener in self.listeners:
+                listener(singer.actor, "shape", dataclasses.replace(p, start=max(p.start, t)))
 
-    def _shape(self, singer: _Singer, p: Placed, t: float, beat: float) -> None:
+    def _shape(self, singer: Singer, p: Placed, t: float, beat: float) -> None:
         at = max(p.start, t)
         try:
             self.show.compositor.execute(singer.actor, singer.group, p.shape,
@@ -335,24 +372,9 @@ class ScorePlayer:
             return
         self.log.append(Scheduled(at, beat, singer.actor, p.kind, p.shape))
 
-    def _breaths(self, singer: _Singer, t: float, limit: float) -> None:
+    def _breaths(self, singer: Singer, t: float, limit: float) -> None:
         b = self.performance.breath
-        if not b.beats:
-            return
-        while singer.next_entry < len(singer.entries):
-            entry = singer.entries[singer.next_entry]
-            ahead = b.beats * self.score.bar_at(entry).beat_unit     # counted beats → quarter notes
-            when = self.clock.time_of(max(0.0, entry - ahead))
-            rest = singer.rest_starts.get(entry, -math.inf)
-            if math.isfinite(rest):
-                when = max(when, self.clock.time_of(rest) + MIN_SHAPE)
-            if not math.isfinite(when) or when > limit:
-                return
-            singer.next_entry += 1
-            onset = self.clock.time_of(entry)
-            if not math.isfinite(onset) or onset - max(when, t) < 0.15:
-                continue          # no time left to breathe (a seek, a late start)
-            at = max(when, t)
+        for at, onset in singer.breaths_due(self.clock, b, self.score, t, limit):
             length = onset - at
             comp = self.show.compositor
             try:
@@ -367,6 +389,8 @@ class ScorePlayer:
                              Overrides(intensity=BREATH_MOUTH, time_in=min(0.2, length / 3), time_dur=HOLD,
                                        time_out=CROSSFADE), at=at)
             self.log.append(Scheduled(at, self.clock.beat_at(at), singer.actor, "breath", b.action))
+            for listener in self.listeners:
+                listener(singer.actor, "breath", (at, onset))
 
     def _cues(self, t: float, limit: float) -> None:
         while self._cue < len(self.cues):
