@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.edit",
     "aria.commands.lipsync",
     "aria.commands.render",
+    "aria.commands.sing",
     "aria.commands.perform",
 )
 
