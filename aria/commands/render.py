@@ -35,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--melody", action="store_true", help="play the singers' lines on the synthesizer too")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
     parser.add_argument("--no-audio", action="store_true", help="video only")
+    parser.add_argument("--no-voices", action="store_true", help="the accompaniment without the singing voices")
+    parser.add_argument("--stems", metavar="DIR",
+                        help="also write each singer's voice, the accompaniment and the mix as WAVs in DIR "
+                             "(from the video's first frame)")
     parser.add_argument("--preset", default="superfast",
                         help="libx264 preset (ultrafast … veryslow; default superfast)")
     parser.add_argument("--crf", type=int, default=23, help="libx264 quality, lower is better (default 23)")
@@ -57,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     options = RenderOptions(size=args.size, fps=args.fps, seconds=args.seconds, seed=args.seed, baton=args.baton,
                             start_bar=args.start_bar, camera=args.camera, samples=args.samples,
                             melody=args.melody, soundfont=args.soundfont, audio=not args.no_audio,
-                            preset=args.preset, crf=args.crf)
+                            preset=args.preset, crf=args.crf, voices=not args.no_voices, stems=args.stems)
     try:
         result = render(args.score, args.output, options)
     except SourceError as exc:
@@ -72,7 +76,10 @@ def run(args: argparse.Namespace) -> int:
     except RuntimeError as exc:        # no EGL context
         print(f"aria render: {exc}", file=sys.stderr)
         return 1
+    sung = result.voices
+    voices = (f", voices {', '.join(sung.singers) or 'none'}, {sung.lufs:.1f} LUFS, peak {sung.peak_dbfs:.1f} dBFS"
+              if sung is not None else "")
     print(f"aria render: {result.path}: {result.frames} frames, {result.seconds:.2f} s at {args.fps:g} fps, "
-          f"{args.size[0]}x{args.size[1]}, audio {result.synth} ({result.notes} notes); "
+          f"{args.size[0]}x{args.size[1]}, audio {result.synth} ({result.notes} notes){voices}; "
           f"{result.wall:.1f} s wall ({result.speed:.2f} video-s per wall-s)", file=sys.stderr)
     return 0

@@ -42,6 +42,8 @@ class RenderOptions:
     audio: bool = True
     preset: str = "superfast"
     crf: int = 23
+    voices: bool = True                   # the cast's singing voices in the mix
+    stems: str | None = None              # a folder for each singer's voice and the accompaniment as WAVs
 
 
 @dataclass
@@ -53,6 +55,8 @@ class RenderResult:
     synth: str                     # fluidsynth, builtin or none
     notes: int
     cameras: list[tuple[float, str]] = field(default_factory=list)
+    voices: object = None                 # aria.voice.sing.RenderVoices: stems, loudness, warnings
+    mouths: list = field(default_factory=list)   # the score player's log: every mouth shape as the video got it
 
     @property
     def speed(self) -> float:
@@ -173,8 +177,12 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     with tempfile.TemporaryDirectory(prefix="aria-render-") as tmp:
         wav = None
         which, notes = "none", 0
+        voices = None
         if options.audio:
+            from aria.voice.sing import mix_render
             samples, which, notes = render_audio(production, clock, seconds, options)
+            samples, voices = mix_render(production, events, samples, seconds, options.fps, options.seed,
+                                         options.stems, options.voices, stream)
             wav = Path(tmp) / "accompaniment.wav"
             write_wav(wav, samples, RATE)
         bar = Progress(frames, options.fps, stream) if progress is None else None
@@ -194,4 +202,5 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
                     progress(i + 1, frames)
         if bar is not None:
             bar.finish()
-    return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras)
+    return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras, voices,
+                        [e for e in production.player.log if e.kind in ("vowel", "consonant", "rest")])

@@ -73,3 +73,35 @@ def loudness(samples: np.ndarray, rate: int) -> float:
 def peak_dbfs(samples: np.ndarray) -> float:
     peak = float(np.max(np.abs(samples))) if len(samples) else 0.0
     return 20 * np.log10(peak) if peak > 0 else -np.inf
+
+
+def band_envelope(x: np.ndarray, rate: int, lo: float = 200.0, hi: float = 1500.0,
+                  hop: float = 0.002, window: float = 0.008) -> tuple[np.ndarray, np.ndarray]:
+    """(RMS of the vowel band, times): the first formant's region, where
+    vowels are loud and the noise of most consonants is not."""
+    from scipy.signal import butter, sosfiltfilt
+    sos = butter(4, [lo / (rate / 2), hi / (rate / 2)], btype="band", output="sos")
+    y = sosfiltfilt(sos, np.asarray(x, dtype=np.float64))
+    n, step = int(window * rate), int(hop * rate)
+    power = np.convolve(y * y, np.ones(n) / n, mode="same")
+    idx = np.arange(0, len(y), step)
+    return np.sqrt(power[idx]), idx / rate
+
+
+def vowel_onset(envelope: np.ndarray, times: np.ndarray, near: float, search: float = 0.1,
+                settle: float = 0.04) -> float | None:
+    """Where a vowel expected near ``near`` begins in the audio: the last
+    crossing of half its steady level (the band envelope's median from
+    ``settle`` after ``near`` for 60 ms) going backwards from there, within
+    ``search`` of ``near``. None when the vowel is not louder than what
+    comes before it (a sonorant lead, a legato line)."""
+    steady = (times >= near + settle) & (times <= near + settle + 0.06)
+    if not steady.any():
+        return None
+    level = float(np.median(envelope[steady]))
+    start = int(np.searchsorted(times, near + settle))
+    stop = int(np.searchsorted(times, near - search))
+    for i in range(start, stop - 1, -1):
+        if envelope[i] < 0.5 * level:
+            return float(times[i + 1])
+    return None

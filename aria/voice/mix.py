@@ -6,8 +6,8 @@ voices sit :data:`VOICE_OVER_ACCOMPANIMENT` dB over the accompaniment, the
 sum is brought to the target (−16 LUFS integrated, the streaming level) and
 a look-ahead peak limiter keeps every sample at or under the ceiling
 (−1 dBFS); the gain is measured again after limiting and trimmed, so the
-result is on target. Stems get the same gains as the mix, so they add up
-to it (less what the limiter took)."""
+result is on target. Stems get the same gains as the mix (the limiter's
+too), so they add up to it, sample for sample."""
 
 from __future__ import annotations
 
@@ -40,21 +40,21 @@ def _lufs(x: np.ndarray, rate: int) -> float:
     return value if math.isfinite(value) else -math.inf
 
 
-def limit(x: np.ndarray, rate: int, ceiling: float) -> np.ndarray:
-    """A look-ahead peak limiter: the gain falls ahead of any peak over
-    ``ceiling`` (linear) so that it is met exactly, and recovers smoothly."""
+def limiter_gain(x: np.ndarray, rate: int, ceiling: float) -> np.ndarray:
+    """A look-ahead peak limiter's gain for ``x``: it falls ahead of any
+    peak over ``ceiling`` (linear) so that the peak meets it exactly, and
+    recovers smoothly."""
     a = np.abs(x).astype(np.float64)
     need = np.minimum(1.0, ceiling / np.maximum(a, 1e-12))
     if need.min() >= 1.0:
-        return x.copy()
+        return need
     ahead = max(1, int(LOOKAHEAD * rate))
     # the lowest gain needed within the look-ahead either side of each sample,
     # then a box of half that width: a ramp down before a peak, the plateau
     # at it (so the peak meets the ceiling), a ramp back up after it
     g = minimum_filter1d(need, size=2 * ahead + 1, mode="nearest")
     g = uniform_filter1d(g, size=ahead, mode="nearest")
-    g = np.minimum(g, need)
-    return (x * g).astype(np.float32)
+    return np.minimum(g, need)
 
 
 def mix(accompaniment: np.ndarray | None, voices: dict[str, np.ndarray], rate: int,
@@ -83,15 +83,15 @@ def mix(accompaniment: np.ndarray | None, voices: dict[str, np.ndarray], rate: i
                    level, _peak_db(total), 0.0)
     ceiling = 10 ** (ceiling_db / 20)
     gain_db = target - level
-    out = total
     for _ in range(4):
-        out = limit(total * 10 ** (gain_db / 20), rate, ceiling)
+        g = limiter_gain(total * 10 ** (gain_db / 20), rate, ceiling) * 10 ** (gain_db / 20)
+        out = total * g
         miss = target - _lufs(out, rate)
         if abs(miss) < 0.05:
             break
         gain_db += miss
-    k = 10 ** (gain_db / 20)
-    return Mix(out.astype(np.float32), {n: (s * k).astype(np.float32) for n, s in stems.items()},
+    # the stems through the same gains: they add up to the mix
+    return Mix(out.astype(np.float32), {n: (s * g).astype(np.float32) for n, s in stems.items()},
                _lufs(out, rate), _peak_db(out), gain_db)
 
 

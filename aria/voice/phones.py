@@ -139,10 +139,11 @@ def parts(voice: VoiceType, phoneme: str) -> tuple[Part, ...]:
         stop, band, voiced = affricates[p]
         return (Part(0.45, voiced * 0.7, bar if voiced else None, burst=stop),
                 Part(0.55, voiced, bar if voiced else None, band, 1.0))
-    fricatives = {"s": ("s", 0.0), "z": ("s", 0.45), "ʃ": ("sh", 0.0), "ʒ": ("sh", 0.45), "f": ("f", 0.0),
-                  "v": ("f", 0.55), "θ": ("f", 0.0), "ð": ("f", 0.5), "h": ("h", 0.0), "x": ("x", 0.0),
-                  "ç": ("sh", 0.0), "χ": ("x", 0.0), "ɣ": ("x", 0.4), "ɕ": ("sh", 0.0), "ʑ": ("sh", 0.45),
-                  "β": ("f", 0.6)}
+    # voiced fricatives: a weak murmur under the noise (some 10 dB under a vowel)
+    fricatives = {"s": ("s", 0.0), "z": ("s", 0.3), "ʃ": ("sh", 0.0), "ʒ": ("sh", 0.3), "f": ("f", 0.0),
+                  "v": ("f", 0.32), "θ": ("f", 0.0), "ð": ("f", 0.3), "h": ("h", 0.0), "x": ("x", 0.0),
+                  "ç": ("sh", 0.0), "χ": ("x", 0.0), "ɣ": ("x", 0.3), "ɕ": ("sh", 0.0), "ʑ": ("sh", 0.3),
+                  "β": ("f", 0.35)}
     if p in fricatives:
         band, voiced = fricatives[p]
         level = 0.6 if voiced else 1.0

@@ -4,6 +4,7 @@ conductor's clock, placed frame by frame as the video's mouths are)."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -104,3 +105,36 @@ def sing_production(production, events, seconds: float, fps: float, seed: int = 
                                        production.performance.breath, production.score)
     stems = render_lines(lines, conductor.clock.time_of, seconds, seed, gesture_of(conductor))
     return Sung(stems, RATE, warnings, {line.spec.actor: line for line in lines})
+
+
+@dataclass
+class RenderVoices:
+    """What the voices of a render came to."""
+
+    singers: list[str]
+    lufs: float
+    peak_dbfs: float
+    warnings: list[str]
+    stems: list[Path]
+    lines: dict[str, LineBuilder]
+
+
+def mix_render(production, events, accompaniment: np.ndarray, seconds: float, fps: float, seed: int = 0,
+               stems: str | Path | None = None, voices: bool = True, stream=None
+               ) -> tuple[np.ndarray, RenderVoices]:
+    """The render's sound: the voices sung on the recorded conductor with
+    the accompaniment, loudness-normalised; with ``stems`` a WAV per singer,
+    the accompaniment and the mix there. Warnings go to ``stream``."""
+    from aria.voice.mix import mix, write_stems
+
+    stream = stream if stream is not None else sys.stderr
+    sung = sing_production(production, events, seconds, fps, seed) if voices else Sung({}, RATE)
+    warnings = list(sung.warnings)
+    if voices and not sung.stems:
+        warnings.append("no vocal part is cast to a singer: the accompaniment only")
+    result = mix(accompaniment, sung.stems, RATE)
+    written = write_stems(stems, result, RATE) if stems is not None else []
+    for w in warnings:
+        stream.write(f"aria render: warning: {w}\n")
+    return result.samples, RenderVoices(list(sung.stems), result.lufs, result.peak_dbfs, warnings, written,
+                                        sung.lines)
