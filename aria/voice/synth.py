@@ -117,7 +117,7 @@ class VoiceSynth:
         self._segments: list[_Segment] = []
         self._seg_starts: list[float] = []
         self._bursts: list[tuple[float, int, float]] = []
-        self._tone_starts: list[float] = []
+        self._tone_arrays: tuple[np.ndarray, ...] = ()
 
     # -- the timeline --------------------------------------------------------------
     def extend(self, phones: Iterable[Phone] = (), tones: Iterable[Tone] = (),
@@ -177,7 +177,18 @@ class VoiceSynth:
         self._segments = segments
         self._seg_starts = [s.start for s in segments]
         self._bursts = sorted(bursts)
-        self._tone_starts = [t.start for t in self.tones]
+        tones = self.tones
+        starts = np.array([t.start for t in tones])
+        begin, end = starts.copy(), starts.copy()
+        for i in range(1, len(tones)):
+            # each tone's transition from the previous one: [begin, end]
+            if tones[i].glide:
+                begin[i], end[i] = starts[i] - PORTAMENTO + 0.03, starts[i] + 0.03
+            else:
+                begin[i], end[i] = starts[i] - LEGATO / 2, starts[i] + LEGATO / 2
+            begin[i] = max(begin[i], end[i - 1])
+        self._tone_arrays = (starts, np.array([t.pitch for t in tones]), np.array([t.level for t in tones]),
+                             begin, end, np.array([t.length for t in tones]))
         self._dirty = False
 
     # -- control frames ------------------------------------------------------------
@@ -238,23 +249,11 @@ class VoiceSynth:
 
     def _pitch(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(MIDI pitch with transitions and vibrato, loudness level) per frame."""
-        tones = self.tones
         n = times.size
-        if not tones:
+        if not self.tones:
             return np.full(n, 60.0), np.full(n, 0.7)
-        starts = np.asarray(self._tone_starts)
-        pitches = np.array([t.pitch for t in tones])
-        levels = np.array([t.level for t in tones])
-        # each tone's transition from the previous one: [begin, end]
-        begin = starts.copy()
-        end = starts.copy()
-        for i in range(1, len(tones)):
-            if tones[i].glide:
-                begin[i], end[i] = starts[i] - PORTAMENTO + 0.03, starts[i] + 0.03
-            else:
-                begin[i], end[i] = starts[i] - LEGATO / 2, starts[i] + LEGATO / 2
-            begin[i] = max(begin[i], end[i - 1])
-        i = np.clip(np.searchsorted(begin, times, side="right") - 1, 0, len(tones) - 1)
+        starts, pitches, levels, begin, end, lengths = self._tone_arrays
+        i = np.clip(np.searchsorted(begin, times, side="right") - 1, 0, len(starts) - 1)
         prev = pitches[np.maximum(i - 1, 0)]
         span = np.maximum(end[i] - begin[i], 1e-6)
         x = np.clip((times - begin[i]) / span, 0.0, 1.0)
@@ -266,7 +265,6 @@ class VoiceSynth:
                          levels[i])
         # vibrato: late on long notes, depth growing, one phase for the whole line
         v = self.voice
-        lengths = np.array([t.length for t in tones])
         since = times - starts[i]
         depth = np.clip((since - v.vibrato_delay) / VIBRATO_RAMP, 0.0, 1.0)
         depth[lengths[i] < VIBRATO_MIN_NOTE] = 0.0
@@ -310,12 +308,12 @@ class VoiceSynth:
         self._bursts_at(times, noise)
         self._breaths_at(times, noise)
         pitch, level = self._pitch(times)
-        freqs = _smooth(freqs, wf)
-        widths = _smooth(widths, wf)
-        voicing = _smooth(voicing, wa)
-        noise = _smooth(noise, max(1, wa // 3))
-        keep = slice(wf, wf + count + 1)
-        freqs, widths, voicing, noise = freqs[keep], widths[keep], voicing[keep], noise[keep]
+        size = count + 1
+        freqs = _smooth(freqs, wf, size)
+        widths = _smooth(widths, wf, size)
+        voicing = _smooth(voicing, wa, size)
+        noise = _smooth(noise, max(1, wa // 3), size)
+        keep = slice(wf, wf + size)
         pitch, level = pitch[keep], level[keep]
         f0 = 440.0 * 2.0 ** ((pitch - 69.0) / 12.0)
         ramp = np.arange(HOP) / HOP
@@ -375,15 +373,14 @@ def _tract(fk: np.ndarray, freqs: np.ndarray, widths: np.ndarray) -> np.ndarray:
     return out
 
 
-def _smooth(x: np.ndarray, w: int) -> np.ndarray:
-    """A moving average over 2w+1 frames (edges held), along the first axis."""
-    if w <= 0:
-        return x
-    pad = [(w, w)] + [(0, 0)] * (x.ndim - 1)
-    padded = np.pad(x, pad, mode="edge")
-    c = np.cumsum(padded, axis=0)
+def _smooth(x: np.ndarray, w: int, size: int) -> np.ndarray:
+    """The middle ``size`` frames of a moving average over 2w+1 frames
+    along the first axis (``x`` has at least w frames of margin each side)."""
+    c = np.cumsum(x, axis=0)
     c = np.concatenate([np.zeros((1,) + x.shape[1:]), c], axis=0)
-    return (c[2 * w + 1:] - c[:-2 * w - 1]) / (2 * w + 1)
+    valid = (c[2 * w + 1:] - c[:-2 * w - 1]) / (2 * w + 1)
+    first = (len(valid) - size) // 2
+    return valid[first:first + size]
 
 
 def render_line(voice: VoiceType, phones: Sequence[Phone], tones: Sequence[Tone], seconds: float,
