@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aria.errors import FileError
 from aria.voice.line import LineBuilder, SingerSpec, conducted_lines, gesture_of, realized_line, singer_specs
 from aria.voice.synth import RATE, VoiceSynth
 from aria.voice.types import VoiceType, preset
@@ -39,9 +40,18 @@ def cast_voices(performance, actors: dict) -> list[tuple[str, str, VoiceType, st
     return out
 
 
-def no_lyrics_warning(specs: Sequence[SingerSpec]) -> list[str]:
-    return [f"{s.actor}: part {s.part.name!r} has no lyrics: sung on \"a\"" for s in specs
-            if not any(n.text for n in s.part.notes)]
+def input_warnings(specs: Sequence[SingerSpec]) -> list[str]:
+    """A part without lyrics (sung on "a"), words the phonemizer could not
+    read (sung on their vowels), one line each."""
+    from aria.intelligence.score.lipsync import unreadable
+    out = []
+    for s in specs:
+        if not any(n.text for n in s.part.notes):
+            out.append(f"{s.actor}: part {s.part.name!r} has no lyrics: sung on \"a\"")
+            continue
+        for syllable in unreadable(s.track):
+            out.append(f"{s.actor}: bar {syllable.bar}: cannot read {syllable.text!r}: sung on its vowels")
+    return out
 
 
 def render_lines(lines: Sequence[LineBuilder], time_of, seconds: float, seed: int = 0, gesture=None,
@@ -74,6 +84,8 @@ def sing(score: str | Path | None, part: str | None = None, tempo: float | None 
     actors = load_cast_actors(path)
     performance, parsed, tracks = prepare(path, actors)
     cast = cast_voices(performance, actors)
+    if not parsed.vocal:
+        raise FileError.single(parsed.path, 0, "no vocal part to sing (no part has lyrics or a singer's name)")
     if part is None:
         chosen = cast[0] if cast else ("singer", parsed.vocal[0].name, preset("tenor"), "Labial")
     else:
@@ -82,7 +94,7 @@ def sing(score: str | Path | None, part: str | None = None, tempo: float | None 
     if voice is not None:
         chosen = (chosen[0], chosen[1], preset(voice), chosen[3])
     specs, warnings = singer_specs(parsed, tracks, [chosen])
-    warnings = no_lyrics_warning(specs) + warnings
+    warnings = input_warnings(specs) + warnings
     clock = TempoMap.of(parsed, tempo or performance.tempo)
     line = realized_line(specs[0], clock, performance.breath, parsed)
     end = max((n.end for n in specs[0].part.notes), default=0.0)
@@ -97,7 +109,7 @@ def sing_production(production, events, seconds: float, fps: float, seed: int = 
     actors = {a.name: a for a in production.actors}
     cast = cast_voices(production.performance, actors)
     specs, warnings = singer_specs(production.score, production.tracks, cast)
-    warnings = no_lyrics_warning(specs) + warnings
+    warnings = input_warnings(specs) + warnings
     if not specs:
         return Sung({}, RATE, warnings)
     frames = max(1, int(round(seconds * fps)))

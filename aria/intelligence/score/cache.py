@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 from aria.intelligence.score.lipsync import LipTrack, compile_score
-from aria.intelligence.score.musicxml import Score, load_musicxml
+from aria.intelligence.score.musicxml import Score, load_musicxml, require_lyrics
 from aria.intelligence.score.phonemes import espeak_program
 
 FORMAT = 1
@@ -53,9 +53,11 @@ def cache_key(path: Path, verse: int, language: str | None, use_espeak: bool) ->
 
 
 def load_score(path: str | Path, verse: int = 1, language: str | None = None, use_cache: bool = True,
-               use_espeak: bool = True) -> tuple[Score, dict[str, LipTrack]]:
+               use_espeak: bool = True, strict: bool = True) -> tuple[Score, dict[str, LipTrack]]:
     """The score and one lip-sync track per vocal part, from the cache when
-    possible. Raises :class:`aria.errors.FileError` for unreadable files."""
+    possible. Raises :class:`aria.errors.FileError` for unreadable files
+    and, when ``strict``, for a score without lyrics (see
+    :func:`~aria.intelligence.score.musicxml.load_musicxml`)."""
     path = Path(path)
     folder = cache_dir() if use_cache else None
     entry = None
@@ -68,10 +70,13 @@ def load_score(path: str | Path, verse: int = 1, language: str | None = None, us
             if score.path != str(path):
                 from dataclasses import replace
                 score = replace(score, path=str(path))
-            return score, tracks
         except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ValueError, TypeError):
-            pass
-    score = load_musicxml(path, verse)
+            score = None
+        if score is not None:
+            if strict:
+                require_lyrics(score)
+            return score, tracks
+    score = load_musicxml(path, verse, strict=False)
     tracks = compile_score(score, language, use_espeak)
     if entry is not None:
         try:
@@ -82,4 +87,6 @@ def load_score(path: str | Path, verse: int = 1, language: str | None = None, us
             os.replace(tmp, entry)
         except OSError:
             pass          # a read-only home: slower next time, nothing worse
+    if strict:
+        require_lyrics(score)
     return score, tracks

@@ -24,6 +24,7 @@ squeezed consonants and notes that are themselves shorter; pauses under
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import unicodedata
 from collections.abc import Callable, Sequence
@@ -151,6 +152,18 @@ def _merge(consonants: Sequence[Consonant]) -> tuple[Consonant, ...]:
     return tuple(out)
 
 
+def letter_vowels(text: str) -> list[str]:
+    """The vowels a word's letters spell (accents dropped): what is sung of
+    a word the phonemizer cannot read."""
+    plain = unicodedata.normalize("NFD", text.lower())
+    return [ch for ch in plain if ch in "aeiou"] or ["ə"]     # none at all ("Hmm"): a hum
+
+
+def unreadable(track: LipTrack) -> list[Syllable]:
+    """The syllables whose phonemes have no vowel (sung on their letters' vowels)."""
+    return [e for e in track.syllables if e.text and not split_syllable(e.phonemes)[1]]
+
+
 def split_syllable(phonemes: Phonemes) -> tuple[list[str], list[str], list[str]]:
     """(onset consonants, vowels, coda consonants); consonants between two
     vowels of one syllable (rare: an elision over a consonant) are dropped
@@ -188,8 +201,12 @@ def vowel_sounds(vowels: Sequence[str]) -> tuple[tuple[str, ...], tuple[str, ...
 
 def compile_part(part: VocalPart, phonemizer: Phonemizer, bpm_at: Callable[[float], float],
                  rest_hold: float = REST_HOLD) -> LipTrack:
-    """The lip-sync events of one vocal part, in beats."""
+    """The lip-sync events of one vocal part, in beats. A part without any
+    lyric is sung on "a", a note a syllable; a syllable the phonemizer finds
+    no vowel in is sung on the vowels of its letters."""
     notes = part.notes
+    if notes and not any(n.text for n in notes):
+        notes = tuple(dataclasses.replace(n, text="a", syllabic="single") for n in notes)
     words = _words(notes)
     texts = [[notes[i].text or "" for i in w] for w in words]
     phon = phonemizer.words(texts)
@@ -224,6 +241,8 @@ def compile_part(part: VocalPart, phonemizer: Phonemizer, bpm_at: Callable[[floa
         if lyric_index >= 0:
             ph = by_note.get(lyric_index, ())
             onset, vowels, coda = split_syllable(ph)
+            if not vowels:
+                vowels = letter_vowels(notes[lyric_index].text or "")
             shapes, sounds, held = vowel_sounds(vowels) if vowels else last_shapes
             text = notes[lyric_index].text or ""
         else:

@@ -213,11 +213,15 @@ def _pick_lyric(n, verse: int, occurrence: int):
     return min(lyrics, key=lambda ly: ly.number or 0)
 
 
-def load_musicxml(path: str | Path, verse: int = 1) -> Score:
+def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True) -> Score:
     """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
 
-    Raises :class:`FileError` for unreadable files and for scores with no
-    lyrics at all (nothing for a singer to sing)."""
+    Raises :class:`FileError` for unreadable files and, when ``strict``,
+    for scores with no lyrics at all (nothing for a singer to sing; see
+    :func:`require_lyrics`). Otherwise such a score's parts named like
+    voices ("Voice", "Tenor", "Soprano" …) are its vocal parts, without
+    words (the singers sing them on "a"), and a score with none of those
+    has no vocal part (the accompaniment plays alone)."""
     import music21 as m21
 
     path = Path(path)
@@ -267,8 +271,14 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
             channel += 1
             accompaniment.extend(Note(n.beat, n.duration, n.pitch, 72, min(ch, 15)) for n in events.notes)
     if not vocal:
-        raise FileError.single(path, 0, "no part has lyrics: nothing to sing "
-                               "(vocal parts are found by their lyrics, not their names)")
+        # no lyrics anywhere: the parts named like voices are sung without words
+        for index, part in enumerate(played.parts):
+            if _VOICE_NAME.search(str(part_names[index])):
+                events = _part_events(part, occurrence_at, verse, vocal=True)
+                vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), False))
+                # every part went to the accompaniment, the index-th on this channel: out of it
+                channel = min(index if index < 9 else index + 1, 15)
+                accompaniment = [n for n in accompaniment if n.channel != channel]
     if not tempos:
         tempos[0.0] = 100.0
     tempo_list = sorted(tempos.items())
@@ -277,8 +287,24 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     # one mark per beat: keep the first (parts repeat the same mark)
     length = max((b.beat + b.length for b in bars), default=0.0)
     title = _title(parsed, path)
-    return Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
-                 tuple(tempo_list), tuple(bars), length, language_from_name(path), tuple(sorted(fermatas)))
+    score = Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
+                  tuple(tempo_list), tuple(bars), length, language_from_name(path), tuple(sorted(fermatas)))
+    if strict:
+        require_lyrics(score)
+    return score
+
+
+def require_lyrics(score: Score) -> None:
+    """FileError unless some part of ``score`` has lyrics."""
+    if not any(n.text for p in score.vocal for n in p.notes):
+        raise FileError.single(score.path, 0, "no part has lyrics: nothing to sing "
+                               "(vocal parts are found by their lyrics, not their names)")
+
+
+# a part named like a singer (used only when no part has lyrics)
+_VOICE_NAME = re.compile(r"\b(voice|vocals?|voce|voix|stimme|gesang|canto|chant|singer|soprano|sopran|mezzo|alto|"
+                         r"contralto|tenor|ténor|tenore|baritone?|bariton|bass|basso|basse)\b", re.IGNORECASE)
+
 
 
 def _has_repeats(parsed) -> bool:

@@ -506,7 +506,7 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
 
     music = Path(music)
     language = (language or language_from_name(music) or "it").lower()
-    score, _ = load_score(music, 1, language, use_cache)
+    score, _ = load_score(music, 1, language, use_cache, strict=False)
     loaded = dict(actors or {})
     cast, names = [], {}
     parts = list(score.vocal[:2])

@@ -526,5 +526,7 @@ def prepare(performance_path: "str | Path", actors: dict | None = None,
         performance = default_performance(path, actors, use_cache=use_cache)
     else:
         performance = load_performance(path, actors, use_cache)
-    score, tracks = load_score(performance.music, performance.verse, performance.language, use_cache)
+    # a bare MusicXML without words is still performed (sung on "a", or the
+    # accompaniment alone); a performance file's music was checked by its loader
+    score, tracks = load_score(performance.music, performance.verse, performance.language, use_cache, strict=False)
     return performance, score, tracks
