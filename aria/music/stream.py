@@ -217,8 +217,9 @@ class LiveSynthPort(mido.ports.BaseOutput):
 
     def __init__(self, sink, rate: int = 44100, latency: float = 0.03, block: int = 256,
                  clock: Callable[[], float] = time.perf_counter, voice: Voice = Voice(),
-                 preroll: float = 0.04, **kw):
-        self.synth = StreamingSynth(rate, voice)
+                 preroll: float = 0.04, synth=None, **kw):
+        # ``synth``: another block renderer (``position``, ``render(frames)``) to play: the singing voices
+        self.synth = synth if synth is not None else StreamingSynth(rate, voice)
         self.sink = sink
         self.rate = int(rate)
         self.latency = float(latency)
@@ -241,6 +242,11 @@ class LiveSynthPort(mido.ports.BaseOutput):
     def frame_of(self, t: float) -> int:
         _, origin = self._base
         return int(round((t - origin + self.latency) * self.rate))
+
+    def time_of_frame(self, frame: int) -> float:
+        """The due time (on this port's clock) of what sounds at ``frame``."""
+        _, origin = self._base
+        return frame / self.rate + origin - self.latency
 
     def use_clock(self, clock: Callable[[], float]) -> None:
         """Take ``clock`` (the scheduler's: a show's time, ``time.monotonic``)

@@ -205,18 +205,22 @@ def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput
     return None, f"silent: {what}" + (f"; {why}" if why else "") + " (use --midi-out PORT; aria render mixes the sound in)"
 
 
-def open_builtin_synth(rate: int = 44100) -> tuple[mido.ports.BaseOutput | None, str]:
-    """The built-in synthesizer playing live through a player program."""
+def open_builtin_synth(rate: int = 44100, synth=None,
+                       variable: str = "ARIA_AUDIO_PLAYER") -> tuple[mido.ports.BaseOutput | None, str]:
+    """The built-in synthesizer playing live through a player program
+    (``synth``: another block renderer instead, such as the singing voices,
+    with its own ``variable`` naming a player command)."""
     from aria.music.stream import LiveSynthPort, PlayerSink, player_command
-    custom = os.environ.get("ARIA_AUDIO_PLAYER", "").strip()
+    custom = os.environ.get(variable, "").strip()
     try:
         command = shlex.split(custom) if custom else player_command(rate)
-    except ValueError as exc:   # unbalanced quotes in $ARIA_AUDIO_PLAYER
-        return None, f"ARIA_AUDIO_PLAYER is not a command line ({exc})"
+    except ValueError as exc:   # unbalanced quotes in the variable
+        return None, f"{variable} is not a command line ({exc})"
     if not command:
         return None, "no audio device or player program (pw-cat, pacat, aplay) here"
     try:
         sink = PlayerSink(command)
     except OSError as e:
         return None, f"cannot start {command[0]}: {e.strerror or e}"
-    return LiveSynthPort(sink, rate=rate), f"built-in synthesizer through {os.path.basename(command[0])}"
+    what = "built-in synthesizer" if synth is None else "voices"
+    return LiveSynthPort(sink, rate=rate, synth=synth), f"{what} through {os.path.basename(command[0])}"

@@ -57,6 +57,7 @@ class LiveOptions:
     vmc_out: tuple[str, int] | None = None
     midi_out: str | None = None
     audio: bool = True                 # FluidSynth live audio when there is no --midi-out
+    voices: bool = True                # the singers' voices through their own audio player
     soundfont: str | None = None
     console: bool = True
     hud: bool = True
@@ -118,6 +119,8 @@ class LiveShow:
         self.vmc: list = []
         self.midi_port: Any = None
         self.audio_port: Any = None
+        self.voice_port: Any = None
+        self.voices: Any = None
         self.ended_at: float | None = None
         self.on_production: list[Callable[[Production], None]] = []
         self.frame_hooks: list[Callable[[Frame], None]] = []
@@ -297,6 +300,14 @@ class LiveShow:
             from aria.performing.audio import open_live_synth
             self.audio_port, why = open_live_synth(o.soundfont)
             self.say(f"accompaniment: {why}")
+        if o.audio and o.voices and self.production.performance.singers():
+            from aria.voice.live import open_live_voices
+            self.voice_port, voices, why = open_live_voices(seed=o.seed or 0)
+            self.say(f"singing: {why}")
+            if self.voice_port is not None:
+                self.voice_port.use_clock(self.clock.now)
+                self.on_production.append(voices.attach)
+                self.voices = voices
         if o.ifp:
             from aria.intelligence.ifp.server import IFPServer, ServerThread
             from aria.intelligence.ifp.auth import Users
@@ -313,6 +324,8 @@ class LiveShow:
             self.say("VMC out: " + ", ".join(f"{a.name} → {host}:{port + i}"
                                              for i, a in enumerate(self.production.actors)))
         self.play(self.production)
+        for warning in self.voices.warnings if self.voices is not None else ():
+            self.say(f"warning: {warning}")
 
     def _keep_ifp(self, stop: threading.Event) -> None:
         """Supervised: if the server's thread dies, this raises and the
@@ -389,7 +402,7 @@ class LiveShow:
             self.ifp.stop()
         for sender in self.vmc:
             sender.close()
-        for port in (self.midi_port, self.audio_port):
+        for port in (self.midi_port, self.audio_port, self.voice_port):
             close_quietly(port)
         if self.window is not None:
             self.window.close()

@@ -150,7 +150,8 @@ class ScorePlayer:
         self._lock = threading.RLock()
         self._pending_cameras: list[tuple[float, str]] = []
         self.singers: list[Singer] = []
-        # told of every mouth shape and breath as it is placed: (actor, kind, Placed or (start, onset))
+        # told of every mouth shape, breath and stop as it is placed:
+        # (actor, "shape" | "breath" | "stop", Placed | (start, onset) | time)
         self.listeners: list[Callable[[str, str, object], object]] = []
         for member in performance.singers():
             name = performance.actor_names[member.actor]
@@ -293,6 +294,8 @@ class ScorePlayer:
             for singer in self.singers:
                 self.show.compositor.execute(singer.actor, singer.group, "rest",
                                              Overrides(time_in=0.1, time_dur=HOLD, time_out=CROSSFADE), at=now)
+                for listener in self.listeners:
+                    listener(singer.actor, "stop", now)
 
     def seek(self, now: float, bar: int, beat: float = 1.0, occurrence: int = 1) -> bool:
         """Go to ``bar:beat`` (only while the clock is stopped, as on a
