@@ -4,8 +4,9 @@ Loudness is measured with a real ITU-R BS.1770-4 meter (pyloudnorm: K-
 weighting, 400 ms blocks, absolute and relative gates), not by peaks. The
 voices sit :data:`VOICE_OVER_ACCOMPANIMENT` dB over the accompaniment, the
 sum is brought to the target (−16 LUFS integrated, the streaming level) and
-a look-ahead peak limiter keeps every sample at or under the ceiling
-(−1 dBFS); the gain is measured again after limiting and trimmed, so the
+a look-ahead peak limiter keeps every sample at or under −2 dBFS, so that
+the AAC of the video, which overshoots the PCM's peaks a little, stays
+under −1 dBFS; the gain is measured again after limiting and trimmed, so the
 result is on target. Stems get the same gains as the mix (the limiter's
 too), so they add up to it, sample for sample."""
 
@@ -22,6 +23,7 @@ from aria.voice.measure import loudness
 
 TARGET_LUFS = -16.0
 CEILING_DBFS = -1.0
+CODEC_HEADROOM = 1.0                 # dB under the ceiling for the PCM: AAC overshoots by up to ~0.6 dB (measured)
 VOICE_OVER_ACCOMPANIMENT = 4.0       # dB: the singers in front of the piano
 LOOKAHEAD = 0.005                    # s: the limiter's look-ahead (its attack and release)
 
@@ -58,7 +60,7 @@ def limiter_gain(x: np.ndarray, rate: int, ceiling: float) -> np.ndarray:
 
 
 def mix(accompaniment: np.ndarray | None, voices: dict[str, np.ndarray], rate: int,
-        target: float = TARGET_LUFS, ceiling_db: float = CEILING_DBFS,
+        target: float = TARGET_LUFS, ceiling_db: float = CEILING_DBFS - CODEC_HEADROOM,
         voice_over: float = VOICE_OVER_ACCOMPANIMENT) -> Mix:
     """The voices and the accompaniment (any may be silent), balanced and
     brought to ``target`` LUFS with peaks at most ``ceiling_db`` dBFS."""

@@ -16,16 +16,17 @@ from dataclasses import dataclass
 
 from aria.voice.types import Formants, VoiceType
 
-# noise bands: (low Hz, high Hz) of a band-pass filter, and a level
+# noise bands: (low Hz, high Hz) of a band-pass filter, and a level — a
+# sibilant some 10 dB (RMS) under a loud vowel, bursts and /f/ weaker still
 BANDS: dict[str, tuple[float, float, float]] = {
-    "s": (4200.0, 9500.0, 0.55),
-    "sh": (1900.0, 6000.0, 0.45),
-    "f": (1200.0, 9000.0, 0.14),
-    "h": (600.0, 5500.0, 0.10),
-    "x": (1300.0, 4200.0, 0.25),
-    "p": (250.0, 1800.0, 0.35),
-    "t": (2800.0, 8500.0, 0.45),
-    "k": (1300.0, 3600.0, 0.45),
+    "s": (4200.0, 9500.0, 0.17),
+    "sh": (1900.0, 6000.0, 0.14),
+    "f": (1200.0, 9000.0, 0.05),
+    "h": (600.0, 5500.0, 0.05),
+    "x": (1300.0, 4200.0, 0.08),
+    "p": (250.0, 1800.0, 0.12),
+    "t": (2800.0, 8500.0, 0.14),
+    "k": (1300.0, 3600.0, 0.15),
 }
 BAND_NAMES: tuple[str, ...] = tuple(BANDS)
 

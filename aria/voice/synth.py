@@ -347,7 +347,7 @@ class VoiceSynth:
         asp_level = at_samples(voicing * level) * v.breathiness
         if np.any(asp_level > 0):
             pulsed = white * (0.35 + 0.65 * (0.5 + 0.5 * np.cos(phase)) ** 2)
-            out += 0.9 * asp_level * self._band(len(BAND_NAMES), pulsed)
+            out += 0.45 * asp_level * self._band(len(BAND_NAMES), pulsed)
         for j, name in enumerate(BAND_NAMES):
             env = noise[:, j]
             if not np.any(env > 1e-6):

@@ -65,9 +65,9 @@ def test_the_mix_is_at_minus_16_lufs_under_minus_1_dbfs(sung_render):
     result, folder = sung_render
     audio = audio_samples(result.path).astype(np.float64)        # the video's own sound (AAC)
     assert loudness(audio, 44100) == pytest.approx(-16.0, abs=1.0)
-    assert peak_dbfs(audio) <= -1.0 + 0.3                         # AAC may overshoot the PCM ceiling a little
+    assert peak_dbfs(audio) <= -1.0
     mix, rate = _wav(folder / "stems" / "mix.wav")
-    assert loudness(mix, rate) == pytest.approx(-16.0, abs=0.2) and peak_dbfs(mix) <= -1.0 + 0.01
+    assert loudness(mix, rate) == pytest.approx(-16.0, abs=0.2) and peak_dbfs(mix) <= -2.0 + 0.01   # room for AAC
     acc, _ = _wav(folder / "stems" / "accompaniment.wav")
     voice, _ = _wav(folder / "stems" / "giggio.wav")
     # the stems add up to the mix (to 16-bit rounding)

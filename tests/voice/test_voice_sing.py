@@ -46,7 +46,7 @@ def test_the_tenor_sings_the_written_notes_an_octave_down(mattinata_sung):
     assert np.mean(voiced) >= 0.95
     # loudness-normalised with a BS.1770 meter, peaks under the ceiling
     assert loudness(x, rate) == pytest.approx(-16.0, abs=0.5)
-    assert peak_dbfs(x) <= -1.0 + 0.01
+    assert peak_dbfs(x) <= -2.0 + 0.01           # the ceiling, with a dB for a codec's overshoot
 
 
 def test_same_input_same_samples(mattinata_sung, tmp_path):
