@@ -6,9 +6,10 @@ Speed, on one core (numpy's thread pools held to one thread):
   ``aria render`` do — seconds of voice per second of wall time, beside the
   built-in accompaniment synthesizer (aria.music.synth) rendering the
   piano part of the same score, the baseline;
-- live: the same line in 256-sample blocks (5.8 ms at 44.1 kHz, the live
-  output's block), each block timed: p50/p99 synthesis time as a share of
-  the block's length (goal: p99 ≤ 25 %).
+- live: the same line in the voice port's 512-sample blocks (11.6 ms at
+  44.1 kHz) and in the accompaniment's 256, each block timed (the thread's
+  CPU time, and wall time, which a shared machine's other jobs inflate):
+  p50/p99 synthesis time as a share of the block's length (goal: p99 ≤ 25 %).
 Measures (for docs/voice.md): the tenor's and the soprano's sustained
 /a e i o u/ at three pitches, F1/F2 by Burg LPC (aria.voice.measure), the
 nearest-centroid label against the Csound manual's "Formant values" table;
@@ -32,6 +33,8 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
+
+from aria.voice.live import BLOCK as LIVE_BLOCK  # noqa: E402
 
 
 def tenor_line():
@@ -153,12 +156,14 @@ def main() -> int:
         seconds = min(end, 30.0) if args.quick else end
         speed, samples = offline(line, clock, seconds)
         baseline = accompaniment(score, clock, seconds)
-        cpu, wall = live_blocks(line, clock, min(seconds, 20.0))
+        cpu, wall = live_blocks(line, clock, min(seconds, 20.0), LIVE_BLOCK)
+        small, _ = live_blocks(line, clock, min(seconds, 20.0), 256)
         print(f"offline: voice {speed:.1f}x real time ({seconds:.0f} s of Giggio's Mattinata); "
               f"built-in accompaniment synth {baseline:.1f}x on the same span (baseline)")
-        print(f"live 256-sample blocks: synthesis CPU time p50 {100 * np.median(cpu):.1f} %, "
-              f"p99 {100 * np.percentile(cpu, 99):.1f} % of the block's 5.8 ms (goal p99 ≤ 25 %); "
-              f"wall time p50 {100 * np.median(wall):.1f} %, p99 {100 * np.percentile(wall, 99):.1f} %")
+        print(f"live {LIVE_BLOCK}-sample blocks (the voice port's): synthesis CPU time p50 {100 * np.median(cpu):.1f} %, "
+              f"p99 {100 * np.percentile(cpu, 99):.1f} % of the block's {LIVE_BLOCK / 44.1:.1f} ms (goal p99 ≤ 25 %); "
+              f"wall time p50 {100 * np.median(wall):.1f} %, p99 {100 * np.percentile(wall, 99):.1f} %; "
+              f"256-sample blocks: CPU p50 {100 * np.median(small):.1f} %, p99 {100 * np.percentile(small, 99):.1f} %")
         if not args.quick:
             for row in vowels():
                 print(row)

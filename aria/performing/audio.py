@@ -205,8 +205,8 @@ def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput
     return None, f"silent: {what}" + (f"; {why}" if why else "") + " (use --midi-out PORT; aria render mixes the sound in)"
 
 
-def open_builtin_synth(rate: int = 44100, synth=None,
-                       variable: str = "ARIA_AUDIO_PLAYER") -> tuple[mido.ports.BaseOutput | None, str]:
+def open_builtin_synth(rate: int = 44100, synth=None, variable: str = "ARIA_AUDIO_PLAYER",
+                       block: int = 256) -> tuple[mido.ports.BaseOutput | None, str]:
     """The built-in synthesizer playing live through a player program
     (``synth``: another block renderer instead, such as the singing voices,
     with its own ``variable`` naming a player command)."""
@@ -223,4 +223,4 @@ def open_builtin_synth(rate: int = 44100, synth=None,
     except OSError as e:
         return None, f"cannot start {command[0]}: {e.strerror or e}"
     what = "built-in synthesizer" if synth is None else "voices"
-    return LiveSynthPort(sink, rate=rate, synth=synth), f"{what} through {os.path.basename(command[0])}"
+    return LiveSynthPort(sink, rate=rate, block=block, synth=synth), f"{what} through {os.path.basename(command[0])}"

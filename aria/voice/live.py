@@ -27,6 +27,7 @@ from aria.voice.line import LineBuilder, SingerSpec, singer_specs
 from aria.voice.synth import RATE, Phone, Tone, VoiceSynth
 
 LOOKAHEAD = 0.2          # s: notes are handed to the synthesizer this far ahead of the audio
+BLOCK = 512              # samples (11.6 ms) a block: well inside the port's 30 ms latency
 
 
 class _Voice:
@@ -131,7 +132,7 @@ def open_live_voices(rate: int = RATE, seed: int = 0) -> tuple[object | None, Li
     is); the port None, with why, where there is no audio device."""
     from aria.performing.audio import open_builtin_synth
     voices = LiveVoices(rate, seed, gain=0.5)
-    port, what = open_builtin_synth(rate, synth=voices, variable="ARIA_VOICE_PLAYER")
+    port, what = open_builtin_synth(rate, synth=voices, variable="ARIA_VOICE_PLAYER", block=BLOCK)
     if port is not None:
         voices.time_of_frame = port.time_of_frame
     return port, voices, what

@@ -334,7 +334,10 @@ class VoiceSynth:
         amp = k ** (-tilt[None, :]) * _tract(fk, freqs, widths)
         amp *= (voicing * level * GAIN)[None, :]
         amp[fk > top] = 0.0
-        amp = amp.astype(np.float32)
+        # harmonics 70 dB under the loudest are not worth their sines
+        loud = np.flatnonzero(amp.max(axis=1) > 3e-4 * max(float(amp.max()), 1e-12))
+        kmax = int(loud[-1]) + 1 if loud.size else 1
+        amp = amp[:kmax].astype(np.float32)
         kk = np.arange(1, kmax + 1, dtype=np.float32)[:, None]
         sines = np.sin(kk * phase[None, :]).reshape(kmax, count, HOP)
         # amplitudes ramp linearly across each frame: Σ (A0 + r·dA) sin

@@ -11,7 +11,8 @@ from aria.voice.measure import loudness, peak_dbfs
 
 from voice_fixtures import aria, f0_track, pitch_errors, read_wav
 
-TEMPO = 160.0          # twice the printed 80: half the length, every eighth still 187 ms
+TEMPO = 80.0           # the printed tempo (at twice it, the consonants before a short note's
+                       # successor take more than half of its 187 ms: not a held note)
 
 
 @pytest.fixture(scope="module")
