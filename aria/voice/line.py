@@ -37,6 +37,28 @@ class SingerSpec:
     track: LipTrack
     pitches: tuple[int, ...]
     group: str = "Labial"
+    levels: tuple[float, ...] = ()       # the dynamic mark in force at each note (0–1)
+
+    def tone(self, i: int, start: float, end: float, gesture: float = 0.5) -> Tone:
+        """Note ``i`` as a tone from ``start`` to ``end`` (seconds; inf:
+        held), louder or softer with the conductor's ``gesture`` (0–1)."""
+        notes = self.part.notes
+        n, prev = notes[i], notes[i - 1] if i > 0 else None
+        glide = (prev is not None and prev.slur and abs(prev.end - n.beat) < 1e-6
+                 and abs(self.pitches[i] - self.pitches[i - 1]) >= LEAP)
+        level = self.levels[i] if self.levels else DEFAULT_LEVEL
+        louder = 0.8 + 0.4 * gesture
+        return Tone(start, float(self.pitches[i]), float(min(1.0, max(0.15, level * louder))), glide,
+                    end - start if math.isfinite(end) else math.inf)
+
+
+def dynamic_levels(part: VocalPart) -> tuple[float, ...]:
+    """The dynamic mark in force at each note (unmarked: :data:`DEFAULT_LEVEL`)."""
+    out, level = [], DEFAULT_LEVEL
+    for n in part.notes:
+        level = n.dynamic if n.dynamic is not None else level
+        out.append(level)
+    return tuple(out)
 
 
 def sung_pitches(part: VocalPart, voice: VoiceType, shift: int) -> tuple[tuple[int, ...], list[str]]:
@@ -116,24 +138,15 @@ class LineBuilder:
 
 def tones_for(spec: SingerSpec, time_of: Callable[[float], float], onsets: dict[float, float] | None = None,
               gesture: Callable[[float], float] | None = None) -> list[Tone]:
-    notes = spec.part.notes
     onsets = onsets or {}
     out: list[Tone] = []
-    level = DEFAULT_LEVEL
-    for i, n in enumerate(notes):
+    for i, n in enumerate(spec.part.notes):
         start = onsets.get(n.beat)
         if start is None:
             start = time_of(n.beat)
         if not math.isfinite(start):
             break                             # the clock never gets there (a hold at the end)
-        end = time_of(n.end)
-        level = n.dynamic if n.dynamic is not None else level
-        louder = 1.0 if gesture is None else 0.8 + 0.4 * gesture(start)
-        prev = notes[i - 1] if i > 0 else None
-        glide = (prev is not None and prev.slur and abs(prev.end - n.beat) < 1e-6
-                 and abs(spec.pitches[i] - spec.pitches[i - 1]) >= LEAP)
-        out.append(Tone(start, float(spec.pitches[i]), float(min(1.0, max(0.15, level * louder))), glide,
-                        end - start if math.isfinite(end) else math.inf))
+        out.append(spec.tone(i, start, time_of(n.end), 0.5 if gesture is None else gesture(start)))
     return out
 
 
@@ -146,7 +159,7 @@ def singer_specs(score: Score, tracks: dict[str, LipTrack], cast: Iterable[tuple
         part = score.part(part_name)
         pitches, w = sung_pitches(part, voice, part.octave_shift(voice.name))
         warnings.extend(f"{actor}: {x}" for x in w)
-        specs.append(SingerSpec(actor, voice, part, tracks[part.name], pitches, group))
+        specs.append(SingerSpec(actor, voice, part, tracks[part.name], pitches, group, dynamic_levels(part)))
     return specs, warnings
 
 

@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from aria.voice.line import LineBuilder, SingerSpec, singer_specs
-from aria.voice.synth import RATE, Phone, Tone, VoiceSynth
+from aria.voice.synth import RATE, Phone, VoiceSynth
 
 LOOKAHEAD = 0.2          # s: notes are handed to the synthesizer this far ahead of the audio
 BLOCK = 512              # samples (11.6 ms) a block: well inside the port's 30 ms latency
@@ -49,6 +49,7 @@ class LiveVoices:
         self.time_of_frame: Callable[[int], float] = lambda frame: frame / self.rate
         self._voices: dict[str, _Voice] = {}
         self._clock = None
+        self._beats: list = []
         self._inbox: list[tuple[str, str, object]] = []
         self._lock = threading.Lock()
         self.warnings: list[str] = []
@@ -68,6 +69,7 @@ class LiveVoices:
         with self._lock:
             self._voices = voices
             self._clock = production.clock
+            self._beats = production.conductor.beats
             self._inbox.clear()
         production.player.listeners.append(self.hear)
 
@@ -107,20 +109,15 @@ class LiveVoices:
         """Hand over the notes the clock reaches by ``until``."""
         notes = v.spec.part.notes
         onsets = v.builder.vowel_onsets()
+        beats = self._beats
         added = []
         while v.next_note < len(notes):
-            i = v.next_note
-            n = notes[i]
+            n = notes[v.next_note]
             start = onsets.get(n.beat, clock.time_of(n.beat))
             if not math.isfinite(start) or start > until:
                 break
-            end = clock.time_of(n.end)
-            prev = notes[i - 1] if i > 0 else None
-            glide = (prev is not None and prev.slur and abs(prev.end - n.beat) < 1e-6
-                     and abs(v.spec.pitches[i] - v.spec.pitches[i - 1]) >= 3)
-            level = next((m.dynamic for m in reversed(notes[:i + 1]) if m.dynamic is not None), 0.62)
-            added.append(Tone(start, float(v.spec.pitches[i]), level, glide,
-                              end - start if math.isfinite(end) else math.inf))
+            gesture = beats[-1].dynamics if beats else 0.5      # the conductor's last stroke
+            added.append(v.spec.tone(v.next_note, start, clock.time_of(n.end), gesture))
             v.next_note += 1
         if added:
             v.synth.extend(tones=added)

@@ -334,8 +334,9 @@ class VoiceSynth:
         amp = k ** (-tilt[None, :]) * _tract(fk, freqs, widths)
         amp *= (voicing * level * GAIN)[None, :]
         amp[fk > top] = 0.0
-        # harmonics 70 dB under the loudest are not worth their sines
-        loud = np.flatnonzero(amp.max(axis=1) > 3e-4 * max(float(amp.max()), 1e-12))
+        # harmonics under 1e-6 (120 dB under full scale, far under a 16-bit
+        # step) are not worth their sines
+        loud = np.flatnonzero(amp.max(axis=1) > 1e-6)
         kmax = int(loud[-1]) + 1 if loud.size else 1
         amp = amp[:kmax].astype(np.float32)
         kk = np.arange(1, kmax + 1, dtype=np.float32)[:, None]

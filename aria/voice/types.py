@@ -10,7 +10,7 @@ voice's formants, scaled (see :data:`PRESETS`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from types import MappingProxyType
 from collections.abc import Mapping
 from typing import Any
@@ -188,14 +188,3 @@ def _formant_list(value: Any, old: Formants) -> Formants:
         raise ValueError("formant frequencies must rise")
     return tuple(out)
 
-
-@dataclass(frozen=True)
-class Cast:
-    """A singer: the actor's name, its voice type and the written-to-sung
-    octave shift of the part it sings."""
-
-    actor: str
-    voice: VoiceType
-    part: str
-    shift: int = 0
-    extra: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))

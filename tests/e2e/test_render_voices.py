@@ -76,7 +76,6 @@ def test_the_mix_is_at_minus_16_lufs_under_minus_1_dbfs(sung_render):
 
 
 def test_the_same_render_sings_the_same_samples(sung_render, tmp_path):
-    from aria.music.synth import write_wav
     from aria.performing.production import Production
     from aria.performing.render import open_recording
     from aria.voice.sing import sing_production

@@ -4,7 +4,6 @@ nobody can read, notes out of the voice's range, a score with no voice."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from voice_fixtures import aria, f0_track, read_wav
 

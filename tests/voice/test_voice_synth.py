@@ -79,7 +79,8 @@ def test_blocks_do_not_change_the_samples_and_seeds_fix_the_noise():
     while sum(len(p) for p in parts) < len(whole):
         parts.append(synth.render(min(sizes[i % len(sizes)], len(whole) - sum(len(p) for p in parts))))
         i += 1
-    np.testing.assert_allclose(np.concatenate(parts), whole, atol=1e-5)
+    # the same samples, to well under a 16-bit step (harmonics under 1e-6 are skipped per block)
+    np.testing.assert_allclose(np.concatenate(parts), whole, rtol=0, atol=2e-5)
     again = render_line(tenor, phones, tones, 1.4, seed=3)
     assert np.array_equal(again, render_line(tenor, phones, tones, 1.4, seed=3))
     assert not np.array_equal(again, render_line(tenor, phones, tones, 1.4, seed=4))
