@@ -4,8 +4,8 @@ Frame i is the show at time i / fps, a virtual clock: the recorded
 conductor's events due by that time go to the conductor, the show steps
 (score player, compositing, rigs, clips) and the stage draws it through EGL.
 The accompaniment is rendered offline on the clock the same events conduct
-(FluidSynth when available, else the built-in synthesizer) and muxed in as
-AAC. With the same score, log, size, fps and seed the frames are identical."""
+(FluidSynth when available, else the built-in synthesizer), the cast's
+voices are sung on it (aria.voice) and the mix is muxed in as AAC. With the same score, log, size, fps and seed the frames are identical."""
 
 from __future__ import annotations
 

@@ -71,7 +71,8 @@ class LiveVoices:
             self._clock = production.clock
             self._beats = production.conductor.beats
             self._inbox.clear()
-        production.player.listeners.append(self.hear)
+        if self.hear not in production.player.listeners:
+            production.player.listeners.append(self.hear)
 
     def hear(self, actor: str, kind: str, what) -> None:
         """The score player's listener (its frame thread): kept for the audio thread."""
