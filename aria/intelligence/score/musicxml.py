@@ -44,6 +44,8 @@ class SungNote:
     text: str | None          # cleaned syllable ("de al" for an elision)
     syllabic: str | None      # single, begin, middle, end
     fermata: bool = False
+    slur: bool = False        # slurred to the next note (a leap under it is sung with portamento)
+    dynamic: float | None = None   # the loudness mark in force (0–1, music21's volume scale), None: unmarked
 
     @property
     def end(self) -> float:
@@ -207,11 +209,15 @@ def _pick_lyric(n, verse: int, occurrence: int):
     return min(lyrics, key=lambda ly: ly.number or 0)
 
 
-def load_musicxml(path: str | Path, verse: int = 1) -> Score:
+def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True) -> Score:
     """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
 
-    Raises :class:`FileError` for unreadable files and for scores with no
-    lyrics at all (nothing for a singer to sing)."""
+    Raises :class:`FileError` for unreadable files and, when ``strict``,
+    for scores with no lyrics at all (nothing for a singer to sing; see
+    :func:`require_lyrics`). Otherwise such a score's parts named like
+    voices ("Voice", "Tenor", "Soprano" …) are its vocal parts, without
+    words (the singers sing them on "a"), and a score with none of those
+    has no vocal part (the accompaniment plays alone)."""
     import music21 as m21
 
     path = Path(path)
@@ -261,8 +267,14 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
             channel += 1
             accompaniment.extend(Note(n.beat, n.duration, n.pitch, 72, min(ch, 15)) for n in events.notes)
     if not vocal:
-        raise FileError.single(path, 0, "no part has lyrics: nothing to sing "
-                               "(vocal parts are found by their lyrics, not their names)")
+        # no lyrics anywhere: the parts named like voices are sung without words
+        for index, part in enumerate(played.parts):
+            if _VOICE_NAME.search(str(part_names[index])):
+                events = _part_events(part, occurrence_at, verse, vocal=True)
+                vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), False))
+                # every part went to the accompaniment, the index-th on this channel: out of it
+                channel = min(index if index < 9 else index + 1, 15)
+                accompaniment = [n for n in accompaniment if n.channel != channel]
     if not tempos:
         tempos[0.0] = 100.0
     tempo_list = sorted(tempos.items())
@@ -272,9 +284,25 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     length = max((b.beat + b.length for b in bars), default=0.0)
     title = _title(parsed, path)
     language = musicxml_language(path)
-    return Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
-                 tuple(tempo_list), tuple(bars), length, language.code if language else None,
-                 tuple(sorted(fermatas)))
+    score = Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
+                  tuple(tempo_list), tuple(bars), length, language.code if language else None,
+                  tuple(sorted(fermatas)))
+    if strict:
+        require_lyrics(score)
+    return score
+
+
+def require_lyrics(score: Score) -> None:
+    """FileError unless some part of ``score`` has lyrics."""
+    if not any(n.text for p in score.vocal for n in p.notes):
+        raise FileError.single(score.path, 0, "no part has lyrics: nothing to sing "
+                               "(vocal parts are found by their lyrics, not their names)")
+
+
+# a part named like a singer (used only when no part has lyrics)
+_VOICE_NAME = re.compile(r"\b(voice|vocals?|voce|voix|stimme|gesang|canto|chant|singer|soprano|sopran|mezzo|alto|"
+                         r"contralto|tenor|ténor|tenore|baritone?|bariton|bass|basso|basse)\b", re.IGNORECASE)
+
 
 
 def _has_repeats(parsed) -> bool:
@@ -349,6 +377,7 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
     notes: list[SungNote] = []
     tempos: list[tuple[float, float]] = []
     open_ties: dict[int, int] = {}        # pitch → index in notes of a note a tie continues
+    dynamic: float | None = None
     for m in part.getElementsByClass("Measure"):
         m_off = float(m.offset)
         occurrence = occurrence_at.get(m_off, 1)
@@ -361,6 +390,7 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
             if bpm:
                 tempos.append((m_off + float(mm.getOffsetInHierarchy(m)), float(bpm)))
         flat = m.flatten()
+        marks = sorted((float(d.offset), d) for d in flat.getElementsByClass("Dynamic")) if vocal else []
         if vocal:
             chosen: dict[float, object] = {}
             for n in flat.notes:
@@ -393,18 +423,39 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
                 prev = notes[i]
                 if abs(prev.end - beat) < 1e-6:
                     notes[i] = SungNote(prev.beat, beat + dur - prev.beat, prev.pitch, prev.bar, prev.text,
-                                        prev.syllabic, prev.fermata or _fermata(n))
+                                        prev.syllabic, prev.fermata or _fermata(n), _slurred(n) if vocal else False,
+                                        prev.dynamic)
                     if tie == "stop":
                         del open_ties[pitch]
                     continue
             syllabic = (lyric.syllabic or "single") if text else None
-            notes.append(SungNote(beat, dur, pitch, number, text, syllabic, _fermata(n)))
+            while marks and marks[0][0] <= float(n.offset) + 1e-6:
+                dynamic = _volume(marks.pop(0)[1], dynamic)
+            notes.append(SungNote(beat, dur, pitch, number, text, syllabic, _fermata(n), _slurred(n), dynamic))
             if tie in ("start", "continue"):
                 open_ties[pitch] = len(notes) - 1
             else:
                 open_ties.pop(pitch, None)
     notes.sort(key=lambda s: (s.beat, s.pitch))
     return _Events(notes, tempos)
+
+
+def _slurred(n) -> bool:
+    """Is ``n`` under a slur that goes on past it?"""
+    try:
+        sites = n.getSpannerSites()
+    except Exception:
+        return False
+    return any("Slur" in sp.classes and not sp.isLast(n) for sp in sites)
+
+
+def _volume(mark, current: float | None) -> float | None:
+    """A dynamic mark's loudness (music21's 0–1 volume scale: p ≈ 0.36, f ≈ 0.78)."""
+    try:
+        value = mark.volumeScalar
+    except Exception:
+        return current
+    return float(value) if value is not None else current
 
 
 def _top(n) -> int:

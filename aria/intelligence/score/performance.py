@@ -508,7 +508,7 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
     music = Path(music)
     found = musicxml_language(music)
     language = (language or (found.code if found else None) or "it").lower()
-    score, _ = load_score(music, 1, language, use_cache)
+    score, _ = load_score(music, 1, language, use_cache, strict=False)
     loaded = dict(actors or {})
     cast, names = [], {}
     parts = list(score.vocal[:2])
