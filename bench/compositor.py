@@ -1,18 +1,38 @@
-"""Compositor speed: µs per actor-frame on one core.
+"""Compositor speed: µs per actor-frame on one core, and against three.js.
 
 Each actor runs what a singer runs: breathing and blinking (the defaults of
 Tabela I.3's NaoIntencionais), one emotion, and a lip-sync sequence that starts
-a new mouth shape every 150 ms (each superseding the last: a crossfade).
-Printed per actor count; the 1000-actor figure comes last."""
+a new mouth shape every 150 ms (each superseding the last: a crossfade), on
+Giggio's 17 channels. The time counted per frame is the frame's commands (the
+new mouth shapes) and the composition of every actor.
+
+With ``--peer`` (and node on the PATH) the same work runs on three.js's
+AnimationMixer too (bench/peers/: one mixer per actor, NumberKeyframeTracks on
+morphTargetInfluences, ``crossFadeTo`` for each new mouth shape), installed
+with npm into a temporary folder, and both figures are printed side by side
+with their ratio.
+
+Run: .venv/bin/python bench/compositor.py [--peer] [--quick]
+The last line is ``compositor us per actor-frame: X`` (1000 actors) or, with
+``--peer``, ``compositor aria/three.js worst ratio: X`` (goal: ≤ 1.0)."""
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
 from aria.actions.compositor import Compositor, Overrides  # noqa: E402
@@ -20,30 +40,36 @@ from aria.actor import load_actor  # noqa: E402
 
 SHAPES = ("AI", "E", "O", "U", "etc", "L", "WQ", "MBP", "FV", "rest")
 FPS = 60.0
+WARMUP = 1.0
+SYLLABLE = 0.15         # a new mouth shape this often
+CROSSFADE = 0.05        # its rise (and the last one's fall), as the lip-sync overrides give it
+STAGGER = 0.002         # actors start their syllables this much apart
+SECONDS = {1: 4.0, 10: 4.0, 100: 3.0, 1000: 2.0}
+PEERS = Path(__file__).resolve().parent / "peers"
 
 
-def measure(actors: int, seconds: float, warmup: float = 1.0) -> float:
+def measure(actors: int, seconds: float, warmup: float = WARMUP) -> float:
+    """Aria's µs per actor-frame for ``actors`` singers over ``seconds``."""
     giggio = load_actor("giggio")
     comp = Compositor(seed=1)
     names = [f"giggio{i}" for i in range(actors)]
     for name in names:
         comp.add_actor(name, giggio.actions, giggio.expressions)
         comp.execute(name, "Emocoes", "feliz", Overrides(time_dur=1e6), at=0.0)
-    frames = int((warmup + seconds) * FPS)
-    syllable = 0.15
-    next_shape = [0.002 * i for i in range(actors)]      # staggered
+    frames = int(round((warmup + seconds) * FPS))
+    mouth = Overrides(time_in=CROSSFADE, time_dur=SYLLABLE - CROSSFADE, time_out=0.06)
+    next_shape = [STAGGER * i for i in range(actors)]
     shape_index = [i % len(SHAPES) for i in range(actors)]
     elapsed = 0.0
     counted = 0
     for k in range(frames):
         t = k / FPS
+        start = time.perf_counter()
         for i, name in enumerate(names):
             while next_shape[i] <= t:
-                comp.execute(name, "Labial", SHAPES[shape_index[i]],
-                             Overrides(time_in=0.05, time_dur=syllable - 0.05, time_out=0.06), at=next_shape[i])
+                comp.execute(name, "Labial", SHAPES[shape_index[i]], mouth, at=next_shape[i])
                 shape_index[i] = (shape_index[i] + 1) % len(SHAPES)
-                next_shape[i] += syllable
-        start = time.perf_counter()
+                next_shape[i] += SYLLABLE
         comp.evaluate(t)
         if t >= warmup:
             elapsed += time.perf_counter() - start
@@ -51,17 +77,96 @@ def measure(actors: int, seconds: float, warmup: float = 1.0) -> float:
     return elapsed / counted / actors * 1e6
 
 
-def main() -> int:
+def peer_workload(seconds: dict[int, float]) -> dict:
+    """The same singer for three.js: Giggio's channels, his mouth shapes' weights,
+    and looping keyframed clips standing in for breathing, blinking and the emotion."""
+    giggio = load_actor("giggio")
+    channels = list(giggio.expressions.channels)
+    rng = np.random.default_rng(1)
+
+    def weights(expression: str) -> dict[str, float]:
+        return dict(giggio.expressions.resolve(expression).weights)
+
+    def keyed(duration: float, rate: float, scale: dict[str, float], shape) -> list:
+        times = np.arange(0.0, duration + 1e-9, 1.0 / rate)
+        return [[c, times.tolist(), (w * shape(times)).tolist()] for c, w in scale.items()]
+
+    def noise(times: np.ndarray) -> np.ndarray:
+        values = rng.uniform(-1.0, 1.0, len(times))
+        values[-1] = values[0]                      # loops without a jump
+        return values
+
+    def blink(times: np.ndarray) -> np.ndarray:
+        return np.isin(np.round(times * 10).astype(int), (11, 31, 32)).astype(float)
+
+    breathing = (keyed(8.0, 10.0, weights("rotx"), lambda t: 0.1 * np.sin(2 * np.pi * t / 8.0))
+                 + keyed(8.0, 10.0, weights("rotz"), lambda t: 0.4 * noise(t))
+                 + keyed(8.0, 10.0, weights("olho_hor"), lambda t: 3.0 * noise(t)))
+    loops = [{"name": "respirar", "duration": 8.0, "tracks": breathing},
+             {"name": "pisca", "duration": 4.0, "tracks": keyed(4.0, 10.0, weights("pisca"), blink)},
+             {"name": "feliz", "duration": 6.0,
+              "tracks": keyed(6.0, 10.0, weights("feliz"), lambda t: 1.0 + 0.7 * noise(t))}]
+    shapes = []
+    for name in SHAPES:
+        scale = weights(name) or {"ahh": 0.0}       # "rest" moves nothing: a track at 0
+        shapes.append({"name": name, "duration": 1.0,
+                       "tracks": [[c, [0.0, 1.0], [w, w]] for c, w in scale.items()]})
+    return {"channels": channels, "fps": FPS, "warmup": WARMUP, "seconds": {str(n): s for n, s in seconds.items()},
+            "counts": list(seconds), "syllable": SYLLABLE, "crossfade": CROSSFADE, "stagger": STAGGER,
+            "loops": loops, "shapes": shapes}
+
+
+def run_peer(seconds: dict[int, float]) -> dict[int, float] | None:
+    """three.js's µs per actor-frame per actor count, or None without node and npm."""
+    node, npm = shutil.which("node"), shutil.which("npm")
+    if node is None or npm is None:
+        print("peer: node or npm not found, three.js not measured", flush=True)
+        return None
+    with tempfile.TemporaryDirectory(prefix="aria-peer-") as tmp:
+        folder = Path(tmp)
+        for name in ("package.json", "three_mixer.mjs"):
+            shutil.copy(PEERS / name, folder / name)
+        installed = subprocess.run([npm, "install", "--no-audit", "--no-fund", "--loglevel=error"],
+                                   cwd=folder, capture_output=True, text=True)
+        if installed.returncode != 0:
+            print(f"peer: npm install failed: {installed.stderr.strip().splitlines()[-1:]}", flush=True)
+            return None
+        version = json.loads((folder / "node_modules/three/package.json").read_text())["version"]
+        work = folder / "workload.json"
+        work.write_text(json.dumps(peer_workload(seconds)))
+        ran = subprocess.run([node, "three_mixer.mjs", str(work)], cwd=folder, capture_output=True, text=True)
+        if ran.returncode != 0:
+            print(f"peer: three.js run failed: {ran.stderr.strip()[-500:]}", flush=True)
+            return None
+        node_version = subprocess.run([node, "--version"], capture_output=True, text=True).stdout.strip()
+        print(f"peer: three.js {version} (r{version.split('.')[1]}) on node {node_version}", flush=True)
+        rows = [json.loads(line) for line in ran.stdout.splitlines() if line.startswith("{")]
+        return {row["actors"]: row["us_per_actor_frame"] for row in rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--peer", action="store_true", help="also run three.js's AnimationMixer (needs node and npm)")
+    parser.add_argument("--quick", action="store_true", help="a quarter of the frames")
+    args = parser.parse_args(argv)
+    seconds = {n: s / 4 if args.quick else s for n, s in SECONDS.items()}
+    peer = run_peer(seconds) if args.peer else None
     with threadpool_limits(1):
         rows = []
-        for actors, seconds in ((1, 4.0), (10, 4.0), (100, 3.0), (1000, 2.0)):
-            us = measure(actors, seconds)
+        for actors, span in seconds.items():
+            us = measure(actors, span)
             rows.append((actors, us))
-            print(f"{actors:>5} actors: {us:8.2f} us per actor-frame  ({us * actors / 1000:.2f} ms per frame)",
-                  flush=True)
-    print(f"compositor us per actor-frame: {rows[-1][1]:.2f}")
+            line = f"{actors:>5} actors: aria {us:8.2f} us per actor-frame  ({us * actors / 1000:.3f} ms per frame)"
+            if peer is not None and actors in peer:
+                line += f" | three.js {peer[actors]:7.2f} | aria/three.js {us / peer[actors]:6.2f}"
+            print(line, flush=True)
+    if peer is not None:
+        ratios = [us / peer[n] for n, us in rows if n in peer]
+        print(f"compositor aria/three.js worst ratio: {max(ratios):.2f}")
+    else:
+        print(f"compositor us per actor-frame: {rows[-1][1]:.2f}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(argv=None))
