@@ -116,14 +116,18 @@ def peer_workload(seconds: dict[int, float]) -> dict:
             "loops": loops, "shapes": shapes}
 
 
-def run_peer(seconds: dict[int, float]) -> dict[int, float] | None:
-    """three.js's µs per actor-frame per actor count, or None without node and npm."""
-    node, npm = shutil.which("node"), shutil.which("npm")
-    if node is None or npm is None:
-        print("peer: node or npm not found, three.js not measured", flush=True)
-        return None
-    with tempfile.TemporaryDirectory(prefix="aria-peer-") as tmp:
-        folder = Path(tmp)
+class Peer:
+    """three.js installed into a temporary folder; :meth:`measure` runs one actor count in a fresh node."""
+
+    def __init__(self, folder: Path, node: str):
+        self.folder, self.node = folder, node
+
+    @classmethod
+    def install(cls, folder: Path) -> "Peer | None":
+        node, npm = shutil.which("node"), shutil.which("npm")
+        if node is None or npm is None:
+            print("peer: node or npm not found, three.js not measured", flush=True)
+            return None
         for name in ("package.json", "three_mixer.mjs"):
             shutil.copy(PEERS / name, folder / name)
         installed = subprocess.run([npm, "install", "--no-audit", "--no-fund", "--loglevel=error"],
@@ -132,41 +136,51 @@ def run_peer(seconds: dict[int, float]) -> dict[int, float] | None:
             print(f"peer: npm install failed: {installed.stderr.strip().splitlines()[-1:]}", flush=True)
             return None
         version = json.loads((folder / "node_modules/three/package.json").read_text())["version"]
-        work = folder / "workload.json"
-        work.write_text(json.dumps(peer_workload(seconds)))
-        ran = subprocess.run([node, "three_mixer.mjs", str(work)], cwd=folder, capture_output=True, text=True)
-        if ran.returncode != 0:
-            print(f"peer: three.js run failed: {ran.stderr.strip()[-500:]}", flush=True)
-            return None
         node_version = subprocess.run([node, "--version"], capture_output=True, text=True).stdout.strip()
         print(f"peer: three.js {version} (r{version.split('.')[1]}) on node {node_version}", flush=True)
-        rows = [json.loads(line) for line in ran.stdout.splitlines() if line.startswith("{")]
-        return {row["actors"]: row["us_per_actor_frame"] for row in rows}
+        return cls(folder, node)
+
+    def measure(self, actors: int, seconds: float) -> float:
+        work = self.folder / "workload.json"
+        work.write_text(json.dumps(peer_workload({actors: seconds})))
+        ran = subprocess.run([self.node, "three_mixer.mjs", str(work)], cwd=self.folder,
+                             capture_output=True, text=True, check=True)
+        return json.loads(ran.stdout.splitlines()[-1])["us_per_actor_frame"]
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--peer", action="store_true", help="also run three.js's AnimationMixer (needs node and npm)")
     parser.add_argument("--quick", action="store_true", help="a quarter of the frames")
+    parser.add_argument("--repeat", type=int, default=2,
+                        help="runs of each side per actor count, alternating; the best of each is shown "
+                             "(other processes on a shared machine only ever add time)")
     args = parser.parse_args(argv)
     seconds = {n: s / 4 if args.quick else s for n, s in SECONDS.items()}
-    peer = run_peer(seconds) if args.peer else None
-    with threadpool_limits(1):
+    with tempfile.TemporaryDirectory(prefix="aria-peer-") as tmp:
+        peer = Peer.install(Path(tmp)) if args.peer else None
+        print(f"{FPS:g} fps, {WARMUP:g} s warm-up, best of {args.repeat} runs each", flush=True)
         rows = []
-        for actors, span in seconds.items():
-            us = measure(actors, span)
-            rows.append((actors, us))
-            line = f"{actors:>5} actors: aria {us:8.2f} us per actor-frame  ({us * actors / 1000:.3f} ms per frame)"
-            if peer is not None and actors in peer:
-                line += f" | three.js {peer[actors]:7.2f} | aria/three.js {us / peer[actors]:6.2f}"
-            print(line, flush=True)
+        with threadpool_limits(1):
+            for actors, span in seconds.items():
+                ours, theirs = [], []
+                for _ in range(max(1, args.repeat)):
+                    if peer is not None:
+                        theirs.append(peer.measure(actors, span))
+                    ours.append(measure(actors, span))
+                us = min(ours)
+                line = (f"{actors:>5} actors: aria {us:8.2f} us per actor-frame "
+                        f"({us * actors / 1000:.3f} ms per frame)")
+                if theirs:
+                    line += f" | three.js {min(theirs):7.2f} | aria/three.js {us / min(theirs):6.2f}"
+                rows.append((actors, us, min(theirs) if theirs else None))
+                print(line, flush=True)
     if peer is not None:
-        ratios = [us / peer[n] for n, us in rows if n in peer]
-        print(f"compositor aria/three.js worst ratio: {max(ratios):.2f}")
+        print(f"compositor aria/three.js worst ratio: {max(us / th for _, us, th in rows):.2f}")
     else:
         print(f"compositor us per actor-frame: {rows[-1][1]:.2f}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(argv=None))
+    sys.exit(main())

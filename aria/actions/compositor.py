@@ -10,7 +10,12 @@ on when frames happen to be taken.
 Evaluation is vectorised across actors: the micro-actions of all running
 instances live in flat arrays, and each distinct micro-action definition (all
 actors running breathing share one) is evaluated with one call of its curve.
-Instances are touched one by one only when they start, stop or end."""
+Instances are touched one by one only when they start, stop or end.
+
+With few instances running (a stage's two singers) a numpy call costs more in
+set-up than its work, so up to ``plain_limit`` instances the frame is
+composited in plain Python instead, from the same state and with the same
+numbers (a differential test runs both on random action sets)."""
 
 from __future__ import annotations
 
@@ -26,7 +31,9 @@ import numpy as np
 
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
-from aria.actions.envelopes import action_envelope, envelope, envelope_length, micro_envelope
+from aria.actions.curves import RiseTable
+from aria.actions.envelopes import (action_envelope, action_envelope_at, envelope, envelope_at, envelope_length,
+                                    micro_envelope)
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
@@ -34,6 +41,8 @@ from aria.expressions.library import ChannelSet
 # Instance ids are unique for the whole process (IFP clients quote them), so
 # the counter is shared by every compositor; itertools.count is atomic.
 _INSTANCE_IDS = itertools.count(100001)
+# A trigger's scan starts just before its action does, so a rise at age 0 counts.
+_NOT_SCANNED = -1e-9
 
 
 class UnknownActor(KeyError):
@@ -110,18 +119,22 @@ class _Instance:
     tdur: float
     tout: float
     intensity: float
-    row: int = -1
+    seeds: np.ndarray        # (micro-actions, 2): each one's curve seed and trigger seed
+    row: int = -1            # -1: no rows in the tables (it started while the plain path ran)
     micro_rows: list[int] = field(default_factory=list)
     stopped_at: float = math.inf
+    stop_level: float = 0.0
+    level: float = 0.0   # action envelope at the last frame (the plain path's copy)
     version: int = 0     # bumps on stop so stale events are ignored
     ended: bool = False
+    plain: "list[_PlainRow] | None" = None     # the plain path's view of its micro-actions, made on first use
 
     @property
     def forever(self) -> bool:
         return self.tin == 0 and self.tdur == 0 and self.tout == 0
 
     def natural_level(self, t: float) -> float:
-        return float(envelope(t - self.start, self.tin, self.tdur, self.tout))
+        return envelope_at(t - self.start, self.tin, self.tdur, self.tout)
 
 
 @dataclass(eq=False)
@@ -160,6 +173,21 @@ class _Actor:
         return group.definition.action(name)
 
 
+@dataclass(eq=False)
+class _PlainRow:
+    """One running micro-action as the plain path evaluates it."""
+
+    entries: tuple[tuple[int, float], ...]    # (global channel, weight), weights ≠ 0
+    curve: Callable[[float], float]
+    trigger: RiseTable | None
+    tstart: float
+    tin: float
+    tdur: float
+    tout: float
+    trigger_last: float          # these two: the trigger state, while the plain path holds it
+    trigger_scanned: float
+
+
 class _Rows:
     """Rows of a flat table: indices handed out and taken back, arrays grown ×2."""
 
@@ -186,8 +214,7 @@ class _Rows:
         return self._free.pop()
 
     def give(self, row: int) -> None:
-        for name, (_, _, fill) in self._spec.items():
-            self.arrays[name][row] = fill
+        """Take the row back (whoever takes it next writes every column)."""
         self._free.append(row)
 
     def widen(self, name: str, width: int, fill: object) -> None:
@@ -206,9 +233,14 @@ class Compositor:
     """Every actor's action groups, composited once per frame.
 
     ``seed`` makes everything random reproducible: the seeds that noise and
-    impulse curves draw per started action, and random action choices."""
+    impulse curves draw per started action, and random action choices.
+    Frames with at most ``plain_limit`` running instances take the plain-Python
+    path, others the vectorised one (the same numbers either way)."""
 
-    def __init__(self, seed: int | None = None):
+    PLAIN_LIMIT = 24
+
+    def __init__(self, seed: int | None = None, plain_limit: int = PLAIN_LIMIT):
+        self.plain_limit = plain_limit
         self._lock = threading.RLock()           # state: held for a whole evaluate
         self._queue_lock = threading.Lock()      # the pending commands only, so senders never wait a frame
         self._pending: list[tuple[float | None, float, int, Callable[[float], None]]] = []
@@ -233,19 +265,21 @@ class Compositor:
             "start": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
             "tout": ((), np.float64, 0.0), "intensity": ((), np.float64, 0.0),
             "stop_age": ((), np.float64, np.inf), "stop_level": ((), np.float64, 0.0),
-            "slot": ((), np.int64, 0), "alive": ((), bool, False), "level": ((), np.float64, 0.0),
+            "slot": ((), np.int64, 0), "level": ((), np.float64, 0.0),
         })
         self._micro = _Rows({
             "inst": ((), np.int64, 0), "seed": ((), np.uint64, 0), "trigger_seed": ((), np.uint64, 0),
-            "trigger_last": ((), np.float64, np.nan), "trigger_scanned": ((), np.float64, -1e-9),
+            "trigger_last": ((), np.float64, np.nan), "trigger_scanned": ((), np.float64, _NOT_SCANNED),
             "channel": ((1,), np.int64, 0), "weight": ((1,), np.float64, 0.0),
-            "env": ((), np.float64, 0.0), "val": ((), np.float64, 0.0),
         })
         self._by_definition: dict[MicroActionDef, set[int]] = {}
         self._layout: _Layout | None = None       # rebuilt when instances start or end
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
         self.compositions = 0
+        # Where levels and trigger states live: the instances' plain rows (True)
+        # or the arrays (False); handed over when the path changes.
+        self._plain_state = False
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -473,7 +507,8 @@ class Compositor:
             return tuple(GroupState(
                 g.name, g.transparency, g.mode, g.default,
                 g.active.action.name if g.active else None,
-                tuple(RunningAction(i.id, i.action.name, float(level[i.row]), i is g.active)
+                tuple(RunningAction(i.id, i.action.name, i.level if self._plain_state else float(level[i.row]),
+                                    i is g.active)
                       for i in sorted(g.instances, key=lambda i: i.id)))
                 for g in a.order if not g.orphan)
 
@@ -549,22 +584,31 @@ class Compositor:
             action.tin if overrides.time_in is None else overrides.time_in,
             action.tdur if overrides.time_dur is None else overrides.time_dur,
             action.tout if overrides.time_out is None else overrides.time_out,
-            overrides.intensity)
+            overrides.intensity, self._seed_rng.integers(0, 2**63, size=(len(action.micro), 2), dtype=np.uint64))
+        if not self._plain_state:
+            self._attach(instance)
+        self._instances[instance_id] = instance
+        group.instances.add(instance)
+        group.active = instance
+        self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
+        self._schedule_fall_and_end(instance)
+
+    def _attach(self, instance: _Instance) -> None:
+        """Give the instance its rows in the tables the vectorised path reads."""
         row = self._inst.take()
         arrays = self._inst.arrays
-        arrays["start"][row] = t
+        arrays["start"][row] = instance.start
         arrays["tin"][row] = instance.tin
         arrays["tdur"][row] = instance.tdur
         arrays["tout"][row] = instance.tout
         arrays["intensity"][row] = instance.intensity
-        arrays["stop_age"][row] = np.inf
-        arrays["stop_level"][row] = 0.0
-        arrays["slot"][row] = group.slot
-        arrays["alive"][row] = True
+        arrays["stop_age"][row] = instance.stopped_at - instance.start
+        arrays["stop_level"][row] = instance.stop_level
+        arrays["slot"][row] = instance.group.slot
+        arrays["level"][row] = instance.level
         instance.row = row
-        seeds = self._seed_rng.integers(0, 2**63, size=(len(action.micro), 2), dtype=np.uint64)
-        for micro, (seed, trigger_seed) in zip(action.micro, seeds):
-            channels, weights = self._weights(actor, micro.expression)
+        for micro, (seed, trigger_seed) in zip(instance.action.micro, instance.seeds):
+            channels, weights = self._weights(instance.actor, micro.expression)
             mrow = self._micro.take()
             if len(channels) > self._micro.arrays["channel"].shape[1]:
                 self._micro.widen("channel", len(channels), 0)
@@ -574,7 +618,7 @@ class Compositor:
             m["seed"][mrow] = seed
             m["trigger_seed"][mrow] = trigger_seed
             m["trigger_last"][mrow] = np.nan
-            m["trigger_scanned"][mrow] = -1e-9
+            m["trigger_scanned"][mrow] = _NOT_SCANNED
             m["channel"][mrow, :] = 0
             m["weight"][mrow, :] = 0.0
             m["channel"][mrow, : len(channels)] = channels
@@ -582,11 +626,6 @@ class Compositor:
             instance.micro_rows.append(mrow)
             self._by_definition.setdefault(micro, set()).add(mrow)
         self._structure_changed()
-        self._instances[instance_id] = instance
-        group.instances.add(instance)
-        group.active = instance
-        self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
-        self._schedule_fall_and_end(instance)
 
     def _schedule_fall_and_end(self, instance: _Instance) -> None:
         version = instance.version
@@ -600,7 +639,7 @@ class Compositor:
             natural = (math.inf if instance.forever
                        else instance.start + envelope_length(instance.tin, instance.tdur, instance.tout))
             # Stopped at level 0 (e.g. superseded in the frame it started) it has nothing to fade.
-            fade = instance.tout if self._inst.arrays["stop_level"][instance.row] > 0 else 0.0
+            fade = instance.tout if instance.stop_level > 0 else 0.0
             end = min(natural, instance.stopped_at + fade)
         self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
         self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
@@ -618,8 +657,10 @@ class Compositor:
         level = instance.natural_level(t)
         instance.stopped_at = t
         instance.version += 1
-        self._inst.arrays["stop_age"][instance.row] = t - instance.start
-        self._inst.arrays["stop_level"][instance.row] = level
+        instance.stop_level = level
+        if instance.row >= 0:
+            self._inst.arrays["stop_age"][instance.row] = t - instance.start
+            self._inst.arrays["stop_level"][instance.row] = level
         group = instance.group
         if group.active is instance:
             group.active = None
@@ -635,17 +676,18 @@ class Compositor:
         if group.active is instance:
             group.active = None
         group.instances.discard(instance)
-        for mrow in instance.micro_rows:
-            self._micro.give(mrow)
-        for micro, mrow in zip(instance.action.micro, instance.micro_rows):
-            rows = self._by_definition.get(micro)
-            if rows is not None:
-                rows.discard(mrow)
-                if not rows:
-                    del self._by_definition[micro]
-        self._inst.give(instance.row)
         del self._instances[instance.id]
-        self._structure_changed()
+        if instance.row >= 0:
+            for mrow in instance.micro_rows:
+                self._micro.give(mrow)
+            for micro, mrow in zip(instance.action.micro, instance.micro_rows):
+                rows = self._by_definition.get(micro)
+                if rows is not None:
+                    rows.discard(mrow)
+                    if not rows:
+                        del self._by_definition[micro]
+            self._inst.give(instance.row)
+            self._structure_changed()
         self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
                                        instance.action.name, t))
         if group.orphan:
@@ -672,6 +714,102 @@ class Compositor:
 
     # -- evaluation ---------------------------------------------------------
     def _composite(self, t: float) -> np.ndarray:
+        if len(self._instances) <= self.plain_limit:
+            if not self._plain_state:
+                for instance in self._instances.values():
+                    self._plain_rows(instance)
+                    instance.level = float(self._inst.arrays["level"][instance.row])
+                self._plain_state = True
+            return self._composite_plain(t)
+        if self._plain_state:
+            self._store_plain_state()
+        return self._composite_arrays(t)
+
+    def _plain_rows(self, instance: _Instance) -> list[_PlainRow]:
+        """The instance's micro-actions for the plain path, their trigger state
+        taken from the tables where it has rows there."""
+        ma = self._micro.arrays
+        rows = []
+        for i, micro in enumerate(instance.action.micro):
+            channels, weights = self._weights(instance.actor, micro.expression)
+            seed, trigger_seed = instance.seeds[i]
+            state = ((float(ma["trigger_last"][instance.micro_rows[i]]),
+                      float(ma["trigger_scanned"][instance.micro_rows[i]]))
+                     if instance.row >= 0 else (math.nan, _NOT_SCANNED))
+            rows.append(_PlainRow(
+                tuple(zip(channels.tolist(), weights.tolist())), micro.curve.scalar(int(seed)),
+                None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed)),
+                micro.tstart, micro.tin, micro.tdur, micro.tout, *state))
+        instance.plain = rows
+        return rows
+
+    def _store_plain_state(self) -> None:
+        """Hand the plain path's levels and trigger states to the tables, giving
+        rows there to instances that started while the plain path ran."""
+        ma = self._micro.arrays
+        for instance in self._instances.values():
+            if instance.row < 0:
+                self._attach(instance)
+            self._inst.arrays["level"][instance.row] = instance.level
+            for row, mrow in zip(instance.plain or (), instance.micro_rows):
+                ma["trigger_last"][mrow] = row.trigger_last
+                ma["trigger_scanned"][mrow] = row.trigger_scanned
+        self._plain_state = False
+
+    def _composite_plain(self, t: float) -> np.ndarray:
+        """:meth:`_composite_arrays` in plain Python, instance by instance."""
+        sums: dict[int, tuple[dict[int, float], dict[int, float]]] = {}    # slot: (g, k) by channel
+        for instance in self._instances.values():
+            age = t - instance.start
+            ae = action_envelope_at(age, instance.tin, instance.tdur, instance.tout,
+                                    instance.stopped_at - instance.start, instance.stop_level)
+            instance.level = ae
+            strength = ae * instance.intensity
+            g, k = sums.setdefault(instance.group.slot, ({}, {}))
+            cover: dict[int, float] = {}
+            for row in instance.plain if instance.plain is not None else self._plain_rows(instance):
+                tau = age
+                if row.trigger is not None:
+                    rise = row.trigger.latest(row.trigger_scanned, age)
+                    if not math.isnan(rise):
+                        row.trigger_last = rise
+                    row.trigger_scanned = age
+                    tau = age - row.trigger_last
+                    if math.isnan(tau):         # no trigger yet: no influence
+                        continue
+                u = tau - row.tstart
+                e = envelope_at(u, row.tin, row.tdur, row.tout)
+                if e == 0.0:
+                    continue
+                val = e * row.curve(u) * strength
+                for channel, weight in row.entries:
+                    g[channel] = g.get(channel, 0.0) + val * weight
+                    cover[channel] = cover.get(channel, 0.0) + e
+            for channel, c in cover.items():
+                k[channel] = k.get(channel, 0.0) + min(c, 1.0) * ae
+        nch = len(self.channels)
+        out = []
+        for actor in self._actors:
+            v: dict[int, float] = {}
+            for group in actor.order:
+                found = sums.get(group.slot)
+                if found is None:
+                    continue
+                g, k = found
+                o = 1.0 - group.transparency
+                if group.mode == ADD:
+                    for channel, x in g.items():
+                        v[channel] = v.get(channel, 0.0) + o * x
+                else:
+                    for channel, c in k.items():
+                        v[channel] = o * g.get(channel, 0.0) + (1.0 - o * min(c, 1.0)) * v.get(channel, 0.0)
+            row = [0.0] * nch
+            for channel, x in v.items():
+                row[channel] = x
+            out.append(row)
+        return np.array(out).reshape(len(self._actors), nch)
+
+    def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
         nslots = self._slots
         if self._layout is None:

@@ -10,14 +10,15 @@ listing it in ``CURVES``."""
 
 from __future__ import annotations
 
+import bisect
 import math
 import unicodedata
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import ClassVar
 
 import numpy as np
 
-from aria.actions.noise import perlin
+from aria.actions.noise import perlin, perlin_at
 
 ArrayLike = float | np.ndarray
 
@@ -42,10 +43,23 @@ class Curve:
     def value(self, t: ArrayLike, seed: ArrayLike = 0) -> np.ndarray:
         raise NotImplementedError
 
+    def scalar(self, seed: int = 0) -> Callable[[float], float]:
+        """The curve for one seed as a plain-Python function of one time, for
+        the compositor's few-actors path: the same numbers as :meth:`value`
+        (to rounding), without numpy's per-call cost. Subclasses override it
+        with the same formula on floats."""
+        def at(t: float) -> float:
+            return float(self.value(np.float64(t), np.uint64(seed)))
+        return at
+
     # -- rising edges ------------------------------------------------------
     def grid_step(self) -> float:
         """Spacing of the samples on which rising edges are looked for."""
         return 1e-3
+
+    def edge_curve(self) -> "Curve":
+        """The curve whose samples :meth:`latest_rise` looks at (itself, but for the impulse)."""
+        return self
 
     def latest_rise(self, t0: np.ndarray, t1: np.ndarray, seed: ArrayLike = 0) -> np.ndarray:
         """The latest time in (t0, t1] at which the curve goes from ≤ 0 to > 0
@@ -101,6 +115,10 @@ class Constant(Curve):
     def value(self, t, seed=0):
         return np.full(np.shape(t), self.params[0])
 
+    def scalar(self, seed=0):
+        level = self.params[0]
+        return lambda t: level
+
 
 class _Periodic(Curve):
     defaults = (1.0, 1.0, 0.0)   # period, amplitude, x offset
@@ -114,6 +132,11 @@ class _Periodic(Curve):
         period, amplitude, offset = self.params
         return amplitude * self._fn(2.0 * math.pi * (np.asarray(t, dtype=float) + offset) / period)
 
+    def scalar(self, seed=0):
+        period, amplitude, offset = self.params
+        fn = self._scalar_fn
+        return lambda t: amplitude * fn(2.0 * math.pi * (t + offset) / period)
+
     def grid_step(self):
         return min(1e-3, abs(self.params[0]) / 256.0)
 
@@ -121,11 +144,13 @@ class _Periodic(Curve):
 class Sine(_Periodic):
     names = ("seno", "sin", "sine")
     _fn = staticmethod(np.sin)
+    _scalar_fn = staticmethod(math.sin)
 
 
 class Cosine(_Periodic):
     names = ("coseno", "cosseno", "cos", "cosine")
     _fn = staticmethod(np.cos)
+    _scalar_fn = staticmethod(math.cos)
 
 
 class _Points(Curve):
@@ -146,6 +171,20 @@ class Linear(_Points):
 
     def value(self, t, seed=0):
         return np.interp(np.asarray(t, dtype=float), self.x, self.y)
+
+    def scalar(self, seed=0):
+        xs, ys = self.params[0::2], self.params[1::2]
+        last = len(xs) - 1
+
+        def at(t: float) -> float:
+            if not t > xs[0]:
+                return ys[0]
+            if t >= xs[last]:
+                return ys[last]
+            i = bisect.bisect_right(xs, t) - 1
+            slope = (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
+            return slope * (t - xs[i]) + ys[i]
+        return at
 
 
 class Spline(_Points):
@@ -177,6 +216,21 @@ class Spline(_Points):
         return ((2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * h * m[i]
                 + (-2 * s3 + 3 * s2) * y[i + 1] + (s3 - s2) * h * m[i + 1])
 
+    def scalar(self, seed=0):
+        x, y, m = self.x.tolist(), self.y.tolist(), self.m.tolist()
+        if len(x) == 1:
+            return lambda t: y[0]
+        top = len(x) - 2
+
+        def at(t: float) -> float:
+            i = min(max(bisect.bisect_right(x, t) - 1, 0), top)
+            h = x[i + 1] - x[i]
+            s = min(max((t - x[i]) / h, 0.0), 1.0)
+            s2, s3 = s * s, s * s * s
+            return ((2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * h * m[i]
+                    + (-2 * s3 + 3 * s2) * y[i + 1] + (s3 - s2) * h * m[i + 1])
+        return at
+
 
 class Noise(Curve):
     """O + A·n(t/P) with n seeded 1-D Perlin noise in [−1, 1]."""
@@ -192,6 +246,11 @@ class Noise(Curve):
     def value(self, t, seed=0):
         period, amplitude, offset = self.params
         return offset + amplitude * perlin(np.asarray(t, dtype=float) / period, seed)
+
+    def scalar(self, seed=0):
+        period, amplitude, offset = self.params
+        noise = perlin_at(int(seed))
+        return lambda t: offset + amplitude * noise(t / period)
 
     def grid_step(self):
         return min(1e-3, self.params[0] / 256.0)
@@ -218,6 +277,9 @@ class Impulse(Curve):
     def grid_step(self):
         return self._above.grid_step()
 
+    def edge_curve(self):
+        return self._above
+
     def value(self, t, seed=0):
         duration = self.params[3]
         t = np.asarray(t, dtype=float)
@@ -225,6 +287,63 @@ class Impulse(Curve):
             return np.zeros(t.shape)
         edge = self.latest_rise(t - duration, t, seed)
         return np.where(np.isnan(edge), 0.0, 1.0)
+
+    def scalar(self, seed=0):
+        duration = self.params[3]
+        if duration <= 0:
+            return lambda t: 0.0
+        rises = RiseTable(self, int(seed))
+        return lambda t: 0.0 if math.isnan(rises.latest(t - duration, t)) else 1.0
+
+
+class RiseTable:
+    """:meth:`Curve.latest_rise` for one seed, answered from the curve's grid
+    sampled a block at a time (one numpy call per block of samples, kept while
+    it is recent), so an answer costs a look-up: the same samples, the same
+    edges. Runtime state of one running micro-action, never shared."""
+
+    BLOCK = 1024
+    KEPT = 4
+
+    def __init__(self, curve: Curve, seed: int):
+        self._curve = curve.edge_curve()
+        self._h = self._curve.grid_step()
+        self._seed = np.uint64(seed)
+        self._blocks: dict[int, tuple[list[float], list[float]]] = {}
+
+    def _block(self, b: int) -> tuple[list[float], list[float]]:
+        """Rising sample indices (k, as floats) and their edges in block ``b``."""
+        found = self._blocks.get(b)
+        if found is None:
+            h = self._h
+            k = np.arange(b * self.BLOCK - 1, (b + 1) * self.BLOCK, dtype=float)
+            samples = self._curve.value(k * h, self._seed)
+            before, now, k = samples[:-1], samples[1:], k[1:]
+            rising = np.nonzero((before <= 0.0) & (now > 0.0))[0]
+            v0, v1 = before[rising], now[rising]
+            frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
+            found = (k[rising].tolist(), ((k[rising] - 1.0 + frac) * h).tolist())
+            if len(self._blocks) >= self.KEPT:
+                del self._blocks[min(self._blocks)]
+            self._blocks[b] = found
+        return found
+
+    def latest(self, t0: float, t1: float) -> float:
+        """The latest edge in (t0, t1], NaN where there is none (see :meth:`Curve.latest_rise`)."""
+        h = self._h
+        k_first = math.floor(t0 / h) + 1.0
+        k_last = float(math.floor(t1 / h))
+        if k_last < k_first:
+            return math.nan
+        b = int(k_last) // self.BLOCK
+        lowest = int(k_first) // self.BLOCK
+        while b >= lowest:
+            ks, edges = self._block(b)
+            i = bisect.bisect_right(ks, k_last) - 1
+            if i >= 0:
+                return edges[i] if ks[i] >= k_first else math.nan
+            b -= 1
+        return math.nan
 
 
 CURVE_CLASSES: tuple[type[Curve], ...] = (Constant, Sine, Cosine, Linear, Spline, Noise, Impulse)

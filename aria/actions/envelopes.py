@@ -7,6 +7,8 @@ I.3's ``Action respirar 0 0 0``)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -53,3 +55,29 @@ def envelope_length(tin: float, tdur: float, tout: float) -> float:
     """Seconds until the envelope is back at 0; ``inf`` for the never-ending one."""
     total = tin + tdur + tout
     return float("inf") if total == 0 else total
+
+
+# The same three functions on plain floats, for the compositor's few-actors
+# path (numpy's per-call set-up costs more than this arithmetic); tested equal.
+
+def envelope_at(u: float, tin: float, tdur: float, tout: float) -> float:
+    """:func:`envelope` for one time."""
+    if u < 0:
+        return 0.0
+    if tin == 0 and tdur == 0 and tout == 0:
+        return 1.0
+    rise = u / tin if tin > 0 else math.inf
+    remaining = tin + tdur + tout - u
+    fall = remaining / tout if tout > 0 else (math.inf if remaining > 0 else -math.inf)
+    return min(max(min(rise, fall), 0.0), 1.0)
+
+
+def action_envelope_at(age: float, tin: float, tdur: float, tout: float,
+                       stop_age: float, stop_level: float) -> float:
+    """:func:`action_envelope` for one instance."""
+    natural = envelope_at(age, tin, tdur, tout)
+    since = age - stop_age
+    if since < 0:
+        return natural
+    falling = stop_level * min(max(1.0 - since / tout, 0.0), 1.0) if tout > 0 else 0.0
+    return min(natural, falling)

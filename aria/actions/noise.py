@@ -6,6 +6,9 @@ The quintic fade 6f⁵ − 15f⁴ + 10f³ makes the noise C²-continuous."""
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+
 import numpy as np
 
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -43,3 +46,34 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     b = g1 * (f - 1.0)
     # The raw lerp stays within ±0.5 for gradients in ±1; scale to ±1.
     return 2.0 * (a + fade * (b - a))
+
+
+_MASK = (1 << 64) - 1
+
+
+def gradient_at(seed: int, lattice: int) -> float:
+    """:func:`gradients` for one seed and lattice point, on Python integers."""
+    x = (seed ^ ((lattice & _MASK) * int(_GOLDEN))) & _MASK
+    x ^= x >> 30
+    x = (x * int(_M1)) & _MASK
+    x ^= x >> 27
+    x = (x * int(_M2)) & _MASK
+    x ^= x >> 31
+    return (x >> 11) * (2.0 / 2.0**53) - 1.0
+
+
+def perlin_at(seed: int = 0) -> Callable[[float], float]:
+    """:func:`perlin` for one seed as a function of one float; it remembers the
+    last cell's gradients (consecutive times mostly fall in the same cell)."""
+    memo = [math.nan, 0.0, 0.0]      # cell, its gradient, the next one's
+
+    def at(x: float) -> float:
+        cell = math.floor(x)
+        if cell != memo[0]:
+            memo[0], memo[1], memo[2] = cell, gradient_at(seed, cell), gradient_at(seed, cell + 1)
+        f = x - cell
+        fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
+        a = memo[1] * f
+        b = memo[2] * (f - 1.0)
+        return 2.0 * (a + fade * (b - a))
+    return at

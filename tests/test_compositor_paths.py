@@ -1,0 +1,170 @@
+"""The compositor's two paths, plain Python for few instances and vectorised
+for many, give the same frames: random action files (every curve, triggers,
+forever actions, zero-length phases) driven by random commands, each run
+through both paths side by side. Also the plain-Python curves and envelopes
+against the vectorised ones they stand in for."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aria.actions.compositor import Compositor, Overrides
+from aria.actions.curves import CURVE_CLASSES, Impulse, Linear, Noise, RiseTable, Sine, Spline, make_curve
+from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at
+
+from core_fixtures import actions, plain_expressions
+
+EXPRESSIONS = ("pisca", "rotx", "roty", "rotz", "olho_hor", "bocejo", "assobio", "triste", "feliz", "medo")
+
+
+def random_curve(rng: np.random.Generator) -> str:
+    kind = rng.choice(["constante", "sin", "cos", "linear", "spline", "ruido", "impulso"])
+    if kind in ("linear", "spline"):
+        n = int(rng.integers(1, 5))
+        xs = np.cumsum(rng.uniform(0.1, 2.0, n)) - 0.5
+        return kind + "".join(f" {x:.3f} {y:.3f}" for x, y in zip(xs, rng.uniform(-1.5, 1.5, n)))
+    if kind == "constante":
+        return f"constante {rng.uniform(-1.5, 1.5):.3f}"
+    if kind in ("sin", "cos"):
+        return f"{kind} {rng.uniform(0.05, 3.0):.3f} {rng.uniform(-1.5, 1.5):.3f} {rng.uniform(-1, 1):.3f}"
+    if kind == "ruido":
+        return f"ruido {rng.uniform(0.05, 2.0):.3f} {rng.uniform(0.1, 1.5):.3f} {rng.uniform(-0.5, 0.5):.3f}"
+    return (f"impulso {rng.uniform(0.1, 1.5):.3f} 1 {rng.uniform(-0.3, 0.5):.3f} "
+            f"{rng.choice([0.0, rng.uniform(0.02, 0.4)]):.3f}")
+
+
+def phases(rng: np.random.Generator, forever_chance: float) -> str:
+    if rng.random() < forever_chance:
+        return "0 0 0"
+    return " ".join(f"{rng.choice([0.0, rng.uniform(0.01, 1.5)]):.3f}" for _ in range(3))
+
+
+def random_action_file(rng: np.random.Generator) -> str:
+    lines = []
+    for g in range(int(rng.integers(1, 4))):
+        names = [f"a{g}_{i}" for i in range(int(rng.integers(1, 4)))]
+        default = f" {names[0]}" if rng.random() < 0.5 else ""
+        lines.append(f"ActionGroup G{g} {rng.choice([0.0, 0.3, 1.0])}{default}")
+        for name in names:
+            timing = phases(rng, 0.3)
+            if default and name == names[0] and timing != "0 0 0":
+                # A default that falls the instant it starts would restart in the same instant for ever.
+                timing = f"{timing.split()[0]} {rng.uniform(0.2, 1.5):.3f} {timing.split()[2]}"
+            lines.append(f"  Action {name} {timing}")
+            for _ in range(int(rng.integers(1, 4))):
+                micro = f"    {rng.choice(EXPRESSIONS)} {rng.choice([0.0, 0.2]):.1f} {phases(rng, 0.5)} {random_curve(rng)}"
+                if rng.random() < 0.3:
+                    micro += f" triggered_by impulso {rng.uniform(0.2, 1.5):.3f} 1 {rng.uniform(0.0, 0.4):.3f}"
+                lines.append(micro)
+    lines.append("Action free 0.2 0.5 0.3")
+    lines.append(f"  feliz 0 0 0 0 {random_curve(rng)}")
+    return "\n".join(lines) + "\n"
+
+
+def random_commands(rng: np.random.Generator, file, actors: list[str], span: float) -> list:
+    groups = [g.name for g in file.groups] + ["All"]
+    commands = []
+    for _ in range(int(rng.integers(5, 25))):
+        at = float(rng.uniform(0, span))
+        actor = str(rng.choice(actors))
+        group = str(rng.choice(groups))
+        kind = rng.choice(["execute", "execute", "execute", "stop_action", "stop_group", "stop_all",
+                           "transparency", "mode", "order"])
+        if kind == "execute":
+            names = ([a.name for a in file.all_actions()] if group == "All"
+                     else list(file.group(group).action_names))
+            overrides = Overrides()
+            if rng.random() < 0.5:
+                overrides = Overrides(intensity=float(rng.uniform(0.2, 1.5)), time_in=float(rng.uniform(0, 0.5)),
+                                      time_dur=float(rng.uniform(0, 1.0)), time_out=float(rng.uniform(0, 0.5)))
+            commands.append((at, "execute", (actor, group, str(rng.choice(names)), overrides)))
+        elif kind == "stop_action":
+            commands.append((at, kind, (actor, group, "free" if group == "All" else
+                                        str(rng.choice(file.group(group).action_names)))))
+        elif kind == "stop_group":
+            commands.append((at, kind, (actor, group)))
+        elif kind == "stop_all":
+            commands.append((at, kind, (actor,)))
+        elif kind == "transparency":
+            commands.append((at, "set_transparency", (actor, group, float(rng.uniform(0, 1)))))
+        elif kind == "mode":
+            commands.append((at, "set_mode", (actor, group, str(rng.choice(["over", "add"])))))
+        else:
+            commands.append((at, "set_order", (actor, list(rng.permutation(groups)))))
+    return sorted(commands, key=lambda c: c[0])
+
+
+def run(text: str, commands: list, actors: list[str], times: np.ndarray, plain_limit: int):
+    comp = Compositor(seed=5, plain_limit=plain_limit)
+    for name in actors:
+        comp.add_actor(name, actions(text), plain_expressions())
+    frames, levels, pending = [], [], list(commands)
+    for t in times:
+        while pending and pending[0][0] <= t:
+            at, method, args = pending.pop(0)
+            getattr(comp, method)(*args, at=at)
+        frames.append(comp.evaluate(float(t)))
+        levels.append([(r.instance, r.level) for name in actors for g in comp.groups(name) for r in g.running])
+    return np.array(frames), levels
+
+
+@pytest.mark.parametrize("case", range(30))
+def test_plain_and_vectorised_paths_composite_the_same(case):
+    rng = np.random.default_rng(1000 + case)
+    text = random_action_file(rng)
+    file = actions(text)
+    actors = [f"A{i}" for i in range(int(rng.integers(1, 4)))]
+    span = 6.0
+    times = np.cumsum(rng.uniform(0.004, 0.08, int(span / 0.04)))
+    commands = random_commands(rng, file, actors, span)
+    plain, plain_levels = run(text, commands, actors, times, plain_limit=10**9)
+    arrays, array_levels = run(text, commands, actors, times, plain_limit=-1)
+    # and one that changes path whenever the number of running instances crosses 3
+    mixed, mixed_levels = run(text, commands, actors, times, plain_limit=3)
+    assert plain.shape == arrays.shape == mixed.shape
+    np.testing.assert_allclose(plain, arrays, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(mixed, arrays, rtol=1e-9, atol=1e-12)
+    for a, b, c in zip(plain_levels, array_levels, mixed_levels):
+        assert len(a) == len(b) == len(c)     # (instance ids are the process's: each run draws its own)
+        np.testing.assert_allclose([x for _, x in a], [x for _, x in b], rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose([x for _, x in c], [x for _, x in b], rtol=1e-12, atol=1e-15)
+    assert np.abs(arrays).max() > 0          # something moved
+
+
+def test_each_curve_for_one_seed_equals_its_vectorised_form():
+    rng = np.random.default_rng(7)
+    curves = [make_curve(cls.names[0], []) for cls in CURVE_CLASSES if cls not in (Linear, Spline)]
+    curves += [Sine(0.7, 2, 0.1), Noise(0.3, 0.6, -0.2), Impulse(0.9, 1, 0.15, 0.1), Impulse(0.4, 1, -0.2, 0.05),
+               Linear(0, 0, 1, 2, 3, -1), Linear(2, 5), Spline(0, 0, 3.5, 1, 4, -2, 5, -2, 7, 0), Spline(1, 2)]
+    for curve in curves:
+        seed = int(rng.integers(0, 2**63))
+        t = np.sort(rng.uniform(-3, 30, 3000))
+        at = curve.scalar(seed)
+        np.testing.assert_allclose([at(float(x)) for x in t], curve.value(t, np.uint64(seed)),
+                                   rtol=1e-12, atol=1e-15, err_msg=repr(curve))
+
+
+def test_rise_table_finds_the_edges_latest_rise_finds():
+    rng = np.random.default_rng(8)
+    for curve in (Impulse(1, 1, 0.15), Sine(0.2), Noise(0.5, 1, 0.3), Noise(0.05, 1, 0.0)):
+        seed = int(rng.integers(0, 2**63))
+        table = RiseTable(curve, seed)
+        t0 = np.sort(rng.uniform(-2, 20, 600))
+        t1 = t0 + rng.uniform(0, 1.5, 600)
+        expected = curve.latest_rise(t0, t1, np.uint64(seed))
+        got = np.array([table.latest(a, b) for a, b in zip(t0, t1)])
+        assert 0 < np.isnan(expected).sum() < len(t0)         # both answers occur
+        np.testing.assert_array_equal(got, expected)
+
+
+def test_envelopes_for_one_time_equal_the_vectorised_ones():
+    rng = np.random.default_rng(9)
+    n = 4000
+    u = rng.uniform(-1, 5, n)
+    tin, tdur, tout = (np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0, 2, n)) for _ in range(3))
+    stop_age = np.where(rng.random(n) < 0.5, np.inf, rng.uniform(0, 4, n))
+    stop_level = rng.uniform(0, 1, n)
+    np.testing.assert_array_equal([envelope_at(*x) for x in zip(u, tin, tdur, tout)], envelope(u, tin, tdur, tout))
+    np.testing.assert_array_equal([action_envelope_at(*x) for x in zip(u, tin, tdur, tout, stop_age, stop_level)],
+                                  action_envelope(u, tin, tdur, tout, stop_age, stop_level))
