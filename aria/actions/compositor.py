@@ -127,7 +127,8 @@ class _Instance:
     level: float = 0.0   # action envelope at the last frame (the plain path's copy)
     version: int = 0     # bumps on stop so stale events are ignored
     ended: bool = False
-    plain: "list[_PlainRow] | None" = None     # the plain path's view of its micro-actions, made on first use
+    # The plain path's view, made on first use: the channels it touches, and its micro-actions.
+    plain: "tuple[tuple[int, ...], list[_PlainRow]] | None" = None
 
     @property
     def forever(self) -> bool:
@@ -177,7 +178,7 @@ class _Actor:
 class _PlainRow:
     """One running micro-action as the plain path evaluates it."""
 
-    entries: tuple[tuple[int, float], ...]    # (global channel, weight), weights ≠ 0
+    entries: tuple[tuple[int, float], ...]    # (place in the instance's channels, weight), weights ≠ 0
     curve: Callable[[float], float]
     trigger: RiseTable | None
     tstart: float
@@ -237,7 +238,7 @@ class Compositor:
     Frames with at most ``plain_limit`` running instances take the plain-Python
     path, others the vectorised one (the same numbers either way)."""
 
-    PLAIN_LIMIT = 24
+    PLAIN_LIMIT = 200
 
     def __init__(self, seed: int | None = None, plain_limit: int = PLAIN_LIMIT):
         self.plain_limit = plain_limit
@@ -725,23 +726,25 @@ class Compositor:
             self._store_plain_state()
         return self._composite_arrays(t)
 
-    def _plain_rows(self, instance: _Instance) -> list[_PlainRow]:
+    def _plain_rows(self, instance: _Instance) -> tuple[tuple[int, ...], list[_PlainRow]]:
         """The instance's micro-actions for the plain path, their trigger state
         taken from the tables where it has rows there."""
         ma = self._micro.arrays
         rows = []
+        place: dict[int, int] = {}       # global channel: its place in the instance's own list
         for i, micro in enumerate(instance.action.micro):
             channels, weights = self._weights(instance.actor, micro.expression)
             seed, trigger_seed = instance.seeds[i]
             state = ((float(ma["trigger_last"][instance.micro_rows[i]]),
                       float(ma["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
+            entries = tuple((place.setdefault(c, len(place)), w) for c, w in zip(channels.tolist(), weights.tolist()))
             rows.append(_PlainRow(
-                tuple(zip(channels.tolist(), weights.tolist())), micro.curve.scalar(int(seed)),
+                entries, micro.curve.scalar(int(seed)),
                 None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed)),
                 micro.tstart, micro.tin, micro.tdur, micro.tout, *state))
-        instance.plain = rows
-        return rows
+        instance.plain = (tuple(place), rows)
+        return instance.plain
 
     def _store_plain_state(self) -> None:
         """Hand the plain path's levels and trigger states to the tables, giving
@@ -751,63 +754,71 @@ class Compositor:
             if instance.row < 0:
                 self._attach(instance)
             self._inst.arrays["level"][instance.row] = instance.level
-            for row, mrow in zip(instance.plain or (), instance.micro_rows):
+            for row, mrow in zip(instance.plain[1] if instance.plain else (), instance.micro_rows):
                 ma["trigger_last"][mrow] = row.trigger_last
                 ma["trigger_scanned"][mrow] = row.trigger_scanned
         self._plain_state = False
 
     def _composite_plain(self, t: float) -> np.ndarray:
         """:meth:`_composite_arrays` in plain Python, instance by instance."""
-        sums: dict[int, tuple[dict[int, float], dict[int, float]]] = {}    # slot: (g, k) by channel
+        sums: dict[int, dict[int, list[float]]] = {}    # slot: channel: [g, k]
         for instance in self._instances.values():
             age = t - instance.start
             ae = action_envelope_at(age, instance.tin, instance.tdur, instance.tout,
                                     instance.stopped_at - instance.start, instance.stop_level)
             instance.level = ae
             strength = ae * instance.intensity
-            g, k = sums.setdefault(instance.group.slot, ({}, {}))
-            cover: dict[int, float] = {}
-            for row in instance.plain if instance.plain is not None else self._plain_rows(instance):
+            channels, rows = instance.plain if instance.plain is not None else self._plain_rows(instance)
+            g = [0.0] * len(channels)
+            cover = [0.0] * len(channels)
+            for row in rows:
                 tau = age
                 if row.trigger is not None:
                     rise = row.trigger.latest(row.trigger_scanned, age)
-                    if not math.isnan(rise):
+                    if rise == rise:                # not NaN: a new rise
                         row.trigger_last = rise
                     row.trigger_scanned = age
                     tau = age - row.trigger_last
-                    if math.isnan(tau):         # no trigger yet: no influence
+                    if tau != tau:                  # no trigger yet: no influence
                         continue
                 u = tau - row.tstart
                 e = envelope_at(u, row.tin, row.tdur, row.tout)
                 if e == 0.0:
                     continue
                 val = e * row.curve(u) * strength
-                for channel, weight in row.entries:
-                    g[channel] = g.get(channel, 0.0) + val * weight
-                    cover[channel] = cover.get(channel, 0.0) + e
-            for channel, c in cover.items():
-                k[channel] = k.get(channel, 0.0) + min(c, 1.0) * ae
-        nch = len(self.channels)
+                for j, weight in row.entries:
+                    g[j] += val * weight
+                    cover[j] += e
+            acc = sums.get(instance.group.slot)
+            if acc is None:
+                acc = sums[instance.group.slot] = {}
+            for j, channel in enumerate(channels):
+                c = cover[j]
+                if c == 0.0:                        # nothing reached it in this frame
+                    continue
+                kj = (c if c < 1.0 else 1.0) * ae
+                cell = acc.get(channel)
+                if cell is None:
+                    acc[channel] = [g[j], kj]
+                else:
+                    cell[0] += g[j]
+                    cell[1] += kj
         out = []
         for actor in self._actors:
-            v: dict[int, float] = {}
+            v = [0.0] * len(self.channels)
             for group in actor.order:
-                found = sums.get(group.slot)
-                if found is None:
+                acc = sums.get(group.slot)
+                if acc is None:
                     continue
-                g, k = found
                 o = 1.0 - group.transparency
                 if group.mode == ADD:
-                    for channel, x in g.items():
-                        v[channel] = v.get(channel, 0.0) + o * x
+                    for channel, (gc, _) in acc.items():
+                        v[channel] = v[channel] + o * gc
                 else:
-                    for channel, c in k.items():
-                        v[channel] = o * g.get(channel, 0.0) + (1.0 - o * min(c, 1.0)) * v.get(channel, 0.0)
-            row = [0.0] * nch
-            for channel, x in v.items():
-                row[channel] = x
-            out.append(row)
-        return np.array(out).reshape(len(self._actors), nch)
+                    for channel, (gc, kc) in acc.items():
+                        v[channel] = o * gc + (1.0 - o * (kc if kc < 1.0 else 1.0)) * v[channel]
+            out.append(v)
+        return np.array(out).reshape(len(self._actors), len(self.channels))
 
     def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
