@@ -31,9 +31,8 @@ import numpy as np
 
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
-from aria.actions.curves import RiseTable
-from aria.actions.envelopes import (action_envelope, action_envelope_at, envelope, envelope_at, envelope_length,
-                                    micro_envelope)
+from aria.actions.curves import Constant, Curve, Impulse, RiseTable
+from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at, envelope_length
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
@@ -271,6 +270,8 @@ class Compositor:
         self._micro = _Rows({
             "inst": ((), np.int64, 0), "seed": ((), np.uint64, 0), "trigger_seed": ((), np.uint64, 0),
             "trigger_last": ((), np.float64, np.nan), "trigger_scanned": ((), np.float64, _NOT_SCANNED),
+            # an impulse curve's value: how far its rises were looked for, and the newest rise's grid sample
+            "impulse_scanned": ((), np.float64, np.nan), "impulse_last": ((), np.float64, -np.inf),
             "channel": ((1,), np.int64, 0), "weight": ((1,), np.float64, 0.0),
         })
         self._by_definition: dict[MicroActionDef, set[int]] = {}
@@ -281,6 +282,7 @@ class Compositor:
         # Where levels and trigger states live: the instances' plain rows (True)
         # or the arrays (False); handed over when the path changes.
         self._plain_state = False
+        self._to_attach: list[_Instance] = []      # started in this frame, rows to come
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -587,45 +589,65 @@ class Compositor:
             action.tout if overrides.time_out is None else overrides.time_out,
             overrides.intensity, self._seed_rng.integers(0, 2**63, size=(len(action.micro), 2), dtype=np.uint64))
         if not self._plain_state:
-            self._attach(instance)
+            self._to_attach.append(instance)
         self._instances[instance_id] = instance
         group.instances.add(instance)
         group.active = instance
         self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
         self._schedule_fall_and_end(instance)
 
-    def _attach(self, instance: _Instance) -> None:
-        """Give the instance its rows in the tables the vectorised path reads."""
-        row = self._inst.take()
-        arrays = self._inst.arrays
-        arrays["start"][row] = instance.start
-        arrays["tin"][row] = instance.tin
-        arrays["tdur"][row] = instance.tdur
-        arrays["tout"][row] = instance.tout
-        arrays["intensity"][row] = instance.intensity
-        arrays["stop_age"][row] = instance.stopped_at - instance.start
-        arrays["stop_level"][row] = instance.stop_level
-        arrays["slot"][row] = instance.group.slot
-        arrays["level"][row] = instance.level
-        instance.row = row
-        for micro, (seed, trigger_seed) in zip(instance.action.micro, instance.seeds):
-            channels, weights = self._weights(instance.actor, micro.expression)
-            mrow = self._micro.take()
-            if len(channels) > self._micro.arrays["channel"].shape[1]:
-                self._micro.widen("channel", len(channels), 0)
-                self._micro.widen("weight", len(channels), 0.0)
-            m = self._micro.arrays
-            m["inst"][mrow] = row
-            m["seed"][mrow] = seed
-            m["trigger_seed"][mrow] = trigger_seed
-            m["trigger_last"][mrow] = np.nan
-            m["trigger_scanned"][mrow] = _NOT_SCANNED
-            m["channel"][mrow, :] = 0
-            m["weight"][mrow, :] = 0.0
-            m["channel"][mrow, : len(channels)] = channels
-            m["weight"][mrow, : len(channels)] = weights
-            instance.micro_rows.append(mrow)
-            self._by_definition.setdefault(micro, set()).add(mrow)
+    def _attach(self, instances: list[_Instance]) -> None:
+        """Give instances their rows in the tables the vectorised path reads,
+        all in one go (a frame at 1000 actors starts a hundred)."""
+        instances = [i for i in instances if not i.ended and i.row < 0]
+        if not instances:
+            return
+        rows = [self._inst.take() for _ in instances]
+        ia = self._inst.arrays
+        for name, values in (("start", [i.start for i in instances]), ("tin", [i.tin for i in instances]),
+                             ("tdur", [i.tdur for i in instances]), ("tout", [i.tout for i in instances]),
+                             ("intensity", [i.intensity for i in instances]),
+                             ("stop_age", [i.stopped_at - i.start for i in instances]),
+                             ("stop_level", [i.stop_level for i in instances]),
+                             ("slot", [i.group.slot for i in instances]), ("level", [i.level for i in instances])):
+            ia[name][rows] = values
+        owners, seeds, channels, weights = [], [], [], []
+        for instance, row in zip(instances, rows):
+            instance.row = row
+            for micro in instance.action.micro:
+                c, w = self._weights(instance.actor, micro.expression)
+                owners.append(row)
+                channels.append(c)
+                weights.append(w)
+            seeds.append(instance.seeds)
+        if not owners:
+            self._structure_changed()
+            return
+        mrows = [self._micro.take() for _ in owners]
+        lengths = np.array([len(c) for c in channels])
+        if lengths.max() > self._micro.arrays["channel"].shape[1]:
+            self._micro.widen("channel", int(lengths.max()), 0)
+            self._micro.widen("weight", int(lengths.max()), 0.0)
+        m = self._micro.arrays
+        seeds = np.concatenate(seeds)
+        m["inst"][mrows] = owners
+        m["seed"][mrows] = seeds[:, 0]
+        m["trigger_seed"][mrows] = seeds[:, 1]
+        m["trigger_last"][mrows] = np.nan
+        m["trigger_scanned"][mrows] = _NOT_SCANNED
+        m["impulse_scanned"][mrows] = np.nan
+        m["impulse_last"][mrows] = -np.inf
+        m["channel"][mrows] = 0
+        m["weight"][mrows] = 0.0
+        place = np.repeat(np.array(mrows), lengths)
+        column = np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        m["channel"][place, column] = np.concatenate(channels)
+        m["weight"][place, column] = np.concatenate(weights)
+        it = iter(mrows)
+        for instance in instances:
+            instance.micro_rows = [next(it) for _ in instance.action.micro]
+            for micro, mrow in zip(instance.action.micro, instance.micro_rows):
+                self._by_definition.setdefault(micro, set()).add(mrow)
         self._structure_changed()
 
     def _schedule_fall_and_end(self, instance: _Instance) -> None:
@@ -719,11 +741,15 @@ class Compositor:
             if not self._plain_state:
                 for instance in self._instances.values():
                     self._plain_rows(instance)
-                    instance.level = float(self._inst.arrays["level"][instance.row])
+                    if instance.row >= 0:
+                        instance.level = float(self._inst.arrays["level"][instance.row])
                 self._plain_state = True
+                self._to_attach = []
             return self._composite_plain(t)
         if self._plain_state:
             self._store_plain_state()
+        self._attach(self._to_attach)
+        self._to_attach = []
         return self._composite_arrays(t)
 
     def _plain_rows(self, instance: _Instance) -> tuple[tuple[int, ...], list[_PlainRow]]:
@@ -749,10 +775,9 @@ class Compositor:
     def _store_plain_state(self) -> None:
         """Hand the plain path's levels and trigger states to the tables, giving
         rows there to instances that started while the plain path ran."""
+        self._attach(list(self._instances.values()))
         ma = self._micro.arrays
         for instance in self._instances.values():
-            if instance.row < 0:
-                self._attach(instance)
             self._inst.arrays["level"][instance.row] = instance.level
             for row, mrow in zip(instance.plain[1] if instance.plain else (), instance.micro_rows):
                 ma["trigger_last"][mrow] = row.trigger_last
@@ -834,27 +859,27 @@ class Compositor:
         ia["level"][inst] = ae
         strength = ae * ia["intensity"][inst]
 
-        # One curve call per distinct micro-action definition, over all its rows.
-        env = np.empty(len(lay.rows))
-        val = np.empty(len(lay.rows))
-        for micro, span in lay.definitions:
-            rows = lay.rows[span]
-            age_rows = age[lay.row_instance[span]]
-            if micro.trigger is not None:
-                rise = micro.trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
-                seen = ~np.isnan(rise)
-                if seen.any():
-                    ma["trigger_last"][rows[seen]] = rise[seen]
-                ma["trigger_scanned"][rows] = age_rows
-                tau = age_rows - ma["trigger_last"][rows]
-                armed = ~np.isnan(tau)         # no trigger yet: no influence
-                tau = np.where(armed, tau, -1.0)
-                e = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout) * armed
+        # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
+        tau = age[lay.row_instance]
+        for trigger, pos, rows in lay.triggers:          # one call per distinct trigger curve
+            age_rows = tau[pos]
+            rise = trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
+            seen = ~np.isnan(rise)
+            if seen.any():
+                ma["trigger_last"][rows[seen]] = rise[seen]
+            ma["trigger_scanned"][rows] = age_rows
+            tau[pos] = age_rows - ma["trigger_last"][rows]
+        armed = ~np.isnan(tau)                           # no trigger yet: no influence
+        u = np.where(armed, tau, -1.0) - lay.tstart
+        env = envelope(u, lay.tin, lay.tdur, lay.tout) * armed
+        # One call per distinct curve; the constants are a gather.
+        val = lay.constants.copy()
+        for curve, pos, rows in lay.curves:
+            if isinstance(curve, Impulse) and curve.params[3] > 0:
+                val[pos] = _impulse_values(curve, u[pos], rows, ma)
             else:
-                tau = age_rows
-                e = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout)
-            env[span] = e
-            val[span] = e * micro.curve.value(tau - micro.tstart, ma["seed"][rows])
+                val[pos] = curve.value(u[pos], ma["seed"][rows])
+        val *= env
 
         # Scatter the (row, channel, weight) entries into groups (g) and coverage (k).
         g = np.bincount(lay.entry_slot_channel, (val * strength[lay.row_instance])[lay.entry_row] * lay.entry_weight,
@@ -888,6 +913,13 @@ class _Layout:
 
     definitions: tuple[tuple[MicroActionDef, slice], ...]
     rows: np.ndarray
+    tstart: np.ndarray       # each row's definition's times
+    tin: np.ndarray
+    tdur: np.ndarray
+    tout: np.ndarray
+    triggers: tuple[tuple[Curve, np.ndarray, np.ndarray], ...]     # distinct trigger: its positions and rows
+    curves: tuple[tuple[Curve, np.ndarray, np.ndarray], ...]       # distinct curve but constants: the same
+    constants: np.ndarray    # a constant curve's value on its rows (others are overwritten each frame)
     instances: np.ndarray
     row_instance: np.ndarray
     entry_row: np.ndarray
@@ -905,6 +937,26 @@ class _Layout:
             definitions.append((micro, slice(start, start + len(rows))))
             start += len(rows)
         rows = np.concatenate(chunks) if chunks else np.zeros(0, np.int64)
+        sizes = [len(c) for c in chunks]
+
+        def per_row(values: list[float]) -> np.ndarray:
+            return np.repeat(np.array(values, dtype=float), sizes)
+
+        micros = [m for m, _ in definitions]
+        by_trigger: dict[Curve, list[np.ndarray]] = {}
+        by_curve: dict[Curve, list[np.ndarray]] = {}
+        for micro, span in definitions:
+            positions = np.arange(span.start, span.stop)
+            if micro.trigger is not None:
+                by_trigger.setdefault(micro.trigger, []).append(positions)
+            if not isinstance(micro.curve, Constant):
+                by_curve.setdefault(micro.curve, []).append(positions)
+
+        def groups(by: dict) -> tuple:
+            return tuple((curve, pos, rows[pos]) for curve, parts in by.items()
+                         for pos in [np.concatenate(parts)])
+        constants = per_row([m.curve.params[0] if isinstance(m.curve, Constant) else 0.0 for m in micros])
+        timing = [per_row([getattr(m, name) for m in micros]) for name in ("tstart", "tin", "tdur", "tout")]
         inst_of_row = micro_arrays["inst"][rows]
         instances, row_instance = np.unique(inst_of_row, return_inverse=True)
         weight = micro_arrays["weight"][rows]
@@ -916,9 +968,28 @@ class _Layout:
         pair_key = entry_inst * nch + channel
         pairs, entry_pair = np.unique(pair_key, return_inverse=True)
         pair_instance = pairs // nch
-        return cls(tuple(definitions), rows, instances, row_instance, entry_row, entry_weight,
+        return cls(tuple(definitions), rows, *timing, groups(by_trigger), groups(by_curve), constants,
+                   instances, row_instance, entry_row, entry_weight,
                    slot[entry_inst] * nch + channel, entry_pair, pair_instance,
                    slot[pair_instance] * nch + pairs % nch)
+
+
+def _impulse_values(curve: Impulse, t: np.ndarray, rows: np.ndarray, ma: dict) -> np.ndarray:
+    """``curve.value(t, seed)`` of the rows, looking only at the grid samples
+    since each row's last look: an impulse is 1 while its newest rise is at
+    most its duration old, and the newest rise only changes where new samples
+    rise. Where t went back (a trigger restarted the curve) the whole window is
+    looked at again."""
+    duration = curve.params[3]
+    since = t - duration
+    scanned = ma["impulse_scanned"][rows]
+    again = ~(t >= scanned)                 # never looked (NaN) or went back
+    newest = np.where(again, -np.inf, ma["impulse_last"][rows])
+    sample, _ = curve.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t, ma["seed"][rows])
+    newest = np.where(np.isnan(sample), newest, sample)
+    ma["impulse_scanned"][rows] = t
+    ma["impulse_last"][rows] = newest
+    return (newest >= np.floor(since / curve.grid_step()) + 1.0).astype(float)
 
 
 def _check_expressions(actions: ActionFile, expressions: ExpressionTable) -> None:

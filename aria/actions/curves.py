@@ -66,16 +66,24 @@ class Curve:
         (NaN where there is none), vectorised over rows. Samples sit at
         multiples of ``grid_step``; the edge is placed by linear interpolation
         between the two samples around it."""
+        return self.latest_rise_sample(t0, t1, seed)[1]
+
+    def latest_rise_sample(self, t0: np.ndarray, t1: np.ndarray,
+                           seed: ArrayLike = 0) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`latest_rise` and the index k of the grid sample (k·grid_step)
+        that is the first above 0 there; both NaN where there is no rise."""
+        curve = self.edge_curve()
         t0 = np.asarray(t0, dtype=float)
         t1 = np.broadcast_to(np.asarray(t1, dtype=float), t0.shape)
         seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), t0.shape)
-        h = self.grid_step()
+        h = curve.grid_step()
         k_first = np.floor(t0 / h) + 1.0
         k_last = np.floor(t1 / h)
         result = np.full(t0.shape, np.nan)
+        sample = np.full(t0.shape, np.nan)
         todo = k_last >= k_first
         if not todo.any():
-            return result
+            return sample, result
         chunk = int(min(512.0, np.max(np.where(todo, k_last - k_first, 0.0)) + 1.0))
         hi = k_last.copy()
         while todo.any():
@@ -83,7 +91,7 @@ class Curve:
             top = hi[rows]
             # Samples k = top, top-1, …, top-chunk: each column's predecessor is the next one.
             k = top[:, None] - np.arange(chunk + 1)[None, :]
-            samples = self.value(k * h, seed[rows][:, None])
+            samples = curve.value(k * h, seed[rows][:, None])
             now, before, k = samples[:, :-1], samples[:, 1:], k[:, :-1]
             valid = k >= k_first[rows][:, None]
             rising = valid & (before <= 0.0) & (now > 0.0)
@@ -94,9 +102,10 @@ class Curve:
             frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
             edge = (k[pick, first] - 1.0 + frac) * h
             result[rows[found]] = edge[found]
+            sample[rows[found]] = k[pick, first][found]
             hi[rows] = top - chunk
             todo[rows] = ~found & (hi[rows] >= k_first[rows])
-        return result
+        return sample, result
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}{self.params}"
@@ -270,14 +279,11 @@ class Impulse(Curve):
             raise ValueError("impulse duration must not be negative")
         self._above = Noise(self.params[0], self.params[1], -self.params[2])
 
-    def latest_rise(self, t0, t1, seed=0):
-        # The impulse rises exactly where the noise crosses the reference upwards.
-        return self._above.latest_rise(t0, t1, seed)
-
     def grid_step(self):
         return self._above.grid_step()
 
     def edge_curve(self):
+        # The impulse rises exactly where the noise crosses the reference upwards.
         return self._above
 
     def value(self, t, seed=0):
