@@ -39,8 +39,20 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     cell = np.floor(x)
     f = x - cell
     seed = np.asarray(seed, dtype=np.uint64)
-    g0 = gradients(seed, cell)
-    g1 = gradients(seed, cell + 1.0)
+    g0 = g1 = None
+    if x.ndim == 2 and x.shape[1] > 4 and (seed.ndim == 0 or (seed.ndim == 2 and seed.shape[1] == 1)):
+        # Rows of close times with one seed each (rising-edge scans) touch few
+        # lattice points: hash those once per row and look the rest up.
+        base = cell.min(axis=1, keepdims=True)
+        offset = (cell - base).astype(np.intp)
+        width = int(offset.max()) + 2
+        if width <= 8:
+            table = gradients(seed, base + np.arange(width))
+            g0 = np.take_along_axis(table, offset, axis=1)
+            g1 = np.take_along_axis(table, offset + 1, axis=1)
+    if g0 is None:
+        g0 = gradients(seed, cell)
+        g1 = gradients(seed, cell + 1.0)
     fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
     a = g0 * f
     b = g1 * (f - 1.0)
