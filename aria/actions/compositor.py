@@ -249,6 +249,8 @@ class Compositor:
         seeds = np.random.SeedSequence(seed)
         curve_seq, choice_seq = seeds.spawn(2)
         self._seed_rng = np.random.default_rng(curve_seq)
+        self._seed_pool = np.zeros((0, 2), dtype=np.uint64)
+        self._seed_next = 0
         self._choice_rng = random.Random(int(choice_seq.generate_state(1)[0]))
         self._listeners: list[Callable[[ActionEvent], None]] = []
         self._fired: list[ActionEvent] = []
@@ -587,7 +589,7 @@ class Compositor:
             action.tin if overrides.time_in is None else overrides.time_in,
             action.tdur if overrides.time_dur is None else overrides.time_dur,
             action.tout if overrides.time_out is None else overrides.time_out,
-            overrides.intensity, self._seed_rng.integers(0, 2**63, size=(len(action.micro), 2), dtype=np.uint64))
+            overrides.intensity, self._draw_seeds(len(action.micro)))
         if not self._plain_state:
             self._to_attach.append(instance)
         self._instances[instance_id] = instance
@@ -649,6 +651,18 @@ class Compositor:
             for micro, mrow in zip(instance.action.micro, instance.micro_rows):
                 self._by_definition.setdefault(micro, set()).add(mrow)
         self._structure_changed()
+
+    def _draw_seeds(self, n: int) -> np.ndarray:
+        """The next ``n`` (curve seed, trigger seed) pairs, drawn a thousand at a
+        time: every value takes one draw of the generator (the range is a power
+        of two), so the sequence is the one drawn pair by pair."""
+        if self._seed_next + n > len(self._seed_pool):
+            rest = self._seed_pool[self._seed_next:]
+            fresh = self._seed_rng.integers(0, 2**63, size=(max(1024, n), 2), dtype=np.uint64)
+            self._seed_pool, self._seed_next = np.concatenate([rest, fresh]), 0
+        seeds = self._seed_pool[self._seed_next: self._seed_next + n]
+        self._seed_next += n
+        return seeds
 
     def _schedule_fall_and_end(self, instance: _Instance) -> None:
         version = instance.version
