@@ -9,9 +9,13 @@ dance, so every phase has work. One more row repeats 2 actors at 1280×720
 with the operator console open (one actor's panel) and gives the time the
 console adds (goal: ≤ 3 ms).
 
+Last, the stage against its floor: 2 actors at 1280×720 with the HUD, frame
+for frame beside the same frame of an empty scene (clear, HUD, read-back), the
+two alternating in one loop so the machine's load falls on both alike.
+
 Run: .venv/bin/python bench/stage.py [--frames N] [--samples S]
-The last line is ``stage p95 ms 2 actors 1280x720: X`` (goal: ≤ 16.7 on
-llvmpipe, two cores)."""
+``stage p95 ms 2 actors 1280x720: X`` (goal: ≤ 16.7 on llvmpipe, two cores)
+comes before the last line, ``stage / empty-scene p95 ratio: X`` (goal: ≤ 2.0)."""
 
 from __future__ import annotations
 
@@ -28,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from aria.actor import load_actor  # noqa: E402
 from aria.show import Show  # noqa: E402
 from aria.stage.context import headless_context, pin_blas  # noqa: E402
+from aria.stage.hud import Hud  # noqa: E402
 from aria.stage.offscreen import OffscreenStage  # noqa: E402
 
 PHASES = ("compositing", "rig", "morph", "draw", "readback")
@@ -89,6 +94,38 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
     return {k: np.array(v) for k, v in out.items()}
 
 
+def against_empty(ctx, frames: int, samples: int, size: tuple[int, int] = (1280, 720)) -> tuple[np.ndarray, ...]:
+    """Milliseconds per frame: 2 actors with the HUD, and an empty scene with the HUD, alternating."""
+    actors = cast(2)
+    show = Show(actors, seed=11)
+    show.body.play(actors[1].name, "dance")
+    hud = Hud(ctx)
+    full, empty = [], []
+    with OffscreenStage(actors, size=size, samples=samples, ctx=ctx) as stage:
+        r, target = stage.renderer, stage.target
+        for i in range(frames + 10):
+            t = i / 60
+            t0 = time.perf_counter()
+            frame = show.step(t)
+            r.prepare(frame.actors, frame.poses)
+            r.draw(stage.camera("stage"), target.fbo)
+            hud.tick(t, show.compositor.compositions, "stage")
+            hud.draw(size)
+            target.read()
+            t1 = time.perf_counter()
+            target.use()
+            ctx.clear(0.0, 0.0, 0.0, 1.0)
+            hud.tick(t, show.compositor.compositions, "stage")
+            hud.draw(size)
+            target.read()
+            t2 = time.perf_counter()
+            if i >= 10:
+                full.append((t1 - t0) * 1e3)
+                empty.append((t2 - t1) * 1e3)
+    hud.release()
+    return np.array(full), np.array(empty)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=120)
@@ -98,12 +135,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=3,
                         help="runs per configuration; the one with the lowest p95 is shown (other processes on a "
                              "shared machine only ever add time)")
+    parser.add_argument("--floor-only", action="store_true", help="only the comparison with the empty scene")
     args = parser.parse_args(argv)
     pin_blas()
     ctx = headless_context()
     print(f"renderer: {ctx.info['GL_RENDERER']}, samples {args.samples}, {args.frames} frames each, "
           f"best of {args.repeat} runs, camera 'stage', "
           f"{'full detail' if args.full_detail else 'far level of detail when heads are small'}")
+    if not args.floor_only:
+        table(ctx, args)
+    pairs = [against_empty(ctx, args.frames, args.samples) for _ in range(max(1, args.repeat))]
+    full, empty = min(pairs, key=lambda p: np.percentile(p[0], 95))
+    f95, e95 = np.percentile(full, 95), np.percentile(empty, 95)
+    print(f"2 actors 1280x720 with the HUD: med {np.median(full):.2f} p95 {f95:.2f} ms; "
+          f"empty scene (clear, HUD, read-back): med {np.median(empty):.2f} p95 {e95:.2f} ms")
+    print(f"stage / empty-scene p95 ratio: {f95 / e95:.2f}")
+    return 0
+
+
+def table(ctx, args) -> None:
+    """The phases of every configuration, and the row with the console open."""
     print(f"{'actors':>6} {'size':>9} | " + " | ".join(f"{p:>11}" for p in PHASES) + " |  total med   p95")
     print(f"{'':>6} {'':>9} | " + " | ".join(f"{'med':>5} {'p95':>5}" for _ in PHASES) + " |")
     result = {}
@@ -126,8 +177,7 @@ def main(argv: list[str] | None = None) -> int:
           f"   with the console open: console med {np.median(times['console']):.2f} "
           f"p95 {np.percentile(times['console'], 95):.2f} ms", flush=True)
     p95 = float(np.percentile(result[(2, (1280, 720))], 95))
-    print(f"stage p95 ms 2 actors 1280x720: {p95:.2f}")
-    return 0
+    print(f"stage p95 ms 2 actors 1280x720: {p95:.2f}", flush=True)
 
 
 if __name__ == "__main__":
