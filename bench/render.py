@@ -6,8 +6,14 @@ with the accompaniment rendered and muxed as AAC — everything ``aria
 render`` does, timed from the call (performance loading, audio, drawing,
 encoding, muxing) to the finished file.
 
+Then the encoder alone: the same frames (kept, raw, in a temporary file as
+the render hands them over) encoded again through the same writer with the
+same settings (H.264, the preset, crf 23, one x264 thread), without the
+drawing — how fast the render could be if only encoding cost time.
+
 Run: .venv/bin/python bench/render.py [--seconds S] [--size WxH] [--fps N] [--preset P]
-The last line is ``render video-s per wall-s: X`` (goal: ≥ 2 on two cores without a GPU)."""
+``render video-s per wall-s: X`` (goal: ≥ 2 on two cores without a GPU) comes
+before the last line, ``render / encoder-alone ratio: X`` (goal: ≥ 0.9)."""
 
 from __future__ import annotations
 
@@ -19,9 +25,51 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+import numpy as np  # noqa: E402
+
 from aria.commands.arguments import parse_size  # noqa: E402
-from aria.performing.encode import probe  # noqa: E402
+from aria.performing import encode  # noqa: E402
+from aria.performing.encode import MuxedVideoWriter, probe  # noqa: E402
 from aria.performing.render import RenderOptions, render  # noqa: E402
+
+
+class KeptFrames:
+    """While installed, every frame a video writer is given is also appended to ``path`` (raw, as given)."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.frames = 0
+        self.bottom_up = False
+        self._write = MuxedVideoWriter.write
+
+    def __enter__(self) -> "KeptFrames":
+        out = self.path.open("wb")
+        kept, write = self, self._write
+
+        def keep(writer: MuxedVideoWriter, image) -> None:
+            write(writer, image)
+            out.write(memoryview(np.ascontiguousarray(image)).cast("B"))
+            kept.frames += 1
+            kept.bottom_up = writer.bottom_up
+        self._out = out
+        encode.MuxedVideoWriter.write = keep
+        return self
+
+    def __exit__(self, *exc) -> None:
+        encode.MuxedVideoWriter.write = self._write
+        self._out.close()
+
+
+def encode_alone(kept: KeptFrames, output: Path, size: tuple[int, int], fps: float, preset: str, crf: int) -> float:
+    """Wall seconds to encode the kept frames with the render's settings (video only)."""
+    w, h = size
+    frame_bytes = w * h * 3
+    began = time.perf_counter()
+    with kept.path.open("rb") as raw, MuxedVideoWriter(output, size, fps, preset=preset, crf=crf,
+                                                       bottom_up=kept.bottom_up) as video:
+        for _ in range(kept.frames):
+            video.write(np.frombuffer(raw.read(frame_bytes), np.uint8).reshape(h, w, 3))
+    return time.perf_counter() - began
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,11 +86,15 @@ def main(argv: list[str] | None = None) -> int:
         # warm the score cache (a first run parses the MusicXML; the cache is what users have after that)
         render(None, Path(tmp) / "warm.mp4", RenderOptions(size=(64, 36), fps=5, seconds=0.4), progress=lambda *a: None)
         phases: dict[str, float] = {}
-        began = time.perf_counter()
-        result = render(None, out, RenderOptions(size=args.size, fps=args.fps, seconds=args.seconds,
-                                                 preset=args.preset, samples=args.samples),
-                        progress=lambda done, total: phases.setdefault("first frame", time.perf_counter() - began))
-        wall = time.perf_counter() - began
+        options = RenderOptions(size=args.size, fps=args.fps, seconds=args.seconds, preset=args.preset,
+                                samples=args.samples)
+        with KeptFrames(Path(tmp) / "frames.rgb") as kept:
+            began = time.perf_counter()
+            result = render(None, out, options,
+                            progress=lambda done, total: phases.setdefault("first frame",
+                                                                           time.perf_counter() - began))
+            wall = time.perf_counter() - began
+        alone = encode_alone(kept, Path(tmp) / "alone.mp4", args.size, args.fps, options.preset, options.crf)
         info = probe(out)
         streams = ", ".join(f"{s['kind']} {s['codec']}" for s in info["streams"])
         print(f"{args.size[0]}x{args.size[1]} at {args.fps:g} fps, {result.frames} frames ({result.seconds:.1f} s), "
@@ -50,6 +102,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"set-up (load, conduct, audio) until the first frame: {phases.get('first frame', 0.0):.2f} s; "
               f"total wall {wall:.2f} s; {wall / result.frames * 1e3:.1f} ms per frame overall")
         print(f"render video-s per wall-s: {result.seconds / wall:.2f}")
+        print(f"the same {kept.frames} frames encoded alone (same writer and settings, video only): {alone:.2f} s, "
+              f"{result.seconds / alone:.2f} video-s per wall-s")
+        print(f"render / encoder-alone ratio: {alone / wall:.2f}")
     return 0
 
 
