@@ -181,13 +181,18 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
         with OffscreenStage(production.actors, size=options.size, layout=layout, samples=options.samples) as stage, \
                 MuxedVideoWriter(output, options.size, options.fps, audio=wav, preset=options.preset,
                                  crf=options.crf, bottom_up=True) as video:
+            def step(i: int) -> tuple:
+                frame = production.show.step(i / options.fps)
+                return frame, options.camera or production.camera
+
+            # A pipeline: while the stage draws and reads back frame i, the show steps
+            # frame i + 1; ffmpeg encodes (and flips GL's bottom-up rows) on its own.
+            stage.submit(*step(0))
             for i in range(frames):
-                t = i / options.fps
-                frame = production.show.step(t)
-                camera = options.camera or production.camera
-                # the stage flips GL's bottom-up rows with a view: flipped back it is the
-                # buffer as read, handed to ffmpeg (which flips it) without a copy
-                video.write(stage.render(frame, camera)[::-1])
+                upcoming = step(i + 1) if i + 1 < frames else None
+                video.write(stage.collect())
+                if upcoming is not None:
+                    stage.submit(*upcoming)
                 if bar is not None:
                     bar.update(i + 1)
                 else:

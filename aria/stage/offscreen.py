@@ -2,10 +2,17 @@
 
 An :class:`OffscreenStage` owns an EGL context, a (multisampled) framebuffer
 and a renderer holding the actors' geometry. ``render(frame)`` returns the
-image as an (height, width, 3) uint8 array, top row first."""
+image as an (height, width, 3) uint8 array, top row first.
+
+``submit(frame)`` and ``collect()`` split that in two for a pipeline: the
+frame is drawn and read back into a pixel-buffer object while the caller
+works on the next one (a CPU rasteriser draws on its own threads), and
+``collect`` waits for the pixels, bottom row first as GL has them."""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -53,6 +60,18 @@ def load_actor_assets(actor: ActorDefinition) -> tuple[ActorAsset, ActorAsset | 
     return asset, (build_asset(actor.name, load_model(far), actor.rig) if far.exists() else None)
 
 
+def _gl_flush() -> "ctypes._CFuncPtr | None":
+    """glFlush (moderngl has no call for it): hands queued commands to the
+    driver now, so drawing starts while Python goes on. None where no GL
+    library is found (then the work starts when the pixels are asked for)."""
+    for name in ("libOpenGL.so.0", "libGL.so.1", ctypes.util.find_library("GL")):
+        try:
+            return ctypes.CDLL(name).glFlush if name else None
+        except (OSError, AttributeError):
+            continue
+    return None
+
+
 class RenderTarget:
     """A colour + depth framebuffer, multisampled when asked, with a plain
     resolve target for reading pixels back."""
@@ -69,6 +88,8 @@ class RenderTarget:
             self.resolved = ctx.framebuffer([self._resolved_rb])
         else:
             self.resolved = self.fbo
+        self._pixels: moderngl.Buffer | None = None     # the pixel-buffer object of read_start
+        self._flush = _gl_flush()
 
     def use(self) -> None:
         self.fbo.use()
@@ -82,8 +103,24 @@ class RenderTarget:
         w, h = self.size
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
 
+    def read_start(self) -> None:
+        """Start reading the image into a pixel-buffer object; :meth:`read_finish` waits for it."""
+        if self.samples:
+            self.ctx.copy_framebuffer(self.resolved, self.fbo)
+        w, h = self.size
+        if self._pixels is None:
+            self._pixels = self.ctx.buffer(reserve=w * h * 3)
+        self.resolved.read_into(self._pixels, components=3, alignment=1)
+        if self._flush is not None:
+            self._flush()
+
+    def read_finish(self) -> np.ndarray:
+        """The image :meth:`read_start` began reading, bottom row first (as GL has it)."""
+        w, h = self.size
+        return np.frombuffer(self._pixels.read(), np.uint8).reshape(h, w, 3)
+
     def release(self) -> None:
-        for obj in (self.fbo, self.color, self.depth):
+        for obj in (self.fbo, self.color, self.depth) + ((self._pixels,) if self._pixels else ()):
             obj.release()
         if self.samples:
             self.resolved.release()
@@ -139,6 +176,19 @@ class OffscreenStage:
     def render(self, frame: Frame, camera: str | Camera = "stage", overlay: Overlay | None = None) -> np.ndarray:
         """Draw a :class:`aria.show.Frame`."""
         return self.render_poses(frame.actors, frame.poses, camera, overlay)
+
+    def submit(self, frame: Frame, camera: str | Camera = "stage", overlay: Overlay | None = None) -> None:
+        """Draw a frame and start reading it back; :meth:`collect` returns it.
+        Between the two the caller may step the next frame (not submit it)."""
+        self.renderer.prepare(frame.actors, frame.poses)
+        self.renderer.draw(self.camera(camera), self.target.fbo)
+        if overlay is not None:
+            overlay.draw(self.size)
+        self.target.read_start()
+
+    def collect(self) -> np.ndarray:
+        """The submitted frame's image, (height, width, 3) uint8, bottom row first."""
+        return self.target.read_finish()
 
     def release(self) -> None:
         self.renderer.release()
