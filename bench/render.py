@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         streams = ", ".join(f"{s['kind']} {s['codec']}" for s in info["streams"])
         print(f"{args.size[0]}x{args.size[1]} at {args.fps:g} fps, {result.frames} frames ({result.seconds:.1f} s), "
               f"two actors, audio {result.synth} ({result.notes} notes); file: {info['frames']} frames, {streams}")
-        print(f"set-up (load, conduct, audio) until the first frame: {phases.get('first frame', 0.0):.2f} s; "
+        print(f"set-up (load, conduct) until the first frame: {phases.get('first frame', 0.0):.2f} s; "
               f"total wall {wall:.2f} s; {wall / result.frames * 1e3:.1f} ms per frame overall")
         print(f"render video-s per wall-s: {result.seconds / wall:.2f}")
         print(f"the same {kept.frames} frames encoded alone (same writer and settings, video only): {alone:.2f} s, "

@@ -125,6 +125,16 @@ class MuxedVideoWriter:
             self.abort()
 
 
+def mux_audio(video: str | Path, audio: str | Path, output: str | Path, audio_bitrate: str = "128k") -> None:
+    """``video``'s stream as it is with ``audio`` encoded as AAC beside it, into ``output``."""
+    done = subprocess.run([ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error", "-i", str(video),
+                           "-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:v", "copy", "-c:a", "aac",
+                           "-b:a", audio_bitrate, "-movflags", "+faststart", str(output)],
+                          capture_output=True, text=True)
+    if done.returncode != 0:
+        raise EncodeError(f"ffmpeg could not mux the sound ({done.returncode}): {done.stderr.strip()}")
+
+
 _STREAM = re.compile(r"Stream #\d+:\d+(?:\[\w+\])?(?:\(\w+\))?: (Video|Audio): (\w+)")
 
 

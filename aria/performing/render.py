@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
-from aria.performing.encode import MuxedVideoWriter
+from aria.performing.encode import MuxedVideoWriter, mux_audio
 from aria.performing.production import DEFAULT_LOG, EventFeeder, Production, conducted_clock, shifted_to_zero
 
 RATE = 44100
@@ -135,6 +136,33 @@ def render_audio(production: Production, clock, seconds: float,
     return out, which, sum(1 for _, m in timed if m.type == "note_on")
 
 
+class AudioThread:
+    """``render()`` (samples, synth, notes) on a thread, the samples written to the WAV ``wav``."""
+
+    def __init__(self, render: Callable[[], tuple[np.ndarray, str, int]], wav: Path):
+        from aria.music.synth import write_wav
+        self.wav = wav
+        self._result: tuple[str, int] | None = None
+        self._error: BaseException | None = None
+
+        def run() -> None:
+            try:
+                samples, which, notes = render()
+                write_wav(self.wav, samples, RATE)
+                self._result = (which, notes)
+            except BaseException as exc:       # re-raised by join, in the caller's thread
+                self._error = exc
+        self._thread = threading.Thread(target=run, name="render-audio", daemon=True)
+        self._thread.start()
+
+    def join(self) -> tuple[str, int]:
+        """(synth, notes) once the WAV is written."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+
 def duration(production: Production, clock, events) -> float:
     """The whole performance: to the last note and its tail, or, when the
     recording stops conducting first (the music holds), to the last event
@@ -150,7 +178,6 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
            progress: Callable[[int, int], None] | None = None, stream=None) -> RenderResult:
     """Render ``score`` (the default performance when None) to ``output``."""
     from aria.stage.offscreen import OffscreenStage
-    from aria.music.synth import write_wav
 
     began = time.perf_counter()
     events, header = open_recording(options.baton)
@@ -171,15 +198,13 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     if options.camera is not None and options.camera not in names:
         raise KeyError(f"no camera {options.camera!r} (cameras: {', '.join(names)})")
     with tempfile.TemporaryDirectory(prefix="aria-render-") as tmp:
-        wav = None
-        which, notes = "none", 0
-        if options.audio:
-            samples, which, notes = render_audio(production, clock, seconds, options)
-            wav = Path(tmp) / "accompaniment.wav"
-            write_wav(wav, samples, RATE)
+        # The sound is rendered on a thread while the frames are drawn, and muxed in at the end.
+        sound = (AudioThread(lambda: render_audio(production, clock, seconds, options), Path(tmp) / "sound.wav")
+                 if options.audio else None)
+        silent = Path(tmp) / "video.mp4" if sound is not None else Path(output)
         bar = Progress(frames, options.fps, stream) if progress is None else None
         with OffscreenStage(production.actors, size=options.size, layout=layout, samples=options.samples) as stage, \
-                MuxedVideoWriter(output, options.size, options.fps, audio=wav, preset=options.preset,
+                MuxedVideoWriter(silent, options.size, options.fps, preset=options.preset,
                                  crf=options.crf, bottom_up=True) as video:
             def step(i: int) -> tuple:
                 frame = production.show.step(i / options.fps)
@@ -199,4 +224,8 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
                     progress(i + 1, frames)
         if bar is not None:
             bar.finish()
+        which, notes = "none", 0
+        if sound is not None:
+            which, notes = sound.join()
+            mux_audio(silent, sound.wav, output)
     return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras)
