@@ -173,7 +173,7 @@ class _Actor:
         return group.definition.action(name)
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class _PlainRow:
     """One running micro-action as the plain path evaluates it."""
 
@@ -184,6 +184,7 @@ class _PlainRow:
     tin: float
     tdur: float
     tout: float
+    forever: bool                # all four times 0: 1 from its start on
     trigger_last: float          # these two: the trigger state, while the plain path holds it
     trigger_scanned: float
 
@@ -782,7 +783,8 @@ class Compositor:
             rows.append(_PlainRow(
                 entries, micro.curve.scalar(int(seed)),
                 None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed)),
-                micro.tstart, micro.tin, micro.tdur, micro.tout, *state))
+                micro.tstart, micro.tin, micro.tdur, micro.tout,
+                micro.tin == 0 and micro.tdur == 0 and micro.tout == 0, *state))
         instance.plain = (tuple(place), rows)
         return instance.plain
 
@@ -821,9 +823,14 @@ class Compositor:
                     if tau != tau:                  # no trigger yet: no influence
                         continue
                 u = tau - row.tstart
-                e = envelope_at(u, row.tin, row.tdur, row.tout)
-                if e == 0.0:
-                    continue
+                if row.forever:                     # envelope_at's answer, without the call
+                    if u < 0:
+                        continue
+                    e = 1.0
+                else:
+                    e = envelope_at(u, row.tin, row.tdur, row.tout)
+                    if e == 0.0:
+                        continue
                 val = e * row.curve(u) * strength
                 for j, weight in row.entries:
                     g[j] += val * weight

@@ -323,7 +323,8 @@ class RiseTable:
         if found is None:
             h = self._h
             k = np.arange(b * self.BLOCK - 1, (b + 1) * self.BLOCK, dtype=float)
-            samples = self._curve.value(k * h, self._seed)
+            # as one row of a 2-D array: noise then hashes only the few lattice points it spans
+            samples = self._curve.value((k * h)[None, :], self._seed)[0]
             before, now, k = samples[:-1], samples[1:], k[1:]
             rising = np.nonzero((before <= 0.0) & (now > 0.0))[0]
             v0, v1 = before[rising], now[rising]
