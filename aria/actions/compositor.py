@@ -979,7 +979,7 @@ class _Layout:
         constants = per_row([m.curve.params[0] if isinstance(m.curve, Constant) else 0.0 for m in micros])
         timing = [per_row([getattr(m, name) for m in micros]) for name in ("tstart", "tin", "tdur", "tout")]
         inst_of_row = micro_arrays["inst"][rows]
-        instances, row_instance = np.unique(inst_of_row, return_inverse=True)
+        instances, row_instance = _unique_with_inverse(inst_of_row, len(inst_arrays["slot"]))
         weight = micro_arrays["weight"][rows]
         entry_row, column = np.nonzero(weight)
         channel = micro_arrays["channel"][rows][entry_row, column]
@@ -987,12 +987,20 @@ class _Layout:
         slot = inst_arrays["slot"][instances]
         entry_inst = row_instance[entry_row]
         pair_key = entry_inst * nch + channel
-        pairs, entry_pair = np.unique(pair_key, return_inverse=True)
+        pairs, entry_pair = _unique_with_inverse(pair_key, len(instances) * nch)
         pair_instance = pairs // nch
         return cls(tuple(definitions), rows, *timing, groups(by_trigger), groups(by_curve), constants,
                    instances, row_instance, entry_row, entry_weight,
                    slot[entry_inst] * nch + channel, entry_pair, pair_instance,
                    slot[pair_instance] * nch + pairs % nch)
+
+
+def _unique_with_inverse(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for integer keys in [0, bound),
+    by marking instead of sorting (the layout is rebuilt most frames with many actors)."""
+    present = np.zeros(bound, dtype=bool)
+    present[keys] = True
+    return np.flatnonzero(present), (np.cumsum(present) - 1)[keys]
 
 
 def _impulse_values(curve: Impulse, t: np.ndarray, rows: np.ndarray, ma: dict) -> np.ndarray:

@@ -48,8 +48,9 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
         width = int(offset.max()) + 2
         if width <= 8:
             table = gradients(seed, base + np.arange(width))
-            g0 = np.take_along_axis(table, offset, axis=1)
-            g1 = np.take_along_axis(table, offset + 1, axis=1)
+            row = np.arange(len(table))[:, None]
+            g0 = table[row, offset]
+            g1 = table[row, offset + 1]
     if g0 is None:
         g0 = gradients(seed, cell)
         g1 = gradients(seed, cell + 1.0)
