@@ -156,6 +156,11 @@ def test_rise_table_finds_the_edges_latest_rise_finds():
         got = np.array([table.latest(a, b) for a, b in zip(t0, t1)])
         assert 0 < np.isnan(expected).sum() < len(t0)         # both answers occur
         np.testing.assert_array_equal(got, expected)
+        # and as a trigger scans: each look from where the last one ended, frame after frame
+        scan = RiseTable(curve, seed)
+        ends = np.cumsum(rng.uniform(0.001, 0.05, 600)) - 1.0
+        expected = curve.latest_rise(ends[:-1], ends[1:], np.uint64(seed))
+        np.testing.assert_array_equal([scan.latest(a, b) for a, b in zip(ends[:-1], ends[1:])], expected)
 
 
 def test_envelopes_for_one_time_equal_the_vectorised_ones():

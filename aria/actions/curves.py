@@ -316,6 +316,10 @@ class RiseTable:
         self._h = self._curve.grid_step()
         self._seed = np.uint64(seed)
         self._blocks: dict[int, tuple[list[float], list[float]]] = {}
+        # What the last look-up learnt: no sample in [clear_from, clear_to) rises,
+        # and the one just before (hit, its edge) does, when there is one.
+        self._clear_from = self._clear_to = 0.0
+        self._hit: tuple[float, float] | None = None
 
     def _block(self, b: int) -> tuple[list[float], list[float]]:
         """Rising sample indices (k, as floats) and their edges in block ``b``."""
@@ -342,7 +346,18 @@ class RiseTable:
         k_last = float(math.floor(t1 / h))
         if k_last < k_first:
             return math.nan
+        if k_last < self._clear_to:             # most frames: nothing new since the last look
+            if k_first >= self._clear_from:
+                return math.nan
+            hit = self._hit
+            if hit is not None and k_first <= hit[0] and k_last >= hit[0]:
+                return hit[1]
         b = int(k_last) // self.BLOCK
+        ks, edges = self._block(b)
+        i = bisect.bisect_right(ks, k_last) - 1
+        self._hit = (ks[i], edges[i]) if i >= 0 else None
+        self._clear_from = ks[i] + 1.0 if i >= 0 else float(b * self.BLOCK)
+        self._clear_to = ks[i + 1] if i + 1 < len(ks) else float((b + 1) * self.BLOCK)
         lowest = int(k_first) // self.BLOCK
         while b >= lowest:
             ks, edges = self._block(b)
