@@ -10,7 +10,12 @@ on when frames happen to be taken.
 Evaluation is vectorised across actors: the micro-actions of all running
 instances live in flat arrays, and each distinct micro-action definition (all
 actors running breathing share one) is evaluated with one call of its curve.
-Instances are touched one by one only when they start, stop or end."""
+Instances are touched one by one only when they start, stop or end.
+
+With few instances running (a stage's two singers) a numpy call costs more in
+set-up than its work, so up to ``plain_limit`` instances the frame is
+composited in plain Python instead, from the same state and with the same
+numbers (a differential test runs both on random action sets)."""
 
 from __future__ import annotations
 
@@ -26,7 +31,8 @@ import numpy as np
 
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
-from aria.actions.envelopes import action_envelope, envelope, envelope_length, micro_envelope
+from aria.actions.curves import Constant, Curve, Impulse, RiseTable
+from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at, envelope_length
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
@@ -34,6 +40,8 @@ from aria.expressions.library import ChannelSet
 # Instance ids are unique for the whole process (IFP clients quote them), so
 # the counter is shared by every compositor; itertools.count is atomic.
 _INSTANCE_IDS = itertools.count(100001)
+# A trigger's scan starts just before its action does, so a rise at age 0 counts.
+_NOT_SCANNED = -1e-9
 
 
 class UnknownActor(KeyError):
@@ -110,18 +118,23 @@ class _Instance:
     tdur: float
     tout: float
     intensity: float
-    row: int = -1
+    seeds: np.ndarray        # (micro-actions, 2): each one's curve seed and trigger seed
+    row: int = -1            # -1: no rows in the tables (it started while the plain path ran)
     micro_rows: list[int] = field(default_factory=list)
     stopped_at: float = math.inf
+    stop_level: float = 0.0
+    level: float = 0.0   # action envelope at the last frame (the plain path's copy)
     version: int = 0     # bumps on stop so stale events are ignored
     ended: bool = False
+    # The plain path's view, made on first use: the channels it touches, and its micro-actions.
+    plain: "tuple[tuple[int, ...], list[_PlainRow]] | None" = None
 
     @property
     def forever(self) -> bool:
         return self.tin == 0 and self.tdur == 0 and self.tout == 0
 
     def natural_level(self, t: float) -> float:
-        return float(envelope(t - self.start, self.tin, self.tdur, self.tout))
+        return envelope_at(t - self.start, self.tin, self.tdur, self.tout)
 
 
 @dataclass(eq=False)
@@ -160,6 +173,22 @@ class _Actor:
         return group.definition.action(name)
 
 
+@dataclass(eq=False, slots=True)
+class _PlainRow:
+    """One running micro-action as the plain path evaluates it."""
+
+    entries: tuple[tuple[int, float], ...]    # (place in the instance's channels, weight), weights ≠ 0
+    curve: Callable[[float], float]
+    trigger: RiseTable | None
+    tstart: float
+    tin: float
+    tdur: float
+    tout: float
+    forever: bool                # all four times 0: 1 from its start on
+    trigger_last: float          # these two: the trigger state, while the plain path holds it
+    trigger_scanned: float
+
+
 class _Rows:
     """Rows of a flat table: indices handed out and taken back, arrays grown ×2."""
 
@@ -186,8 +215,7 @@ class _Rows:
         return self._free.pop()
 
     def give(self, row: int) -> None:
-        for name, (_, _, fill) in self._spec.items():
-            self.arrays[name][row] = fill
+        """Take the row back (whoever takes it next writes every column)."""
         self._free.append(row)
 
     def widen(self, name: str, width: int, fill: object) -> None:
@@ -206,9 +234,14 @@ class Compositor:
     """Every actor's action groups, composited once per frame.
 
     ``seed`` makes everything random reproducible: the seeds that noise and
-    impulse curves draw per started action, and random action choices."""
+    impulse curves draw per started action, and random action choices.
+    Frames with at most ``plain_limit`` running instances take the plain-Python
+    path, others the vectorised one (the same numbers either way)."""
 
-    def __init__(self, seed: int | None = None):
+    PLAIN_LIMIT = 200
+
+    def __init__(self, seed: int | None = None, plain_limit: int = PLAIN_LIMIT):
+        self.plain_limit = plain_limit
         self._lock = threading.RLock()           # state: held for a whole evaluate
         self._queue_lock = threading.Lock()      # the pending commands only, so senders never wait a frame
         self._pending: list[tuple[float | None, float, int, Callable[[float], None]]] = []
@@ -220,6 +253,8 @@ class Compositor:
         seeds = np.random.SeedSequence(seed)
         curve_seq, choice_seq = seeds.spawn(2)
         self._seed_rng = np.random.default_rng(curve_seq)
+        self._seed_pool = np.zeros((0, 2), dtype=np.uint64)
+        self._seed_next = 0
         self._choice_rng = random.Random(int(choice_seq.generate_state(1)[0]))
         self._listeners: list[Callable[[ActionEvent], None]] = []
         self._fired: list[ActionEvent] = []
@@ -236,19 +271,24 @@ class Compositor:
             "start": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
             "tout": ((), np.float64, 0.0), "intensity": ((), np.float64, 0.0),
             "stop_age": ((), np.float64, np.inf), "stop_level": ((), np.float64, 0.0),
-            "slot": ((), np.int64, 0), "alive": ((), bool, False), "level": ((), np.float64, 0.0),
+            "slot": ((), np.int64, 0), "level": ((), np.float64, 0.0),
         })
         self._micro = _Rows({
             "inst": ((), np.int64, 0), "seed": ((), np.uint64, 0), "trigger_seed": ((), np.uint64, 0),
-            "trigger_last": ((), np.float64, np.nan), "trigger_scanned": ((), np.float64, -1e-9),
+            "trigger_last": ((), np.float64, np.nan), "trigger_scanned": ((), np.float64, _NOT_SCANNED),
+            # an impulse curve's value: how far its rises were looked for, and the newest rise's grid sample
+            "impulse_scanned": ((), np.float64, np.nan), "impulse_last": ((), np.float64, -np.inf),
             "channel": ((1,), np.int64, 0), "weight": ((1,), np.float64, 0.0),
-            "env": ((), np.float64, 0.0), "val": ((), np.float64, 0.0),
         })
         self._by_definition: dict[MicroActionDef, set[int]] = {}
         self._layout: _Layout | None = None       # rebuilt when instances start or end
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
         self.compositions = 0
+        # Where levels and trigger states live: the instances' plain rows (True)
+        # or the arrays (False); handed over when the path changes.
+        self._plain_state = False
+        self._to_attach: list[_Instance] = []      # started in this frame, rows to come
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -482,7 +522,8 @@ class Compositor:
             return tuple(GroupState(
                 g.name, g.transparency, g.mode, g.default,
                 g.active.action.name if g.active else None,
-                tuple(RunningAction(i.id, i.action.name, float(level[i.row]), i is g.active)
+                tuple(RunningAction(i.id, i.action.name, i.level if self._plain_state else float(level[i.row]),
+                                    i is g.active)
                       for i in sorted(g.instances, key=lambda i: i.id)))
                 for g in a.order if not g.orphan)
 
@@ -565,44 +606,80 @@ class Compositor:
             action.tin if overrides.time_in is None else overrides.time_in,
             action.tdur if overrides.time_dur is None else overrides.time_dur,
             action.tout if overrides.time_out is None else overrides.time_out,
-            overrides.intensity)
-        row = self._inst.take()
-        arrays = self._inst.arrays
-        arrays["start"][row] = t
-        arrays["tin"][row] = instance.tin
-        arrays["tdur"][row] = instance.tdur
-        arrays["tout"][row] = instance.tout
-        arrays["intensity"][row] = instance.intensity
-        arrays["stop_age"][row] = np.inf
-        arrays["stop_level"][row] = 0.0
-        arrays["slot"][row] = group.slot
-        arrays["alive"][row] = True
-        instance.row = row
-        seeds = self._seed_rng.integers(0, 2**63, size=(len(action.micro), 2), dtype=np.uint64)
-        for micro, (seed, trigger_seed) in zip(action.micro, seeds):
-            channels, weights = self._weights(actor, micro.expression)
-            mrow = self._micro.take()
-            if len(channels) > self._micro.arrays["channel"].shape[1]:
-                self._micro.widen("channel", len(channels), 0)
-                self._micro.widen("weight", len(channels), 0.0)
-            m = self._micro.arrays
-            m["inst"][mrow] = row
-            m["seed"][mrow] = seed
-            m["trigger_seed"][mrow] = trigger_seed
-            m["trigger_last"][mrow] = np.nan
-            m["trigger_scanned"][mrow] = -1e-9
-            m["channel"][mrow, :] = 0
-            m["weight"][mrow, :] = 0.0
-            m["channel"][mrow, : len(channels)] = channels
-            m["weight"][mrow, : len(channels)] = weights
-            instance.micro_rows.append(mrow)
-            self._by_definition.setdefault(micro, set()).add(mrow)
-        self._structure_changed()
+            overrides.intensity, self._draw_seeds(len(action.micro)))
+        if not self._plain_state:
+            self._to_attach.append(instance)
         self._instances[instance_id] = instance
         group.instances.add(instance)
         group.active = instance
         self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
         self._schedule_fall_and_end(instance)
+
+    def _attach(self, instances: list[_Instance]) -> None:
+        """Give instances their rows in the tables the vectorised path reads,
+        all in one go (a frame at 1000 actors starts a hundred)."""
+        instances = [i for i in instances if not i.ended and i.row < 0]
+        if not instances:
+            return
+        rows = [self._inst.take() for _ in instances]
+        ia = self._inst.arrays
+        for name, values in (("start", [i.start for i in instances]), ("tin", [i.tin for i in instances]),
+                             ("tdur", [i.tdur for i in instances]), ("tout", [i.tout for i in instances]),
+                             ("intensity", [i.intensity for i in instances]),
+                             ("stop_age", [i.stopped_at - i.start for i in instances]),
+                             ("stop_level", [i.stop_level for i in instances]),
+                             ("slot", [i.group.slot for i in instances]), ("level", [i.level for i in instances])):
+            ia[name][rows] = values
+        owners, seeds, channels, weights = [], [], [], []
+        for instance, row in zip(instances, rows):
+            instance.row = row
+            for micro in instance.action.micro:
+                c, w = self._weights(instance.actor, micro.expression)
+                owners.append(row)
+                channels.append(c)
+                weights.append(w)
+            seeds.append(instance.seeds)
+        if not owners:
+            self._structure_changed()
+            return
+        mrows = [self._micro.take() for _ in owners]
+        lengths = np.array([len(c) for c in channels])
+        if lengths.max() > self._micro.arrays["channel"].shape[1]:
+            self._micro.widen("channel", int(lengths.max()), 0)
+            self._micro.widen("weight", int(lengths.max()), 0.0)
+        m = self._micro.arrays
+        seeds = np.concatenate(seeds)
+        m["inst"][mrows] = owners
+        m["seed"][mrows] = seeds[:, 0]
+        m["trigger_seed"][mrows] = seeds[:, 1]
+        m["trigger_last"][mrows] = np.nan
+        m["trigger_scanned"][mrows] = _NOT_SCANNED
+        m["impulse_scanned"][mrows] = np.nan
+        m["impulse_last"][mrows] = -np.inf
+        m["channel"][mrows] = 0
+        m["weight"][mrows] = 0.0
+        place = np.repeat(np.array(mrows), lengths)
+        column = np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        m["channel"][place, column] = np.concatenate(channels)
+        m["weight"][place, column] = np.concatenate(weights)
+        it = iter(mrows)
+        for instance in instances:
+            instance.micro_rows = [next(it) for _ in instance.action.micro]
+            for micro, mrow in zip(instance.action.micro, instance.micro_rows):
+                self._by_definition.setdefault(micro, set()).add(mrow)
+        self._structure_changed()
+
+    def _draw_seeds(self, n: int) -> np.ndarray:
+        """The next ``n`` (curve seed, trigger seed) pairs, drawn a thousand at a
+        time: every value takes one draw of the generator (the range is a power
+        of two), so the sequence is the one drawn pair by pair."""
+        if self._seed_next + n > len(self._seed_pool):
+            rest = self._seed_pool[self._seed_next:]
+            fresh = self._seed_rng.integers(0, 2**63, size=(max(1024, n), 2), dtype=np.uint64)
+            self._seed_pool, self._seed_next = np.concatenate([rest, fresh]), 0
+        seeds = self._seed_pool[self._seed_next: self._seed_next + n]
+        self._seed_next += n
+        return seeds
 
     def _schedule_fall_and_end(self, instance: _Instance) -> None:
         version = instance.version
@@ -616,7 +693,7 @@ class Compositor:
             natural = (math.inf if instance.forever
                        else instance.start + envelope_length(instance.tin, instance.tdur, instance.tout))
             # Stopped at level 0 (e.g. superseded in the frame it started) it has nothing to fade.
-            fade = instance.tout if self._inst.arrays["stop_level"][instance.row] > 0 else 0.0
+            fade = instance.tout if instance.stop_level > 0 else 0.0
             end = min(natural, instance.stopped_at + fade)
         self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
         self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
@@ -634,8 +711,10 @@ class Compositor:
         level = instance.natural_level(t)
         instance.stopped_at = t
         instance.version += 1
-        self._inst.arrays["stop_age"][instance.row] = t - instance.start
-        self._inst.arrays["stop_level"][instance.row] = level
+        instance.stop_level = level
+        if instance.row >= 0:
+            self._inst.arrays["stop_age"][instance.row] = t - instance.start
+            self._inst.arrays["stop_level"][instance.row] = level
         group = instance.group
         if group.active is instance:
             group.active = None
@@ -651,17 +730,18 @@ class Compositor:
         if group.active is instance:
             group.active = None
         group.instances.discard(instance)
-        for mrow in instance.micro_rows:
-            self._micro.give(mrow)
-        for micro, mrow in zip(instance.action.micro, instance.micro_rows):
-            rows = self._by_definition.get(micro)
-            if rows is not None:
-                rows.discard(mrow)
-                if not rows:
-                    del self._by_definition[micro]
-        self._inst.give(instance.row)
         del self._instances[instance.id]
-        self._structure_changed()
+        if instance.row >= 0:
+            for mrow in instance.micro_rows:
+                self._micro.give(mrow)
+            for micro, mrow in zip(instance.action.micro, instance.micro_rows):
+                rows = self._by_definition.get(micro)
+                if rows is not None:
+                    rows.discard(mrow)
+                    if not rows:
+                        del self._by_definition[micro]
+            self._inst.give(instance.row)
+            self._structure_changed()
         self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
                                        instance.action.name, t))
         if group.orphan:
@@ -688,6 +768,121 @@ class Compositor:
 
     # -- evaluation ---------------------------------------------------------
     def _composite(self, t: float) -> np.ndarray:
+        if len(self._instances) <= self.plain_limit:
+            if not self._plain_state:
+                for instance in self._instances.values():
+                    self._plain_rows(instance)
+                    if instance.row >= 0:
+                        instance.level = float(self._inst.arrays["level"][instance.row])
+                self._plain_state = True
+                self._to_attach = []
+            return self._composite_plain(t)
+        if self._plain_state:
+            self._store_plain_state()
+        self._attach(self._to_attach)
+        self._to_attach = []
+        return self._composite_arrays(t)
+
+    def _plain_rows(self, instance: _Instance) -> tuple[tuple[int, ...], list[_PlainRow]]:
+        """The instance's micro-actions for the plain path, their trigger state
+        taken from the tables where it has rows there."""
+        ma = self._micro.arrays
+        rows = []
+        place: dict[int, int] = {}       # global channel: its place in the instance's own list
+        for i, micro in enumerate(instance.action.micro):
+            channels, weights = self._weights(instance.actor, micro.expression)
+            seed, trigger_seed = instance.seeds[i]
+            state = ((float(ma["trigger_last"][instance.micro_rows[i]]),
+                      float(ma["trigger_scanned"][instance.micro_rows[i]]))
+                     if instance.row >= 0 else (math.nan, _NOT_SCANNED))
+            entries = tuple((place.setdefault(c, len(place)), w) for c, w in zip(channels.tolist(), weights.tolist()))
+            rows.append(_PlainRow(
+                entries, micro.curve.scalar(int(seed)),
+                None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed)),
+                micro.tstart, micro.tin, micro.tdur, micro.tout,
+                micro.tin == 0 and micro.tdur == 0 and micro.tout == 0, *state))
+        instance.plain = (tuple(place), rows)
+        return instance.plain
+
+    def _store_plain_state(self) -> None:
+        """Hand the plain path's levels and trigger states to the tables, giving
+        rows there to instances that started while the plain path ran."""
+        self._attach(list(self._instances.values()))
+        ma = self._micro.arrays
+        for instance in self._instances.values():
+            self._inst.arrays["level"][instance.row] = instance.level
+            for row, mrow in zip(instance.plain[1] if instance.plain else (), instance.micro_rows):
+                ma["trigger_last"][mrow] = row.trigger_last
+                ma["trigger_scanned"][mrow] = row.trigger_scanned
+        self._plain_state = False
+
+    def _composite_plain(self, t: float) -> np.ndarray:
+        """:meth:`_composite_arrays` in plain Python, instance by instance."""
+        sums: dict[int, dict[int, list[float]]] = {}    # slot: channel: [g, k]
+        for instance in self._instances.values():
+            age = t - instance.start
+            ae = action_envelope_at(age, instance.tin, instance.tdur, instance.tout,
+                                    instance.stopped_at - instance.start, instance.stop_level)
+            instance.level = ae
+            strength = ae * instance.intensity
+            channels, rows = instance.plain if instance.plain is not None else self._plain_rows(instance)
+            g = [0.0] * len(channels)
+            cover = [0.0] * len(channels)
+            for row in rows:
+                tau = age
+                if row.trigger is not None:
+                    rise = row.trigger.latest(row.trigger_scanned, age)
+                    if rise == rise:                # not NaN: a new rise
+                        row.trigger_last = rise
+                    row.trigger_scanned = age
+                    tau = age - row.trigger_last
+                    if tau != tau:                  # no trigger yet: no influence
+                        continue
+                u = tau - row.tstart
+                if row.forever:                     # envelope_at's answer, without the call
+                    if u < 0:
+                        continue
+                    e = 1.0
+                else:
+                    e = envelope_at(u, row.tin, row.tdur, row.tout)
+                    if e == 0.0:
+                        continue
+                val = e * row.curve(u) * strength
+                for j, weight in row.entries:
+                    g[j] += val * weight
+                    cover[j] += e
+            acc = sums.get(instance.group.slot)
+            if acc is None:
+                acc = sums[instance.group.slot] = {}
+            for j, channel in enumerate(channels):
+                c = cover[j]
+                if c == 0.0:                        # nothing reached it in this frame
+                    continue
+                kj = (c if c < 1.0 else 1.0) * ae
+                cell = acc.get(channel)
+                if cell is None:
+                    acc[channel] = [g[j], kj]
+                else:
+                    cell[0] += g[j]
+                    cell[1] += kj
+        out = []
+        for actor in self._actors:
+            v = [0.0] * len(self.channels)
+            for group in actor.order:
+                acc = sums.get(group.slot)
+                if acc is None:
+                    continue
+                o = 1.0 - group.transparency
+                if group.mode == ADD:
+                    for channel, (gc, _) in acc.items():
+                        v[channel] = v[channel] + o * gc
+                else:
+                    for channel, (gc, kc) in acc.items():
+                        v[channel] = o * gc + (1.0 - o * (kc if kc < 1.0 else 1.0)) * v[channel]
+            out.append(v)
+        return np.array(out).reshape(len(self._actors), len(self.channels))
+
+    def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
         nslots = self._slots
         if self._layout is None:
@@ -701,27 +896,27 @@ class Compositor:
         ia["level"][inst] = ae
         strength = ae * ia["intensity"][inst]
 
-        # One curve call per distinct micro-action definition, over all its rows.
-        env = np.empty(len(lay.rows))
-        val = np.empty(len(lay.rows))
-        for micro, span in lay.definitions:
-            rows = lay.rows[span]
-            age_rows = age[lay.row_instance[span]]
-            if micro.trigger is not None:
-                rise = micro.trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
-                seen = ~np.isnan(rise)
-                if seen.any():
-                    ma["trigger_last"][rows[seen]] = rise[seen]
-                ma["trigger_scanned"][rows] = age_rows
-                tau = age_rows - ma["trigger_last"][rows]
-                armed = ~np.isnan(tau)         # no trigger yet: no influence
-                tau = np.where(armed, tau, -1.0)
-                e = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout) * armed
+        # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
+        tau = age[lay.row_instance]
+        for trigger, pos, rows in lay.triggers:          # one call per distinct trigger curve
+            age_rows = tau[pos]
+            rise = trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
+            seen = ~np.isnan(rise)
+            if seen.any():
+                ma["trigger_last"][rows[seen]] = rise[seen]
+            ma["trigger_scanned"][rows] = age_rows
+            tau[pos] = age_rows - ma["trigger_last"][rows]
+        armed = ~np.isnan(tau)                           # no trigger yet: no influence
+        u = np.where(armed, tau, -1.0) - lay.tstart
+        env = envelope(u, lay.tin, lay.tdur, lay.tout) * armed
+        # One call per distinct curve; the constants are a gather.
+        val = lay.constants.copy()
+        for curve, pos, rows in lay.curves:
+            if isinstance(curve, Impulse) and curve.params[3] > 0:
+                val[pos] = _impulse_values(curve, u[pos], rows, ma)
             else:
-                tau = age_rows
-                e = micro_envelope(tau, micro.tstart, micro.tin, micro.tdur, micro.tout)
-            env[span] = e
-            val[span] = e * micro.curve.value(tau - micro.tstart, ma["seed"][rows])
+                val[pos] = curve.value(u[pos], ma["seed"][rows])
+        val *= env
 
         # Scatter the (row, channel, weight) entries into groups (g) and coverage (k).
         g = np.bincount(lay.entry_slot_channel, (val * strength[lay.row_instance])[lay.entry_row] * lay.entry_weight,
@@ -755,6 +950,13 @@ class _Layout:
 
     definitions: tuple[tuple[MicroActionDef, slice], ...]
     rows: np.ndarray
+    tstart: np.ndarray       # each row's definition's times
+    tin: np.ndarray
+    tdur: np.ndarray
+    tout: np.ndarray
+    triggers: tuple[tuple[Curve, np.ndarray, np.ndarray], ...]     # distinct trigger: its positions and rows
+    curves: tuple[tuple[Curve, np.ndarray, np.ndarray], ...]       # distinct curve but constants: the same
+    constants: np.ndarray    # a constant curve's value on its rows (others are overwritten each frame)
     instances: np.ndarray
     row_instance: np.ndarray
     entry_row: np.ndarray
@@ -772,8 +974,28 @@ class _Layout:
             definitions.append((micro, slice(start, start + len(rows))))
             start += len(rows)
         rows = np.concatenate(chunks) if chunks else np.zeros(0, np.int64)
+        sizes = [len(c) for c in chunks]
+
+        def per_row(values: list[float]) -> np.ndarray:
+            return np.repeat(np.array(values, dtype=float), sizes)
+
+        micros = [m for m, _ in definitions]
+        by_trigger: dict[Curve, list[np.ndarray]] = {}
+        by_curve: dict[Curve, list[np.ndarray]] = {}
+        for micro, span in definitions:
+            positions = np.arange(span.start, span.stop)
+            if micro.trigger is not None:
+                by_trigger.setdefault(micro.trigger, []).append(positions)
+            if not isinstance(micro.curve, Constant):
+                by_curve.setdefault(micro.curve, []).append(positions)
+
+        def groups(by: dict) -> tuple:
+            return tuple((curve, pos, rows[pos]) for curve, parts in by.items()
+                         for pos in [np.concatenate(parts)])
+        constants = per_row([m.curve.params[0] if isinstance(m.curve, Constant) else 0.0 for m in micros])
+        timing = [per_row([getattr(m, name) for m in micros]) for name in ("tstart", "tin", "tdur", "tout")]
         inst_of_row = micro_arrays["inst"][rows]
-        instances, row_instance = np.unique(inst_of_row, return_inverse=True)
+        instances, row_instance = _unique_with_inverse(inst_of_row, len(inst_arrays["slot"]))
         weight = micro_arrays["weight"][rows]
         entry_row, column = np.nonzero(weight)
         channel = micro_arrays["channel"][rows][entry_row, column]
@@ -781,11 +1003,38 @@ class _Layout:
         slot = inst_arrays["slot"][instances]
         entry_inst = row_instance[entry_row]
         pair_key = entry_inst * nch + channel
-        pairs, entry_pair = np.unique(pair_key, return_inverse=True)
+        pairs, entry_pair = _unique_with_inverse(pair_key, len(instances) * nch)
         pair_instance = pairs // nch
-        return cls(tuple(definitions), rows, instances, row_instance, entry_row, entry_weight,
+        return cls(tuple(definitions), rows, *timing, groups(by_trigger), groups(by_curve), constants,
+                   instances, row_instance, entry_row, entry_weight,
                    slot[entry_inst] * nch + channel, entry_pair, pair_instance,
                    slot[pair_instance] * nch + pairs % nch)
+
+
+def _unique_with_inverse(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(keys, return_inverse=True)`` for integer keys in [0, bound),
+    by marking instead of sorting (the layout is rebuilt most frames with many actors)."""
+    present = np.zeros(bound, dtype=bool)
+    present[keys] = True
+    return np.flatnonzero(present), (np.cumsum(present) - 1)[keys]
+
+
+def _impulse_values(curve: Impulse, t: np.ndarray, rows: np.ndarray, ma: dict) -> np.ndarray:
+    """``curve.value(t, seed)`` of the rows, looking only at the grid samples
+    since each row's last look: an impulse is 1 while its newest rise is at
+    most its duration old, and the newest rise only changes where new samples
+    rise. Where t went back (a trigger restarted the curve) the whole window is
+    looked at again."""
+    duration = curve.params[3]
+    since = t - duration
+    scanned = ma["impulse_scanned"][rows]
+    again = ~(t >= scanned)                 # never looked (NaN) or went back
+    newest = np.where(again, -np.inf, ma["impulse_last"][rows])
+    sample, _ = curve.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t, ma["seed"][rows])
+    newest = np.where(np.isnan(sample), newest, sample)
+    ma["impulse_scanned"][rows] = t
+    ma["impulse_last"][rows] = newest
+    return (newest >= np.floor(since / curve.grid_step()) + 1.0).astype(float)
 
 
 def _check_expressions(actions: ActionFile, expressions: ExpressionTable) -> None:
