@@ -31,6 +31,7 @@ import numpy as np
 from aria.errors import FileError, Problem
 from aria.expressions.rig import Rig, RigPose
 from aria.expressions.transforms import quaternion_matrix, rotation_x, rotation_y, rotation_z
+from aria.limits import TIME_SCALE_RANGE, in_range
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 if TYPE_CHECKING:
@@ -60,7 +61,7 @@ class Track:
     def sample(self, t: float) -> np.ndarray:
         times, values = self.times, self.values
         cubic = self.interpolation == "CUBICSPLINE"
-        if t <= times[0]:
+        if not t > times[0]:          # NaN too: the first key, never an index past the last
             return _normalised(self.path, values[0, 1] if cubic else values[0])
         if t >= times[-1]:
             return _normalised(self.path, values[-1, 1] if cubic else values[-1])
@@ -415,8 +416,9 @@ class ClipPlayer:
             raise KeyError(actor)
         if name not in state.clips:
             raise KeyError(name)
-        if not (time_scale > 0 and math.isfinite(time_scale)):
-            raise ValueError(f"time scale must be a positive number, not {time_scale}")
+        low, high = TIME_SCALE_RANGE
+        if not in_range(time_scale, low, high):
+            raise ValueError(f"time scale must be between {low:g} and {high:g}, not {time_scale}")
         with self._lock:
             self._pending.append((at, actor, name, float(time_scale)))
 

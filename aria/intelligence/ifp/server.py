@@ -39,6 +39,7 @@ from aria.intelligence.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, A
                                             UNAUTHORIZED, VERSION, ProtocolError, Request, bad, decode_line,
                                             format_notice, format_number, format_response, parse_id,
                                             parse_number, parse_overrides, parse_request, shorten)
+from aria.limits import TIME_SCALE_RANGE
 
 log = logging.getLogger("aria.ifp")
 
@@ -622,8 +623,9 @@ class IFPServer:
             raise bad("ExecuteAnimation takes a name and an optional scale: "
                       "ExecuteAnimation <AnimationName> [TimeScale <factor>] IFP/1.0")
         scale = 1.0 if scale_text is None else parse_number(scale_text, "TimeScale")
-        if scale <= 0:
-            raise bad("TimeScale must be greater than 0")
+        low, high = TIME_SCALE_RANGE
+        if not low <= scale <= high:
+            raise bad(f"TimeScale must be between {low:g} and {high:g}, got {shorten(scale_text)}")
         body = self.show.body
         if name not in tuple(body.animation_names(actor)):
             raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}")
