@@ -63,7 +63,7 @@ def test_syntax_only_without_an_actor():
     ("ActionGroup G\nAction a 1 -2 1\n", 2, "tdur must not be negative"),
     ("ActionGroup G\nAction a 1 1 1\n  rotx 0 -1 0 0 constante\n", 3, "tin must not be negative"),
     ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 sin 1 one\n", 3, "sin parameter 2 must be a number"),
-    ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 sin 0\n", 3, "period must not be 0"),
+    ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 sin 0\n", 3, "period must be at least 0.01 s"),
     ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 spline 0 0 1\n", 3, "pairs"),
     ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 constante triggered_by\n", 3, "missing trigger curve"),
     ("ActionGroup G\n  rotx 0 0 0 0 constante\n", 2, "outside an Action"),
@@ -75,6 +75,13 @@ def test_syntax_only_without_an_actor():
     ("ActionGroup All\n", 1, "reserved"),
     ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 sin 1 1 0 9\n", 3, "at most 3 parameters"),
     ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 0 0 constante nan\n", 3, "must be finite"),
+    # issue 15: a trigger this fast froze the frame loop; numbers this big drove channels to 1e307
+    ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 1 0 constante 1 triggered_by seno 1e-300 1\n", 3,
+     "seno period must be at least 0.01 s"),
+    ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 1 0 ruido 0.001\n", 3, "noise period must be at least"),
+    ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 1 0 impulso 1e-9 1 0 0.1\n", 3, "impulse period must be at least"),
+    ("ActionGroup G\nAction a 1 1 1\n  rotx 0 0 1 0 constante 1e308\n", 3, "between -1e+06 and 1e+06"),
+    ("ActionGroup G\nAction a 1 1e9 1\n", 2, "tdur must be at most 86400 s"),
 ])
 def test_every_mistake_names_file_and_line(text, line, message):
     with pytest.raises(FileError) as caught:

@@ -1,9 +1,13 @@
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
-from aria.actions.curves import (CURVES, Constant, Cosine, Impulse, Linear, Noise, Sine, Spline, make_curve)
+from aria.actions.curves import (CURVES, MAX_RISE_SAMPLES, Constant, Cosine, Impulse, Linear, Noise, Sine, Spline,
+                                 make_curve)
+from aria.limits import MIN_CURVE_PERIOD
 
 
 def test_names_portuguese_english_accents_and_case():
@@ -121,3 +125,23 @@ def test_latest_rise_does_not_depend_on_how_the_time_is_cut():
 def test_registry_lists_every_curve_class():
     assert {cls.__name__ for cls in CURVES.values()} == {"Constant", "Sine", "Cosine", "Linear", "Spline",
                                                           "Noise", "Impulse"}
+
+
+def test_a_rise_scan_from_far_back_is_bounded():
+    """Issue 15: the scan stepped period/256 from t0 to t1, so a fast trigger
+    (or a frame after a long stall) froze the frame loop. It looks at most
+    MAX_RISE_SAMPLES samples back, run in a child so a regression cannot hang
+    the suite."""
+    code = ("import time, numpy as np\n"
+            "from aria.actions.curves import Sine, Noise\n"
+            "t = time.perf_counter()\n"
+            "r = Sine(0.01).latest_rise(np.zeros(64), np.full(64, 1e6))\n"
+            "n = Noise(0.01).latest_rise(np.zeros(64), np.full(64, 3600.0), np.arange(64))\n"
+            "print(int(np.isfinite(r).sum()), time.perf_counter() - t)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    found, seconds = done.stdout.split()
+    assert int(found) == 64 and float(seconds) < 10
+    # The newest rise is still found exactly: a sine of period 0.01 rises at every multiple of 0.01.
+    assert Sine(0.01).latest_rise(np.array([0.0]), np.array([1e4 + 0.005]))[0] == pytest.approx(1e4, abs=1e-6)
+    assert MAX_RISE_SAMPLES * Sine(MIN_CURVE_PERIOD).grid_step() > 0.5, "a frame's worth of samples and more"

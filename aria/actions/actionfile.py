@@ -18,6 +18,7 @@ from pathlib import Path
 
 from aria.actions.curves import Curve, make_curve
 from aria.errors import FileError, Problem
+from aria.limits import MAX_ACTION_SECONDS, MAX_CURVE_NUMBER
 
 ALL_GROUP = "All"   # the group the system adds, holding every action (thesis 3.3.2 item 6)
 TRIGGER_WORDS = ("triggered_by", "trigged_by")   # the thesis spells it both ways
@@ -93,13 +94,15 @@ class ActionFile:
         return tuple(dict.fromkeys(e for a in self.all_actions() for e in a.expressions))
 
 
-def _number(token: str, what: str) -> float:
+def _number(token: str, what: str, limit: float = MAX_CURVE_NUMBER) -> float:
     try:
         value = float(token)
     except ValueError:
         raise ValueError(f"{what} must be a number, got {token!r}") from None
     if not math.isfinite(value):
         raise ValueError(f"{what} must be finite, got {token!r}")
+    if abs(value) > limit:
+        raise ValueError(f"{what} must be between -{limit:g} and {limit:g}, got {token!r}")
     return value
 
 
@@ -114,10 +117,12 @@ def _times(tokens: list[str], names: tuple[str, ...]) -> list[float]:
     if len(tokens) < len(names):
         missing = " ".join(names[len(tokens):])
         raise ValueError(f"missing {missing} (expected {' '.join(names)})")
-    values = [_number(tok, name) for tok, name in zip(tokens, names)]
+    values = [_number(tok, name, math.inf) for tok, name in zip(tokens, names)]
     for value, name in zip(values, names):
         if value < 0:
             raise ValueError(f"{name} must not be negative, got {value:g}")
+        if value > MAX_ACTION_SECONDS:
+            raise ValueError(f"{name} must be at most {MAX_ACTION_SECONDS:g} s (a day), got {value:g}")
     return values
 
 

@@ -18,8 +18,14 @@ from typing import ClassVar
 import numpy as np
 
 from aria.actions.noise import perlin
+from aria.limits import MIN_CURVE_PERIOD
 
 ArrayLike = float | np.ndarray
+
+# Rising edges are looked for in at most this many grid samples before t1: a
+# frame after a long stall (or a trigger scanned from far back) costs a few
+# milliseconds, never a frozen frame loop. A rise older than that is missed.
+MAX_RISE_SAMPLES = 1 << 14
 
 
 class Curve:
@@ -56,8 +62,8 @@ class Curve:
         t1 = np.broadcast_to(np.asarray(t1, dtype=float), t0.shape)
         seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), t0.shape)
         h = self.grid_step()
-        k_first = np.floor(t0 / h) + 1.0
         k_last = np.floor(t1 / h)
+        k_first = np.maximum(np.floor(t0 / h) + 1.0, k_last - MAX_RISE_SAMPLES)
         result = np.full(t0.shape, np.nan)
         todo = k_last >= k_first
         if not todo.any():
@@ -107,8 +113,9 @@ class _Periodic(Curve):
     _fn: ClassVar = staticmethod(np.sin)
 
     def _check(self):
-        if self.params[0] == 0:
-            raise ValueError(f"{self.names[0]} period must not be 0")
+        if not abs(self.params[0]) >= MIN_CURVE_PERIOD:
+            raise ValueError(f"{self.names[0]} period must be at least {MIN_CURVE_PERIOD:g} s "
+                             f"(or at most -{MIN_CURVE_PERIOD:g}), got {self.params[0]:g}")
 
     def value(self, t, seed=0):
         period, amplitude, offset = self.params
@@ -186,8 +193,8 @@ class Noise(Curve):
     random = True
 
     def _check(self):
-        if self.params[0] <= 0:
-            raise ValueError("noise period must be positive")
+        if not self.params[0] >= MIN_CURVE_PERIOD:
+            raise ValueError(f"noise period must be at least {MIN_CURVE_PERIOD:g} s, got {self.params[0]:g}")
 
     def value(self, t, seed=0):
         period, amplitude, offset = self.params
@@ -205,8 +212,8 @@ class Impulse(Curve):
     random = True
 
     def _check(self):
-        if self.params[0] <= 0:
-            raise ValueError("impulse period must be positive")
+        if not self.params[0] >= MIN_CURVE_PERIOD:
+            raise ValueError(f"impulse period must be at least {MIN_CURVE_PERIOD:g} s, got {self.params[0]:g}")
         if self.params[3] < 0:
             raise ValueError("impulse duration must not be negative")
         self._above = Noise(self.params[0], self.params[1], -self.params[2])
