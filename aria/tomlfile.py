@@ -3,6 +3,7 @@ expressions, performances and device profiles, with ``path:line`` errors."""
 
 from __future__ import annotations
 
+import bisect
 import os
 import re
 import tempfile
@@ -32,6 +33,10 @@ class TomlDocument:
             message = _LINE_RE.sub("", str(exc)).replace("(, column", "(column").strip()
             raise FileError.single(self.path, line, f"TOML syntax: {message}") from None
         self._lines = text.splitlines()
+        # Built on first use, so one lookup per entry keeps loading linear.
+        self._heads: dict[str, tuple[int, ...]] | None = None
+        self._starts: list[int] = []                 # 0-based indexes of every header line
+        self._keys: dict[tuple[int, int], dict[str, int]] = {}
 
     @classmethod
     def load(cls, path: str | Path) -> "TomlDocument":
@@ -43,10 +48,19 @@ class TomlDocument:
             raise FileError.single(path, 1, "not UTF-8 text") from None
         return cls(path, text)
 
-    def headers(self, name: str) -> list[int]:
+    def _header_index(self) -> dict[str, tuple[int, ...]]:
+        if self._heads is None:
+            heads: dict[str, list[int]] = {}
+            for j, line in enumerate(self._lines):
+                if m := _HEADER_RE.match(line):
+                    self._starts.append(j)
+                    heads.setdefault(m.group(1).strip().strip('"'), []).append(j + 1)
+            self._heads = {name: tuple(lines) for name, lines in heads.items()}
+        return self._heads
+
+    def headers(self, name: str) -> tuple[int, ...]:
         """Lines (1-based) of every ``[name]`` or ``[[name]]`` header."""
-        return [i + 1 for i, line in enumerate(self._lines)
-                if (m := _HEADER_RE.match(line)) and m.group(1).strip().strip('"') == name]
+        return self._header_index().get(name, ())
 
     def line_of(self, key: str, table: str | None = None, occurrence: int = 0) -> int:
         """Best-effort line of ``key`` inside ``table`` (the ``occurrence``-th
@@ -54,20 +68,23 @@ class TomlDocument:
         start, end = 0, len(self._lines)
         if table is not None:
             heads = self.headers(table)
-            if occurrence < len(heads):
-                start = heads[occurrence]
-                end = len(self._lines)
-                for j in range(start, len(self._lines)):
-                    if _HEADER_RE.match(self._lines[j]):
-                        end = j
-                        break
-            else:
+            if occurrence >= len(heads):
                 return 1
-        key_re = re.compile(r'^\s*"?' + re.escape(key) + r'"?\s*=')
-        for j in range(start, end):
-            if key_re.match(self._lines[j]):
-                return j + 1
-        return start if start else 1
+            start = heads[occurrence]        # the header's 1-based line: its body starts at this index
+            following = bisect.bisect_left(self._starts, start)
+            end = self._starts[following] if following < len(self._starts) else len(self._lines)
+        keys = self._keys.get((start, end))
+        if keys is None:
+            keys = self._keys[(start, end)] = {}
+            for j in range(start, end):
+                name, equals, _ = self._lines[j].partition("=")
+                if equals:
+                    keys.setdefault(_unquoted(name.strip()), j + 1)
+        return keys.get(key, start if start else 1)
+
+
+def _unquoted(key: str) -> str:
+    return key[1:-1] if len(key) >= 2 and key[0] == key[-1] == '"' else key
 
 
 def reject_unknown_keys(table: dict[str, Any], known: set[str] | frozenset[str], what: str) -> None:

@@ -158,6 +158,7 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
     path = str(path)
     problems: list[Problem] = []
     groups: list[dict] = []
+    group_names: set[str] = set()
     current_action: dict | None = None
 
     def problem(line: int, message: str) -> None:
@@ -183,8 +184,9 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
                 name = tokens[1]
                 if name == ALL_GROUP:
                     raise ValueError(f"group name {ALL_GROUP!r} is reserved for the group of all actions")
-                if any(g["name"] == name for g in groups):
+                if name in group_names:
                     raise ValueError(f"group {name!r} defined twice")
+                group_names.add(name)
                 args = tokens[2:]
                 alpha = 0.0
                 if args and _is_number(args[0]):
@@ -194,7 +196,7 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
                 if len(args) > 1:
                     raise ValueError(f"unexpected {' '.join(args[1:])!r} after the default action")
                 groups.append({"name": name, "alpha": alpha, "default": args[0] if args else None,
-                               "actions": [], "line": number})
+                               "actions": [], "names": set(), "line": number})
             elif keyword == "action":
                 current_action = None
                 if not groups:
@@ -203,11 +205,12 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
                     raise ValueError("Action needs a name and tin tdur tout")
                 name = tokens[1]
                 group = groups[-1]
-                if any(a["name"] == name for a in group["actions"]):
+                if name in group["names"]:
                     raise ValueError(f"action {name!r} defined twice in group {group['name']!r}")
                 tin, tdur, tout = _times(tokens[2:5], ("tin", "tdur", "tout"))
                 action = {"name": name, "tin": tin, "tdur": tdur, "tout": tout, "micro": [], "line": number}
                 group["actions"].append(action)
+                group["names"].add(name)
                 current_action = action
                 if len(tokens) > 5:          # Tabela 4.2: the micro-action on the same line
                     add_micro(tokens[5:], number)
@@ -221,7 +224,7 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
 
     for group in groups:
         default = group["default"]
-        if default is not None and not any(a["name"] == default for a in group["actions"]):
+        if default is not None and default not in group["names"]:
             problem(group["line"], f"default action {default!r} is not an action of group {group['name']!r}")
     if problems:
         raise FileError(problems)
