@@ -24,7 +24,7 @@ TEMPO_RANGE = (10.0, 1000.0)     # quarter notes per minute in a score's <sound 
 
 # -- the command line ------------------------------------------------------------
 MAX_SEED = 2**63 - 1             # --seed is 0 … this
-MAX_TRACE_FRAMES = 10_000_000    # aria trace: --seconds × --fps (channels × frames floats in memory)
+MAX_TRACE_FRAMES = 1_000_000     # aria trace: --seconds × --fps (frames × channels floats held in memory)
 MAX_RUN_SECONDS = 7 * 86_400.0   # --seconds of render/serve/show/perform/beats: one week
 
 # -- the IFP server ----------------------------------------------------------------

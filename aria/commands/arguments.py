@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from aria.limits import MAX_RUN_SECONDS, MAX_SEED
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -16,3 +23,56 @@ def parse_size(text: str) -> tuple[int, int]:
     if not (16 <= w <= 7680 and 16 <= h <= 4320) or w % 2 or h % 2:
         raise argparse.ArgumentTypeError(f"size must be even numbers between 16x16 and 7680x4320, not {text!r}")
     return w, h
+
+
+def bounded(kind: type, low: float, high: float, *, above: bool = False) -> Callable[[str], Any]:
+    """An argparse type: ``kind`` (int or float) from ``text``, finite, at least
+    ``low`` (more than ``low`` when ``above``) and at most ``high``; a usage
+    error naming the range otherwise."""
+    noun = "an integer" if kind is int else "a number"
+    where = f"more than {low:g}" if above else f"at least {low:g}"
+    wanted = f"a finite {noun[3:] if kind is int else 'number'}" if math.isinf(low) and math.isinf(high) \
+        else f"{where} and at most {high:g}"
+
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {noun}, not {text[:40]!r}") from None
+        if not (math.isfinite(value) and (value > low if above else value >= low) and value <= high):
+            raise argparse.ArgumentTypeError(f"must be {wanted}, not {text[:40]!r}")
+        return value
+
+    parse.__name__ = kind.__name__      # argparse names the type in its own messages
+    parse.bounds = (low, high)          # type: ignore[attr-defined]  (the arguments test reads them)
+    return parse
+
+
+# Flags whose range the command checks itself (with its own one-line message) only refuse nan and inf here.
+FINITE = bounded(float, -math.inf, math.inf)
+INTEGER = bounded(int, -math.inf, math.inf)
+SECONDS = bounded(float, 0.0, MAX_RUN_SECONDS, above=True)
+SEED = bounded(int, 0, MAX_SEED)
+FPS = bounded(float, 0.0, 1000.0, above=True)
+PORT = bounded(int, 0, 65535)
+TIMEOUT = bounded(float, 0.0, 86_400.0, above=True)
+FRAMES = bounded(int, 1, 10**9)
+SAMPLES = bounded(int, 0, 16)
+BAR = bounded(int, 0, 100_000)
+
+
+def writable_file(text: str) -> Path:
+    """An argparse type for an output file: refused at once (before any work)
+    when it cannot be written: a folder, a missing folder, /proc or /sys, no
+    permission. A file it had to create for the test is removed again."""
+    path = Path(text)
+    try:
+        existed = os.path.lexists(path)
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK, 0o644)
+        os.close(fd)
+        if not existed:
+            path.unlink(missing_ok=True)
+    except (OSError, ValueError) as exc:        # ValueError: a NUL in the name
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise argparse.ArgumentTypeError(f"cannot write {text[:80]!r}: {why}") from None
+    return path

@@ -8,7 +8,8 @@ import json
 import sys
 import time
 
-from aria.intelligence.conductor.follower import FollowerSettings
+from aria.commands.arguments import FINITE, SECONDS, bounded
+from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.log import LogWriter, replay
@@ -23,11 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--baton", required=True, metavar="SOURCE",
                         help="csv:FILE, log:FILE, serial:URL, midi:PORT or osc:PORT")
     parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
-    parser.add_argument("--anticipation", type=float, metavar="S",
+    parser.add_argument("--anticipation", type=bounded(float, *ANTICIPATION_RANGE), metavar="S",
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
-    parser.add_argument("--seconds", type=float, metavar="S", help="live sources: stop after S seconds")
-    parser.add_argument("--speed", type=float, metavar="X",
+    parser.add_argument("--seconds", type=SECONDS, metavar="S", help="live sources: stop after S seconds")
+    parser.add_argument("--speed", type=FINITE, metavar="X",
                         help="file sources: replay at X times live speed (default: as fast as possible, "
                              "on the log's own clock; the beats are the same either way)")
     parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")

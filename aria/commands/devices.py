@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+from aria.commands.arguments import TIMEOUT
 from aria.errors import FileError
 
 NAME = "devices"
@@ -28,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="MIDI system: default, alsa, jack, coremidi, windows (default: $MIDO_BACKEND or rtmidi's first)")
     parser.add_argument("--map", metavar="KEY=VALUE", nargs="+", default=[],
                         help="what the learned control does, e.g. event=action actor=Giggio group=emocoes action=feliz")
-    parser.add_argument("--timeout", type=float, default=30.0, help="seconds to wait when learning")
+    parser.add_argument("--timeout", type=TIMEOUT, default=30.0, help="seconds to wait when learning")
 
 
 def serial_ports() -> list[dict]:

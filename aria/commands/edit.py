@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import FRAMES, SAMPLES, parse_size, writable_file
 
 NAME = "edit"
 HELP = "the Expression Creation module: sliders over ACTOR's basic library, save created expressions"
@@ -22,9 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("actor", metavar="ACTOR", help="actor name (under actors/) or folder")
     parser.add_argument("--load", metavar="NAME", help="start with this created expression in the sliders")
     parser.add_argument("--size", type=parse_size, default=(1280, 720), help="window size, e.g. 1280x720")
-    parser.add_argument("--samples", type=int, default=4, help="multisampling (0 is fastest on a CPU renderer)")
-    parser.add_argument("--frames", type=int, help="close after this many frames")
-    parser.add_argument("--png", metavar="FILE", help="no window: render the editor offscreen once to FILE")
+    parser.add_argument("--samples", type=SAMPLES, default=4, help="multisampling (0 is fastest on a CPU renderer)")
+    parser.add_argument("--frames", type=FRAMES, help="close after this many frames")
+    parser.add_argument("--png", type=writable_file, metavar="FILE", help="no window: render the editor offscreen once to FILE")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -15,6 +15,7 @@ import re
 import sys
 import threading
 
+from aria.commands.arguments import PORT, TIMEOUT
 from aria.intelligence.ifp.client import Client, IFPError, Response
 from aria.intelligence.ifp.protocol import DEFAULT_PORT, format_request
 
@@ -28,9 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("request", nargs=argparse.REMAINDER, metavar="COMMAND",
                         help="the request's words, e.g. GET Actors")
     parser.add_argument("--host", default="127.0.0.1")
-    parser.add_argument("--port", type=int, default=DEFAULT_PORT)
+    parser.add_argument("--port", type=PORT, default=DEFAULT_PORT)
     parser.add_argument("--user", help="authenticate first (password from $ARIA_IFP_PASSWORD or a prompt)")
-    parser.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for a response")
+    parser.add_argument("--timeout", type=TIMEOUT, default=10.0, help="seconds to wait for a response")
     parser.add_argument("--wait", action="store_true",
                         help="after the response, wait for the actions it started to end")
 

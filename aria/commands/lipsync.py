@@ -12,6 +12,8 @@ import json
 import sys
 from pathlib import Path
 
+from aria.commands.arguments import FINITE, bounded, writable_file
+
 NAME = "lipsync"
 HELP = "export a vocal part's mouth shapes (Preston Blair) as tsv, json or Moho dat"
 FORMATS = ("tsv", "json", "dat")
@@ -22,14 +24,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a score name under scores/, its folder or performance.toml, or a MusicXML file")
     parser.add_argument("--part", default="auto",
                         help="vocal part: its name, MusicXML id or number (default auto: the first one sung)")
-    parser.add_argument("--tempo", type=float, metavar="BPM",
+    parser.add_argument("--tempo", type=FINITE, metavar="BPM",
                         help="quarter-note tempo of the first mark (later marks keep their ratio)")
-    parser.add_argument("--fps", type=float, default=24.0, help="frames per second of a dat file (default 24)")
+    parser.add_argument("--fps", type=FINITE, default=24.0, help="frames per second of a dat file (default 24)")
     parser.add_argument("--format", choices=FORMATS, help="output format (default: from -o's suffix, else tsv)")
-    parser.add_argument("-o", "--output", metavar="FILE", help="write here (default: standard output)")
+    parser.add_argument("-o", "--output", type=writable_file, metavar="FILE", help="write here (default: standard output)")
     parser.add_argument("--language", help="lyrics language, e.g. it, fr, en, de (default: the performance's, "
                                            "else the file name's it_/fr_… prefix, else it)")
-    parser.add_argument("--verse", type=int, default=None, help="lyric verse (default 1)")
+    parser.add_argument("--verse", type=bounded(int, 1, 100), default=None, help="lyric verse (default 1)")
     parser.add_argument("--no-cache", action="store_true", help="read the MusicXML again even if cached")
 
 

@@ -9,7 +9,7 @@ import signal
 import sys
 from pathlib import Path
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, parse_size
 
 NAME = "perform"
 HELP = "perform a score live in a window, following a conductor (baton, MIDI, OSC, mouse, taps or a log)"
@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", metavar="FILE", help="device profile for --baton (devices/*.toml)")
     parser.add_argument("--record", type=Path, metavar="FILE", help="record every device event to a JSON-lines log")
     parser.add_argument("--ifp", action="store_true", help="also serve IFP/1.0 (other programs drive the actors)")
-    parser.add_argument("--port", type=int, default=2571, help="IFP port (default 2571; 0 picks a free one)")
+    parser.add_argument("--port", type=PORT, default=2571, help="IFP port (default 2571; 0 picks a free one)")
     parser.add_argument("--bind", default="127.0.0.1", metavar="HOST", help="IFP address (default 127.0.0.1)")
     parser.add_argument("--users", type=Path, metavar="FILE", help="IFP users file (aria passwd): authentication on")
     parser.add_argument("--vmc-out", metavar="HOST:PORT",
@@ -39,10 +39,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH",
                         help="window size (default 1280x720)")
     parser.add_argument("--fullscreen", action="store_true", help="fill the primary monitor")
-    parser.add_argument("--frames", type=int, metavar="N", help="close after N frames")
-    parser.add_argument("--seconds", type=float, metavar="S", help="close after S seconds")
-    parser.add_argument("--seed", type=int, default=None, help="seed for everything random")
-    parser.add_argument("--from", dest="start_bar", type=int, metavar="BAR", help="start at this bar")
+    parser.add_argument("--frames", type=FRAMES, metavar="N", help="close after N frames")
+    parser.add_argument("--seconds", type=SECONDS, metavar="S", help="close after S seconds")
+    parser.add_argument("--seed", type=SEED, default=None, help="seed for everything random")
+    parser.add_argument("--from", dest="start_bar", type=BAR, metavar="BAR", help="start at this bar")
     parser.add_argument("--camera", metavar="NAME",
                         help="one camera throughout (stage, wide, close, face:<actor>) instead of the cues'")
     parser.add_argument("--no-console", action="store_true", help="no operator console (` shows it otherwise)")
@@ -51,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--kiosk", action="store_true",
                         help="an unattended installation: fullscreen, the console only after typing the unlock "
                              "word, an attract loop when nobody conducts, back to the start after each performance")
-    parser.add_argument("--idle", type=float, default=30.0, metavar="S",
+    parser.add_argument("--idle", type=TIMEOUT, default=30.0, metavar="S",
                         help="kiosk: seconds without conducting before the attract loop (default 30)")
     parser.add_argument("--attract", type=Path, metavar="LOG",
                         help="kiosk: the log the attract loop replays (default devices/logs/baton-default.jsonl)")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import BAR, FPS, SAMPLES, SECONDS, SEED, bounded, parse_size, writable_file
 from aria.performing.production import DEFAULT_LOG
 
 NAME = "render"
@@ -16,28 +16,28 @@ HELP = "render a performance offscreen to an MP4 video with sound, conducted by 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
                         help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
-    parser.add_argument("-o", "--output", required=True, metavar="FILE.mp4", help="the video to write")
+    parser.add_argument("-o", "--output", required=True, type=writable_file, metavar="FILE.mp4", help="the video to write")
     parser.add_argument("--baton", default=f"log:{DEFAULT_LOG}", metavar="SOURCE",
                         help="the recorded conductor: log:FILE or csv:FILE (default: the bundled "
                              "devices/logs/baton-default.jsonl, simulated)")
     parser.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH",
                         help="frame size (default 1280x720)")
-    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
-    parser.add_argument("--seconds", type=float, metavar="S",
+    parser.add_argument("--fps", type=FPS, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--seconds", type=SECONDS, metavar="S",
                         help="render only the first S seconds (default: the whole performance)")
-    parser.add_argument("--seed", type=int, default=0, help="seed for everything random (default 0)")
-    parser.add_argument("--from", dest="start_bar", type=int, metavar="BAR",
+    parser.add_argument("--seed", type=SEED, default=0, help="seed for everything random (default 0)")
+    parser.add_argument("--from", dest="start_bar", type=BAR, metavar="BAR",
                         help="start the performance at this bar (the conductor's first beat is its downbeat)")
     parser.add_argument("--camera", metavar="NAME",
                         help="one camera throughout (stage, wide, close, face:<actor>) instead of the cues'")
-    parser.add_argument("--samples", type=int, default=0,
+    parser.add_argument("--samples", type=SAMPLES, default=0,
                         help="multisampling (default 0: a CPU renderer's budget; 4 is smooth)")
     parser.add_argument("--melody", action="store_true", help="play the singers' lines on the synthesizer too")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
     parser.add_argument("--no-audio", action="store_true", help="video only")
     parser.add_argument("--preset", default="superfast",
                         help="libx264 preset (ultrafast … veryslow; default superfast)")
-    parser.add_argument("--crf", type=int, default=23, help="libx264 quality, lower is better (default 23)")
+    parser.add_argument("--crf", type=bounded(int, 0, 51), default=23, help="libx264 quality, lower is better (default 23)")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from aria.actor import ActorDefinition, find_actor_folder, load_actor
+from aria.commands.arguments import FINITE, INTEGER, SECONDS, SEED
 from aria.errors import FileError
 from aria.intelligence.ifp.auth import Users
 from aria.intelligence.ifp.protocol import DEFAULT_PORT
@@ -40,22 +41,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="add an actor (repeatable)")
     parser.add_argument("--headless", action="store_true",
                         help="no window: step the show in real time at --fps (kiosk controllers, tests)")
-    parser.add_argument("--port", type=int, default=DEFAULT_PORT,
+    parser.add_argument("--port", type=INTEGER, default=DEFAULT_PORT,
                         help=f"TCP port (default {DEFAULT_PORT}; 0 picks a free one)")
     parser.add_argument("--bind", default="127.0.0.1", metavar="HOST",
                         help="address to listen on (default 127.0.0.1; beyond loopback --users is required)")
     parser.add_argument("--users", type=Path, metavar="FILE",
                         help="users file (aria passwd): turns authentication on")
-    parser.add_argument("--fps", type=float, default=60.0,
+    parser.add_argument("--fps", type=FINITE, default=60.0,
                         help="frames per second headless (default 60; a window follows its display)")
-    parser.add_argument("--seed", type=int, default=None, help="seed for everything random")
-    parser.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
+    parser.add_argument("--seed", type=SEED, default=None, help="seed for everything random")
+    parser.add_argument("--seconds", type=SECONDS, default=None, help="stop after this many seconds")
     parser.add_argument("--record", type=Path, metavar="FILE",
                         help="write every command that changes the show, time-stamped, to FILE (JSON lines)")
     parser.add_argument("--replay", type=Path, metavar="FILE",
                         help="replay a recorded session at its times (same actors and --seed: same show)")
-    parser.add_argument("--max-clients", type=int, default=Limits.max_clients, help="connections at once")
-    parser.add_argument("--idle-timeout", type=float, default=Limits.idle_timeout,
+    parser.add_argument("--max-clients", type=INTEGER, default=Limits.max_clients, help="connections at once")
+    parser.add_argument("--idle-timeout", type=FINITE, default=Limits.idle_timeout,
                         help="close a connection after this many seconds without a request")
 
 

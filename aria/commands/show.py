@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import FRAMES, SAMPLES, SECONDS, SEED, parse_size, writable_file
 
 NAME = "show"
 HELP = "open the stage with ACTORs idling (keys: C camera, H HUD, F fullscreen, R reload, Esc quit)"
@@ -16,16 +16,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, default=(1280, 720), help="window size, e.g. 1280x720")
     parser.add_argument("--fullscreen", action="store_true", help="fill the primary monitor (kiosks)")
     parser.add_argument("--camera", default="stage", help="first camera: stage, wide, close or face:<actor>")
-    parser.add_argument("--samples", type=int, default=None,
+    parser.add_argument("--samples", type=SAMPLES, default=None,
                         help="multisampling (default: 4 on a GPU, 0 on a CPU renderer such as llvmpipe)")
     parser.add_argument("--no-vsync", action="store_true", help="draw as fast as possible")
     parser.add_argument("--no-hud", action="store_true", help="start with the HUD hidden (H shows it)")
     parser.add_argument("--clip", help="play this body clip once the stage is up")
-    parser.add_argument("--frames", type=int, help="close after this many frames")
-    parser.add_argument("--seconds", type=float, help="close after this many seconds")
-    parser.add_argument("--png", metavar="FILE",
+    parser.add_argument("--frames", type=FRAMES, help="close after this many frames")
+    parser.add_argument("--seconds", type=SECONDS, help="close after this many seconds")
+    parser.add_argument("--png", type=writable_file, metavar="FILE",
                         help="no window: render one frame offscreen (at --seconds, default 1) to FILE")
-    parser.add_argument("--seed", type=int, help="seed for the actors' noise (reproducible idling)")
+    parser.add_argument("--seed", type=SEED, help="seed for the actors' noise (reproducible idling)")
 
 
 def run(args: argparse.Namespace) -> int:

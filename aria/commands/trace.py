@@ -14,6 +14,8 @@ import numpy as np
 
 from aria.actions.compositor import Compositor, UnknownAction, UnknownGroup
 from aria.actor import ActorDefinition, load_actor
+from aria.commands.arguments import FINITE, SEED, writable_file
+from aria.limits import MAX_TRACE_FRAMES
 
 NAME = "trace"
 HELP = "composite an actor's actions over time and write every channel as CSV and a plot"
@@ -73,11 +75,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--transparency", metavar="GROUP=T[@TIME]", action="append", type=_transparency_arg,
                         default=[], help="set a group's transparency (0 opaque .. 1 no influence); repeatable")
     parser.add_argument("--no-defaults", action="store_true", help="do not start the groups' default actions")
-    parser.add_argument("--seconds", type=float, default=10.0, help="length of the trace (default 10)")
-    parser.add_argument("--fps", type=float, default=30.0, help="frames per second (default 30)")
-    parser.add_argument("--seed", type=int, default=None, help="seed for noise and impulses (reproducible runs)")
-    parser.add_argument("--csv", metavar="FILE", help="write t and every channel per frame")
-    parser.add_argument("--png", metavar="FILE", help="plot the channels that moved")
+    parser.add_argument("--seconds", type=FINITE, default=10.0, help="length of the trace (default 10)")
+    parser.add_argument("--fps", type=FINITE, default=30.0, help="frames per second (default 30)")
+    parser.add_argument("--seed", type=SEED, default=None, help="seed for noise and impulses (reproducible runs)")
+    parser.add_argument("--csv", type=writable_file, metavar="FILE", help="write t and every channel per frame")
+    parser.add_argument("--png", type=writable_file, metavar="FILE", help="plot the channels that moved")
 
 
 def trace(actor: ActorDefinition, runs: list[Timed], stops: list[Timed],
@@ -145,6 +147,10 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if not (args.seconds > 0 and math.isfinite(args.seconds)):
         print("aria trace: --seconds must be a positive number", file=sys.stderr)
+        return 2
+    if args.seconds * args.fps > MAX_TRACE_FRAMES:     # frames × channels floats are held in memory
+        print(f"aria trace: --seconds × --fps must be at most {MAX_TRACE_FRAMES} frames, "
+              f"got {args.seconds * args.fps:.0f}", file=sys.stderr)
         return 2
     actor = load_actor(args.actor, args.actions)
     try:

@@ -38,6 +38,9 @@ class Beat:
                 "index": self.index, "bpm": self.bpm, "dynamics": self.dynamics}
 
 
+ANTICIPATION_RANGE = (-1.0, 1.0)     # seconds the sound may lead (or lag) the ictus
+
+
 @dataclass(frozen=True)
 class FollowerSettings:
     anticipation: float = 0.1
@@ -65,6 +68,22 @@ class FollowerSettings:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
                 raise ValueError(f"{name} must be a positive number of beats, got {value!r}")
+        # Every other number: finite and in a range where the follower stays sane (NaN made 504 NaN beats).
+        for name, (low, high) in _SETTING_RANGES.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+                raise ValueError(f"{name} must be a number from {low:g} to {high:g}, got {value!r}")
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                   for v in self.bpm_range):
+            raise ValueError("bpm_range must be two increasing positive numbers")
+
+
+_SETTING_RANGES: dict[str, tuple[float, float]] = {
+    "anticipation": ANTICIPATION_RANGE, "min_rise": (0.0, 10.0), "refractory": (0.0, 5.0),
+    "fit_window": (0.001, 1.0), "prep_travel": (0.0, 10.0), "max_change": (0.0, 10.0),
+    "tempo_trend": (0.0, 1.0), "initial_bpm": (1.0, 1000.0), "hold_beats": (0.0, 1000.0),
+    "dynamics_scale": (1e-6, 100.0),
+}
 
 
 class BeatFollower:

@@ -84,6 +84,8 @@ def open_source(spec: str, profile: Profile | None = None,
         port = int(rest)
     except ValueError:
         raise SourceError(f"osc: needs a UDP port number, got {rest!r}") from None
+    if not 1 <= port <= 65535:
+        raise SourceError(f"osc: the UDP port must be 1 to 65535, got {port}")
     vmc_actor = profile.device.get("vmc_actor") if profile is not None else None
     return OscInput(port, host=str(profile.device.get("host", "127.0.0.1")) if profile else "127.0.0.1",
                     vmc_actor=vmc_actor, clock=clock)
