@@ -18,8 +18,8 @@ MAX_CURVE_NUMBER = 1e6          # |any curve parameter| in an action file
 # -- files ---------------------------------------------------------------------
 MAX_TEXT_FILE_BYTES = 16 << 20   # actor, expression, action, performance, profile, clips files
 MAX_TOML_DEPTH = 32             # nested tables/arrays in a TOML file
-MAX_MXL_UNCOMPRESSED = 64 << 20  # bytes of a .mxl's members, all together
-MAX_MUSICXML_BYTES = 64 << 20    # an uncompressed .musicxml/.xml file
+MAX_MXL_UNCOMPRESSED = 32 << 20  # bytes a .mxl expands to, all members together (real scores: < 1 MiB)
+MAX_MUSICXML_BYTES = 32 << 20    # an uncompressed .musicxml/.xml file
 TEMPO_RANGE = (10.0, 1000.0)     # quarter notes per minute in a score's <sound tempo> / metronome
 
 # -- the command line ------------------------------------------------------------

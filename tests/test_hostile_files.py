@@ -11,7 +11,11 @@ import time
 import pytest
 
 from aria.actions.actionfile import load_action_file
+from aria.cli import main
+from aria.commands.check import check
+from aria.errors import FileError
 from aria.expressions import ExpressionTable
+from aria.intelligence.score.musicxml import load_musicxml
 from aria.stage.clips import load_clips_file
 
 from core_fixtures import PROJECT
@@ -71,3 +75,73 @@ def test_loading_is_linear(tmp_path, giggio, kind):
     small = min(_load_seconds(load, text_for, path, n) for _ in range(3))
     large = min(_load_seconds(load, text_for, path, 8 * n) for _ in range(3))
     assert large / small < 20, f"{kind}: {n} entries {small:.3f} s, {8 * n} entries {large:.3f} s"
+
+
+SERIAL = '[device]\nname = "probe"\nadapter = "serial"\nurl = "loop://"\nformat = "fastrak-ascii"\n'
+
+
+@pytest.mark.parametrize("extra, line, words", [
+    ("init = 5\n", 6, "device init must be a list of ASCII strings"),
+    ("baudrate = -115200\n", 6, "device baudrate must be an integer from 50 to 4000000"),
+    ("station = 99\n", 6, "device station must be an integer from 1 to 16"),
+    ("stations = 1\n", 6, "unknown serial device field 'stations'"),
+    ('format = "morse"\n', 5, "unknown record format 'morse'"),
+    ("\n[conductor]\nanticipation = nan\n", 8, "anticipation must be a number from -1 to 1"),
+    ("\n[conductor]\nrefractory = -1\n", 8, "refractory must be a number from 0 to 5"),
+])
+def test_a_profile_that_would_break_at_run_time_fails_its_check(tmp_path, extra, line, words):
+    """`aria check` and the command that uses the profile refuse it alike
+    (`aria beats` died with a TypeError; NaN anticipation gave 504 NaN beats)."""
+    text = SERIAL.replace('format = "fastrak-ascii"\n', extra) if extra.startswith("format") else SERIAL + extra
+    path = tmp_path / "probe.toml"
+    path.write_text(text, encoding="utf-8")
+    problems = check([str(path)])
+    assert [(p.line, words in p.message) for p in problems] == [(line, True)], problems
+    assert main(["beats", "--baton", "serial:loop://", "--profile", str(path), "--seconds", "0.1"]) == 1
+
+
+@pytest.mark.parametrize("keys, words", [
+    ("[[0, nan, 0, 0], [1, 10, 0, 0]]", "finite numbers"),
+    ("[[0, 0, 0, 0], [inf, 10, 0, 0]]", "finite numbers"),
+    ("[[0, 0, 0, 0], [1, 1e300, 0, 0]]", "finite numbers"),
+    ("[[-5, 0, 0, 0], [1, 10, 0, 0]]", "key times must be from 0"),
+])
+def test_clips_with_keys_past_the_limits_fail_their_check(tmp_path, giggio, keys, words):
+    path = tmp_path / "clips.toml"
+    path.write_text(f'[[clip]]\nname = "probe"\n[[clip.track]]\nnode = "head"\nrotation = {keys}\n', encoding="utf-8")
+    problems = check([str(path)], "giggio")
+    assert [(p.line, words in p.message) for p in problems] == [(2, True)], problems
+    with pytest.raises(FileError):
+        load_clips_file(path, giggio.rig)
+
+
+def musicxml(tempo: str = "100", duration: str = "1") -> str:
+    """A one-bar song of four sung quarter notes under a tempo mark."""
+    notes = "".join(f"<note><pitch><step>C</step><octave>5</octave></pitch><duration>{duration}</duration>"
+                    "<type>quarter</type><lyric number=\"1\"><syllabic>single</syllabic><text>la</text></lyric></note>"
+                    for _ in range(4))
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n<score-partwise version="3.1"><part-list>'
+            '<score-part id="P1"><part-name>Voice</part-name></score-part></part-list><part id="P1">'
+            '<measure number="1"><attributes><divisions>1</divisions><time><beats>4</beats><beat-type>4</beat-type>'
+            '</time><clef><sign>G</sign><line>2</line></clef></attributes><direction><direction-type><metronome>'
+            f'<beat-unit>quarter</beat-unit><per-minute>{tempo}</per-minute></metronome></direction-type>'
+            f'<sound tempo="{tempo}"/></direction>{notes}</measure></part></score-partwise>')
+
+
+@pytest.mark.parametrize("tempo, duration, words", [
+    ("-120", "1", "tempo -120 quarter notes per minute is outside 10…1000"),
+    ("1e308", "1", "tempo 1e+308 quarter notes per minute is outside"),
+    ("100", "0", "none of its sung notes has a length"),
+])
+def test_a_score_that_would_sing_nothing_fails_its_check(tmp_path, tempo, duration, words):
+    """A negative or 1e308 tempo put every cue at 0.000; zero-length notes sang only "rest"."""
+    path = tmp_path / "song.musicxml"
+    path.write_text(musicxml(tempo, duration), encoding="utf-8")
+    problems = check([str(path)])
+    assert len(problems) == 1 and problems[0].line == 0 and words in problems[0].message, problems
+    with pytest.raises(FileError) as caught:
+        load_musicxml(path)
+    assert words in str(caught.value)
+    good = tmp_path / "good.musicxml"
+    good.write_text(musicxml(), encoding="utf-8")
+    assert load_musicxml(good).tempos == ((0.0, 100.0),)

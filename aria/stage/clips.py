@@ -31,7 +31,7 @@ import numpy as np
 from aria.errors import FileError, Problem
 from aria.expressions.rig import Rig, RigPose
 from aria.expressions.transforms import quaternion_matrix, rotation_x, rotation_y, rotation_z
-from aria.limits import TIME_SCALE_RANGE, in_range
+from aria.limits import MAX_ACTION_SECONDS, MAX_CURVE_NUMBER, TIME_SCALE_RANGE, in_range
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 if TYPE_CHECKING:
@@ -197,8 +197,8 @@ def load_clips_file(path: str | Path, rig: Rig) -> dict[str, Clip]:
             if interpolation not in ("linear", "step", "cubic"):
                 raise ValueError(f"interpolation must be linear, step or cubic, not {interpolation!r}")
             fade = entry.get("fade", DEFAULT_FADE)
-            if isinstance(fade, bool) or not isinstance(fade, (int, float)) or fade < 0:
-                raise ValueError("fade must be a number of seconds ≥ 0")
+            if isinstance(fade, bool) or not isinstance(fade, (int, float)) or not 0 <= fade <= MAX_ACTION_SECONDS:
+                raise ValueError(f"fade must be a number of seconds from 0 to {MAX_ACTION_SECONDS:g}")
             tracks = []
             for track in entry.get("track", []):
                 tracks += _toml_track(track, neutral, interpolation)
@@ -228,6 +228,11 @@ def _toml_track(track: dict[str, Any], neutral: dict, interpolation: str) -> lis
                                                                       not isinstance(v, bool) for v in k)
                            for k in keys)):
             raise ValueError(f"node {node!r}: {path} keys must be [time, x, y, z] lists")
+        if not all(in_range(v, -MAX_CURVE_NUMBER, MAX_CURVE_NUMBER) for k in keys for v in k):
+            raise ValueError(f"node {node!r}: {path} keys must be finite numbers from "
+                             f"-{MAX_CURVE_NUMBER:g} to {MAX_CURVE_NUMBER:g}")
+        if not all(0 <= k[0] <= MAX_ACTION_SECONDS for k in keys):
+            raise ValueError(f"node {node!r}: {path} key times must be from 0 to {MAX_ACTION_SECONDS:g} s")
         keys = sorted(keys, key=lambda k: k[0])
         times = np.array([k[0] for k in keys], float)
         if np.any(np.diff(times) <= 0):

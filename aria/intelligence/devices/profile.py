@@ -24,6 +24,8 @@ anticipation = 0.12
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -69,6 +71,59 @@ class Profile:
     raw: dict[str, Any] = field(default_factory=dict)
 
 
+# What a [device] table may hold, per adapter: key → (what it is, check).
+# Checked when the profile loads, so `aria check` and the show refuse the
+# same files and no adapter meets a value it cannot use.
+def _integer(low: int, high: int) -> tuple[str, Callable[[Any], bool]]:
+    return (f"an integer from {low} to {high}",
+            lambda v: isinstance(v, int) and not isinstance(v, bool) and low <= v <= high)
+
+
+def _number(low: float, high: float) -> tuple[str, Callable[[Any], bool]]:
+    return (f"a number from {low:g} to {high:g}",
+            lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            and low <= v <= high)
+
+
+_TEXT = ("a string", lambda v: isinstance(v, str) and 0 < len(v) <= 1024)
+_TABLE = ("a table", lambda v: isinstance(v, dict))
+_TABLES = ("a list of tables", lambda v: isinstance(v, list) and all(isinstance(t, dict) for t in v))
+_COMMON: dict[str, tuple[str, Callable[[Any], bool]]] = {"name": _TEXT, "adapter": _TEXT, "api": _TEXT}
+DEVICE_FIELDS: dict[str, dict[str, tuple[str, Callable[[Any], bool]]]] = {
+    "serial": {"url": _TEXT, "baudrate": _integer(50, 4_000_000), "format": _TEXT,
+               "init": ("a list of ASCII strings", lambda v: isinstance(v, list) and all(
+                   isinstance(c, str) and c.isascii() and len(c) <= 256 for c in v)),
+               "station": _integer(1, 16), "rate": _number(0.1, 100_000.0)},
+    "hid": {"kind": ("generic or wiimote", lambda v: v in ("generic", "wiimote")),
+            "vendor_id": _integer(0, 0xFFFF), "product_id": _integer(0, 0xFFFF), "report_id": _integer(0, 255),
+            "report_size": _integer(1, 4096), "mode": ("ir or accel", lambda v: v in ("ir", "accel")),
+            "metres_per_pixel": _number(1e-6, 1.0), "tap_threshold_g": _number(0.01, 100.0),
+            "tap_refractory": _number(0.0, 10.0), "zero": _integer(0, 255), "one_g": _integer(1, 255),
+            "buttons": _TABLE, "axis": _TABLES, "button": _TABLES, "path": _TEXT},
+    "midi": {"port": _TEXT},
+    "osc": {"host": _TEXT, "port": _integer(1, 65535), "vmc_actor": _TEXT, "blend_map": _TABLE},
+}
+
+
+def _device_problems(doc: TomlDocument, device: dict[str, Any], adapter: str) -> list[Problem]:
+    known = {**_COMMON, **DEVICE_FIELDS[adapter]}
+    problems = []
+    for key, value in device.items():
+        line = doc.line_of(key, "device")
+        if key not in known:
+            problems.append(Problem(doc.path, line, f"unknown {adapter} device field {key!r} "
+                                                    f"(known: {', '.join(sorted(known))})"))
+        elif not known[key][1](value):
+            problems.append(Problem(doc.path, line, f"device {key} must be {known[key][0]}, got {value!r:.60}"))
+    if adapter == "serial" and not problems:
+        from aria.intelligence.devices.records import make_parser
+        try:
+            make_parser(device.get("format", "csv"))
+        except ValueError as exc:
+            problems.append(Problem(doc.path, doc.line_of("format", "device"), str(exc)))
+    return problems
+
+
 def _conductor_settings(doc: TomlDocument, table: dict[str, Any]) -> FollowerSettings:
     known = {f.name for f in fields(FollowerSettings)}
     problems = []
@@ -84,8 +139,9 @@ def _conductor_settings(doc: TomlDocument, table: dict[str, Any]) -> FollowerSet
     try:
         return FollowerSettings(**kwargs)
     except (TypeError, ValueError) as exc:
-        raise FileError.single(doc.path, doc.headers("conductor")[0] if doc.headers("conductor") else 1,
-                               f"conductor: {exc}") from None
+        named = next((k for k in kwargs if str(exc).startswith(k)), None)
+        line = doc.line_of(named, "conductor") if named else (doc.headers("conductor") or (1,))[0]
+        raise FileError.single(doc.path, line, f"conductor: {exc}") from None
 
 
 def load_profile(path: str | Path) -> Profile:
@@ -102,6 +158,9 @@ def profile_from_document(doc: TomlDocument) -> Profile:
     if adapter not in ADAPTERS:
         raise FileError.single(doc.path, doc.line_of("adapter", "device"),
                                f"adapter must be one of {', '.join(ADAPTERS)}, got {adapter!r}")
+    problems = _device_problems(doc, device, adapter)
+    if problems:
+        raise FileError(problems)
     if "api" in device:             # the MIDI system (a midi: source may take it from any profile)
         from aria.intelligence.devices.midi_input import midi_api_problem
         problem = midi_api_problem(device["api"])

@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import re
 import warnings
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from aria.errors import FileError
+from aria.limits import MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, TEMPO_RANGE, in_range
 from aria.music.notes import Note
 
 # punctuation sung by nobody: stripped from both ends of every word piece
@@ -211,6 +213,28 @@ def _pick_lyric(n, verse: int, occurrence: int):
     return min(lyrics, key=lambda ly: ly.number or 0)
 
 
+def check_musicxml_size(path: Path) -> None:
+    """Refuse, before any parsing, a file larger than MAX_MUSICXML_BYTES or a
+    compressed ``.mxl`` whose members would expand past MAX_MXL_UNCOMPRESSED
+    (a zip bomb took 3 GB before failing). zipfile reads a member only up to
+    its declared size, so the declared sizes bound the memory."""
+    try:
+        size = path.stat().st_size
+        if zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                expanded = sum(info.file_size for info in archive.infolist())
+            if expanded > MAX_MXL_UNCOMPRESSED:
+                raise FileError.single(path, 0, f"compressed MusicXML expands to {expanded} bytes, more than the "
+                                                f"{MAX_MXL_UNCOMPRESSED >> 20} MiB limit")
+        elif size > MAX_MUSICXML_BYTES:
+            raise FileError.single(path, 0, f"MusicXML file of {size} bytes, more than the "
+                                            f"{MAX_MUSICXML_BYTES >> 20} MiB limit")
+    except (OSError, zipfile.BadZipFile, ValueError) as exc:     # a corrupt central directory
+        if isinstance(exc, FileError):
+            raise
+        raise FileError.single(path, 0, f"cannot read MusicXML: {exc}") from None
+
+
 def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
 
@@ -221,6 +245,7 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
     path = Path(path)
     if not path.is_file():
         raise FileError.single(path, 0, "no such MusicXML file")
+    check_musicxml_size(path)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -252,7 +277,13 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
         all_notes = list(part.recurse().notes)
         sung = sum(1 for n in all_notes if any(clean_syllable(_lyric_text(ly)) for ly in n.lyrics))
         is_vocal = sung >= 4 and sung >= 0.2 * len(all_notes)
-        events = _part_events(part, occurrence_at, verse, vocal=is_vocal)
+        try:
+            events = _part_events(part, occurrence_at, verse, vocal=is_vocal)
+        except ValueError as exc:
+            raise FileError.single(path, 0, f"part {part_names[index]!r}: {exc}") from None
+        if is_vocal and not any(n.text for n in events.notes):
+            raise FileError.single(path, 0, f"part {part_names[index]!r}: none of its sung notes has a length "
+                                            "(grace or zero-length notes only: nothing to sing)")
         for beat, bpm in events.tempos:
             tempos.setdefault(round(beat, 6), bpm)
         fermatas.update(n.beat for n in events.notes if n.fermata)
@@ -361,6 +392,9 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
             except Exception:
                 bpm = None
             if bpm:
+                if not in_range(float(bpm), *TEMPO_RANGE):    # every cue at 0.000 (1e308) or time running back
+                    raise ValueError(f"bar {number}: tempo {float(bpm):g} quarter notes per minute is outside "
+                                     f"{TEMPO_RANGE[0]:g}…{TEMPO_RANGE[1]:g}")
                 tempos.append((m_off + float(mm.getOffsetInHierarchy(m)), float(bpm)))
         flat = m.flatten()
         if vocal:
