@@ -16,6 +16,7 @@ from aria.commands.check import check
 from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.score.musicxml import load_musicxml
+from aria.limits import MAX_MXL_UNCOMPRESSED
 from aria.stage.clips import load_clips_file
 
 from core_fixtures import PROJECT
@@ -145,3 +146,33 @@ def test_a_score_that_would_sing_nothing_fails_its_check(tmp_path, tempo, durati
     good = tmp_path / "good.musicxml"
     good.write_text(musicxml(), encoding="utf-8")
     assert load_musicxml(good).tempos == ((0.0, 100.0),)
+
+
+def test_a_zip_bomb_score_is_refused_before_it_expands(tmp_path):
+    """Issue 15: a 510 KB .mxl whose member expands to 500 MB took 3.1 GB.
+    The declared sizes are summed first; the child's peak memory stays under 300 MiB."""
+    import resource
+    import zipfile
+    bomb = tmp_path / "bomb.mxl"
+    with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("META-INF/container.xml", '<container><rootfiles><rootfile full-path="s.xml"/>'
+                                                   "</rootfiles></container>")
+        with archive.open("s.xml", "w", force_zip64=True) as member:
+            member.write(b'<?xml version="1.0"?><score-partwise><!--')
+            block = b" " * (1 << 20)
+            for _ in range((MAX_MXL_UNCOMPRESSED >> 20) + 8):
+                member.write(block)
+            member.write(b"--></score-partwise>")
+    assert bomb.stat().st_size < 1 << 20
+    start = time.monotonic()
+    one_problem(aria("check", str(bomb)), bomb, 0, "expands to")
+    assert time.monotonic() - start < 30
+    # the same check in a child that reports its own peak memory
+    code = ("import resource, sys\nfrom aria.cli import main\ncode = main(['check', sys.argv[1]])\n"
+            "print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    done = subprocess.run([sys.executable, "-c", code, str(bomb)], capture_output=True, text=True, cwd=PROJECT,
+                          timeout=60)
+    code, peak_kib = map(int, done.stdout.split())
+    assert code == 1 and peak_kib < 300 * 1024, f"peak {peak_kib} KiB"
+    with pytest.raises(FileError, match="limit"):
+        load_musicxml(bomb)
