@@ -78,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))
     malformed = 0
+    never_opened = False
     try:
         if isinstance(source, FileSource):
             if live is not None:
@@ -87,13 +88,15 @@ def run(args: argparse.Namespace) -> int:
                 replay(source.events, sink, speed=args.speed)
             malformed = source.malformed
         else:
-            runner = DeviceRunner(source, sink)
+            runner = DeviceRunner(source, sink, on_status=lambda line: print(f"aria beats: {line}", file=sys.stderr,
+                                                                             flush=True))
             end = None if args.seconds is None else time.monotonic() + args.seconds
             try:
                 runner.run(until=lambda: end is not None and time.monotonic() >= end)
             except KeyboardInterrupt:
                 pass
             malformed = source.stats.malformed
+            never_opened = not runner.ever_open
     finally:
         if writer is not None:
             writer.close()
@@ -118,6 +121,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"aria beats: {len(notes)} notes on the conducted clock → {args.wav} ({which})", file=sys.stderr)
     if malformed or conductor.errors:
         print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
+    if never_opened:
+        print(f"aria beats: {args.baton} never opened ({source.stats.last_error})", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -130,7 +130,7 @@ class LiveShow:
         header = {"source": baton.spec, "recorded_by": "aria perform",
                   "score": str(self.production.path), "anticipation": self.production.settings.anticipation}
         self.hub = DeviceHub(self.router, clock=self.clock.now, record=options.record, header=header,
-                             on_lost=self._device_lost)
+                             on_lost=self._device_lost, on_status=self.say)
         self.mouse = None
 
     # -- productions ------------------------------------------------------------------

@@ -76,11 +76,15 @@ class DeviceRunner:
     """Reads one adapter forever (or until :meth:`stop`), reopening it with
     exponential backoff (``first`` doubling up to ``longest`` seconds) when it
     is lost. ``on_lost`` runs each time the device goes away (the
-    accompaniment sends all notes off there)."""
+    accompaniment sends all notes off there). ``on_status`` gets one line
+    when the device cannot be opened (once per failing streak, not per retry),
+    when it is back and, unless ``on_lost`` is given to say it with more
+    context, when it is lost: no device fails silently."""
 
     def __init__(self, adapter: Adapter, sink: Callable[[Event], object], first: float = 0.05,
                  longest: float = 2.0, sleep: Callable[[float], None] = time.sleep,
-                 on_lost: Callable[[], object] | None = None, read_timeout: float = 0.05):
+                 on_lost: Callable[[], object] | None = None, read_timeout: float = 0.05,
+                 on_status: Callable[[str], object] | None = None):
         self.adapter = adapter
         self.sink = sink
         self.first = first
@@ -88,12 +92,14 @@ class DeviceRunner:
         self.sleep = sleep
         self.on_lost = on_lost
         self.read_timeout = read_timeout
+        self.on_status = on_status
         self.is_open = False
         self.delay = first
         self.sink_errors = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._ever_open = False
+        self._failing = False        # the current streak of failed opens was reported
 
     def step(self) -> int:
         """One attempt: open if closed (sleeping the backoff after a failure),
@@ -104,13 +110,19 @@ class DeviceRunner:
                 a.open()
             except DeviceLost as exc:
                 a.stats.last_error = str(exc)
+                if not self._failing:
+                    self._failing = True
+                    self._status(f"{a.name}: {exc}; retrying (the show goes on)")
                 self.sleep(self.delay)
                 self.delay = min(self.longest, self.delay * 2.0)
                 return 0
             self.is_open = True
             if self._ever_open:
                 a.stats.reconnects += 1
+            if self._failing or self._ever_open:
+                self._status(f"{a.name}: connected again")
             self._ever_open = True
+            self._failing = False
         try:
             events = a.read(self.read_timeout)
         except DeviceLost as exc:
@@ -125,10 +137,23 @@ class DeviceRunner:
                 self.sink_errors += 1
         return len(events)
 
+    @property
+    def ever_open(self) -> bool:
+        return self._ever_open
+
+    def _status(self, line: str) -> None:
+        if self.on_status is not None:
+            try:
+                self.on_status(line)
+            except Exception:
+                self.sink_errors += 1
+
     def _lost(self, why: str) -> None:
         a = self.adapter
         a.stats.losses += 1
         a.stats.last_error = why
+        if self.on_lost is None:
+            self._status(f"{a.name}: lost ({why}); reconnecting (the show goes on)")
         a.close()
         self.is_open = False
         if self.on_lost is not None:

@@ -28,10 +28,11 @@ from aria.intelligence.devices.registry import adapter_from_profile
 class DeviceHub:
     def __init__(self, conductor: Conductor, clock: Callable[[], float] = time.monotonic,
                  record: str | Path | None = None, header: dict[str, Any] | None = None,
-                 on_lost: Callable[[], object] | None = None):
+                 on_lost: Callable[[], object] | None = None, on_status: Callable[[str], object] | None = None):
         self.conductor = conductor
         self.clock = clock
         self.on_lost = on_lost
+        self.on_status = on_status
         self.runners: list[DeviceRunner] = []
         self.writer = LogWriter(record, header) if record is not None else None
         self._lock = threading.Lock()
@@ -47,7 +48,7 @@ class DeviceHub:
     __call__ = handle
 
     def add(self, adapter: Adapter, **runner: Any) -> DeviceRunner:
-        r = DeviceRunner(adapter, self.handle, on_lost=self.on_lost, **runner)
+        r = DeviceRunner(adapter, self.handle, on_lost=self.on_lost, on_status=self.on_status, **runner)
         self.runners.append(r)
         return r
 
