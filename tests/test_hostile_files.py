@@ -4,6 +4,8 @@ command that would have run it, never a traceback, a hang or a frozen show."""
 
 from __future__ import annotations
 
+import os
+import stat
 import subprocess
 import sys
 import time
@@ -16,8 +18,10 @@ from aria.commands.check import check
 from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.score.musicxml import load_musicxml
-from aria.limits import MAX_MXL_UNCOMPRESSED
+from aria.intelligence.ifp import set_password
+from aria.limits import MAX_MXL_UNCOMPRESSED, MAX_TOML_DEPTH
 from aria.stage.clips import load_clips_file
+from aria.tomlfile import TomlDocument
 
 from core_fixtures import PROJECT
 
@@ -176,3 +180,32 @@ def test_a_zip_bomb_score_is_refused_before_it_expands(tmp_path):
     assert code == 1 and peak_kib < 300 * 1024, f"peak {peak_kib} KiB"
     with pytest.raises(FileError, match="limit"):
         load_musicxml(bomb)
+
+
+def test_toml_nested_too_deep_is_a_line_not_a_recursion_error(tmp_path):
+    deep = tmp_path / "expressions.toml"
+    deep.write_text("x = 1\nnested = " + "[" * 1000 + "]" * 1000 + "\n", encoding="utf-8")
+    one_problem(aria("check", str(deep)), deep, 2, f"nested more than {MAX_TOML_DEPTH} deep")
+    fine = "a = " + "[" * (MAX_TOML_DEPTH - 2) + "1" + "]" * (MAX_TOML_DEPTH - 2) + "\n"
+    assert TomlDocument(tmp_path / "ok.toml", fine).data["a"]
+
+
+def test_a_saved_file_keeps_its_mode_and_leaves_no_temporary(tmp_path, monkeypatch, giggio):
+    path = tmp_path / "expressions.toml"
+    path.write_text("[feliz]\nsmile_left = 1.0\n", encoding="utf-8")
+    os.chmod(path, 0o644)
+    stale = tmp_path / ".expressions.toml.abc123.tmp"     # a save killed half-way, long ago
+    stale.write_text("[feliz]\nmou", encoding="utf-8")
+    os.utime(stale, (time.time() - 3600, time.time() - 3600))
+    synced: list[bool] = []
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (synced.append(stat.S_ISDIR(os.fstat(fd).st_mode)), real_fsync(fd)))
+    table = ExpressionTable.load(path, giggio.channels)
+    table.save(path)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o644, "the mode survives a save"
+    assert not stale.exists() and [p.name for p in tmp_path.iterdir()] == ["expressions.toml"]
+    assert synced == [False, True], "the file, then its folder"
+    users = tmp_path / "users"
+    synced.clear()
+    set_password(users, "maestro", "s3cret-Baton", n=2 ** 10)
+    assert stat.S_IMODE(users.stat().st_mode) == 0o600 and synced == [False, True]

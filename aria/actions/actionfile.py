@@ -18,7 +18,7 @@ from pathlib import Path
 
 from aria.actions.curves import Curve, make_curve
 from aria.errors import FileError, Problem
-from aria.limits import MAX_ACTION_SECONDS, MAX_CURVE_NUMBER
+from aria.limits import MAX_ACTION_SECONDS, MAX_CURVE_NUMBER, MAX_TEXT_FILE_BYTES
 
 ALL_GROUP = "All"   # the group the system adds, holding every action (thesis 3.3.2 item 6)
 TRIGGER_WORDS = ("triggered_by", "trigged_by")   # the thesis spells it both ways
@@ -238,6 +238,8 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
 
 def load_action_file(path: str | Path, known_expression: Callable[[str], bool] | None = None) -> ActionFile:
     try:
+        if Path(path).stat().st_size > MAX_TEXT_FILE_BYTES:
+            raise FileError.single(path, 1, f"larger than the {MAX_TEXT_FILE_BYTES >> 20} MiB limit")
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
         raise FileError.single(path, 0, f"cannot read: {exc.strerror}") from None

@@ -16,7 +16,7 @@ from aria.limits import MAX_RUN_SECONDS, MAX_SEED
 def parse_size(text: str) -> tuple[int, int]:
     """``WxH`` (``1280x720``, ``640 × 360``): even sizes between 16×16 and
     7680×4320, which every window and H.264 encoder accepts."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
+    m = re.fullmatch(r"\s*([0-9]+)\s*[xX×]\s*([0-9]+)\s*", text)
     if not m:
         raise argparse.ArgumentTypeError(f"size must look like 1280x720, not {text!r}")
     w, h = int(m.group(1)), int(m.group(2))
@@ -76,3 +76,12 @@ def writable_file(text: str) -> Path:
         why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise argparse.ArgumentTypeError(f"cannot write {text[:80]!r}: {why}") from None
     return path
+
+
+def same_file(a: str | Path, b: str | Path) -> bool:
+    """True when two paths name one existing file (an output about to
+    overwrite the input it is made from)."""
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return False

@@ -8,7 +8,7 @@ import json
 import sys
 import time
 
-from aria.commands.arguments import FINITE, SECONDS, bounded
+from aria.commands.arguments import FINITE, SECONDS, bounded, same_file
 from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
@@ -49,6 +49,9 @@ def run(args: argparse.Namespace) -> int:
         return 2
     if not args.play and bool(args.accompany) != bool(args.wav):
         print("aria beats: --accompany and --wav go together", file=sys.stderr)
+        return 2
+    if args.record and same_file(args.record, args.baton.partition(":")[2]):
+        print(f"aria beats: --record {args.record} is the --baton log: recording would overwrite it", file=sys.stderr)
         return 2
     profile = load_profile(args.profile) if args.profile else None
     settings = profile.conductor if profile is not None else FollowerSettings()

@@ -21,7 +21,7 @@ from aria.intelligence.ifp.protocol import DEFAULT_PORT, format_request
 
 NAME = "ifp"
 HELP = "send an IFP/1.0 request and print the response (no command: an interactive prompt)"
-_ACTION_ID = re.compile(r"ActionId: (\d+)")
+_ACTION_ID = re.compile(r"ActionId: ([0-9]+)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

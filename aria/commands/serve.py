@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from aria.actor import ActorDefinition, find_actor_folder, load_actor
-from aria.commands.arguments import FINITE, INTEGER, SECONDS, SEED
+from aria.commands.arguments import FINITE, INTEGER, SECONDS, SEED, same_file
 from aria.errors import FileError
 from aria.intelligence.ifp.auth import Users
 from aria.intelligence.ifp.protocol import DEFAULT_PORT
@@ -142,6 +142,10 @@ def run(args: argparse.Namespace) -> int:
                 by_hand.add(actor.name)
             if all(a.name != actor.name for a in actors):   # a cast overlapping other actors just joins
                 actors.append(actor)
+    if args.record is not None and args.replay is not None and same_file(args.record, args.replay):
+        print(f"aria serve: --record {args.record} is the --replay log: recording would overwrite it",
+              file=sys.stderr)
+        return 2
     show = Show(actors, seed=args.seed)
     notes: list[str] = []          # printed after the "listening" line, which scripts read first
     if args.replay is not None:
@@ -153,6 +157,9 @@ def run(args: argparse.Namespace) -> int:
         result = replay_session(show, session.commands)
         notes.append(f"aria serve: replaying {result.applied} commands from {args.replay}"
                      + (f" ({len(result.failed)} refused)" if result.failed else ""))
+        if session.cut_line:
+            notes.append(f"{args.replay}:{session.cut_line}: last line cut short (the recording was "
+                         "interrupted); replaying the complete lines before it")
         notes += [f"{args.replay}:{command.line}: {code}: {why}" for command, code, why in result.failed[:5]]
     recorder = None
     if args.record is not None:

@@ -17,10 +17,8 @@ from __future__ import annotations
 import base64
 import hashlib
 import hmac
-import os
 import re
 import secrets
-import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -28,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from aria.errors import FileError, Problem
+from aria.tomlfile import write_atomically
 
 SCHEME = "scrypt"
 # scrypt cost: n=2**14, r=8 takes ~16 MiB and some tens of milliseconds — cheap
@@ -213,18 +212,7 @@ def _write_users(path: Path, users: dict[str, PasswordHash]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     text = "# IFP/1.0 users (aria passwd): user:scrypt:N:r:p:salt:hash\n" + "".join(
         f"{name}:{h.encode()}\n" for name, h in sorted(users.items()))
-    fd, tmp = tempfile.mkstemp(prefix=".users-", dir=path.parent)
-    try:
-        os.fchmod(fd, 0o600)
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_atomically(path, text, mode=0o600)     # fsynced, file and folder; only its owner reads it
 
 
 class Throttle:

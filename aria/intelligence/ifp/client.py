@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from aria.intelligence.ifp.protocol import (DEFAULT_PORT, OK, STATUS_TEXT, VERSION, format_number,
                                             format_request)
 
-_STATUS = re.compile(r"IFP/1\.0 (\d{3})(?: (.*))?\Z")
-_ENDED = re.compile(r"Action (\d+) ended\.\Z")
-_ACTION_ID = re.compile(r"Action (\S+) (\S+) ActionId: (\d+)\Z")
+_STATUS = re.compile(r"IFP/1\.0 ([0-9]{3})(?: (.*))?\Z")
+_ENDED = re.compile(r"Action ([0-9]+) ended\.\Z")
+_ACTION_ID = re.compile(r"Action (\S+) (\S+) ActionId: ([0-9]+)\Z")
 
 
 @dataclass(frozen=True)

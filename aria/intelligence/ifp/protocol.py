@@ -15,6 +15,8 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+from aria.limits import INTENSITY_LIMIT, MAX_ACTION_SECONDS
+
 VERSION = "IFP/1.0"
 DEFAULT_PORT = 2571
 EOL = "\r\n"
@@ -49,8 +51,9 @@ OVERRIDE_FIELDS: dict[str, str] = {
 
 # A decimal number as people type it; float() alone would also accept
 # "nan", "inf", "1_0" and surrounding blanks.
-_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?\Z")
-_ID = re.compile(r"\d{1,18}\Z")
+# ASCII digits only: \d also matches Arabic-Indic and other digits, which float() accepts.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+_ID = re.compile(r"[0-9]{1,18}\Z")
 _WORD = re.compile(r"[A-Za-z][A-Za-z0-9_-]*\Z")
 # Control characters other than tab have no place in a text protocol line.
 _CONTROL = re.compile(r"[\x00-\x08\x0a-\x1f\x7f]")
@@ -159,6 +162,9 @@ def parse_overrides(tokens: Sequence[str]) -> dict[str, float]:
         value = parse_number(token, _display(name))
         if name != "intensity" and value < 0:
             raise bad(f"{_display(name)} must not be negative")
+        limit = INTENSITY_LIMIT if name == "intensity" else MAX_ACTION_SECONDS
+        if abs(value) > limit:
+            raise bad(f"{_display(name)} must be at most {limit:g}" + (" in size" if name == "intensity" else " s"))
         values[field] = value
         slot += 1
         i += 1

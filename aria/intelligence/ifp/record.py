@@ -31,7 +31,7 @@ from aria.jsonlines import JsonLinesWriter
 from aria.intelligence.ifp.server import IFPServer, ShowLike
 
 LOG_VERSION = 1
-_STOP_BY_ID = re.compile(r"(ACTOR\s+\S+\s+StopAction\s+)(\d+)\s*\Z", re.IGNORECASE)
+_STOP_BY_ID = re.compile(r"(ACTOR\s+\S+\s+StopAction\s+)([0-9]+)\s*\Z", re.IGNORECASE)
 
 
 class SessionRecorder(JsonLinesWriter):
@@ -59,15 +59,26 @@ class Command:
 class Session:
     header: dict[str, Any]
     commands: list[Command]
+    cut_line: int = 0        # a last line cut short by a crash while recording (left out), else 0
 
 
 def read_session(path: str | Path) -> Session:
     """Parse a session log; any bad line rejects it (``path:line: message``)."""
     path = Path(path)
     try:
-        lines = path.read_text(encoding="utf-8").splitlines()
+        text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise FileError.single(path, 0, f"cannot read IFP session log: {exc}") from None
+    lines = text.splitlines()
+    cut_line = 0
+    if lines and not text.endswith("\n") and len(lines) > 1:
+        # The recorder writes whole lines and flushes each: a last line with
+        # no line break that is not JSON was cut by a crash. Replay the rest.
+        try:
+            json.loads(lines[-1])
+        except json.JSONDecodeError:
+            cut_line = len(lines)
+            lines = lines[:-1]
     problems: list[Problem] = []
     header: dict[str, Any] = {}
     commands: list[Command] = []
@@ -93,7 +104,7 @@ def read_session(path: str | Path) -> Session:
         problems.append(Problem(str(path), 0, "empty IFP session log"))
     if problems:
         raise FileError(problems)
-    return Session(header, commands)
+    return Session(header, commands, cut_line)
 
 
 def _command(record: Any, line: int) -> Command:

@@ -39,7 +39,7 @@ from aria.intelligence.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, A
                                             UNAUTHORIZED, VERSION, ProtocolError, Request, bad, decode_line,
                                             format_notice, format_number, format_response, parse_id,
                                             parse_number, parse_overrides, parse_request, shorten)
-from aria.limits import TIME_SCALE_RANGE
+from aria.limits import MAX_CLIENTS_PER_ADDRESS, TIME_SCALE_RANGE
 
 log = logging.getLogger("aria.ifp")
 
@@ -64,7 +64,16 @@ class Limits:
     max_clients: int = 512
     max_output: int = 1 << 20       # bytes queued for a client that does not read
     socket_buffer: int = 256 * 1024  # kernel send buffer per client (fixed, so a silent reader is noticed)
-    max_auth_waiting: int = 4       # AUTH checks queued per address before refusing
+    max_auth_waiting: int = 4       # AUTH checks queued per login and address before refusing
+    max_per_address: int = MAX_CLIENTS_PER_ADDRESS   # connections at once from one address …
+    loopback_exempt: bool = True    # … except this machine's own programs (benchmarks run 200)
+
+
+def _is_loopback_address(address: str) -> bool:
+    try:
+        return ipaddress.ip_address(address).is_loopback
+    except ValueError:
+        return False
 
 
 def is_loopback(host: str) -> bool:
@@ -135,6 +144,7 @@ class IFPServer:
         self._tasks: set[asyncio.Task] = set()
         self._owners: dict[int, tuple[_Connection, str]] = {}   # id → (starter, actor)
         self._auth_locks: dict[str, asyncio.Lock] = {}
+        self._per_address: dict[str, int] = {}      # open connections by client address
         self._auth_waiting: dict[str, int] = {}
         self.requests = 0
         # Every command is time-stamped with the show time it arrived at
@@ -272,7 +282,14 @@ class IFPServer:
                                                                 "try again later"))
                 await self._drain(conn)
                 return
+            if self._per_address.get(address, 0) >= self.limits.max_per_address and not (
+                    self.limits.loopback_exempt and _is_loopback_address(address)):
+                writer.write(format_response(BAD_REQUEST, error=f"too many connections from {address} "
+                                                                f"({self.limits.max_per_address}); try again later"))
+                await self._drain(conn)
+                return
             self._connections.add(conn)
+            self._per_address[address] = self._per_address.get(address, 0) + 1
             await self._serve(conn, reader)
         except (ConnectionError, asyncio.IncompleteReadError):
             pass
@@ -281,7 +298,11 @@ class IFPServer:
         except Exception:   # never let one client take the server down
             log.exception("ifp: connection %s failed", address)
         finally:
-            self._connections.discard(conn)
+            if conn in self._connections:
+                self._connections.discard(conn)
+                left = self._per_address.pop(address, 1) - 1
+                if left:
+                    self._per_address[address] = left
             for instance in conn.ids:
                 self._owners.pop(instance, None)
             conn.ids.clear()
@@ -435,30 +456,32 @@ class IFPServer:
             conn.authed = True        # authentication is off: everyone is authorized
             conn.user = login
             return format_response(OK)
-        address = conn.address
-        if self._auth_waiting.get(address, 0) >= self.limits.max_auth_waiting:
+        # Throttled per login and address: guesses at one login slow that
+        # login down from that address, never the other users of the address.
+        key = f"{login}@{conn.address}"
+        if self._auth_waiting.get(key, 0) >= self.limits.max_auth_waiting:
             return format_response(UNAUTHORIZED)
-        self._auth_waiting[address] = self._auth_waiting.get(address, 0) + 1
+        self._auth_waiting[key] = self._auth_waiting.get(key, 0) + 1
         try:
-            lock = self._auth_locks.setdefault(address, asyncio.Lock())
-            async with lock:     # one check per address at a time: no parallel guessing
-                wait = self.throttle.delay(address)
+            lock = self._auth_locks.setdefault(key, asyncio.Lock())
+            async with lock:     # one check per login and address at a time: no parallel guessing
+                wait = self.throttle.delay(key)
                 if wait > 0:
                     await asyncio.sleep(wait)
                 loop = asyncio.get_running_loop()
                 ok = await loop.run_in_executor(None, self.users.check, login, secret)
                 if ok:
-                    self.throttle.succeeded(address)
+                    self.throttle.succeeded(key)
                 else:
-                    self.throttle.failed(address)
-                    log.warning("ifp: failed AUTH for %r from %s (%d in a row)", shorten(login), address,
-                                self.throttle.failures(address))
+                    self.throttle.failed(key)
+                    log.warning("ifp: failed AUTH for %r from %s (%d in a row)", shorten(login), conn.address,
+                                self.throttle.failures(key))
         finally:
-            self._auth_waiting[address] -= 1
-            if not self._auth_waiting[address]:
-                del self._auth_waiting[address]
+            self._auth_waiting[key] -= 1
+            if not self._auth_waiting[key]:
+                del self._auth_waiting[key]
                 if not lock.locked():
-                    self._auth_locks.pop(address, None)
+                    self._auth_locks.pop(key, None)
         conn.authed = ok
         conn.user = login if ok else None
         return format_response(OK if ok else UNAUTHORIZED)

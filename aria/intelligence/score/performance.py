@@ -31,7 +31,7 @@ SCORES_DIR = PROJECT_ROOT / "scores"
 DEFAULT_SCORE = "mattinata"
 MUSICXML_SUFFIXES = (".mxl", ".musicxml", ".xml")
 
-_AT = re.compile(r"^\s*(-?\d+)\s*:\s*(\d+(?:\.\d+)?)\s*(?:@\s*(\d+))?\s*$")
+_AT = re.compile(r"^\s*(-?[0-9]+)\s*:\s*([0-9]+(?:\.[0-9]+)?)\s*(?:@\s*([0-9]+))?\s*$")
 CUE_KINDS = ("action", "animation", "camera", "transparency", "stop")
 _CUE_KIND_KEYS = {
     "action": {"at", "actor", "action", "group", "intensity", "time_in", "time_dur", "time_out", "beats", "note"},
