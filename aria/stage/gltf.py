@@ -336,7 +336,16 @@ def load_gltf(path: str | Path) -> GltfModel:
         if ext not in _SUPPORTED_REQUIRED:
             raise GltfError(path, f"requires unsupported extension {ext}")
     reader = _Reader(path, gltf)
+    try:
+        return _model(path, gltf, reader)
+    except GltfError:
+        raise
+    except (TypeError, KeyError, IndexError, ValueError, AttributeError, OverflowError) as exc:
+        # a field of the wrong kind (a null index, a string count): the file is malformed, not the loader
+        raise GltfError(path, f"malformed glTF ({type(exc).__name__}: {exc})".splitlines()[0]) from None
 
+
+def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
     parents = [-1] * len(gltf.nodes)
     for i, node in enumerate(gltf.nodes):
         for child in node.children or []:
