@@ -19,7 +19,7 @@ from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.score.musicxml import load_musicxml
 from aria.intelligence.ifp import set_password
-from aria.limits import MAX_MXL_UNCOMPRESSED, MAX_TOML_DEPTH
+from aria.limits import MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, MAX_TEXT_FILE_BYTES, MAX_TOML_DEPTH
 from aria.stage.clips import load_clips_file
 from aria.tomlfile import TomlDocument
 
@@ -209,3 +209,20 @@ def test_a_saved_file_keeps_its_mode_and_leaves_no_temporary(tmp_path, monkeypat
     synced.clear()
     set_password(users, "maestro", "s3cret-Baton", n=2 ** 10)
     assert stat.S_IMODE(users.stat().st_mode) == 0o600 and synced == [False, True]
+
+
+def test_files_past_their_size_limit_are_refused_unread(tmp_path, giggio):
+    big = tmp_path / "expressions.toml"
+    with big.open("w", encoding="utf-8") as out:
+        out.write("# padding\n" * ((MAX_TEXT_FILE_BYTES // 10) + 1))
+    with pytest.raises(FileError, match=f"larger than the {MAX_TEXT_FILE_BYTES >> 20} MiB limit"):
+        ExpressionTable.load(big, giggio.channels)
+    actions = big.with_name("actions.txt")
+    big.rename(actions)
+    with pytest.raises(FileError, match="MiB limit"):
+        load_action_file(actions)
+    score = tmp_path / "score.musicxml"
+    with score.open("wb") as out:
+        out.truncate(MAX_MUSICXML_BYTES + 1)          # sparse: no time spent writing it
+    with pytest.raises(FileError, match=f"more than the {MAX_MUSICXML_BYTES >> 20} MiB limit"):
+        load_musicxml(score)
