@@ -20,6 +20,7 @@ MAX_TEXT_FILE_BYTES = 16 << 20   # actor, expression, action, performance, profi
 MAX_TOML_DEPTH = 32             # nested tables/arrays in a TOML file
 MAX_MXL_UNCOMPRESSED = 32 << 20  # bytes a .mxl expands to, all members together (real scores: < 1 MiB)
 MAX_MUSICXML_BYTES = 32 << 20    # an uncompressed .musicxml/.xml file
+MUSICXML_PARSE_SECONDS = 20.0    # music21's parse of one score (real ones take under 1 s)
 TEMPO_RANGE = (10.0, 1000.0)     # quarter notes per minute in a score's <sound tempo> / metronome
 
 # -- the command line ------------------------------------------------------------

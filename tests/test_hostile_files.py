@@ -19,7 +19,8 @@ from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.score.musicxml import load_musicxml
 from aria.intelligence.ifp import set_password
-from aria.limits import MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, MAX_TEXT_FILE_BYTES, MAX_TOML_DEPTH
+from aria.limits import (MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, MAX_TEXT_FILE_BYTES, MAX_TOML_DEPTH,
+                         MUSICXML_PARSE_SECONDS)
 from aria.stage.clips import load_clips_file
 from aria.tomlfile import TomlDocument
 
@@ -226,3 +227,20 @@ def test_files_past_their_size_limit_are_refused_unread(tmp_path, giggio):
         out.truncate(MAX_MUSICXML_BYTES + 1)          # sparse: no time spent writing it
     with pytest.raises(FileError, match=f"more than the {MAX_MUSICXML_BYTES >> 20} MiB limit"):
         load_musicxml(score)
+
+
+def test_a_score_that_parses_too_long_is_cut_off(tmp_path):
+    """Valid XML around a huge comment parsed for minutes: the parse has a
+    budget (MUSICXML_PARSE_SECONDS; a short one here, the same code)."""
+    song = musicxml()
+    at = song.index("<part id")
+    slow = tmp_path / "slow.musicxml"
+    slow.write_text(song[:at] + "<!--" + " " * (8 << 20) + "-->" + song[at:], encoding="utf-8")
+    start = time.monotonic()
+    with pytest.raises(FileError, match="took more than 0.3 s to parse"):
+        load_musicxml(slow, time_budget=0.3)
+    assert time.monotonic() - start < 3
+    fine = tmp_path / "fine.musicxml"
+    fine.write_text(song, encoding="utf-8")
+    assert load_musicxml(fine, time_budget=30).tempos == ((0.0, 100.0),)
+    assert MUSICXML_PARSE_SECONDS >= 10, "real scores parse in under a second: room for slow machines"

@@ -18,13 +18,17 @@ the musical clock and of :class:`aria.music.notes.Note`."""
 from __future__ import annotations
 
 import re
+import signal
+import threading
+import time
 import warnings
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from aria.errors import FileError
-from aria.limits import MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, TEMPO_RANGE, in_range
+from aria.limits import MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, MUSICXML_PARSE_SECONDS, TEMPO_RANGE, in_range
 from aria.music.notes import Note
 
 # punctuation sung by nobody: stripped from both ends of every word piece
@@ -235,7 +239,34 @@ def check_musicxml_size(path: Path) -> None:
         raise FileError.single(path, 0, f"cannot read MusicXML: {exc}") from None
 
 
-def load_musicxml(path: str | Path, verse: int = 1) -> Score:
+class _ParseTimeout(BaseException):
+    """Raised by the parse budget's alarm; a BaseException so that no
+    ``except Exception`` inside music21 swallows it."""
+
+
+@contextmanager
+def _time_budget(seconds: float):
+    """Interrupt the block after ``seconds`` (main thread only: elsewhere
+    signals cannot reach it and the size limits alone bound the parse). An
+    alarm already set by the caller is restored afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    def expire(signum, frame):
+        raise _ParseTimeout()
+    previous = signal.signal(signal.SIGALRM, expire)
+    outer, _ = signal.setitimer(signal.ITIMER_REAL, seconds)
+    start = time.monotonic()
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        if outer:
+            signal.setitimer(signal.ITIMER_REAL, max(1e-3, outer - (time.monotonic() - start)))
+
+
+def load_musicxml(path: str | Path, verse: int = 1, time_budget: float = MUSICXML_PARSE_SECONDS) -> Score:
     """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
 
     Raises :class:`FileError` for unreadable files and for scores with no
@@ -247,9 +278,11 @@ def load_musicxml(path: str | Path, verse: int = 1) -> Score:
         raise FileError.single(path, 0, "no such MusicXML file")
     check_musicxml_size(path)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _time_budget(time_budget):
             warnings.simplefilter("ignore")
             parsed = m21.converter.parse(str(path), format="musicxml", forceSource=True)
+    except _ParseTimeout:
+        raise FileError.single(path, 0, f"MusicXML took more than {time_budget:g} s to parse") from None
     except Exception as exc:  # music21 raises many kinds; all mean "not readable"
         raise FileError.single(path, 0, f"cannot read MusicXML: {type(exc).__name__}: {exc}") from None
     if not hasattr(parsed, "parts") or not len(parsed.parts):
