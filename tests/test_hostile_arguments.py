@@ -110,13 +110,27 @@ def aria(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
     (["lipsync", "mattinata", "-o", "/proc/x.tsv"], "cannot write"),
     (["passwd", "someone", "--users", "OUT"], "Is a directory"),
 ])
-def test_bad_arguments_are_one_usage_line_before_any_work(argv, words, tmp_path):
+def test_bad_arguments_are_one_usage_line_before_any_work(argv, words, tmp_path, capsys):
+    """In-process (the same parser and run() as the command line): exit 2, the
+    reason, no traceback, nothing written."""
     argv = [a.replace("OUT", str(tmp_path)) for a in argv]
     start = time.monotonic()
-    done = aria(*argv)
-    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
-    assert words in done.stderr, done.stderr
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err, err
+    assert words in err, err
     assert time.monotonic() - start < 30 and list(tmp_path.iterdir()) == [], "no work, no output"
+
+
+def test_the_command_line_says_it_in_one_usage_error(tmp_path):
+    """One real process: `aria render -o /nonexistent/dir/x.mp4` fails at once."""
+    start = time.monotonic()
+    done = aria("render", "-o", "/nonexistent/dir/x.mp4")
+    assert done.returncode == 2 and done.stderr.strip().splitlines()[-1].startswith("aria render: error: argument")
+    assert "cannot write '/nonexistent/dir/x.mp4'" in done.stderr and time.monotonic() - start < 20
 
 
 @pytest.mark.filterwarnings("error::pytest.PytestUnhandledThreadExceptionWarning")
