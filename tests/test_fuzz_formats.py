@@ -33,7 +33,7 @@ from aria.intelligence.ifp.record import read_session
 from aria.intelligence.score.musicxml import load_musicxml
 from aria.intelligence.score.performance import load_performance
 from aria.show import Show
-from aria.stage.clips import load_clips_file
+from aria.stage.clips import clips_from_gltf, load_clips_file
 from aria.stage.gltf import GlbWriter, MeshData, load_gltf
 from aria.tomlfile import TomlDocument
 
@@ -200,7 +200,8 @@ def _glb() -> bytes:
     writer.set_mesh("head", "head", [MeshData(p, np.array([[0, 0, 1]] * 3, float), np.array([0, 1, 2]),
                                               targets={"smile": (p * 0.1, np.zeros((3, 3)))})], ("smile",))
     writer.add_animation("nod", [("head", "rotation", "LINEAR", np.array([0.0, 1.0]),
-                                  np.array([[0, 0, 0, 1], [0.2, 0, 0, 0.98]], float))])
+                                  np.array([[0, 0, 0, 1], [0.2, 0, 0, 0.98]], float))],
+                         extras={"loop": True, "fade": 0.3})
     return writer.to_bytes()
 
 
@@ -243,7 +244,8 @@ def test_fuzz_gltf_models(tmp_path):
                     data = data[:cut] + bytes([rng.randrange(256)]) + data[cut + 1:]
             path.write_bytes(data)
             ok = []
-            assert_outcome(lambda: (load_gltf(path), ok.append(1)), path, json.dumps(changed)[:2000])
+            # the model as the stage takes it: its animations become clips
+            assert_outcome(lambda: (clips_from_gltf(load_gltf(path)), ok.append(1)), path, json.dumps(changed)[:2000])
             good += bool(ok)
     finally:
         signal.signal(signal.SIGALRM, previous)

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from aria.actions.actionfile import load_action_file
@@ -244,3 +245,15 @@ def test_a_score_that_parses_too_long_is_cut_off(tmp_path):
     fine.write_text(song, encoding="utf-8")
     assert load_musicxml(fine, time_budget=30).tempos == ((0.0, 100.0),)
     assert MUSICXML_PARSE_SECONDS >= 10, "real scores parse in under a second: room for slow machines"
+
+
+def test_a_model_animation_with_a_bad_fade_fails_its_check(tmp_path):
+    """A glTF animation's extras fade becomes the clip's crossfade; a negative or NaN one broke every pose."""
+    from aria.stage.gltf import GlbWriter
+    writer = GlbWriter()
+    writer.add_node("root")
+    writer.add_animation("nod", [("root", "translation", "LINEAR", np.array([0.0, 1.0]), np.zeros((2, 3)))],
+                         extras={"fade": -1})
+    model = tmp_path / "model.glb"
+    model.write_bytes(writer.to_bytes())
+    one_problem(aria("check", str(model)), model, 0, "extras fade must be a number of seconds")

@@ -72,8 +72,9 @@ def check_clips_file(path: Path, actor: str | None) -> None:
 
 
 def check_model_file(path: Path, actor: str | None) -> None:
+    from aria.stage.clips import clips_from_gltf
     from aria.stage.gltf import load_gltf
-    load_gltf(path)
+    clips_from_gltf(load_gltf(path))      # its animations become clips at run time
 
 
 def checker_for(path: Path) -> Callable[[Path, str | None], None]:

@@ -138,10 +138,13 @@ def clips_from_gltf(model: GltfModel, rig: Rig | None = None) -> dict[str, Clip]
             if ch.path not in PATHS or (rig is not None and node not in rig.node_names):
                 continue
             tracks.append(Track(node, ch.path, ch.interpolation, ch.times, ch.values))
-        extras = anim.extras or {}
+        extras = anim.extras if isinstance(anim.extras, dict) else {}
         loop = bool(extras.get("loop", False))
-        fade = float(extras.get("fade", DEFAULT_FADE))
-        out[anim.name] = Clip(anim.name, tuple(tracks), loop, fade)
+        fade = extras.get("fade", DEFAULT_FADE)
+        if isinstance(fade, bool) or not isinstance(fade, (int, float)) or not 0 <= fade <= MAX_ACTION_SECONDS:
+            raise FileError.single(model.path, 0, f"animation {anim.name!r}: extras fade must be a number of "
+                                                  f"seconds from 0 to {MAX_ACTION_SECONDS:g}, got {fade!r:.40}")
+        out[anim.name] = Clip(anim.name, tuple(tracks), loop, float(fade))
     return out
 
 
