@@ -308,5 +308,8 @@ def test_beats_from_a_midi_port_that_is_not_there_runs_and_reports(capsys):
     from aria.commands import beats
     parser = argparse.ArgumentParser()
     beats.add_arguments(parser)
-    assert beats.run(parser.parse_args(["--baton", "midi:no such port", "--json", "--seconds", "0.3"])) == 0
-    assert json.loads(capsys.readouterr().out) == {"beats": [], "tempo": [], "dynamics": []}
+    # it runs its time, then says the port never opened (exit 1: a missing device, issue 15)
+    assert beats.run(parser.parse_args(["--baton", "midi:no such port", "--json", "--seconds", "0.3"])) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == {"beats": [], "tempo": [], "dynamics": []}
+    assert "midi:no such port never opened" in captured.err
