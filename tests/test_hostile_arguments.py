@@ -20,7 +20,7 @@ from aria.commands.arguments import writable_file
 from core_fixtures import PROJECT
 
 HOSTILE = ["nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e7", "-1", "0", "-0", "1e-308", "", " ", "x",
-           "9" * 40, "0x10", "1_0", "١", "/proc/x.csv", "/", "/nonexistent/dir/x", "\x00", "é" * 300]
+           "9" * 40, "0x10", "1_0", "١", "/proc/x.csv", "/", "/proc/nonexistent/x", "/dev/null/x", "\x00", "é" * 300]
 
 
 def _subcommands() -> dict[str, argparse.ArgumentParser]:
@@ -76,7 +76,8 @@ def test_no_number_flag_is_a_bare_int_or_float():
 
 
 @pytest.mark.parametrize("text, reason", [("/proc/x.csv", "No such file"), ("/", "Is a directory"),
-                                          ("/nonexistent/dir/x.mp4", "No such file")])
+                                          ("/proc/x/y.mp4", "No such file"),
+                                          ("/dev/null/dir/x.mp4", "/dev/null is a file, not a folder")])
 def test_an_output_that_cannot_be_written_is_refused(text, reason):
     with pytest.raises(argparse.ArgumentTypeError, match=reason):
         writable_file(text)
@@ -85,6 +86,8 @@ def test_an_output_that_cannot_be_written_is_refused(text, reason):
 def test_a_writable_output_is_left_as_it_was(tmp_path):
     fresh = tmp_path / "new.csv"
     assert writable_file(str(fresh)) == fresh and not fresh.exists()
+    nested = tmp_path / "out" / "renders" / "x.mp4"
+    assert writable_file(str(nested)) == nested and nested.parent.is_dir() and not nested.exists()
     kept = tmp_path / "kept.csv"
     kept.write_text("data")
     writable_file(str(kept))
@@ -97,7 +100,8 @@ def aria(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["render", "-o", "/nonexistent/dir/x.mp4"], "cannot write '/nonexistent/dir/x.mp4'"),
+    (["render", "-o", "/dev/null/dir/x.mp4"], "cannot write '/dev/null/dir/x.mp4'"),
+    (["render", "-o", "/proc/dir/x.mp4"], "cannot write '/proc/dir/x.mp4'"),
     (["render", "-o", "OUT/x.mp4", "--seconds", "nan"], "--seconds: must be more than 0"),
     (["render", "-o", "OUT/x.mp4", "--seed", "-1"], "--seed: must be at least 0"),
     (["trace", "giggio", "--seconds", "nan"], "--seconds: must be a finite number"),
@@ -126,11 +130,11 @@ def test_bad_arguments_are_one_usage_line_before_any_work(argv, words, tmp_path,
 
 
 def test_the_command_line_says_it_in_one_usage_error(tmp_path):
-    """One real process: `aria render -o /nonexistent/dir/x.mp4` fails at once."""
+    """One real process: `aria render -o` where no file can be made fails at once."""
     start = time.monotonic()
-    done = aria("render", "-o", "/nonexistent/dir/x.mp4")
+    done = aria("render", "-o", "/proc/dir/x.mp4")
     assert done.returncode == 2 and done.stderr.strip().splitlines()[-1].startswith("aria render: error: argument")
-    assert "cannot write '/nonexistent/dir/x.mp4'" in done.stderr and time.monotonic() - start < 20
+    assert "cannot write '/proc/dir/x.mp4'" in done.stderr and time.monotonic() - start < 20
 
 
 @pytest.mark.filterwarnings("error::pytest.PytestUnhandledThreadExceptionWarning")

@@ -63,10 +63,15 @@ BAR = bounded(int, 0, 100_000)
 
 def writable_file(text: str) -> Path:
     """An argparse type for an output file: refused at once (before any work)
-    when it cannot be written: a folder, a missing folder, /proc or /sys, no
-    permission. A file it had to create for the test is removed again."""
+    when it cannot be written: a folder, a file in the way of its folder,
+    /proc or /sys, no permission. Missing folders are made (``out/`` on a
+    fresh clone), as the commands would; a file made for the test is removed."""
     path = Path(text)
     try:
+        blocking = next((p for p in path.parents if p.exists() and not p.is_dir()), None)
+        if blocking is not None:
+            raise NotADirectoryError(0, f"{blocking} is a file, not a folder")
+        path.parent.mkdir(parents=True, exist_ok=True)
         existed = os.path.lexists(path)
         fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK, 0o644)
         os.close(fd)
