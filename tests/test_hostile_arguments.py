@@ -85,9 +85,9 @@ def test_an_output_that_cannot_be_written_is_refused(text, reason):
 
 def test_a_writable_output_is_left_as_it_was(tmp_path):
     fresh = tmp_path / "new.csv"
-    assert writable_file(str(fresh)) == fresh and not fresh.exists()
+    assert writable_file(str(fresh)) == str(fresh) and not fresh.exists()
     nested = tmp_path / "out" / "renders" / "x.mp4"
-    assert writable_file(str(nested)) == nested and nested.parent.is_dir() and not nested.exists()
+    assert writable_file(str(nested)) == str(nested) and nested.parent.is_dir() and not nested.exists()
     kept = tmp_path / "kept.csv"
     kept.write_text("data")
     writable_file(str(kept))

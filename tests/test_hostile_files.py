@@ -174,8 +174,10 @@ def test_a_zip_bomb_score_is_refused_before_it_expands(tmp_path):
     one_problem(aria("check", str(bomb)), bomb, 0, "expands to")
     assert time.monotonic() - start < 30
     # the same check in a child that reports its own peak memory
-    code = ("import resource, sys\nfrom aria.cli import main\ncode = main(['check', sys.argv[1]])\n"
-            "print(code, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")
+    # (VmHWM, not ru_maxrss: Linux carries the forking parent's peak across exec into ru_maxrss)
+    code = ("import re, sys\nfrom aria.cli import main\ncode = main(['check', sys.argv[1]])\n"
+            "status = open('/proc/self/status').read()\n"
+            "print(code, re.search(r'VmHWM:\\s+([0-9]+) kB', status).group(1))")
     done = subprocess.run([sys.executable, "-c", code, str(bomb)], capture_output=True, text=True, cwd=PROJECT,
                           timeout=60)
     code, peak_kib = map(int, done.stdout.split())

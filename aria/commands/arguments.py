@@ -61,7 +61,7 @@ SAMPLES = bounded(int, 0, 16)
 BAR = bounded(int, 0, 100_000)
 
 
-def writable_file(text: str) -> Path:
+def writable_file(text: str) -> str:
     """An argparse type for an output file: refused at once (before any work)
     when it cannot be written: a folder, a file in the way of its folder,
     /proc or /sys, no permission. Missing folders are made (``out/`` on a
@@ -80,7 +80,12 @@ def writable_file(text: str) -> Path:
     except (OSError, ValueError) as exc:        # ValueError: a NUL in the name
         why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise argparse.ArgumentTypeError(f"cannot write {text[:80]!r}: {why}") from None
-    return path
+    return text
+
+
+def writable_path(text: str) -> Path:
+    """:func:`writable_file` as a Path."""
+    return Path(writable_file(text))
 
 
 def same_file(a: str | Path, b: str | Path) -> bool:

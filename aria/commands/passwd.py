@@ -12,7 +12,7 @@ import os
 import sys
 from pathlib import Path
 
-from aria.commands.arguments import writable_file
+from aria.commands.arguments import writable_path
 from aria.intelligence.ifp.auth import delete_user, set_password, valid_user_name
 
 NAME = "passwd"
@@ -26,7 +26,7 @@ def default_users_file() -> Path:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("user", metavar="USER")
-    parser.add_argument("--users", type=writable_file, default=None, metavar="FILE",
+    parser.add_argument("--users", type=writable_path, default=None, metavar="FILE",
                         help=f"users file (default {default_users_file()})")
     parser.add_argument("--delete", action="store_true", help="remove the user instead")
 
