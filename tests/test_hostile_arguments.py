@@ -148,6 +148,16 @@ def test_run_level_values_never_raise(tmp_path, capsys):
                  ["beats", "--baton", "osc:-5", "--seconds", "0.1"],
                  ["beats", "--baton", "wobble:1"],
                  ["check", "/proc/self/status", str(tmp_path)],
+                 ["check", "--actor", "nobody", "actors/giggio/actions.txt"],
+                 ["serve", "--headless", "--port", "0", "--seconds", "0.1", "--users", "/proc/self/status"],
+                 ["serve", "--headless", "--port", "0", "--seconds", "0.1", "--replay", "/", "--record", "/"],
+                 ["beats", "--baton", "csv:/"], ["beats", "--baton", "log:x", "--profile", "/"],
+                 ["beats", "--baton", "serial:\x00", "--seconds", "0.1"],
+                 ["trace", "giggio", "--actions", "/"], ["trace", "/"],
+                 ["lipsync", "mattinata", "--part", "\x00"], ["lipsync", "/"],
+                 ["ifp", "--host", "\x00", "--timeout", "1", "GET", "Actors"],
                  ["ifp", "--port", "1", "--timeout", "0.5", "GET", "Actors"]):
         code = main(argv)
-        assert code in (0, 1, 2), argv
+        err = capsys.readouterr().err
+        assert code in (0, 1, 2) and "Traceback" not in err, (argv, err)
+        assert code == 0 or err.strip(), f"{argv}: a failure says why"
