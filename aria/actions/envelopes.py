@@ -12,7 +12,8 @@ import numpy as np
 
 def _safe_div(num: np.ndarray, den: np.ndarray) -> np.ndarray:
     den = np.asarray(den, dtype=float)
-    return np.divide(num, den, out=np.full(np.broadcast(num, den).shape, np.inf), where=den > 0)
+    with np.errstate(over="ignore"):        # a tiny fade (TimeIn 1e-308) overflows to inf: the same as none
+        return np.divide(num, den, out=np.full(np.broadcast(num, den).shape, np.inf), where=den > 0)
 
 
 def envelope(u: np.ndarray, tin: np.ndarray, tdur: np.ndarray, tout: np.ndarray) -> np.ndarray:
