@@ -22,9 +22,12 @@ def test_outputs_go_into_folders_that_do_not_exist_yet(tmp_path, capsys):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a folder", encoding="utf-8")
     capsys.readouterr()
-    assert main(["trace", "giggio", "--seconds", "1", "--csv", str(blocker / "t.csv")]) == 1
+    # an output that cannot be written is a usage error (exit 2), said before any work
+    with pytest.raises(SystemExit) as done:
+        main(["trace", "giggio", "--seconds", "1", "--csv", str(blocker / "t.csv")])
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"aria trace: {blocker}: is a file, not a folder (the output {blocker / 't.csv'} goes inside it)"]
+    assert done.value.code == 2 and err[-1].startswith("aria trace: error: argument --csv:")
+    assert err[-1].endswith(f"{blocker}: is a file, not a folder (the output {blocker / 't.csv'} goes inside it)")
 
 
 def run_aria(*args: str) -> subprocess.CompletedProcess:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from aria.actions.curves import Curve, make_curve
 from aria.errors import FileError, Problem
+from aria.limits import MAX_ACTION_SECONDS, MAX_CURVE_NUMBER, MAX_TEXT_FILE_BYTES
 
 ALL_GROUP = "All"   # the group the system adds, holding every action (thesis 3.3.2 item 6)
 TRIGGER_WORDS = ("triggered_by", "trigged_by")   # the thesis spells it both ways
@@ -120,13 +121,15 @@ class ActionFile:
         return tuple(dict.fromkeys(e for a in self.all_actions() for e in a.expressions))
 
 
-def _number(token: str, what: str) -> float:
+def _number(token: str, what: str, limit: float = MAX_CURVE_NUMBER) -> float:
     try:
         value = float(token)
     except ValueError:
         raise ValueError(f"{what} must be a number, got {token!r}") from None
     if not math.isfinite(value):
         raise ValueError(f"{what} must be finite, got {token!r}")
+    if abs(value) > limit:
+        raise ValueError(f"{what} must be between -{limit:g} and {limit:g}, got {token!r}")
     return value
 
 
@@ -141,10 +144,12 @@ def _times(tokens: list[str], names: tuple[str, ...]) -> list[float]:
     if len(tokens) < len(names):
         missing = " ".join(names[len(tokens):])
         raise ValueError(f"missing {missing} (expected {' '.join(names)})")
-    values = [_number(tok, name) for tok, name in zip(tokens, names)]
+    values = [_number(tok, name, math.inf) for tok, name in zip(tokens, names)]
     for value, name in zip(values, names):
         if value < 0:
             raise ValueError(f"{name} must not be negative, got {value:g}")
+        if value > MAX_ACTION_SECONDS:
+            raise ValueError(f"{name} must be at most {MAX_ACTION_SECONDS:g} s (a day), got {value:g}")
     return values
 
 
@@ -180,6 +185,7 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
     path = str(path)
     problems: list[Problem] = []
     groups: list[dict] = []
+    group_names: set[str] = set()
     current_action: dict | None = None
 
     def problem(line: int, message: str) -> None:
@@ -205,8 +211,9 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
                 name = tokens[1]
                 if name == ALL_GROUP:
                     raise ValueError(f"group name {ALL_GROUP!r} is reserved for the group of all actions")
-                if any(g["name"] == name for g in groups):
+                if name in group_names:
                     raise ValueError(f"group {name!r} defined twice")
+                group_names.add(name)
                 args = tokens[2:]
                 alpha = 0.0
                 if args and _is_number(args[0]):
@@ -216,7 +223,7 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
                 if len(args) > 1:
                     raise ValueError(f"unexpected {' '.join(args[1:])!r} after the default action")
                 groups.append({"name": name, "alpha": alpha, "default": args[0] if args else None,
-                               "actions": [], "line": number})
+                               "actions": [], "names": set(), "line": number})
             elif keyword == "action":
                 current_action = None
                 if not groups:
@@ -225,11 +232,12 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
                     raise ValueError("Action needs a name and tin tdur tout")
                 name = tokens[1]
                 group = groups[-1]
-                if any(a["name"] == name for a in group["actions"]):
+                if name in group["names"]:
                     raise ValueError(f"action {name!r} defined twice in group {group['name']!r}")
                 tin, tdur, tout = _times(tokens[2:5], ("tin", "tdur", "tout"))
                 action = {"name": name, "tin": tin, "tdur": tdur, "tout": tout, "micro": [], "line": number}
                 group["actions"].append(action)
+                group["names"].add(name)
                 current_action = action
                 if len(tokens) > 5:          # Tabela 4.2: the micro-action on the same line
                     add_micro(tokens[5:], number)
@@ -243,7 +251,7 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
 
     for group in groups:
         default = group["default"]
-        if default is not None and not any(a["name"] == default for a in group["actions"]):
+        if default is not None and default not in group["names"]:
             problem(group["line"], f"default action {default!r} is not an action of group {group['name']!r}")
     if problems:
         raise FileError(problems)
@@ -257,6 +265,8 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
 
 def load_action_file(path: str | Path, known_expression: Callable[[str], bool] | None = None) -> ActionFile:
     try:
+        if Path(path).stat().st_size > MAX_TEXT_FILE_BYTES:
+            raise FileError.single(path, 1, f"larger than the {MAX_TEXT_FILE_BYTES >> 20} MiB limit")
         text = Path(path).read_text(encoding="utf-8")
     except OSError as exc:
         raise FileError.single(path, 0, f"cannot read: {exc.strerror}") from None

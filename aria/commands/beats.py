@@ -8,8 +8,8 @@ import json
 import sys
 import time
 
-from aria.commands.arguments import prepare_output
-from aria.intelligence.conductor.follower import FollowerSettings
+from aria.commands.arguments import FINITE, SECONDS, bounded, same_file, writable_file
+from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.log import LogWriter, replay
@@ -25,14 +25,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="csv:FILE, log:FILE, video:FILE, serial:URL, midi:PORT, osc:PORT or camera:N "
                              "(a webcam; devices/camera-*.toml pick the tracker)")
     parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
-    parser.add_argument("--anticipation", type=float, metavar="S",
+    parser.add_argument("--anticipation", type=bounded(float, *ANTICIPATION_RANGE), metavar="S",
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
-    parser.add_argument("--seconds", type=float, metavar="S", help="live sources: stop after S seconds")
-    parser.add_argument("--speed", type=float, metavar="X",
+    parser.add_argument("--seconds", type=SECONDS, metavar="S", help="live sources: stop after S seconds")
+    parser.add_argument("--speed", type=FINITE, metavar="X",
                         help="file sources: replay at X times live speed (default: as fast as possible, "
                              "on the log's own clock; the beats are the same either way)")
-    parser.add_argument("--record", metavar="FILE", help="also write every device event to a JSON-lines log")
+    parser.add_argument("--record", type=writable_file, metavar="FILE", help="also write every device event to a JSON-lines log")
     parser.add_argument("--accompany", metavar="MIDI", help="a MIDI file to play on the conducted clock …")
     parser.add_argument("--wav", metavar="FILE", help="… rendered offline to this WAV (FluidSynth or the built-in synth)")
     parser.add_argument("--play", action="store_true",
@@ -51,6 +51,9 @@ def run(args: argparse.Namespace) -> int:
     if not args.play and bool(args.accompany) != bool(args.wav):
         print("aria beats: --accompany and --wav go together", file=sys.stderr)
         return 2
+    if args.record and same_file(args.record, args.baton.partition(":")[2]):
+        print(f"aria beats: --record {args.record} is the --baton log: recording would overwrite it", file=sys.stderr)
+        return 2
     profile = load_profile(args.profile) if args.profile else None
     settings = profile.conductor if profile is not None else FollowerSettings()
     if args.anticipation is not None:
@@ -66,10 +69,6 @@ def run(args: argparse.Namespace) -> int:
         settings = dataclasses.replace(settings, anticipation=float(source.header["anticipation"]))
     writer = None
     if args.record:
-        problem = prepare_output(args.record)
-        if problem:
-            print(f"aria beats: {problem}", file=sys.stderr)
-            return 1
         try:
             writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"})
         except OSError as exc:
@@ -83,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         return 1
     sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))
     malformed = 0
+    never_opened = False
     try:
         if isinstance(source, FileSource):
             if live is not None:
@@ -92,14 +92,15 @@ def run(args: argparse.Namespace) -> int:
                 replay(source.events, sink, speed=args.speed)
             malformed = source.malformed
         else:
-            runner = DeviceRunner(source, sink, on_problem=lambda line: print(f"aria beats: {line}", file=sys.stderr,
-                                                                              flush=True))
+            runner = DeviceRunner(source, sink, on_status=lambda line: print(f"aria beats: {line}", file=sys.stderr,
+                                                                             flush=True))
             end = None if args.seconds is None else time.monotonic() + args.seconds
             try:
                 runner.run(until=lambda: end is not None and time.monotonic() >= end)
             except KeyboardInterrupt:
                 pass
             malformed = source.stats.malformed
+            never_opened = not runner.ever_open
     finally:
         if writer is not None:
             writer.close()
@@ -126,6 +127,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"aria beats: {len(notes)} notes on the conducted clock → {args.wav} ({which})", file=sys.stderr)
     if malformed or conductor.errors:
         print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
+    if never_opened:
+        print(f"aria beats: {args.baton} never opened ({source.stats.last_error})", file=sys.stderr)
+        return 1
     return 0
 
 

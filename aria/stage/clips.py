@@ -31,6 +31,7 @@ import numpy as np
 from aria.errors import FileError, Problem
 from aria.expressions.rig import Rig, RigPose
 from aria.expressions.transforms import quaternion_matrix, rotation_x, rotation_y, rotation_z
+from aria.limits import MAX_ACTION_SECONDS, MAX_CURVE_NUMBER, TIME_SCALE_RANGE, in_range
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 if TYPE_CHECKING:
@@ -60,7 +61,7 @@ class Track:
     def sample(self, t: float) -> np.ndarray:
         times, values = self.times, self.values
         cubic = self.interpolation == "CUBICSPLINE"
-        if t <= times[0]:
+        if not t > times[0]:          # NaN too: the first key, never an index past the last
             return _normalised(self.path, values[0, 1] if cubic else values[0])
         if t >= times[-1]:
             return _normalised(self.path, values[-1, 1] if cubic else values[-1])
@@ -137,10 +138,13 @@ def clips_from_gltf(model: GltfModel, rig: Rig | None = None) -> dict[str, Clip]
             if ch.path not in PATHS or (rig is not None and node not in rig.node_names):
                 continue
             tracks.append(Track(node, ch.path, ch.interpolation, ch.times, ch.values))
-        extras = anim.extras or {}
+        extras = anim.extras if isinstance(anim.extras, dict) else {}
         loop = bool(extras.get("loop", False))
-        fade = float(extras.get("fade", DEFAULT_FADE))
-        out[anim.name] = Clip(anim.name, tuple(tracks), loop, fade)
+        fade = extras.get("fade", DEFAULT_FADE)
+        if isinstance(fade, bool) or not isinstance(fade, (int, float)) or not 0 <= fade <= MAX_ACTION_SECONDS:
+            raise FileError.single(model.path, 0, f"animation {anim.name!r}: extras fade must be a number of "
+                                                  f"seconds from 0 to {MAX_ACTION_SECONDS:g}, got {fade!r:.40}")
+        out[anim.name] = Clip(anim.name, tuple(tracks), loop, float(fade))
     return out
 
 
@@ -196,8 +200,8 @@ def load_clips_file(path: str | Path, rig: Rig) -> dict[str, Clip]:
             if interpolation not in ("linear", "step", "cubic"):
                 raise ValueError(f"interpolation must be linear, step or cubic, not {interpolation!r}")
             fade = entry.get("fade", DEFAULT_FADE)
-            if isinstance(fade, bool) or not isinstance(fade, (int, float)) or fade < 0:
-                raise ValueError("fade must be a number of seconds ≥ 0")
+            if isinstance(fade, bool) or not isinstance(fade, (int, float)) or not 0 <= fade <= MAX_ACTION_SECONDS:
+                raise ValueError(f"fade must be a number of seconds from 0 to {MAX_ACTION_SECONDS:g}")
             tracks = []
             for track in entry.get("track", []):
                 tracks += _toml_track(track, neutral, interpolation)
@@ -227,6 +231,11 @@ def _toml_track(track: dict[str, Any], neutral: dict, interpolation: str) -> lis
                                                                       not isinstance(v, bool) for v in k)
                            for k in keys)):
             raise ValueError(f"node {node!r}: {path} keys must be [time, x, y, z] lists")
+        if not all(in_range(v, -MAX_CURVE_NUMBER, MAX_CURVE_NUMBER) for k in keys for v in k):
+            raise ValueError(f"node {node!r}: {path} keys must be finite numbers from "
+                             f"-{MAX_CURVE_NUMBER:g} to {MAX_CURVE_NUMBER:g}")
+        if not all(0 <= k[0] <= MAX_ACTION_SECONDS for k in keys):
+            raise ValueError(f"node {node!r}: {path} key times must be from 0 to {MAX_ACTION_SECONDS:g} s")
         keys = sorted(keys, key=lambda k: k[0])
         times = np.array([k[0] for k in keys], float)
         if np.any(np.diff(times) <= 0):
@@ -415,8 +424,9 @@ class ClipPlayer:
             raise KeyError(actor)
         if name not in state.clips:
             raise KeyError(name)
-        if not (time_scale > 0 and math.isfinite(time_scale)):
-            raise ValueError(f"time scale must be a positive number, not {time_scale}")
+        low, high = TIME_SCALE_RANGE
+        if not in_range(time_scale, low, high):
+            raise ValueError(f"time scale must be between {low:g} and {high:g}, not {time_scale}")
         with self._lock:
             self._pending.append((at, actor, name, float(time_scale)))
 

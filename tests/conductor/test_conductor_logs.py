@@ -168,9 +168,17 @@ def test_beats_cli_bad_source(capsys):
     assert "source must be one of" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, code, says", [
+def test_beats_cli_record_where_no_file_can_be_made_is_a_usage_error(capsys):
     # missing folders are made (a fresh clone has no out/); a file in the way cannot be
-    (["--record", str(LOGS / "osc-session.jsonl" / "out.jsonl")], 1, "osc-session.jsonl: is a file, not a folder"),
+    parser = argparse.ArgumentParser()
+    beats_command.add_arguments(parser)
+    with pytest.raises(SystemExit) as done:
+        parser.parse_args(["--baton", f"log:{LOGS / 'osc-session.jsonl'}",
+                           "--record", str(LOGS / "osc-session.jsonl" / "out.jsonl")])
+    assert done.value.code == 2 and "osc-session.jsonl: is a file, not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, code, says", [
     (["--speed", "0"], 2, "--speed must be positive"),
     (["--wav", "x.wav"], 2, "--accompany and --wav go together"),
     (["--play"], 2, "--play needs --accompany MIDI"),

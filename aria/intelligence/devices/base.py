@@ -76,14 +76,16 @@ class DeviceRunner:
     """Reads one adapter forever (or until :meth:`stop`), reopening it with
     exponential backoff (``first`` doubling up to ``longest`` seconds) when it
     is lost. ``on_lost`` runs each time the device goes away (the
-    accompaniment sends all notes off there); ``on_problem`` is told, once
-    per different reason, why it cannot be opened, and when it is back (one
-    line for the console: a missing camera is not a flood of messages)."""
+    accompaniment sends all notes off there). ``on_status`` gets one line
+    when the device cannot be opened (once per different reason, not per
+    retry), when it is back and, unless ``on_lost`` is given to say it with
+    more context, when it is lost: no device fails silently, and a missing
+    camera is not a flood of messages."""
 
     def __init__(self, adapter: Adapter, sink: Callable[[Event], object], first: float = 0.05,
                  longest: float = 2.0, sleep: Callable[[float], None] = time.sleep,
                  on_lost: Callable[[], object] | None = None, read_timeout: float = 0.05,
-                 on_problem: Callable[[str], object] | None = None):
+                 on_status: Callable[[str], object] | None = None):
         self.adapter = adapter
         self.sink = sink
         self.first = first
@@ -91,8 +93,8 @@ class DeviceRunner:
         self.sleep = sleep
         self.on_lost = on_lost
         self.read_timeout = read_timeout
-        self.on_problem = on_problem
-        self._reported = ""
+        self.on_status = on_status
+        self._reported = ""          # the last reason said (a failure or a loss); "" while it works
         self.is_open = False
         self.delay = first
         self.sink_errors = 0
@@ -109,7 +111,7 @@ class DeviceRunner:
                 a.open()
             except DeviceLost as exc:
                 a.stats.last_error = str(exc)
-                self._report(str(exc))
+                self._report(self._named(str(exc)), "; retrying (the show goes on)")
                 self.sleep(self.delay)
                 self.delay = min(self.longest, self.delay * 2.0)
                 return 0
@@ -117,7 +119,8 @@ class DeviceRunner:
             if self._ever_open:
                 a.stats.reconnects += 1
             if self._reported:
-                self._report(f"{a.name}: connected")
+                self._reported = ""
+                self._status(f"{a.name}: connected")
             self._ever_open = True
         try:
             events = a.read(self.read_timeout)
@@ -133,23 +136,38 @@ class DeviceRunner:
                 self.sink_errors += 1
         return len(events)
 
-    def _report(self, line: str) -> None:
-        if line == self._reported or self.on_problem is None:
-            self._reported = line
-            return
-        self._reported = line
-        try:
-            self.on_problem(line)
-        except Exception:
-            self.sink_errors += 1
+    @property
+    def ever_open(self) -> bool:
+        return self._ever_open
+
+    def _named(self, reason: str) -> str:
+        """``reason`` led by the device's name (a camera's own messages carry it)."""
+        name = self.adapter.name
+        return reason if reason.startswith(f"{name}:") else f"{name}: {reason}"
+
+    def _report(self, reason: str, suffix: str = "") -> None:
+        """Say ``reason`` (and ``suffix``) unless it was the last thing said."""
+        if reason != self._reported:
+            self._reported = reason
+            self._status(reason + suffix)
+
+    def _status(self, line: str) -> None:
+        if self.on_status is not None:
+            try:
+                self.on_status(line)
+            except Exception:
+                self.sink_errors += 1
 
     def _lost(self, why: str) -> None:
         a = self.adapter
         a.stats.losses += 1
         a.stats.last_error = why
+        if self.on_lost is None:
+            self._status(f"{a.name}: lost ({why}); reconnecting (the show goes on)")
         a.close()
         self.is_open = False
-        self._reported = why          # on_lost says it; a reopening that fails the same way says nothing more
+        # on_lost (or the line above) has said it; a reopening that fails the same way says nothing more
+        self._reported = self._named(why)
         if self.on_lost is not None:
             try:
                 self.on_lost()

@@ -18,12 +18,18 @@ the musical clock and of :class:`aria.music.notes.Note`."""
 from __future__ import annotations
 
 import re
+import signal
+import threading
+import time
 import warnings
+import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 from aria.errors import FileError
 from aria.intelligence.score.language import musicxml_language
+from aria.limits import MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, MUSICXML_PARSE_SECONDS, TEMPO_RANGE, in_range
 from aria.music.notes import Note
 
 # punctuation sung by nobody: stripped from both ends of every word piece
@@ -209,7 +215,57 @@ def _pick_lyric(n, verse: int, occurrence: int):
     return min(lyrics, key=lambda ly: ly.number or 0)
 
 
-def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True) -> Score:
+def check_musicxml_size(path: Path) -> None:
+    """Refuse, before any parsing, a file larger than MAX_MUSICXML_BYTES or a
+    compressed ``.mxl`` whose members would expand past MAX_MXL_UNCOMPRESSED
+    (a zip bomb took 3 GB before failing). zipfile reads a member only up to
+    its declared size, so the declared sizes bound the memory."""
+    try:
+        size = path.stat().st_size
+        if zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                expanded = sum(info.file_size for info in archive.infolist())
+            if expanded > MAX_MXL_UNCOMPRESSED:
+                raise FileError.single(path, 0, f"compressed MusicXML expands to {expanded} bytes, more than the "
+                                                f"{MAX_MXL_UNCOMPRESSED >> 20} MiB limit")
+        elif size > MAX_MUSICXML_BYTES:
+            raise FileError.single(path, 0, f"MusicXML file of {size} bytes, more than the "
+                                            f"{MAX_MUSICXML_BYTES >> 20} MiB limit")
+    except (OSError, zipfile.BadZipFile, ValueError) as exc:     # a corrupt central directory
+        if isinstance(exc, FileError):
+            raise
+        raise FileError.single(path, 0, f"cannot read MusicXML: {exc}") from None
+
+
+class _ParseTimeout(BaseException):
+    """Raised by the parse budget's alarm; a BaseException so that no
+    ``except Exception`` inside music21 swallows it."""
+
+
+@contextmanager
+def _time_budget(seconds: float):
+    """Interrupt the block after ``seconds`` (main thread only: elsewhere
+    signals cannot reach it and the size limits alone bound the parse). An
+    alarm already set by the caller is restored afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    def expire(signum, frame):
+        raise _ParseTimeout()
+    previous = signal.signal(signal.SIGALRM, expire)
+    outer, _ = signal.setitimer(signal.ITIMER_REAL, seconds)
+    start = time.monotonic()
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+        if outer:
+            signal.setitimer(signal.ITIMER_REAL, max(1e-3, outer - (time.monotonic() - start)))
+
+
+def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True,
+                  time_budget: float = MUSICXML_PARSE_SECONDS) -> Score:
     """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
 
     Raises :class:`FileError` for unreadable files and, when ``strict``,
@@ -223,10 +279,13 @@ def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True) -> Scor
     path = Path(path)
     if not path.is_file():
         raise FileError.single(path, 0, "no such MusicXML file")
+    check_musicxml_size(path)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _time_budget(time_budget):
             warnings.simplefilter("ignore")
             parsed = m21.converter.parse(str(path), format="musicxml", forceSource=True)
+    except _ParseTimeout:
+        raise FileError.single(path, 0, f"MusicXML took more than {time_budget:g} s to parse") from None
     except Exception as exc:  # music21 raises many kinds; all mean "not readable"
         raise FileError.single(path, 0, f"cannot read MusicXML: {type(exc).__name__}: {exc}") from None
     if not hasattr(parsed, "parts") or not len(parsed.parts):
@@ -254,7 +313,13 @@ def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True) -> Scor
         all_notes = list(part.recurse().notes)
         sung = sum(1 for n in all_notes if any(clean_syllable(_lyric_text(ly)) for ly in n.lyrics))
         is_vocal = sung >= 4 and sung >= 0.2 * len(all_notes)
-        events = _part_events(part, occurrence_at, verse, vocal=is_vocal)
+        try:
+            events = _part_events(part, occurrence_at, verse, vocal=is_vocal)
+        except ValueError as exc:
+            raise FileError.single(path, 0, f"part {part_names[index]!r}: {exc}") from None
+        if is_vocal and not any(n.text for n in events.notes):
+            raise FileError.single(path, 0, f"part {part_names[index]!r}: none of its sung notes has a length "
+                                            "(grace or zero-length notes only: nothing to sing)")
         for beat, bpm in events.tempos:
             tempos.setdefault(round(beat, 6), bpm)
         fermatas.update(n.beat for n in events.notes if n.fermata)
@@ -388,6 +453,9 @@ def _part_events(part, occurrence_at: dict[float, int], verse: int, vocal: bool)
             except Exception:
                 bpm = None
             if bpm:
+                if not in_range(float(bpm), *TEMPO_RANGE):    # every cue at 0.000 (1e308) or time running back
+                    raise ValueError(f"bar {number}: tempo {float(bpm):g} quarter notes per minute is outside "
+                                     f"{TEMPO_RANGE[0]:g}…{TEMPO_RANGE[1]:g}")
                 tempos.append((m_off + float(mm.getOffsetInHierarchy(m)), float(bpm)))
         flat = m.flatten()
         marks = sorted((float(d.offset), d) for d in flat.getElementsByClass("Dynamic")) if vocal else []
