@@ -6,6 +6,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from aria.commands.arguments import SEED, bounded, writable_file
+from aria.limits import TEMPO_RANGE
+
 NAME = "sing"
 HELP = "sing one vocal part of a score to a WAV file (the synthesized voice alone)"
 
@@ -13,14 +16,14 @@ HELP = "sing one vocal part of a score to a WAV file (the synthesized voice alon
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
                         help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
-    parser.add_argument("-o", "--output", required=True, metavar="FILE.wav", help="the WAV file to write")
+    parser.add_argument("-o", "--output", required=True, type=writable_file, metavar="FILE.wav", help="the WAV file to write")
     parser.add_argument("--part", metavar="P",
                         help="the vocal part: its name, MusicXML id or number (default: the first singer's)")
-    parser.add_argument("--tempo", type=float, metavar="BPM",
+    parser.add_argument("--tempo", type=bounded(float, *TEMPO_RANGE), metavar="BPM",
                         help="quarter-note BPM of the first tempo mark (the others follow)")
     parser.add_argument("--voice", metavar="TYPE",
                         help="a voice preset (tenor, soprano, baritone, mezzo, alto, bass) instead of the actor's")
-    parser.add_argument("--seed", type=int, default=0, help="seed for the breath and consonant noise (default 0)")
+    parser.add_argument("--seed", type=SEED, default=0, help="seed for the breath and consonant noise (default 0)")
 
 
 def run(args: argparse.Namespace) -> int:

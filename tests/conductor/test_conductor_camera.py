@@ -125,7 +125,7 @@ def test_a_missing_camera_is_one_line_and_the_runner_reconnects_when_it_returns(
     cam = CameraBaton(0, TrackerSettings(tracker="bright"), opener=opener, clock=iter(np.arange(0, 1e3, 0.01)).__next__)
     events, lost_with, said = [], [], []
     runner = DeviceRunner(cam, events.append, sleep=lambda s: None,
-                          on_lost=lambda: lost_with.append(cam.stats.last_error), on_problem=said.append)
+                          on_lost=lambda: lost_with.append(cam.stats.last_error), on_status=said.append)
     for _ in range(2):
         runner.step()
     assert not runner.is_open and cam.stats.last_error.startswith("camera:0: no camera")
@@ -160,11 +160,13 @@ def test_a_camera_profile_with_a_bad_tracker_is_one_line(tmp_path):
     bad.write_text('[device]\nadapter = "camera"\ntracker = "telepathy"\n')
     with pytest.raises(FileError) as err:
         load_profile(bad)
-    assert str(err.value) == f"{bad}:1: device: tracker must be one of bright, colour, motion, got 'telepathy'"
+    assert str(err.value) == f"{bad}:3: device tracker must be bright, colour or motion, got 'telepathy'"
 
 
 def test_aria_beats_on_a_missing_camera_says_so_once_and_goes_on():
     done = aria("beats", "--baton", "camera:97", "--seconds", "1.5")
-    assert done.returncode == 0
+    assert done.returncode == 1                  # a device that never opened (issue 15): exit 1, said
     lines = done.stderr.strip().splitlines()
-    assert lines == ["aria beats: camera:97: no camera (/dev/video97 does not exist)", "0 beats"]
+    reason = "camera:97: no camera (/dev/video97 does not exist)"
+    assert lines == [f"aria beats: {reason}; retrying (the show goes on)", "0 beats",
+                     f"aria beats: camera:97 never opened ({reason})"]     # retried for 1.5 s, said once

@@ -90,11 +90,12 @@ class FollowerSettings:
             raise ValueError("bpm_range must be two increasing positive numbers")
 
 
+# (min_rise, prep_travel and dynamics_scale are in the tracker's own units, pixels
+# included: only positive and finite, checked above)
 _SETTING_RANGES: dict[str, tuple[float, float]] = {
-    "anticipation": ANTICIPATION_RANGE, "min_rise": (0.0, 10.0), "refractory": (0.0, 5.0),
-    "fit_window": (0.001, 1.0), "prep_travel": (0.0, 10.0), "max_change": (0.0, 10.0),
+    "anticipation": ANTICIPATION_RANGE, "refractory": (0.0, 5.0),
+    "fit_window": (0.001, 1.0), "max_change": (0.0, 10.0),
     "tempo_trend": (0.0, 1.0), "initial_bpm": (1.0, 1000.0), "hold_beats": (0.0, 1000.0),
-    "dynamics_scale": (1e-6, 100.0),
 }
 
 

@@ -89,6 +89,16 @@ _TEXT = ("a string", lambda v: isinstance(v, str) and 0 < len(v) <= 1024)
 _TABLE = ("a table", lambda v: isinstance(v, dict))
 _TABLES = ("a list of tables", lambda v: isinstance(v, list) and all(isinstance(t, dict) for t in v))
 _COMMON: dict[str, tuple[str, Callable[[Any], bool]]] = {"name": _TEXT, "adapter": _TEXT, "api": _TEXT}
+_HSV = ("three integers from 0 to 255 (OpenCV HSV)", lambda v: isinstance(v, list) and len(v) == 3 and all(
+    isinstance(c, int) and not isinstance(c, bool) and 0 <= c <= 255 for c in v))
+
+
+def _is_tracker(value: Any) -> bool:
+    from aria.intelligence.devices.camera import TRACKERS     # late: the camera module is the one list
+    return value in TRACKERS
+
+
+_TRACKER = ("bright, colour or motion", _is_tracker)
 DEVICE_FIELDS: dict[str, dict[str, tuple[str, Callable[[Any], bool]]]] = {
     "serial": {"url": _TEXT, "baudrate": _integer(50, 4_000_000), "format": _TEXT,
                "init": ("a list of ASCII strings", lambda v: isinstance(v, list) and all(
@@ -102,6 +112,10 @@ DEVICE_FIELDS: dict[str, dict[str, tuple[str, Callable[[Any], bool]]]] = {
             "buttons": _TABLE, "axis": _TABLES, "button": _TABLES, "path": _TEXT},
     "midi": {"port": _TEXT},
     "osc": {"host": _TEXT, "port": _integer(1, 65535), "vmc_actor": _TEXT, "blend_map": _TABLE},
+    "camera": {"index": _integer(0, 63), "tracker": _TRACKER, "threshold": _integer(0, 255),
+               "hsv_low": _HSV, "hsv_high": _HSV, "motion_threshold": _integer(0, 255),
+               "min_area": _integer(1, 1_000_000), "mirror": ("true or false", lambda v: isinstance(v, bool)),
+               "width": _integer(16, 7680), "height": _integer(16, 4320), "preview_width": _integer(16, 1024)},
 }
 
 
