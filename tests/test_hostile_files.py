@@ -157,7 +157,6 @@ def test_a_score_that_would_sing_nothing_fails_its_check(tmp_path, tempo, durati
 def test_a_zip_bomb_score_is_refused_before_it_expands(tmp_path):
     """Issue 15: a 510 KB .mxl whose member expands to 500 MB took 3.1 GB.
     The declared sizes are summed first; the child's peak memory stays under 300 MiB."""
-    import resource
     import zipfile
     bomb = tmp_path / "bomb.mxl"
     with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as archive:

@@ -43,7 +43,6 @@ def test_the_console_draws_the_camera_preview_and_the_point(gl, giggio, tmp_path
     with OffscreenStage([giggio], size=(960, 540), samples=0, ctx=gl) as stage:
         try:
             overlay = ConsoleOverlay(stage.ctx, show, clock=clock, devices=[runner])
-            frame = show.step(0.0)
             for i in range(3):
                 image = stage.render(show.step(i / 30), overlay=overlay)
             save_png(tmp_path / "console-camera.png", image)
