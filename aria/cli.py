@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.lipsync",
     "aria.commands.render",
     "aria.commands.perform",
+    "aria.commands.kiosk",
 )
 
 

@@ -71,15 +71,21 @@ class NoBodyAnimations:
         return pose
 
 
-def clip_player_for(actors: Iterable[ActorDefinition], start_default: bool = True) -> BodyAnimator:
+def clip_player_for(actors: Iterable[ActorDefinition], start_default: bool = True,
+                    loaded: dict[str, dict] | None = None) -> BodyAnimator:
     """A clip player with every actor's clips (model animations and clips
     file); :class:`NoBodyAnimations` when no actor has any. Numpy only: the
-    show stays free of OpenGL."""
+    show stays free of OpenGL. ``loaded``: clips already read, by actor name
+    (clips are immutable; the ones read here are added to it)."""
     from aria.stage.clips import ClipPlayer, load_actor_clips
     player = ClipPlayer()
     found = False
     for actor in actors:
-        clips = load_actor_clips(actor)
+        clips = loaded.get(actor.name) if loaded is not None else None
+        if clips is None:
+            clips = load_actor_clips(actor)
+            if loaded is not None:
+                loaded[actor.name] = clips
         found = found or bool(clips)
         player.add_actor(actor.name, actor.rig, clips, actor.animation_default if start_default else None)
     return player if found else NoBodyAnimations()

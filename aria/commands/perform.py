@@ -51,8 +51,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--kiosk", action="store_true",
                         help="an unattended installation: fullscreen, the console only after typing the unlock "
                              "word, an attract loop when nobody conducts, back to the start after each performance")
-    parser.add_argument("--idle", type=float, default=30.0, metavar="S",
-                        help="kiosk: seconds without conducting before the attract loop (default 30)")
+    parser.add_argument("--idle", type=float, default=None, metavar="S",
+                        help="kiosk: seconds without conducting before the attract loop (default: the kiosk "
+                             "profile's, else 30)")
+    parser.add_argument("--kiosk-profile", type=Path, metavar="FILE",
+                        help="kiosk: the installation's profile (captions, language, state folder; "
+                             "docs/perform.md)")
     parser.add_argument("--attract", type=Path, metavar="LOG",
                         help="kiosk: the log the attract loop replays (default devices/logs/baton-default.jsonl)")
     parser.add_argument("--unlock", default="aria", metavar="WORD",
@@ -67,6 +71,17 @@ def run(args: argparse.Namespace) -> int:
     if args.frames is not None and args.frames < 1 or args.seconds is not None and args.seconds <= 0:
         print("aria perform: --frames and --seconds must be positive", file=sys.stderr)
         return 2
+    kiosk_profile = None
+    if args.kiosk_profile is not None:
+        from aria.errors import FileError
+        from aria.performing.kiosk_profile import load_kiosk_profile
+        try:
+            kiosk_profile = load_kiosk_profile(args.kiosk_profile)
+        except FileError as exc:
+            print(exc, file=sys.stderr)
+            return 1
+    if args.idle is None:
+        args.idle = kiosk_profile.idle if kiosk_profile is not None and kiosk_profile.idle else 30.0
     if args.idle <= 0:
         print("aria perform: --idle must be positive", file=sys.stderr)
         return 2
@@ -103,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
                           ifp_bind=args.bind, users=args.users, vmc_out=vmc, midi_out=args.midi_out,
                           audio=not args.no_audio, soundfont=args.soundfont, console=not args.no_console,
                           hud=not args.no_hud, vsync=not args.no_vsync, kiosk=args.kiosk, idle=args.idle,
-                          attract=args.attract, unlock=args.unlock)
+                          attract=args.attract, unlock=args.unlock, kiosk_profile=kiosk_profile)
     live = None
     try:
         from aria.show import RealTimeClock

@@ -65,6 +65,7 @@ class LiveOptions:
     idle: float = 30.0                 # kiosk: seconds without conducting before the attract loop
     attract: Path | None = None        # kiosk: the log the attract loop replays
     unlock: str = "aria"               # kiosk: typed, shows or hides the console
+    kiosk_profile: Any = None          # kiosk: captions, language, state folder (KioskProfile)
 
 
 class Router:
@@ -122,6 +123,9 @@ class LiveShow:
         self.on_production: list[Callable[[Production], None]] = []
         self.frame_hooks: list[Callable[[Frame], None]] = []
         self.kiosk: Any = None
+        self.caption: Any = None
+        self.state_file: Any = None         # kiosk: what `aria kiosk status` reads
+        self.watchdog: Any = None           # kiosk: pings the service manager from the frame loop
         self.recording: EventFeeder | None = None
         self._held_since: float | None = None
         self._prepared: tuple | None = None
@@ -203,6 +207,10 @@ class LiveShow:
                                       hud=self.options.hud and not self.options.kiosk)
         self.window.clock = self.clock          # one time base: window, devices, conductor, scheduler
         self.window.on_frame = self._on_frame
+        if self.options.kiosk:
+            from aria.stage.caption import Caption
+            self.caption = Caption(self.window.ctx)
+            self.window.overlays.insert(0, self.caption)     # under the console
         self._input()
         if self.options.console:
             self._console()
@@ -333,15 +341,39 @@ class LiveShow:
         for hook in list(self.frame_hooks):
             hook(frame)
 
+    def begin(self) -> None:
+        """The frame hooks (and in kiosk mode the kiosk): called once, before the first frame."""
+        self.frame_hooks = [self._watch_end]
+        if self.options.kiosk:
+            from aria.performing.kiosk import Kiosk
+            from aria.performing.kiosk_profile import KioskProfile
+            from aria.performing.watchdog import StateFile, Watchdog
+            profile = self.options.kiosk_profile or KioskProfile()
+            self.state_file = StateFile(profile.state_dir)
+            self.watchdog = Watchdog()
+            self.kiosk = Kiosk(self, profile)
+            self.kiosk.on_state.append(self.state_file.on_state)
+            self.kiosk.on_error.append(self.state_file.error)
+            self.frame_hooks += [self.kiosk.tick, self.watchdog.frame, self.state_file.tick]
+            self.watchdog.ready("kiosk: " + self.kiosk.state)
+            if self.caption is not None:
+                self.frame_hooks.append(self._show_caption)
+
+    def _show_caption(self, frame: Frame) -> None:
+        self.caption.show(*self.kiosk.caption(frame.time))
+
+    def step(self, t: float) -> Frame:
+        """One frame at ``t`` without a window (a soak, a test): what the
+        window's frame does but drawing."""
+        frame = self.production.show.step(t)
+        self._on_frame(frame)
+        return frame
+
     def run(self) -> int:
         """Draw until Esc/Q, ``frames``/``seconds``, a signal, or (a recording
         conducting) the end of the performance; returns frames drawn."""
         o = self.options
-        self.frame_hooks = [self._watch_end]
-        if o.kiosk:
-            from aria.performing.kiosk import Kiosk
-            self.kiosk = Kiosk(self)
-            self.frame_hooks.append(self.kiosk.tick)
+        self.begin()
         window = self.window
         drawn = 0
         try:
@@ -352,6 +384,10 @@ class LiveShow:
                     break
                 window.draw_frame()
                 drawn += 1
+        except Exception as exc:
+            if self.state_file is not None:      # the service manager restarts us; status tells why
+                self.state_file.error(f"{type(exc).__name__}: {exc}")
+            raise
         finally:
             self.close()
         return drawn

@@ -25,7 +25,7 @@ from aria.intelligence.devices.dispatch import Dispatcher
 from aria.intelligence.devices.events import Event
 from aria.intelligence.score.performance import MUSICXML_SUFFIXES, PROJECT_ROOT, find_performance
 from aria.intelligence.score.player import ScorePlayer, prepare
-from aria.show import Show
+from aria.show import Show, clip_player_for
 
 LOGS = PROJECT_ROOT / "devices" / "logs"
 DEFAULT_LOG = LOGS / "baton-default.jsonl"
@@ -63,8 +63,9 @@ class Production:
         score): its actors and parsed score are reused, so a kiosk starts a
         fresh performance in milliseconds."""
         if prepared is not None:
-            self.path, actors, self.performance, self.score, self.tracks = prepared
+            self.path, actors, self.performance, self.score, self.tracks, clips = prepared
         else:
+            clips = {}
             self.path = find_performance(score)
             actors = {}
             for name in _cast_names(self.path):
@@ -76,7 +77,7 @@ class Production:
         p = self.performance
         cast = [actors.get(c.actor) or load_actor(c.actor) for c in p.cast]
         actors.update({c.actor: a for c, a in zip(p.cast, cast)})
-        self.prepared = (self.path, actors, self.performance, self.score, self.tracks)
+        self.prepared = (self.path, actors, self.performance, self.score, self.tracks, clips)
         self.actors: tuple[ActorDefinition, ...] = tuple(cast)
         self.seed = seed
         self.fps = fps
@@ -84,7 +85,7 @@ class Production:
         self.start_bar = start_bar
         self.settings = (p.follower_settings() if anticipation is None
                          else p.follower_settings(anticipation=float(anticipation)))
-        self.show = Show(cast, seed=seed)
+        self.show = Show(cast, seed=seed, body=clip_player_for(cast, loaded=clips))
         # device events are at show times: commands start exactly at the event's time
         self.dispatcher = Dispatcher(self.show.compositor, time_map=lambda t: t)
         self.conductor = Conductor(self.settings, forward=self.dispatcher)
@@ -138,14 +139,19 @@ class EventFeeder:
     (shifted) time ≤ t. Deterministic: the same frames get the same events."""
 
     def __init__(self, events: Iterable[Event], sink: Callable[[Event], object], offset: float = 0.0):
-        self.events = [dataclasses.replace(e, t=e.t + offset) for e in events]
+        # shared, not copied: a kiosk replays its attract log every few minutes for a season;
+        # each event is shifted when it is sent
+        self.events = events if isinstance(events, (list, tuple)) else list(events)
+        self.offset = offset
         self.sink = sink
         self.position = 0
 
     def __call__(self, t: float) -> int:
         sent = 0
-        while self.position < len(self.events) and self.events[self.position].t <= t + 1e-9:
-            self.sink(self.events[self.position])
+        due = t + 1e-9 - self.offset
+        while self.position < len(self.events) and self.events[self.position].t <= due:
+            event = self.events[self.position]
+            self.sink(dataclasses.replace(event, t=event.t + self.offset) if self.offset else event)
             self.position += 1
             sent += 1
         return sent
@@ -156,7 +162,7 @@ class EventFeeder:
 
     @property
     def last_time(self) -> float:
-        return self.events[-1].t if self.events else 0.0
+        return self.events[-1].t + self.offset if self.events else 0.0
 
 
 def shifted_to_zero(events: Sequence[Event]) -> list[Event]:

@@ -88,7 +88,8 @@ def test_device_loss_idle_attract_and_a_new_visitor(display, e2e_cache):
         still = np.tile([0.0, 0.0, 0.4], (int((IDLE + 1.5) * 100), 1))
         still += np.random.default_rng(5).normal(0, 0.0005, still.shape)
         baton.stream(still)                                          # nobody conducts
-        attract = lines.wait_for("kiosk: attract")
+        bow = lines.wait_for("kiosk: bow")                          # the visitor has gone: a bow
+        lines.wait_for("kiosk: attract")
         baton.stream(_conducting(bars=1, rest=0.3, seed=3))          # a new visitor
         n = len(lines.lines)
         lines.wait_for("kiosk: performing", start=n - 5 if n > 5 else 0)
@@ -101,12 +102,12 @@ def test_device_loss_idle_attract_and_a_new_visitor(display, e2e_cache):
         baton.close()
     text = lines.text()
     assert "Traceback" not in text, text
-    states = re.findall(r"kiosk: (waiting|performing|attract)", text)
-    assert states == ["waiting", "performing", "attract", "performing"], text
+    states = re.findall(r"kiosk: (waiting|performing|bow|attract)", text)
+    assert states == ["waiting", "performing", "bow", "attract", "performing"], text
     # the device came back before the attract loop, and the performance went on past where it held
     assert text.index("device back") < text.index("kiosk: attract")
     held = float(re.search(r"device lost at beat ([\d.]+)", lost).group(1))
-    reached = float(re.search(r"reached beat ([\d.]+)", attract).group(1))
+    reached = float(re.search(r"reached beat ([\d.]+)", bow).group(1))
     assert reached >= held + 3, (held, reached)
     beats = int(re.search(r"(\d+) beats conducted", text).group(1))
     assert beats >= 2, "the new visitor's beats are followed"

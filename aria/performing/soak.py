@@ -1,0 +1,455 @@
+"""The kiosk on a virtual clock, with scripted visitors: what ``bench/soak.py``
+runs for a simulated season and the tests run for a few minutes.
+
+A :class:`HeadlessKiosk` is the real :class:`~aria.performing.live.LiveShow`
+in kiosk mode with no window: the same productions, router, device hub,
+:class:`~aria.performing.kiosk.Kiosk` state machine and (optionally) the
+IFP server, with frames stepped by hand on a :class:`VirtualClock` as fast
+as the machine allows. Visitors are scripts of device events at virtual
+times (:func:`season_plan`):
+
+- **simulated** batons (the conducting simulator, seeded), **recorded** logs
+  (``devices/logs/``), and **taps**, each visitor walking away after a while
+  (often mid-piece);
+- a baton on a **device** plug-in that is unplugged and plugged back in mid-
+  performance, read through the real :class:`DeviceRunner` (stepped on the
+  frame loop, its backoff on the virtual clock);
+- **IFP clients** that connect to the real server thread over TCP, ask
+  something and drop (half of them without saying goodbye).
+
+Compression (stated in every report): frames are stepped at the full frame
+rate while a visitor conducts; the rest of each hour — the wait after they
+walk away, the attract loop, the waiting stage — is stepped at ``idle_fps``
+frames a simulated second (the same code with larger steps: every event of
+the attract replay is delivered, fewer frames are computed)."""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import functools
+import gc
+import math
+import os
+import random
+import socket
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from aria.intelligence.devices.base import Adapter, DeviceLost
+from aria.intelligence.devices.events import Event
+from aria.intelligence.devices.log import read_log
+from aria.performing.baton import Baton
+from aria.performing.kiosk_profile import KioskProfile
+from aria.performing.live import LiveOptions, LiveShow
+from aria.performing.production import LOGS, shifted_to_zero
+
+
+class VirtualClock:
+    """Seconds that pass only when the harness says so."""
+
+    def __init__(self, start: float = 0.0):
+        self.t = start
+
+    def now(self) -> float:
+        return self.t
+
+
+# -- visitors -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Visitor:
+    """One visitor: arrives at ``arrival`` (seconds into the day), conducts with
+    ``kind`` (simulated, recorded, tap, device) and walks away after ``stay``
+    seconds; a device visitor's baton is unplugged ``unplug`` seconds in, for
+    ``unplugged`` seconds. ``ifp_clients`` connect meanwhile."""
+
+    arrival: float
+    kind: str
+    stay: float
+    seed: int
+    unplug: float | None = None
+    unplugged: float = 0.0
+    ifp_clients: int = 0
+
+
+KINDS = ("simulated", "recorded", "tap", "device")
+
+
+def day_plan(hours: float, visitors_per_hour: float, seed: int, stay: tuple[float, float] = (20.0, 75.0),
+             gap: float = 45.0) -> list[Visitor]:
+    """Visitors of one opening day: Poisson arrivals (seeded), at least
+    ``gap`` seconds after the previous one has left."""
+    rng = random.Random(seed)
+    out: list[Visitor] = []
+    t = 0.0
+    end = hours * 3600.0
+    while True:
+        t += rng.expovariate(visitors_per_hour / 3600.0) if visitors_per_hour > 0 else math.inf
+        if t >= end:
+            return out
+        kind = rng.choice(KINDS)
+        length = rng.uniform(*stay)
+        unplug = rng.uniform(3.0, length / 2) if kind == "device" else None
+        out.append(Visitor(t, kind, length, rng.randrange(1 << 30), unplug, rng.uniform(0.5, 3.0) if unplug else 0.0,
+                           ifp_clients=rng.randrange(3)))
+        t += length + gap
+
+
+def visitor_events(v: Visitor, source: str = "visitor") -> list[Event]:
+    """The visitor's device events, times from 0 (their arrival) to ``stay``."""
+    from aria.intelligence.conductor.simulate import Conducting, simulate
+    rng = random.Random(v.seed)
+    if v.kind == "tap":
+        period = 60.0 / rng.uniform(70, 130)
+        return [Event(i * period, source, "tap", {}) for i in range(int(v.stay / period))]
+    if v.kind == "recorded":
+        logs = sorted(p for p in LOGS.glob("*.jsonl") if "baton" in p.name)
+        events = [e for e in _recorded(str(rng.choice(logs))) if e.t <= v.stay]
+        return [dataclasses.replace(e, source=source) for e in events]
+    bpm = rng.uniform(70, 130)
+    bars = max(1, int(v.stay / (4 * 60.0 / bpm)))
+    p = simulate(Conducting(bpm=bpm, bars=bars, rate_hz=50, rubato=0.05, rest=0.5, seed=v.seed))
+    return [Event(float(t), source, "sample", {"pos": [float(x), float(y), float(z)]})
+            for t, (x, y, z) in zip(p.t, p.pos) if t <= v.stay]
+
+
+@functools.lru_cache(maxsize=8)
+def _recorded(path: str) -> tuple[Event, ...]:
+    return tuple(shifted_to_zero(read_log(path).events))
+
+
+class ScriptedBaton(Adapter):
+    """A device plug-in fed by the harness: events queued at virtual times,
+    read as the clock reaches them; ``plugged = False`` makes it lost (read
+    raises, open fails) until it is plugged back in."""
+
+    kind = "scripted"
+
+    def __init__(self, clock: Callable[[], float], name: str = "baton"):
+        super().__init__(name, clock)
+        self.plugged = True
+        self.queue: list[Event] = []
+        self._next = 0
+
+    def feed(self, events: list[Event], offset: float) -> None:
+        self.queue = [dataclasses.replace(e, t=e.t + offset, source=self.name) for e in events]
+        self._next = 0
+
+    def open(self) -> None:
+        if not self.plugged:
+            raise DeviceLost("unplugged")
+
+    def read(self, timeout: float) -> list[Event]:
+        if not self.plugged:
+            raise DeviceLost("unplugged")
+        now = self.clock()
+        start = self._next
+        while self._next < len(self.queue) and self.queue[self._next].t <= now:
+            self._next += 1
+        out = self.queue[start:self._next]
+        if self._next >= len(self.queue):
+            self.queue, self._next = [], 0
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+class RecentLines:
+    """A text stream keeping its last ``keep`` lines (the kiosk's messages over
+    a season would otherwise be a memory leak of the harness's own)."""
+
+    def __init__(self, keep: int = 20):
+        self.lines: collections.deque[str] = collections.deque(maxlen=keep)
+
+    def write(self, text: str) -> int:
+        self.lines.extend(line for line in text.splitlines() if line)
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+    def getvalue(self) -> str:
+        return "\n".join(self.lines)
+
+
+# -- the kiosk without a window ---------------------------------------------------------------
+class HeadlessKiosk:
+    """``aria perform --kiosk`` without a window, on a virtual clock."""
+
+    def __init__(self, score: str | Path | None = None, idle: float = 30.0, ifp: bool = False,
+                 seed: int = 0, profile: KioskProfile | None = None, source: str = "scripted"):
+        self.clock = VirtualClock()
+        self.stream = RecentLines()
+        self.baton = ScriptedBaton(self.clock.now)
+        self._state_dir = None
+        if profile is None:      # the harness's state file goes to a folder of its own, not the user's
+            self._state_dir = tempfile.TemporaryDirectory(prefix="aria-soak-")
+            profile = KioskProfile(state_dir=Path(self._state_dir.name))
+        opts = LiveOptions(kiosk=True, idle=idle, audio=False, console=False, ifp=ifp, ifp_port=0, seed=seed,
+                           kiosk_profile=profile)
+        self.live = LiveShow(score, Baton(source, "window"), opts, stream=self.stream, clock=self.clock)
+        self.runner = self.live.hub.add(self.baton, sleep=lambda s: None)   # stepped here, not in a thread
+        self.live.start_parts()
+        self.live.begin()
+        self.frames = 0
+        self.exceptions = 0
+        self.last_exception = ""
+        self.frame_ms: collections.deque[float] = collections.deque(maxlen=1 << 18)
+
+    @property
+    def kiosk(self):
+        return self.live.kiosk
+
+    def step(self, dt: float) -> None:
+        """One frame ``dt`` seconds after the last: the device read, then the
+        frame (a failure is counted and the loop goes on, as a show must)."""
+        self.clock.t += dt
+        began = time.perf_counter()
+        try:
+            self.runner.step()
+            self.live.step(self.clock.t)
+        except Exception as exc:          # noqa: BLE001 — counted, reported: the harness measures them
+            self.exceptions += 1
+            self.last_exception = f"{type(exc).__name__}: {exc}"
+        self.frame_ms.append((time.perf_counter() - began) * 1e3)
+        self.frames += 1
+
+    def run_for(self, seconds: float, fps: float) -> None:
+        end = self.clock.t + seconds
+        dt = 1.0 / fps
+        while self.clock.t + dt <= end + 1e-9:
+            self.step(dt)
+
+    def run_until(self, done: Callable[[], bool], fps: float, limit: float) -> bool:
+        end = self.clock.t + limit
+        dt = 1.0 / fps
+        while self.clock.t < end:
+            if done():
+                return True
+            self.step(dt)
+        return done()
+
+    def visit(self, v: Visitor, fps: float = 30.0, on_frame: Callable[[], None] | None = None,
+              away_fps: float | None = None) -> None:
+        """The visitor conducts (through the device for ``device`` visitors,
+        through the window's mouse/keyboard path otherwise), walks away, and
+        the kiosk is stepped (at ``away_fps``, default ``fps``) until it is
+        back in its attract loop."""
+        events = visitor_events(v)
+        start = self.clock.t + 1.0 / fps
+        if v.kind == "device":
+            self.baton.feed(events, start)
+        else:
+            pending = [dataclasses.replace(e, t=e.t + start) for e in events]
+        clients = [IfpVisitor(self.live.ifp.port, drop=i % 2 == 0) for i in range(v.ifp_clients)] \
+            if self.live.ifp is not None else []
+        dt = 1.0 / fps
+        i = 0
+        while self.clock.t < start + v.stay:
+            if v.unplug is not None:
+                self.baton.plugged = not (v.unplug <= self.clock.t - start < v.unplug + v.unplugged)
+            if v.kind != "device":
+                while i < len(pending) and pending[i].t <= self.clock.t + dt:
+                    self.live.hub.handle(pending[i])
+                    i += 1
+            self.step(dt)
+            if on_frame is not None:
+                on_frame()
+            for c in clients:
+                c.poke()
+        for c in clients:
+            c.leave()
+        self.baton.plugged = True
+        # walked away: the kiosk notices after ``idle`` seconds and goes back to attract
+        self.run_until(lambda: self.kiosk.state == "attract", away_fps or fps, self.live.options.idle + 60.0)
+
+    def close(self) -> None:
+        self.live.close()
+        if self._state_dir is not None:
+            self._state_dir.cleanup()
+
+
+def attract_screenshot(at: float, size: tuple[int, int], profile: KioskProfile | None = None,
+                       source: str = "mouse", fps: float = 30.0) -> tuple[np.ndarray, str]:
+    """The stage ``at`` seconds into the attract scene, drawn offscreen (EGL)
+    with the kiosk's caption and curtain as the window draws them; returns
+    the image and the caption's text."""
+    from aria.stage.caption import Caption
+    from aria.stage.offscreen import OffscreenStage
+    kiosk = HeadlessKiosk(idle=1.0, profile=profile, source=source)
+    try:
+        kiosk.run_until(lambda: kiosk.kiosk.state == "attract", fps, 30.0)
+        kiosk.run_for(at, fps)
+        live = kiosk.live
+        frame = live.production.show.step(kiosk.clock.t)
+        with OffscreenStage(live.production.actors, size=size, layout=live.production.layout()) as stage:
+            caption = Caption(stage.ctx)
+            text, curtain = kiosk.kiosk.caption(kiosk.clock.t)
+            caption.show(text, curtain)
+            try:
+                image = stage.render(frame, "stage", overlay=caption)
+            finally:
+                caption.release()
+        return image, text
+    finally:
+        kiosk.close()
+
+
+class IfpVisitor:
+    """An IFP client over TCP: connects, asks for the actors, and leaves
+    politely or drops the connection (``drop``)."""
+
+    def __init__(self, port: int, drop: bool):
+        self.sock = socket.create_connection(("127.0.0.1", port), timeout=5)
+        self.drop = drop
+        self.asked = False
+
+    def poke(self) -> None:
+        if not self.asked:
+            self.sock.sendall(b"GET Actors IFP/1.0\r\n\r\n")
+            self.asked = True
+
+    def leave(self) -> None:
+        try:
+            if not self.drop:
+                self.sock.settimeout(5)
+                self.sock.recv(4096)
+                self.sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+        finally:
+            self.sock.close()
+
+
+# -- measuring -----------------------------------------------------------------------------------
+def rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+
+
+def open_fds() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+def thread_count() -> int:
+    return threading.active_count()
+
+
+@dataclass
+class HourRecord:
+    day: int
+    hour: int
+    visitors: int
+    frames: int
+    rss_mb: float
+    fds: int
+    threads: int
+    p99_ms: float
+    drift_beats: float
+    exceptions: int
+    seconds: float
+
+
+@dataclass
+class Season:
+    """A soak run: the kiosk through ``days`` of ``hours`` opening hours."""
+
+    days: int = 7
+    hours: float = 12.0
+    visitors_per_hour: float = 3.0
+    fps: float = 30.0
+    idle_fps: float = 0.5
+    idle: float = 30.0
+    ifp: bool = True
+    seed: int = 2026
+    score: str | None = None
+    records: list[HourRecord] = field(default_factory=list)
+    drift_probe: float = 20.0      # seconds into each attract loop where the beat is compared
+    stay: tuple[float, float] = (20.0, 75.0)    # how long a visitor conducts, seconds (uniform)
+
+    def run(self, report: Callable[[HourRecord], None] | None = None) -> list[HourRecord]:
+        kiosk = HeadlessKiosk(self.score, idle=self.idle, ifp=self.ifp, seed=self.seed)
+        self.kiosk = kiosk
+        probe = _AttractDrift(kiosk, self.drift_probe)
+        try:
+            for day in range(self.days):
+                plan = day_plan(self.hours, self.visitors_per_hour, seed=self.seed * 1000 + day, stay=self.stay)
+                day_start = kiosk.clock.t
+                for hour in range(math.ceil(self.hours)):
+                    began = time.perf_counter()
+                    kiosk.frame_ms.clear()
+                    frames0, exc0 = kiosk.frames, kiosk.exceptions
+                    hour_end = day_start + min(self.hours, hour + 1) * 3600.0
+                    here = [v for v in plan if day_start + v.arrival < hour_end
+                            and day_start + v.arrival >= hour_end - 3600.0]
+                    for v in here:
+                        self._idle_until(kiosk, day_start + v.arrival, probe)
+                        kiosk.visit(v, self.fps, on_frame=probe, away_fps=self.idle_fps)
+                    self._idle_until(kiosk, hour_end, probe)
+                    gc.collect()
+                    record = HourRecord(day + 1, hour + 1, len(here), kiosk.frames - frames0, rss_mb(), open_fds(),
+                                        thread_count(), float(np.percentile(kiosk.frame_ms, 99)),
+                                        probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began)
+                    self.records.append(record)
+                    if report is not None:
+                        report(record)
+        finally:
+            kiosk.close()
+        return self.records
+
+    def _idle_until(self, kiosk: HeadlessKiosk, t: float, probe: "_AttractDrift") -> None:
+        dt = 1.0 / self.idle_fps
+        while kiosk.clock.t + dt <= t:
+            kiosk.step(dt)
+            probe()
+        if t > kiosk.clock.t:
+            kiosk.step(t - kiosk.clock.t)
+            probe()
+
+
+class _AttractDrift:
+    """The musical clock's beat ``at`` seconds into every attract loop: the
+    same log replayed must reach the same beat on day 7 as in the first loop
+    (the time base grows to hundreds of thousands of seconds)."""
+
+    def __init__(self, kiosk: HeadlessKiosk, at: float):
+        self.kiosk = kiosk
+        self.at = at
+        self.reference: float | None = None
+        self.worst = 0.0
+        self._production = None
+
+    def __call__(self) -> None:
+        k = self.kiosk.kiosk
+        if k.state != "attract" or k.live.production is self._production:
+            return
+        t = k.since + self.at
+        if self.kiosk.clock.t < t:
+            return
+        beat = k.live.production.clock.beat_at(t)
+        self._production = k.live.production
+        if self.reference is None:
+            self.reference = beat
+        self.worst = max(self.worst, abs(beat - self.reference))
+
+    def take(self) -> float:
+        worst, self.worst = self.worst, 0.0
+        return worst
+
+
+def summary_line(records: list[HourRecord], days: float) -> str:
+    """``soak N days: RSS growth X %, fds +N, threads +N, exceptions N`` —
+    growth measured from the end of the first simulated hour."""
+    first = records[0]
+    growth = (max(r.rss_mb for r in records[1:]) - first.rss_mb) / first.rss_mb * 100 if len(records) > 1 else 0.0
+    fds = max(r.fds for r in records) - first.fds
+    threads = max(r.threads for r in records) - first.threads
+    exceptions = sum(r.exceptions for r in records)
+    return f"soak {days:g} days: RSS growth {growth:.1f} %, fds {fds:+d}, threads {threads:+d}, exceptions {exceptions}"

@@ -1,0 +1,108 @@
+#!/usr/bin/env python3
+"""Kiosk soak: ``aria perform --kiosk`` through a simulated season on a
+virtual clock (no window), with scripted visitors — simulated and recorded
+batons, taps, a device baton unplugged and plugged back in mid-piece, IFP
+clients connecting and dropping — arriving at random (seeded).
+
+    .venv/bin/python bench/soak.py                 # 7 days of 12 opening hours
+    .venv/bin/python bench/soak.py --quick         # 1 day of 2 hours
+    .venv/bin/python bench/soak.py --days 2 --hours 6 --plot out/soak.png
+
+What is simulated, exactly (printed at the start): every opening hour has
+its visitors (Poisson arrivals, ``--visitors`` an hour), each conducting
+for 20–75 s, stepped frame by frame at ``--fps``; everything else in the hour
+(the wait after a visitor walks away, the bow, the attract loop, the
+waiting stage) is stepped at ``--idle-fps`` frames a simulated second. The
+same kiosk code runs either way (productions, conductor, state machine, IFP
+server thread, device runner); the larger steps only compute fewer frames.
+Frames are computed, not drawn (no GL): frame time is the show's step plus
+the kiosk's work.
+
+Per simulated hour: RSS, open file descriptors, threads, the p99 frame
+time, and the musical-clock drift (the beat the attract replay reaches 20 s
+into each loop, against the first loop's). Goals: RSS growth ≤ 5 % after the
+first hour, descriptors and threads flat, no exceptions, p99 flat within
+10 % hour to hour. The last line is
+``soak N days: RSS growth X %, fds +N, threads +N, exceptions N``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from aria.performing.soak import HourRecord, Season, summary_line  # noqa: E402
+
+HEADER = f"{'day':>3} {'hour':>4} {'visitors':>8} {'frames':>7} {'RSS MB':>7} {'fds':>4} {'threads':>7} " \
+         f"{'p99 ms':>7} {'drift beats':>11} {'exc':>4} {'wall s':>7}"
+
+
+def row(r: HourRecord) -> str:
+    return (f"{r.day:>3} {r.hour:>4} {r.visitors:>8} {r.frames:>7} {r.rss_mb:>7.1f} {r.fds:>4} {r.threads:>7} "
+            f"{r.p99_ms:>7.2f} {r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f}")
+
+
+def plot(records: list[HourRecord], path: Path, title: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    hours = [i + 1 for i in range(len(records))]
+    fig, axes = plt.subplots(4, 1, figsize=(9, 8), sharex=True)
+    axes[0].plot(hours, [r.rss_mb for r in records], color="tab:blue")
+    axes[0].set_ylabel("RSS MB")
+    axes[1].plot(hours, [r.fds for r in records], label="fds", color="tab:green")
+    axes[1].plot(hours, [r.threads for r in records], label="threads", color="tab:orange")
+    axes[1].legend(loc="upper right")
+    axes[1].set_ylabel("count")
+    axes[2].plot(hours, [r.p99_ms for r in records], color="tab:red")
+    axes[2].set_ylabel("p99 frame ms")
+    axes[3].plot(hours, [r.visitors for r in records], drawstyle="steps-mid", color="tab:purple")
+    axes[3].set_ylabel("visitors")
+    axes[3].set_xlabel("simulated opening hour")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--days", type=int, default=7)
+    ap.add_argument("--hours", type=float, default=12.0, help="opening hours a day (default 12)")
+    ap.add_argument("--quick", action="store_true", help="1 day of 2 hours")
+    ap.add_argument("--visitors", type=float, default=2.0, help="visitors an hour on average (default 2)")
+    ap.add_argument("--fps", type=float, default=30.0, help="frame rate while a visitor conducts (default 30)")
+    ap.add_argument("--idle-fps", type=float, default=0.2,
+                    help="frames a simulated second the rest of the time (default 0.2)")
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--plot", type=Path, default=Path("out/soak.png"), help="the PNG plot (default out/soak.png)")
+    args = ap.parse_args()
+    if args.quick:
+        args.days, args.hours = 1, 2.0
+    season = Season(days=args.days, hours=args.hours, visitors_per_hour=args.visitors, fps=args.fps,
+                    idle_fps=args.idle_fps, seed=args.seed)
+    print(f"simulated: {args.days} days x {args.hours:g} opening hours on a virtual clock; visitors "
+          f"~{args.visitors:g}/hour (seed {args.seed}), each conducting 20-75 s at {args.fps:g} fps; the rest "
+          f"of each hour (walk-away wait, bow, attract loop) at {args.idle_fps:g} frames/simulated s; frames "
+          "computed, not drawn", flush=True)
+    print(HEADER, flush=True)
+    began = time.perf_counter()
+    records = season.run(report=lambda r: print(row(r), flush=True))
+    p99 = [r.p99_ms for r in records[1:]] or [records[0].p99_ms]
+    steps = [abs(b - a) / a * 100 for a, b in zip(p99, p99[1:]) if a > 0]
+    print(f"wall time {time.perf_counter() - began:.0f} s for {sum(r.frames for r in records)} frames, "
+          f"{sum(r.visitors for r in records)} visitors; p99 {min(p99):.2f}-{max(p99):.2f} ms, "
+          f"largest hour-to-hour change {max(steps, default=0):.0f} %, "
+          f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
+    plot(records, args.plot, f"kiosk soak: {args.days} days x {args.hours:g} h (simulated)")
+    print(f"plot: {args.plot}")
+    print(summary_line(records, args.days if args.hours >= 12 or args.days > 1 else args.hours / 12))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

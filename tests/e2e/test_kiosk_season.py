@@ -1,0 +1,80 @@
+"""The kiosk over many visitors, on a virtual clock (no window): nothing a
+visitor leaves behind stays, the soak harness's short version keeps memory,
+file descriptors and threads flat."""
+
+from __future__ import annotations
+
+import gc
+import tracemalloc
+import weakref
+
+from aria.performing.soak import HeadlessKiosk, Season, Visitor, summary_line
+
+
+def _visitors(n: int, first_seed: int) -> list[Visitor]:
+    kinds = ("simulated", "recorded", "tap", "device")
+    return [Visitor(0.0, kinds[i % 4], stay=2.5, seed=first_seed + i,
+                    unplug=0.8 if kinds[i % 4] == "device" else None, unplugged=0.3) for i in range(n)]
+
+
+def test_a_hundred_visitors_leave_nothing_behind():
+    kiosk = HeadlessKiosk(idle=0.5)
+    try:
+        gone: list[weakref.ref] = []
+
+        def visit(v: Visitor) -> weakref.ref:
+            seen = []
+
+            def watch() -> None:
+                if kiosk.kiosk.state == "performing" and not seen:
+                    seen.append(weakref.ref(kiosk.live.production))
+            kiosk.visit(v, fps=3.0, away_fps=1.0, on_frame=watch)
+            assert kiosk.kiosk.state == "attract" and seen
+            return seen[0]
+
+        for v in _visitors(4, 1):                      # warm-up: caches filled, first loops done
+            visit(v)
+        tracemalloc.start(1)
+        for v in _visitors(4, 50):                     # the production on stage now is traced too
+            visit(v)
+        kiosk.frame_ms.clear()                         # the harness's own bounded buffer
+        gc.collect()
+        before = tracemalloc.take_snapshot()
+        visitors = kiosk.kiosk.visitors
+        for v in _visitors(100, 100):
+            gone.append(visit(v))
+        kiosk.frame_ms.clear()
+        gc.collect()
+        after = tracemalloc.take_snapshot()
+        tracemalloc.stop()
+        grown = sorted(after.compare_to(before, "lineno"), key=lambda s: -s.size_diff)
+        total = sum(s.size_diff for s in grown)
+        top = "\n".join(str(s) for s in grown[:8])
+        # the 100 visitors' productions (show, compositor, conductor, player) are all freed …
+        alive = sum(r() is not None for r in gone)
+        assert alive <= 1, f"{alive} of 100 visitors' productions still alive"
+        # … and the heap is where it was, give or take 640 bytes a visitor
+        assert total < 64_000, f"the heap grew {total} bytes over 100 visitors:\n{top}"
+        assert kiosk.kiosk.visitors - visitors == 100
+        assert kiosk.exceptions == 0, kiosk.last_exception
+        # the device visitors' baton was lost and came back every time
+        stats = kiosk.baton.stats
+        assert stats.losses >= 25 and stats.reconnects >= 25, stats
+    finally:
+        kiosk.close()
+
+
+def test_short_soak_stays_flat():
+    """The soak harness's short version: two simulated hours with visitors
+    (IFP clients among them), memory, descriptors and threads per hour."""
+    season = Season(days=1, hours=2, visitors_per_hour=3, idle=5.0, fps=10.0, idle_fps=0.1, seed=7,
+                    stay=(4.0, 8.0))
+    records = season.run()
+    line = summary_line(records, 2 / 12)
+    assert len(records) == 2 and sum(r.visitors for r in records) >= 2, records
+    assert records[-1].fds == records[0].fds, records
+    assert records[-1].threads == records[0].threads, records
+    assert (records[-1].rss_mb - records[0].rss_mb) / records[0].rss_mb < 0.05, records
+    assert sum(r.exceptions for r in records) == 0
+    assert all(r.drift_beats < 1e-6 for r in records), records
+    assert line.startswith("soak 0.166667 days: RSS growth"), line
