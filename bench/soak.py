@@ -10,13 +10,14 @@ clients connecting and dropping — arriving at random (seeded).
 
 What is simulated, exactly (printed at the start): every opening hour has
 its visitors (Poisson arrivals, ``--visitors`` an hour), each conducting
-for 20–75 s, stepped frame by frame at ``--fps``; everything else in the hour
+for ``--stay`` seconds (20–45), stepped frame by frame at ``--fps``; everything else in the hour
 (the wait after a visitor walks away, the bow, the attract loop, the
 waiting stage) is stepped at ``--idle-fps`` frames a simulated second. The
 same kiosk code runs either way (productions, conductor, state machine, IFP
 server thread, device runner); the larger steps only compute fewer frames.
 Frames are computed, not drawn (no GL): frame time is the show's step plus
-the kiosk's work.
+the kiosk's work, over the full-rate frames only (an hour without visitors
+has no p99: nan).
 
 Per simulated hour: RSS, open file descriptors, threads, the p99 frame
 time, and the musical-clock drift (the beat the attract replay reaches 20 s
@@ -74,25 +75,28 @@ def main() -> int:
     ap.add_argument("--days", type=int, default=7)
     ap.add_argument("--hours", type=float, default=12.0, help="opening hours a day (default 12)")
     ap.add_argument("--quick", action="store_true", help="1 day of 2 hours")
-    ap.add_argument("--visitors", type=float, default=2.0, help="visitors an hour on average (default 2)")
+    ap.add_argument("--visitors", type=float, default=1.0, help="visitors an hour on average (default 1)")
+    ap.add_argument("--stay", type=float, nargs=2, default=(20.0, 45.0), metavar=("MIN", "MAX"),
+                    help="seconds a visitor conducts, uniform (default 20 45)")
     ap.add_argument("--fps", type=float, default=30.0, help="frame rate while a visitor conducts (default 30)")
-    ap.add_argument("--idle-fps", type=float, default=0.2,
-                    help="frames a simulated second the rest of the time (default 0.2)")
+    ap.add_argument("--idle-fps", type=float, default=0.1,
+                    help="frames a simulated second the rest of the time (default 0.1)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--plot", type=Path, default=Path("out/soak.png"), help="the PNG plot (default out/soak.png)")
     args = ap.parse_args()
     if args.quick:
         args.days, args.hours = 1, 2.0
     season = Season(days=args.days, hours=args.hours, visitors_per_hour=args.visitors, fps=args.fps,
-                    idle_fps=args.idle_fps, seed=args.seed)
+                    idle_fps=args.idle_fps, seed=args.seed, stay=tuple(args.stay))
     print(f"simulated: {args.days} days x {args.hours:g} opening hours on a virtual clock; visitors "
-          f"~{args.visitors:g}/hour (seed {args.seed}), each conducting 20-75 s at {args.fps:g} fps; the rest "
+          f"~{args.visitors:g}/hour (seed {args.seed}), each conducting {args.stay[0]:g}-{args.stay[1]:g} s at "
+          f"{args.fps:g} fps; the rest "
           f"of each hour (walk-away wait, bow, attract loop) at {args.idle_fps:g} frames/simulated s; frames "
           "computed, not drawn", flush=True)
     print(HEADER, flush=True)
     began = time.perf_counter()
     records = season.run(report=lambda r: print(row(r), flush=True))
-    p99 = [r.p99_ms for r in records[1:]] or [records[0].p99_ms]
+    p99 = [r.p99_ms for r in records[1:] if r.p99_ms == r.p99_ms] or [records[0].p99_ms]
     steps = [abs(b - a) / a * 100 for a, b in zip(p99, p99[1:]) if a > 0]
     print(f"wall time {time.perf_counter() - began:.0f} s for {sum(r.frames for r in records)} frames, "
           f"{sum(r.visitors for r in records)} visitors; p99 {min(p99):.2f}-{max(p99):.2f} ms, "

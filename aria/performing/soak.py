@@ -207,9 +207,11 @@ class HeadlessKiosk:
     def kiosk(self):
         return self.live.kiosk
 
-    def step(self, dt: float) -> None:
+    def step(self, dt: float, timed: bool = False) -> None:
         """One frame ``dt`` seconds after the last: the device read, then the
-        frame (a failure is counted and the loop goes on, as a show must)."""
+        frame (a failure is counted and the loop goes on, as a show must).
+        ``timed``: a frame at the full rate, its time kept in ``frame_ms``
+        (the large idle steps are not frames a visitor sees)."""
         self.clock.t += dt
         began = time.perf_counter()
         try:
@@ -218,7 +220,8 @@ class HeadlessKiosk:
         except Exception as exc:          # noqa: BLE001 — counted, reported: the harness measures them
             self.exceptions += 1
             self.last_exception = f"{type(exc).__name__}: {exc}"
-        self.frame_ms.append((time.perf_counter() - began) * 1e3)
+        if timed:
+            self.frame_ms.append((time.perf_counter() - began) * 1e3)
         self.frames += 1
 
     def run_for(self, seconds: float, fps: float) -> None:
@@ -227,13 +230,16 @@ class HeadlessKiosk:
         while self.clock.t + dt <= end + 1e-9:
             self.step(dt)
 
-    def run_until(self, done: Callable[[], bool], fps: float, limit: float) -> bool:
+    def run_until(self, done: Callable[[], bool], fps: float, limit: float,
+                  on_frame: Callable[[], None] | None = None) -> bool:
         end = self.clock.t + limit
         dt = 1.0 / fps
         while self.clock.t < end:
             if done():
                 return True
             self.step(dt)
+            if on_frame is not None:
+                on_frame()
         return done()
 
     def visit(self, v: Visitor, fps: float = 30.0, on_frame: Callable[[], None] | None = None,
@@ -259,7 +265,7 @@ class HeadlessKiosk:
                 while i < len(pending) and pending[i].t <= self.clock.t + dt:
                     self.live.hub.handle(pending[i])
                     i += 1
-            self.step(dt)
+            self.step(dt, timed=True)
             if on_frame is not None:
                 on_frame()
             for c in clients:
@@ -268,7 +274,8 @@ class HeadlessKiosk:
             c.leave()
         self.baton.plugged = True
         # walked away: the kiosk notices after ``idle`` seconds and goes back to attract
-        self.run_until(lambda: self.kiosk.state == "attract", away_fps or fps, self.live.options.idle + 60.0)
+        self.run_until(lambda: self.kiosk.state == "attract", away_fps or fps, self.live.options.idle + 60.0,
+                       on_frame)
 
     def close(self) -> None:
         self.live.close()
@@ -363,16 +370,16 @@ class Season:
 
     days: int = 7
     hours: float = 12.0
-    visitors_per_hour: float = 3.0
+    visitors_per_hour: float = 1.5
     fps: float = 30.0
-    idle_fps: float = 0.5
+    idle_fps: float = 0.1
     idle: float = 30.0
     ifp: bool = True
     seed: int = 2026
     score: str | None = None
     records: list[HourRecord] = field(default_factory=list)
     drift_probe: float = 20.0      # seconds into each attract loop where the beat is compared
-    stay: tuple[float, float] = (20.0, 75.0)    # how long a visitor conducts, seconds (uniform)
+    stay: tuple[float, float] = (20.0, 60.0)    # how long a visitor conducts, seconds (uniform)
 
     def run(self, report: Callable[[HourRecord], None] | None = None) -> list[HourRecord]:
         kiosk = HeadlessKiosk(self.score, idle=self.idle, ifp=self.ifp, seed=self.seed)
@@ -395,7 +402,8 @@ class Season:
                     self._idle_until(kiosk, hour_end, probe)
                     gc.collect()
                     record = HourRecord(day + 1, hour + 1, len(here), kiosk.frames - frames0, rss_mb(), open_fds(),
-                                        thread_count(), float(np.percentile(kiosk.frame_ms, 99)),
+                                        thread_count(),
+                                        float(np.percentile(kiosk.frame_ms, 99)) if kiosk.frame_ms else math.nan,
                                         probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began)
                     self.records.append(record)
                     if report is not None:

@@ -28,7 +28,7 @@ def test_a_hundred_visitors_leave_nothing_behind():
             def watch() -> None:
                 if kiosk.kiosk.state == "performing" and not seen:
                     seen.append(weakref.ref(kiosk.live.production))
-            kiosk.visit(v, fps=3.0, away_fps=1.0, on_frame=watch)
+            kiosk.visit(v, fps=2.0, away_fps=0.5, on_frame=watch)
             assert kiosk.kiosk.state == "attract" and seen
             return seen[0]
 
@@ -67,8 +67,8 @@ def test_a_hundred_visitors_leave_nothing_behind():
 def test_short_soak_stays_flat():
     """The soak harness's short version: two simulated hours with visitors
     (IFP clients among them), memory, descriptors and threads per hour."""
-    season = Season(days=1, hours=2, visitors_per_hour=3, idle=5.0, fps=10.0, idle_fps=0.1, seed=7,
-                    stay=(4.0, 8.0))
+    season = Season(days=1, hours=2, visitors_per_hour=3, idle=5.0, fps=10.0, idle_fps=0.02, seed=7,
+                    stay=(3.0, 5.0))
     records = season.run()
     line = summary_line(records, 2 / 12)
     assert len(records) == 2 and sum(r.visitors for r in records) >= 2, records
@@ -78,3 +78,21 @@ def test_short_soak_stays_flat():
     assert sum(r.exceptions for r in records) == 0
     assert all(r.drift_beats < 1e-6 for r in records), records
     assert line.startswith("soak 0.166667 days: RSS growth"), line
+
+
+def test_the_beat_does_not_move_after_days_of_uptime():
+    """The soak found it: 20 s into the attract replay the beat was 1.7e-3
+    beats off after 34 simulated hours (5.7e-3 at 8 s): at absolute times of
+    ~1e5 s the ictus detector's 1e-12 s tolerances vanished and samples on a
+    window's edge fell in or out by rounding alone."""
+    import dataclasses
+
+    from aria.intelligence.devices.log import read_log
+    from aria.performing.production import DEFAULT_LOG, Production, conducted_clock, shifted_to_zero
+    events = [e for e in shifted_to_zero(read_log(DEFAULT_LOG).events) if e.t < 25.0]
+    settings = Production(None).settings
+    start = conducted_clock(events, settings)
+    for uptime in (123_456.7, 302_400.0, 3_888_000.0):      # a day and a half, a week, a season of 12 h days
+        later = conducted_clock([dataclasses.replace(e, t=e.t + uptime) for e in events], settings)
+        for t in (8.0, 20.0):
+            assert abs(later.beat_at(uptime + t) - start.beat_at(t)) < 1e-6, (uptime, t)

@@ -22,7 +22,6 @@ from e2e_fixtures import ROOT, aria
 CHILD = textwrap.dedent("""
     import os, sys, time
     from pathlib import Path
-    from aria.performing.soak import HeadlessKiosk
     log = Path(sys.argv[1])
     run = sum("-now" not in line for line in log.read_text().splitlines()) if log.exists() else 0
     plan = ["freeze", "crash", "end"][min(run, 2)]
@@ -30,13 +29,21 @@ CHILD = textwrap.dedent("""
         f.write(f"{plan} {time.time()}\\n")
     if plan == "end":                               # the third kiosk: it started, that was the point
         sys.exit(0)
-    kiosk = HeadlessKiosk(idle=5.0)
+    if plan == "freeze":                            # the real kiosk's frame loop pings
+        from aria.performing.soak import HeadlessKiosk
+        kiosk = HeadlessKiosk(idle=5.0)
+        step, dog = (lambda: kiosk.step(1 / 30)), kiosk.live.watchdog
+    else:                                           # the same watchdog, without loading a kiosk again
+        from aria.performing.watchdog import Watchdog
+        dog = Watchdog()
+        dog.ready()
+        step = dog.frame
     began = time.monotonic()
     while time.monotonic() - began < 1.5:          # the frame loop, at about 30 frames a second
-        kiosk.step(1 / 30)
+        step()
         time.sleep(1 / 30)
     with log.open("a") as f:
-        f.write(f"{plan}-now {time.time()} pings {kiosk.live.watchdog.pings}\\n")
+        f.write(f"{plan}-now {time.time()} pings {dog.pings}\\n")
     if plan == "freeze":
         time.sleep(3600)                            # a hung frame loop: no more pings
     if plan == "crash":

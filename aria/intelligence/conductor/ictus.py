@@ -57,6 +57,11 @@ class Preparation:
         return 2.0 * (self.apex - self.bottom)
 
 
+# seconds: samples closer than this are the same instant (far below any tracker's
+# spacing, far above float rounding at a season's uptime of ~1e6 s)
+TIME_EPS = 1e-7
+
+
 def refine_minimum(times: Sequence[float], values: Sequence[float], centre: float,
                    half_width: float) -> float:
     """Time of the minimum of a least-squares parabola through the samples
@@ -67,7 +72,7 @@ def refine_minimum(times: Sequence[float], values: Sequence[float], centre: floa
     that disagrees with the data it was given is not a refinement)."""
     t = np.asarray(times, dtype=float)
     y = np.asarray(values, dtype=float)
-    keep = np.abs(t - centre) <= half_width + 1e-12
+    keep = np.abs(t - centre) <= half_width + TIME_EPS
     t, y = t[keep], y[keep]
     if t.size < 3:
         return float(centre)
@@ -245,19 +250,22 @@ def corner_fit(times: Sequence[float], values: Sequence[float], centre: float, h
     widens the rising side's window (at confirmation only the samples up to
     now exist, so the falling side may look further back than the rising
     side looks forward)."""
-    t = np.asarray(times, dtype=float)
+    # times from the centre, tolerances of TIME_EPS: after a kiosk's days of
+    # uptime absolute times are ~1e5 s, where a 1e-12 tolerance vanishes and
+    # a sample on a window's edge falls in or out by rounding alone
+    t = np.asarray(times, dtype=float) - centre
     y = np.asarray(values, dtype=float)
     after = half_width if after is None else after
-    keep = (t >= centre - half_width - 1e-12) & (t <= centre + after + 1e-12)
+    keep = (t >= -half_width - TIME_EPS) & (t <= after + TIME_EPS)
     t, y = t[keep], y[keep]
     best: tuple[float, float] | None = None
     for split in (0, 1):   # the lowest sample on the falling side (0) or the rising side (1)
-        left = t < centre + (0 if split else 1e-12)
+        left = t < (0 if split else TIME_EPS)
         right = ~left
         if left.sum() < 2 or right.sum() < 2:
             continue
-        (a1, b1), r1 = _line(t[left] - centre, y[left])
-        (a2, b2), r2 = _line(t[right] - centre, y[right])
+        (a1, b1), r1 = _line(t[left], y[left])
+        (a2, b2), r2 = _line(t[right], y[right])
         if not (a1 < 0 < a2):
             continue
         x = (b2 - b1) / (a1 - a2)
@@ -301,7 +309,7 @@ def corner_across_gap(times: Sequence[float], values: Sequence[float], lowest: i
 def _fall_line(t: np.ndarray, y: np.ndarray, end: int, span: float) -> tuple[float, float] | None:
     """Slope and fitted height at ``t[end]`` of a line through the samples
     of the ``span`` seconds up to ``t[end]`` (at least two)."""
-    side = (t >= t[end] - span - 1e-12) & (t <= t[end])
+    side = (t - t[end] >= -span - TIME_EPS) & (t <= t[end])
     side[end + 1:] = False
     if side.sum() < 2:
         side[max(0, end - 1): end + 1] = True
