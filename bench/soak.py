@@ -6,7 +6,8 @@ clients connecting and dropping — arriving at random (seeded).
 
     .venv/bin/python bench/soak.py                 # 7 days of 12 opening hours
     .venv/bin/python bench/soak.py --quick         # 1 day of 2 hours
-    .venv/bin/python bench/soak.py --days 2 --hours 6 --plot out/soak.png
+    .venv/bin/python bench/soak.py --days 2 --hours 6 --visitors 3 --plot out/soak.png
+    .venv/bin/python bench/soak.py --plot docs/kiosk-soak.png     # the figure in docs/kiosk.md (21 min here)
 
 What is simulated, exactly (printed at the start): every opening hour has
 its visitors (Poisson arrivals, ``--visitors`` an hour), each conducting
@@ -29,6 +30,7 @@ first hour, descriptors and threads flat, no exceptions, p99 flat within
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from pathlib import Path
@@ -75,12 +77,12 @@ def main() -> int:
     ap.add_argument("--days", type=int, default=7)
     ap.add_argument("--hours", type=float, default=12.0, help="opening hours a day (default 12)")
     ap.add_argument("--quick", action="store_true", help="1 day of 2 hours")
-    ap.add_argument("--visitors", type=float, default=1.0, help="visitors an hour on average (default 1)")
+    ap.add_argument("--visitors", type=float, default=0.5, help="visitors an hour on average (default 0.5)")
     ap.add_argument("--stay", type=float, nargs=2, default=(20.0, 45.0), metavar=("MIN", "MAX"),
                     help="seconds a visitor conducts, uniform (default 20 45)")
     ap.add_argument("--fps", type=float, default=30.0, help="frame rate while a visitor conducts (default 30)")
-    ap.add_argument("--idle-fps", type=float, default=0.1,
-                    help="frames a simulated second the rest of the time (default 0.1)")
+    ap.add_argument("--idle-fps", type=float, default=0.05,
+                    help="frames a simulated second the rest of the time (default 0.05)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--plot", type=Path, default=Path("out/soak.png"), help="the PNG plot (default out/soak.png)")
     args = ap.parse_args()
@@ -95,14 +97,23 @@ def main() -> int:
           "computed, not drawn", flush=True)
     print(HEADER, flush=True)
     began = time.perf_counter()
-    records = season.run(report=lambda r: print(row(r), flush=True))
+    stopping = []       # SIGTERM or Ctrl-C: the table, the plot and the summary of the hours done
+    signal.signal(signal.SIGTERM, lambda *_: stopping.append(True))
+    try:
+        records = season.run(report=lambda r: print(row(r), flush=True), stop=lambda: bool(stopping))
+    except KeyboardInterrupt:
+        records = season.records
+    if len(records) < args.days * args.hours:
+        done = len(records) / max(args.hours, 1)
+        print(f"stopped early: {len(records)} of {args.days * args.hours:g} simulated hours")
+        args.days = done
     p99 = [r.p99_ms for r in records[1:] if r.p99_ms == r.p99_ms] or [records[0].p99_ms]
     steps = [abs(b - a) / a * 100 for a, b in zip(p99, p99[1:]) if a > 0]
     print(f"wall time {time.perf_counter() - began:.0f} s for {sum(r.frames for r in records)} frames, "
           f"{sum(r.visitors for r in records)} visitors; p99 {min(p99):.2f}-{max(p99):.2f} ms, "
           f"largest hour-to-hour change {max(steps, default=0):.0f} %, "
           f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
-    plot(records, args.plot, f"kiosk soak: {args.days} days x {args.hours:g} h (simulated)")
+    plot(records, args.plot, f"kiosk soak: {args.days:g} days x {args.hours:g} h (simulated)")
     print(f"plot: {args.plot}")
     print(summary_line(records, args.days if args.hours >= 12 or args.days > 1 else args.hours / 12))
     return 0

@@ -154,8 +154,8 @@ class Kiosk:
         """The caption's text and the curtain (0 open .. 1 closed) at ``t``."""
         p = self.live.production
         beats_per_bar = max(1, int(round(p.score.bar_at(p.start_beat).length)))
-        return caption_for(self.state, t - self.since, p.clock.beat_at(t), beats_per_bar, self.profile,
-                           self.live.baton.spec)
+        return caption_for(self.state, t - self.since, p.clock.beat_at(t) - p.start_beat, beats_per_bar,
+                           self.profile, self.live.baton.spec)
 
     def visitor(self, t: float) -> None:
         self.live.play(self.live.new_production(conducted=True), replay_recent=True)

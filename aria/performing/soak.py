@@ -381,7 +381,10 @@ class Season:
     drift_probe: float = 20.0      # seconds into each attract loop where the beat is compared
     stay: tuple[float, float] = (20.0, 60.0)    # how long a visitor conducts, seconds (uniform)
 
-    def run(self, report: Callable[[HourRecord], None] | None = None) -> list[HourRecord]:
+    def run(self, report: Callable[[HourRecord], None] | None = None,
+            stop: Callable[[], bool] = lambda: False) -> list[HourRecord]:
+        """Every simulated hour, reported as it ends; ``stop()`` (checked
+        between hours) ends the season early with the hours so far."""
         kiosk = HeadlessKiosk(self.score, idle=self.idle, ifp=self.ifp, seed=self.seed)
         self.kiosk = kiosk
         probe = _AttractDrift(kiosk, self.drift_probe)
@@ -390,6 +393,8 @@ class Season:
                 plan = day_plan(self.hours, self.visitors_per_hour, seed=self.seed * 1000 + day, stay=self.stay)
                 day_start = kiosk.clock.t
                 for hour in range(math.ceil(self.hours)):
+                    if stop():
+                        return self.records
                     began = time.perf_counter()
                     kiosk.frame_ms.clear()
                     frames0, exc0 = kiosk.frames, kiosk.exceptions
