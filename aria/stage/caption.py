@@ -15,7 +15,7 @@ import unicodedata
 import moderngl
 import numpy as np
 
-from aria.stage.hud import text_image
+from aria.stage.hud import _VERTEX, text_image     # the HUD's textured quad, placed by a rect uniform
 
 _FOLD = str.maketrans({"—": "-", "–": "-", "‐": "-", "‑": "-", "’": "'", "‘": "'", "“": '"', "”": '"',
                        "«": '"', "»": '"', "·": ".", "…": "...", "¡": "", "¿": "", "!": ".", "'": "", '"': "",
@@ -41,16 +41,6 @@ def wrap(text: str, columns: int) -> list[str]:
     return out
 
 
-_VERTEX = """
-#version 330
-uniform vec4 rect;
-in vec2 in_uv;
-out vec2 v_uv;
-void main() {
-    v_uv = in_uv;
-    gl_Position = vec4(mix(rect.xy, rect.zw, in_uv), 0.0, 1.0);
-}
-"""
 _FRAGMENT = """
 #version 330
 uniform sampler2D text;
