@@ -28,6 +28,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.render",
     "aria.commands.sing",
     "aria.commands.perform",
+    "aria.commands.kiosk",
 )
 
 
