@@ -10,7 +10,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from aria.commands.arguments import parse_size
+from aria.commands.arguments import bounded, parse_size, writable_path
 
 NAME = "kiosk"
 HELP = "set up an unattended kiosk (systemd unit, autostart, log rotation), show its status, supervise it"
@@ -36,15 +36,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     status.add_argument("--state-dir", type=Path, default=None, metavar="DIR")
     supervise = sub.add_parser("supervise", help="run the kiosk and restart it when it crashes or freezes "
                                                   "(what the systemd unit does, without systemd)")
-    supervise.add_argument("--watchdog-sec", type=float, default=6.0, metavar="S",
+    supervise.add_argument("--watchdog-sec", type=bounded(float, 0.5, 3600.0), default=6.0, metavar="S",
                            help="restart when the frame loop has not pinged for S seconds (default 6)")
-    supervise.add_argument("--restart-sec", type=float, default=1.0, metavar="S",
+    supervise.add_argument("--restart-sec", type=bounded(float, 0.0, 3600.0), default=1.0, metavar="S",
                            help="wait before a restart (default 1)")
     supervise.add_argument("command", nargs=argparse.REMAINDER, metavar="-- COMMAND",
                            help="what to run (default: aria perform --kiosk)")
     shot = sub.add_parser("screenshot", help="render the attract scene with its invitation to a PNG (offscreen)")
-    shot.add_argument("-o", "--output", type=Path, required=True, metavar="PNG")
-    shot.add_argument("--at", type=float, default=0.9, metavar="S",
+    shot.add_argument("-o", "--output", type=writable_path, required=True, metavar="PNG")
+    shot.add_argument("--at", type=bounded(float, 0.0, 3600.0), default=0.9, metavar="S",
                       help="seconds into the attract scene (default 0.9)")
     shot.add_argument("--size", type=parse_size, default=(1280, 720), metavar="WxH")
     shot.add_argument("--kiosk-profile", type=Path, metavar="FILE")
