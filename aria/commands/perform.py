@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="window size (default 1280x720)")
     parser.add_argument("--fullscreen", action="store_true", help="fill the primary monitor")
     parser.add_argument("--frames", type=FRAMES, metavar="N", help="close after N frames")
-    parser.add_argument("--seconds", type=SECONDS, metavar="S", help="close after S seconds")
+    parser.add_argument("--seconds", type=SECONDS, metavar="S", help="close after S seconds of show (counted from the first frame, not the start-up)")
     parser.add_argument("--seed", type=SEED, default=None, help="seed for everything random")
     parser.add_argument("--from", dest="start_bar", type=BAR, metavar="BAR", help="start at this bar")
     parser.add_argument("--camera", metavar="NAME",

@@ -448,11 +448,14 @@ class LiveShow:
         self.begin()
         window = self.window
         drawn = 0
+        # --seconds counts the show drawn, not the start-up before it (a loaded machine
+        # may take longer to open the window and load the actors than the whole run)
+        started = self.clock.now()
         try:
             while not window.should_close and not self.stop_event.is_set():
                 if o.frames is not None and drawn >= o.frames:
                     break
-                if o.seconds is not None and self.clock.now() >= o.seconds:
+                if o.seconds is not None and self.clock.now() - started >= o.seconds:
                     break
                 window.draw_frame()
                 drawn += 1

@@ -148,3 +148,31 @@ def test_kiosk_back_to_the_start_after_a_performance_then_the_attract_loop(e2e_c
         assert 62 - attract_at > 6
     finally:
         live.close()
+
+
+class SteppedWindow:
+    """Stands in for the stage window in the frame loop: each frame steps the
+    production on a virtual clock, 1/30 s later."""
+
+    def __init__(self, live: LiveShow, clock: VirtualClock) -> None:
+        self.live, self.clock = live, clock
+        self.should_close = False
+
+    def draw_frame(self) -> None:
+        self.clock.t += 1 / 30
+        self.live.step(self.clock.t)
+
+    def close(self) -> None:
+        self.should_close = True
+
+
+def test_seconds_count_the_show_drawn_not_the_start_up(e2e_cache):
+    """A loaded machine took longer to open the window and load the actors
+    than the whole --seconds (perform --seconds 7 drew no frame at all)."""
+    clock = VirtualClock()
+    live = LiveShow(None, Baton("test", "window"), LiveOptions(audio=False, seconds=2.0),
+                    stream=open("/dev/null", "w"), clock=clock)
+    clock.t = 50.0                          # the start-up took 50 s on the show's clock
+    live.window = SteppedWindow(live, clock)
+    drawn = live.run()
+    assert drawn in (60, 61) and abs(clock.t - 52.0) < 0.04     # 2 s of frames at 30 fps (float steps)
