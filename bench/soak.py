@@ -37,7 +37,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from aria.performing.soak import HourRecord, Season, summary_line  # noqa: E402
+from aria.performing.soak import HourRecord, Season, p99_by_day, summary_line  # noqa: E402
 
 HEADER = f"{'day':>3} {'hour':>4} {'visitors':>8} {'frames':>7} {'RSS MB':>7} {'fds':>4} {'threads':>7} " \
          f"{'p99 ms':>7} {'drift beats':>11} {'exc':>4} {'wall s':>7}"
@@ -83,18 +83,20 @@ def main() -> int:
     ap.add_argument("--fps", type=float, default=30.0, help="frame rate while a visitor conducts (default 30)")
     ap.add_argument("--idle-fps", type=float, default=0.05,
                     help="frames a simulated second the rest of the time (default 0.05)")
+    ap.add_argument("--probe", type=float, default=60.0,
+                    help="seconds at the end of each hour stepped at the full rate for its p99 (default 60)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--plot", type=Path, default=Path("out/soak.png"), help="the PNG plot (default out/soak.png)")
     args = ap.parse_args()
     if args.quick:
         args.days, args.hours = 1, 2.0
     season = Season(days=args.days, hours=args.hours, visitors_per_hour=args.visitors, fps=args.fps,
-                    idle_fps=args.idle_fps, seed=args.seed, stay=tuple(args.stay))
+                    idle_fps=args.idle_fps, seed=args.seed, stay=tuple(args.stay), probe=args.probe)
     print(f"simulated: {args.days} days x {args.hours:g} opening hours on a virtual clock; visitors "
           f"~{args.visitors:g}/hour (seed {args.seed}), each conducting {args.stay[0]:g}-{args.stay[1]:g} s at "
           f"{args.fps:g} fps; the rest "
-          f"of each hour (walk-away wait, bow, attract loop) at {args.idle_fps:g} frames/simulated s; frames "
-          "computed, not drawn", flush=True)
+          f"of each hour (walk-away wait, bow, attract loop) at {args.idle_fps:g} frames/simulated s, but its "
+          f"last {args.probe:g} s at {args.fps:g} fps (the hour's p99); frames computed, not drawn", flush=True)
     print(HEADER, flush=True)
     began = time.perf_counter()
     stopping = []       # SIGTERM or Ctrl-C: the table, the plot and the summary of the hours done
@@ -113,6 +115,9 @@ def main() -> int:
           f"{sum(r.visitors for r in records)} visitors; p99 {min(p99):.2f}-{max(p99):.2f} ms, "
           f"largest hour-to-hour change {max(steps, default=0):.0f} %, "
           f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
+    first, last = p99_by_day(records)[0], p99_by_day(records)[-1]
+    print(f"p99 trend (median of each day's hours): first day {first:.2f} ms, last day {last:.2f} ms, "
+          f"ratio {last / first:.2f}")
     plot(records, args.plot, f"kiosk soak: {args.days:g} days x {args.hours:g} h (simulated)")
     print(f"plot: {args.plot}")
     print(summary_line(records, args.days if args.hours >= 12 or args.days > 1 else args.hours / 12))

@@ -21,7 +21,9 @@ Compression (stated in every report): frames are stepped at the full frame
 rate while a visitor conducts; the rest of each hour — the wait after they
 walk away, the attract loop, the waiting stage — is stepped at ``idle_fps``
 frames a simulated second (the same code with larger steps: every event of
-the attract replay is delivered, fewer frames are computed)."""
+the attract replay is delivered, fewer frames are computed), but for the
+last minute of every hour, stepped at the full rate: its frames give the
+hour's p99 frame time, the same scene's work every hour."""
 
 from __future__ import annotations
 
@@ -358,7 +360,7 @@ class HourRecord:
     rss_mb: float
     fds: int
     threads: int
-    p99_ms: float
+    p99_ms: float                  # the probe minute's frames (the same scene every hour)
     drift_beats: float
     exceptions: int
     seconds: float
@@ -380,6 +382,11 @@ class Season:
     records: list[HourRecord] = field(default_factory=list)
     drift_probe: float = 20.0      # seconds into each attract loop where the beat is compared
     stay: tuple[float, float] = (20.0, 60.0)    # how long a visitor conducts, seconds (uniform)
+    # The last ``probe`` seconds of every hour are stepped at the full rate on whatever
+    # the stage shows then (the attract loop, mostly): the hour's p99 is over these
+    # frames, the same work every hour, so hours compare like for like (visitors'
+    # frames differ in number and kind from hour to hour). 0: the visitors' frames.
+    probe: float = 60.0
 
     def run(self, report: Callable[[HourRecord], None] | None = None,
             stop: Callable[[], bool] = lambda: False) -> list[HourRecord]:
@@ -404,7 +411,12 @@ class Season:
                     for v in here:
                         self._idle_until(kiosk, day_start + v.arrival, probe)
                         kiosk.visit(v, self.fps, on_frame=probe, away_fps=self.idle_fps)
-                    self._idle_until(kiosk, hour_end, probe)
+                    if self.probe > 0:
+                        self._idle_until(kiosk, hour_end - self.probe, probe)
+                        kiosk.frame_ms.clear()
+                        self._probe_until(kiosk, hour_end, probe)
+                    else:
+                        self._idle_until(kiosk, hour_end, probe)
                     gc.collect()
                     record = HourRecord(day + 1, hour + 1, len(here), kiosk.frames - frames0, rss_mb(), open_fds(),
                                         thread_count(),
@@ -416,6 +428,12 @@ class Season:
         finally:
             kiosk.close()
         return self.records
+
+    def _probe_until(self, kiosk: HeadlessKiosk, t: float, probe: "_AttractDrift") -> None:
+        dt = 1.0 / self.fps
+        while kiosk.clock.t + dt <= t + 1e-9:
+            kiosk.step(dt, timed=True)
+            probe()
 
     def _idle_until(self, kiosk: HeadlessKiosk, t: float, probe: "_AttractDrift") -> None:
         dt = 1.0 / self.idle_fps
@@ -455,6 +473,17 @@ class _AttractDrift:
     def take(self) -> float:
         worst, self.worst = self.worst, 0.0
         return worst
+
+
+def p99_by_day(records: list[HourRecord]) -> list[float]:
+    """The median of each simulated day's hourly p99 frame times (hours with
+    no probe left out): a slowdown over days shows here through the noise of
+    single hours on a shared machine."""
+    days: dict[int, list[float]] = {}
+    for r in records:
+        if r.p99_ms == r.p99_ms:
+            days.setdefault(r.day, []).append(r.p99_ms)
+    return [float(np.median(v)) for _, v in sorted(days.items())] or [math.nan]
 
 
 def summary_line(records: list[HourRecord], days: float) -> str:

@@ -8,7 +8,9 @@ import gc
 import tracemalloc
 import weakref
 
-from aria.performing.soak import HeadlessKiosk, Season, Visitor, summary_line
+import numpy as np
+
+from aria.performing.soak import HeadlessKiosk, Season, Visitor, p99_by_day, summary_line
 
 
 def _visitors(n: int, first_seed: int) -> list[Visitor]:
@@ -78,6 +80,9 @@ def test_short_soak_stays_flat():
     assert sum(r.exceptions for r in records) == 0
     assert all(r.drift_beats < 1e-6 for r in records), records
     assert line.startswith("soak 0.166667 days: RSS growth"), line
+    # each hour ends with its probe minute at the full rate: 60 s × 10 fps timed frames, a p99 per hour
+    assert all(r.p99_ms > 0 for r in records), records
+    assert p99_by_day(records) == [float(np.median([r.p99_ms for r in records]))]
 
 
 def test_the_beat_does_not_move_after_days_of_uptime():

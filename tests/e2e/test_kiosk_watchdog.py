@@ -10,7 +10,6 @@ import os
 import socket
 import sys
 import textwrap
-import threading
 import time
 
 from aria.performing.watchdog import StateFile, Watchdog, notify, status_lines, supervise
