@@ -258,3 +258,48 @@ def test_a_model_animation_with_a_bad_fade_fails_its_check(tmp_path):
     model = tmp_path / "model.glb"
     model.write_bytes(writer.to_bytes())
     one_problem(aria("check", str(model)), model, 0, "extras fade must be a number of seconds")
+
+
+FALLS_AS_IT_STARTS = """ActionGroup G 0 a
+  Action a 0 0 1
+    rotx 0 0 1 0 constante 1
+"""
+
+
+def test_a_default_action_that_falls_as_it_starts_is_refused(tmp_path):
+    """It fell the instant it started and its group's default returned in the
+    same instant, forever: aria trace hung and a show's frame loop froze."""
+    path = tmp_path / "actions.txt"
+    path.write_text(FALLS_AS_IT_STARTS)
+    done = aria("trace", "giggio", "--actions", str(path), "--seconds", "1", timeout=60)
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    assert done.stderr.strip().splitlines() == [
+        f"{path}:2: default action 'a' of group 'G' falls as it starts (tin + tdur is 0): give it a rise or "
+        "hold, or make all three times 0 (runs until stopped)"]
+
+
+def test_the_compositor_does_not_restart_such_a_default_in_the_same_instant():
+    """An ActionFile built in code passes no parser: the compositor itself must
+    not loop. In a child process with a time limit, so a regression fails
+    instead of hanging the suite."""
+    code = f"""
+import dataclasses
+from aria.actions.actionfile import parse_action_file
+from aria.actions.compositor import Compositor
+from aria.expressions import ExpressionTable
+from aria.expressions.created import CreatedExpression
+from aria.expressions.library import ChannelSet
+text = {FALLS_AS_IT_STARTS.replace('Action a 0 0 1', 'Action a 0 1 1')!r}
+parsed = parse_action_file(text)
+group = parsed.groups[0]
+falling = dataclasses.replace(group.actions[0], tdur=0.0)
+file = dataclasses.replace(parsed, groups=(dataclasses.replace(group, actions=(falling,)),))
+comp = Compositor(seed=1)
+channels = ChannelSet()
+comp.add_actor("A", file, ExpressionTable(channels, [CreatedExpression("rotx", {{"head_x": 1.0}})]))
+levels = [comp.evaluate(t / 10) is not None for t in range(30)]
+print("frames", len(levels))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PROJECT, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["frames", "30"]

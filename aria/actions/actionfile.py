@@ -253,6 +253,13 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
         default = group["default"]
         if default is not None and default not in group["names"]:
             problem(group["line"], f"default action {default!r} is not an action of group {group['name']!r}")
+        elif default is not None:
+            action = next(a for a in group["actions"] if a["name"] == default)
+            if action["tin"] + action["tdur"] <= 0 < action["tout"]:
+                # it would fall the instant it starts, and return at once: the frame loop froze
+                problem(action["line"], f"default action {default!r} of group {group['name']!r} falls as it "
+                                        "starts (tin + tdur is 0): give it a rise or hold, or make all three "
+                                        "times 0 (runs until stopped)")
     if problems:
         raise FileError(problems)
     return ActionFile(path, tuple(

@@ -703,7 +703,10 @@ class Compositor:
         group = instance.group
         if group.active is instance:
             group.active = None
-            self._start_default(group, t)
+            # A default that falls the instant it starts would return in the same instant,
+            # forever (the parser refuses such a file; an ActionFile made in code could hold one).
+            if not (instance.action.name == group.default and t <= instance.start):
+                self._start_default(group, t)
 
     def _stop(self, instance: _Instance, t: float, restart_default: bool) -> None:
         if instance.ended or not math.isinf(instance.stopped_at):
