@@ -10,7 +10,7 @@ import time
 import pytest
 
 from aria.actor import load_actor
-from aria.intelligence.ifp import Client, IFPError
+from aria.intelligence.ifp import Client, IFPError, IFPServer
 from aria.show import Show
 
 ACTION_GROUPS = ["NaoIntencionais", "Emocoes", "Labial", "Olhos", "Cabeca", "All"]
@@ -416,3 +416,19 @@ def test_attach_moves_the_server_to_the_next_show(server, client, make_stepper):
     assert server.server.now() is not None and abs(server.server.now() - second.compositor.time) < 0.3
     # an id from the show that left the stage is not this server's to stop any more
     assert client.request(f"ACTOR Giggio StopAction {old_id}").code != 200
+
+
+def test_the_show_that_left_the_stage_does_not_stamp_commands_for_the_next():
+    # The old show keeps stepping after attach (a kiosk's attract scene): its
+    # frames at its own, later, time must not become the new show's stamps,
+    # or a command lands seconds in the new show's future.
+    first = Show([load_actor("giggio")], seed=1)
+    second = Show([load_actor("giggio")], seed=2)
+    server = IFPServer(first)
+    first.step(0.0)
+    first.step(40.0)
+    server.attach(second)
+    second.step(1.0)
+    first.step(41.0)
+    now = server.now()
+    assert now is not None and 1.0 <= now < 1.3

@@ -168,7 +168,13 @@ class IFPServer:
         self._owners.clear()
         hook = getattr(show, "before_frame", None)
         if hook is not None:
-            hook(self._frame_started)
+            # The show that left the stage may keep stepping (a kiosk's attract
+            # scene, a test's stepper): its frames must not stamp commands for
+            # this one, or they land at the old show's time.
+            def frame_started(t: float, attached: ShowLike = show) -> None:
+                if self.show is attached:
+                    self._frame_started(t)
+            hook(frame_started)
 
     @property
     def auth_required(self) -> bool:
