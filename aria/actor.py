@@ -14,10 +14,10 @@ from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
 from aria.expressions.rig import MicroExpression, Node, Rig
+from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 ACTOR_FILE = "actor.toml"
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
 _TOP_KEYS = {"name", "voice", "expressions", "actions", "model", "animation_default", "extra_channels",
              "node", "micro", "clips", "singing"}

@@ -43,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
-from aria.intelligence.conductor.clock import MusicalClock  # noqa: E402
+from aria.clock import MusicalClock  # noqa: E402
 from aria.intelligence.conductor.fmeasure import f_from_counts, match_beats  # noqa: E402
 from aria.intelligence.conductor.follower import BeatFollower, FollowerSettings  # noqa: E402
 from aria.intelligence.conductor.simulate import Conducting, HumanConducting, camera_take, simulate  # noqa: E402

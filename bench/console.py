@@ -28,9 +28,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from aria.actor import load_actor  # noqa: E402
-from aria.intelligence.conductor.clock import MusicalClock  # noqa: E402
-from aria.intelligence.console.editor import EditorOverlay, ExpressionEditor, PreviewShow, editor_layout  # noqa: E402
-from aria.intelligence.console.panels import ConsoleOverlay  # noqa: E402
+from aria.clock import MusicalClock  # noqa: E402
+from aria.console.editor import EditorOverlay, ExpressionEditor, PreviewShow, editor_layout  # noqa: E402
+from aria.console.panels import ConsoleOverlay  # noqa: E402
 from aria.show import Show  # noqa: E402
 from aria.stage.context import headless_context  # noqa: E402
 from aria.stage.offscreen import OffscreenStage  # noqa: E402

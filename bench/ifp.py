@@ -1,11 +1,11 @@
-"""IFP/1.0 latency and throughput benchmark; see aria/intelligence/ifp/bench.py.
+"""IFP/1.0 latency and throughput benchmark; see aria/ifp/bench.py.
 
     .venv/bin/python bench/ifp.py [--requests N] [--fps F]
 """
 
 import sys
 
-from aria.intelligence.ifp.bench import main
+from aria.ifp.bench import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -51,7 +51,7 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
     show = Show(actors, seed=11)
     overlay = None
     if console:     # the operator console open on the first actor's panel, drawn over the stage
-        from aria.intelligence.console.panels import ConsoleOverlay
+        from aria.console.panels import ConsoleOverlay
         overlay = ConsoleOverlay(ctx, show, open_actors=[actors[0].name])
     for i, actor in enumerate(actors):
         if i % 2:

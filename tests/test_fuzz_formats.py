@@ -28,8 +28,8 @@ from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.devices.log import parse_log
 from aria.intelligence.devices.profile import profile_from_document
-from aria.intelligence.ifp import IFPServer
-from aria.intelligence.ifp.record import read_session
+from aria.ifp import IFPServer
+from aria.ifp.record import read_session
 from aria.intelligence.score.musicxml import load_musicxml
 from aria.intelligence.score.performance import load_performance
 from aria.show import Show

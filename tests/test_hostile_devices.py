@@ -7,7 +7,7 @@ import os
 import pty
 
 from aria.cli import main
-from aria.intelligence.console.logic import device_status
+from aria.console.logic import device_status
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.serial_tracker import SerialTracker
 

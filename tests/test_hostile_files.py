@@ -19,7 +19,7 @@ from aria.commands.check import check
 from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.score.musicxml import load_musicxml
-from aria.intelligence.ifp import set_password
+from aria.ifp import set_password
 from aria.limits import (MAX_MUSICXML_BYTES, MAX_MXL_UNCOMPRESSED, MAX_TEXT_FILE_BYTES, MAX_TOML_DEPTH,
                          MUSICXML_PARSE_SECONDS)
 from aria.stage.clips import load_clips_file

@@ -73,7 +73,7 @@ def console_png(path: Path, seconds: float) -> None:
     windows in the column, the conductor's HUD over the stage."""
     import numpy as np
 
-    from aria.intelligence.console.panels import ConsoleOverlay
+    from aria.console.panels import ConsoleOverlay
     from aria.performing.live import production_status
     from aria.stage.conductor_hud import ConductorHud
     from aria.stage.dock import fit_camera, stage_viewport

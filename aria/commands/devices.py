@@ -12,11 +12,12 @@ from pathlib import Path
 
 from aria.commands.arguments import TIMEOUT
 from aria.errors import FileError
+from aria.paths import DEVICES_DIR
 
 NAME = "devices"
 HELP = "list serial ports, HID devices, MIDI ports, cameras and device profiles; MIDI-learn a control"
 
-PROFILES = Path(__file__).resolve().parents[2] / "devices"
+PROFILES = DEVICES_DIR
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from aria.actor import load_actor
-    from aria.intelligence.console.editor import EditorOverlay, ExpressionEditor, PreviewShow, editor_layout
+    from aria.console.editor import EditorOverlay, ExpressionEditor, PreviewShow, editor_layout
 
     actor = load_actor(args.actor)        # FileError → path:line: message (aria.cli)
     editor = ExpressionEditor(actor)
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
             overlay.release()
         print(f"wrote {args.png}")
         return 0
-    from aria.intelligence.console.attach import attach_console
+    from aria.console.attach import attach_console
     from aria.stage.window import StageWindow, WindowError
     try:
         window = StageWindow(show, size=args.size, samples=args.samples, layout=layout, camera=camera,

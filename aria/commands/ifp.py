@@ -16,8 +16,8 @@ import sys
 import threading
 
 from aria.commands.arguments import PORT, TIMEOUT
-from aria.intelligence.ifp.client import Client, IFPError, Response
-from aria.intelligence.ifp.protocol import DEFAULT_PORT, format_request
+from aria.ifp.client import Client, IFPError, Response
+from aria.ifp.protocol import DEFAULT_PORT, format_request
 
 NAME = "ifp"
 HELP = "send an IFP/1.0 request and print the response (no command: an interactive prompt)"

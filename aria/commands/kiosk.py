@@ -11,13 +11,14 @@ import sys
 from pathlib import Path
 
 from aria.commands.arguments import bounded, parse_size, writable_path
+from aria.paths import PROJECT_ROOT
 
 NAME = "kiosk"
 HELP = "set up an unattended kiosk (systemd unit, autostart, log rotation), show its status, supervise it"
 
 UNIT = "aria-kiosk.service"
 ROTATE_UNIT = "aria-kiosk-logrotate"
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = PROJECT_ROOT
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from aria.commands.arguments import writable_path
-from aria.intelligence.ifp.auth import delete_user, set_password, valid_user_name
+from aria.ifp.auth import delete_user, set_password, valid_user_name
 
 NAME = "passwd"
 HELP = "add an IFP user or change its password in a users file (salted scrypt hashes)"

@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"aria perform: --vmc-out {exc}", file=sys.stderr)
             return 2
     if args.ifp:
-        from aria.intelligence.ifp.server import is_loopback
+        from aria.ifp.server import is_loopback
         if args.users is None and not is_loopback(args.bind):
             print(f"aria perform: refusing to serve IFP on {args.bind} without --users FILE (beyond loopback "
                   "IFP requires authentication: aria passwd USER --users FILE)", file=sys.stderr)

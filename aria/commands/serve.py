@@ -22,10 +22,10 @@ from typing import Any
 from aria.actor import ActorDefinition, find_actor_folder, load_actor
 from aria.commands.arguments import FINITE, INTEGER, SECONDS, SEED, same_file
 from aria.errors import FileError
-from aria.intelligence.ifp.auth import Users
-from aria.intelligence.ifp.protocol import DEFAULT_PORT
-from aria.intelligence.ifp.record import SessionRecorder, read_session, replay_session
-from aria.intelligence.ifp.server import IFPServer, Limits, ServerThread, is_loopback
+from aria.ifp.auth import Users
+from aria.ifp.protocol import DEFAULT_PORT
+from aria.ifp.record import SessionRecorder, read_session, replay_session
+from aria.ifp.server import IFPServer, Limits, ServerThread, is_loopback
 from aria.show import Show, run_headless
 
 NAME = "serve"
@@ -99,8 +99,8 @@ def _open_window(show: Show) -> tuple[Any, str]:
     except WindowError as exc:
         return None, str(exc)
     # The operator console, a key (`) away: it drives the show through the same queued commands.
-    from aria.intelligence.console.attach import attach_console
-    from aria.intelligence.console.panels import ConsoleOverlay
+    from aria.console.attach import attach_console
+    from aria.console.panels import ConsoleOverlay
     attach_console(window, ConsoleOverlay(window.ctx, show, visible=False))
     return window, ""
 

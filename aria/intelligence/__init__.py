@@ -1,1 +1,1 @@
-"""Intelligence layer: everything that chooses actions (devices, conductor, IFP, score, console)."""
+"""Intelligence layer: everything that chooses actions (devices, the conductor, the score)."""

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import mido
 
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.music.notes import Note
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from aria.music.scheduler import CaptureOutput
 
 if TYPE_CHECKING:
-    from aria.intelligence.conductor.clock import MusicalClock
+    from aria.clock import MusicalClock
     from aria.music.notes import Note
 
 

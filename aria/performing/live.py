@@ -124,7 +124,7 @@ class ConsoleInputs:
         self.live = live
 
     def __iter__(self):
-        from aria.intelligence.console.logic import DeviceStatus
+        from aria.console.logic import DeviceStatus
         yield from self.live.hub.runners
         if self.live.mouse is not None:
             for name, state, detail in self.live.mouse.statuses(self.live.clock.now()):
@@ -209,7 +209,7 @@ class LiveShow:
         if self.window is not None:
             self.window.show = production.show
         if self.overlay is not None:
-            from aria.intelligence.console.panels import OperatorConsole
+            from aria.console.panels import OperatorConsole
             self.overlay.console = OperatorConsole(production.show, production.clock, self.inputs,
                                                    position=production.position)
         if self.ifp is not None:
@@ -262,7 +262,7 @@ class LiveShow:
 
     def conducting_status(self, now: float) -> ConductingStatus:
         """What the conductor's HUD says at ``now`` about the production playing."""
-        from aria.intelligence.console.logic import device_status
+        from aria.console.logic import device_status
         default = {"device": getattr(self.baton.adapter, "name", self.baton.spec),
                    "recording": self.baton.spec, "score": "the score's tempo"}.get(self.baton.kind,
                                                                                   "mouse drag or space bar")
@@ -311,8 +311,8 @@ class LiveShow:
 
     def _console(self) -> None:
         try:
-            from aria.intelligence.console.attach import attach_console
-            from aria.intelligence.console.panels import ConsoleOverlay
+            from aria.console.attach import attach_console
+            from aria.console.panels import ConsoleOverlay
         except Exception as exc:       # imgui-bundle missing or broken: the stage without a console
             self.say(f"no console ({exc})")
             return
@@ -376,8 +376,8 @@ class LiveShow:
                 self.on_production.append(voices.attach)
                 self.voices = voices
         if o.ifp:
-            from aria.intelligence.ifp.server import IFPServer, ServerThread
-            from aria.intelligence.ifp.auth import Users
+            from aria.ifp.server import IFPServer, ServerThread
+            from aria.ifp.auth import Users
             users = Users(o.users) if o.users is not None else None
             server = IFPServer(self.production.show, host=o.ifp_bind, port=o.ifp_port, users=users)
             self.ifp = ServerThread(server)
@@ -397,7 +397,7 @@ class LiveShow:
     def _keep_ifp(self, stop: threading.Event) -> None:
         """Supervised: if the server's thread dies, this raises and the
         supervisor starts a new one on the same server."""
-        from aria.intelligence.ifp.server import ServerThread
+        from aria.ifp.server import ServerThread
         while not stop.wait(0.5):
             thread = self.ifp._thread
             if thread is not None and not thread.is_alive():

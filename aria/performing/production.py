@@ -19,11 +19,12 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 from aria.actor import ActorDefinition, load_actor
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.dispatch import Dispatcher
 from aria.intelligence.devices.events import Event
-from aria.intelligence.score.performance import MUSICXML_SUFFIXES, PROJECT_ROOT, find_performance
+from aria.intelligence.score.performance import MUSICXML_SUFFIXES, find_performance
+from aria.paths import PROJECT_ROOT
 from aria.intelligence.score.player import ScorePlayer, prepare
 from aria.show import Show, clip_player_for
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from aria.intelligence.conductor.clock import MusicalClock, catch_up_rate
+from aria.clock import MusicalClock, catch_up_rate
 from aria.intelligence.conductor.fmeasure import f_measure, match_beats
 from aria.intelligence.conductor.ictus import (IctusDetector, Ictus, Preparation, corner_across_gap,
                                               refine_minimum)

@@ -10,7 +10,7 @@ import mido
 import numpy as np
 import pytest
 
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.conductor.follower import FollowerSettings
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.conductor.simulate import Conducting, simulate
@@ -212,7 +212,7 @@ def test_a_realtime_accompaniment_thread_asks_for_priority_and_its_children_do_n
     import threading
     import time
 
-    from aria.intelligence.conductor.clock import MusicalClock
+    from aria.clock import MusicalClock
     from aria.music.notes import Note
     from aria.music.scheduler import Accompaniment, CaptureOutput
     clock = MusicalClock()

@@ -13,7 +13,7 @@ import mido
 import numpy as np
 import pytest
 
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.music import synth
 from aria.music.notes import Note
 from aria.music.scheduler import Accompaniment

@@ -9,10 +9,10 @@ import pytest
 
 cv2 = pytest.importorskip("cv2")
 
-from aria.intelligence.conductor.clock import MusicalClock  # noqa: E402
+from aria.clock import MusicalClock  # noqa: E402
 from aria.intelligence.conductor.simulate import Conducting, render_dot_video, simulate  # noqa: E402
-from aria.intelligence.console.camera_preview import camera_previews, preview_cells  # noqa: E402
-from aria.intelligence.console.panels import ConsoleOverlay  # noqa: E402
+from aria.console.camera_preview import camera_previews, preview_cells  # noqa: E402
+from aria.console.panels import ConsoleOverlay  # noqa: E402
 from aria.intelligence.devices.base import DeviceRunner  # noqa: E402
 from aria.intelligence.devices.camera import CameraBaton, TrackerSettings  # noqa: E402
 from aria.show import Show  # noqa: E402

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from imgui_bundle import imgui
 
-from aria.intelligence.console.panels import DOCK_WIDTH, ConsoleOverlay
+from aria.console.panels import DOCK_WIDTH, ConsoleOverlay
 from aria.show import Show
 from aria.stage.dock import MIN_STAGE, fit_camera, reserved_right, stage_viewport, widened_fov
 from aria.stage.offscreen import RenderTarget

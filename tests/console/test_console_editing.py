@@ -10,9 +10,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aria.expressions.created import ExpressionTable
-from aria.intelligence.console.editor import ExpressionEditor, PreviewShow, editor_layout
-from aria.intelligence.console.tomledit import save_expression, set_expression
-from aria.intelligence.console.undo import UndoStack
+from aria.console.editor import ExpressionEditor, PreviewShow, editor_layout
+from aria.console.tomledit import save_expression, set_expression
+from aria.console.undo import UndoStack
 
 from console_fixtures import actor_copy
 

@@ -8,7 +8,7 @@ import pytest
 from imgui_bundle import imgui
 
 from aria.actions.actionfile import expression_name_problem, parse_action_file
-from aria.intelligence.console.editor import (FINE, SLIDER_RANGE, EditorPanel, ExpressionEditor, fine_value,
+from aria.console.editor import (FINE, SLIDER_RANGE, EditorPanel, ExpressionEditor, fine_value,
                                              slider_travel)
 
 from console_fixtures import actor_copy, drive

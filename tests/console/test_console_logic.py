@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from aria.intelligence.conductor.clock import MusicalClock
-from aria.intelligence.console import logic
+from aria.clock import MusicalClock
+from aria.console import logic
 from aria.intelligence.devices.base import Adapter, DeviceLost, DeviceRunner
 from aria.show import Show
 

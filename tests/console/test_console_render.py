@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from imgui_bundle import imgui
 
-from aria.intelligence.console.editor import EditorOverlay, ExpressionEditor, PreviewShow, editor_layout
-from aria.intelligence.console.panels import ConsoleOverlay
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.console.editor import EditorOverlay, ExpressionEditor, PreviewShow, editor_layout
+from aria.console.panels import ConsoleOverlay
+from aria.clock import MusicalClock
 from aria.show import Show
 from aria.stage.offscreen import OffscreenStage, RenderTarget, save_png
 

@@ -7,8 +7,8 @@ import pytest
 
 from aria.actions.compositor import Overrides
 from aria.expressions.created import ExpressionTable
-from aria.intelligence.console.editor import EditorPanel, ExpressionEditor
-from aria.intelligence.console.panels import OperatorConsole
+from aria.console.editor import EditorPanel, ExpressionEditor
+from aria.console.panels import OperatorConsole
 from aria.show import Show
 
 from console_fixtures import actor_copy, drive

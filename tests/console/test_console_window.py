@@ -33,8 +33,8 @@ def _screen(window) -> np.ndarray:
 
 def window_checks(display: str) -> None:
     from aria.actor import load_actor
-    from aria.intelligence.console.attach import attach_console
-    from aria.intelligence.console.panels import ConsoleOverlay
+    from aria.console.attach import attach_console
+    from aria.console.panels import ConsoleOverlay
     from aria.show import Show
     from aria.stage.window import StageWindow
 
@@ -52,7 +52,7 @@ def window_checks(display: str) -> None:
         window.run(frames=2)
         assert window.camera == window.camera_names[1], "the stage's keys still reach the window"
 
-        from aria.intelligence.console.panels import DOCK_WIDTH
+        from aria.console.panels import DOCK_WIDTH
         assert window.target.size == (900 - DOCK_WIDTH, 600), ("the stage is drawn beside the docked console",
                                                              window.target.size, overlay.reserved_right)
         assert main[0] >= 900 - DOCK_WIDTH, "the console's windows are in the dock column"

@@ -78,7 +78,7 @@ def test_a_new_production_sees_the_visitors_last_seconds(e2e_cache):
 
 
 def test_the_ifp_server_is_started_again_when_it_dies(e2e_cache):
-    from aria.intelligence.ifp.client import Client
+    from aria.ifp.client import Client
     live = LiveShow(None, Baton("test", "window"), LiveOptions(audio=False, ifp=True, ifp_port=0))
     live.supervisor.initial_delay = 0.05
     try:

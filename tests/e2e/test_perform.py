@@ -33,7 +33,7 @@ def test_200_frames_of_the_default_performance_and_a_clean_exit(display, e2e_cac
 
 
 def test_ifp_and_vmc_out_while_the_baton_conducts(display, e2e_cache, tmp_path):
-    from aria.intelligence.ifp.client import Client
+    from aria.ifp.client import Client
     receiver = VmcReceiver()
     proc = aria_process("perform", "--baton", LOG, "--seconds", "7", "--size", "320x180", "--no-audio",
                         "--ifp", "--port", "0", "--vmc-out", f"127.0.0.1:{receiver.port}",

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from aria.actor import load_actor
-from aria.intelligence.ifp import Client, IFPServer, Limits, ServerThread, Throttle
+from aria.ifp import Client, IFPServer, Limits, ServerThread, Throttle
 from aria.show import Frame, Show, run_headless
 
 

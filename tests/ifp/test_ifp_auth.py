@@ -14,8 +14,8 @@ import pytest
 
 from aria import cli
 from aria.errors import FileError
-from aria.intelligence.ifp import Client, IFPServer, Throttle, Users, is_loopback, read_users, set_password
-from aria.intelligence.ifp.auth import PasswordHash, delete_user
+from aria.ifp import Client, IFPServer, Throttle, Users, is_loopback, read_users, set_password
+from aria.ifp.auth import PasswordHash, delete_user
 
 FAST = 2 ** 10     # scrypt cost for test users: the same code path, quicker
 

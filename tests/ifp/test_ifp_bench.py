@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from aria.intelligence.ifp import bench
+from aria.ifp import bench
 
 
 def test_bench_smoke(capsys):

@@ -16,7 +16,7 @@ import pytest
 
 from aria import cli
 from aria.commands import serve
-from aria.intelligence.ifp import Client, set_password
+from aria.ifp import Client, set_password
 
 PROJECT = Path(__file__).resolve().parents[2]
 

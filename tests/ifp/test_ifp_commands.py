@@ -10,7 +10,7 @@ import time
 import pytest
 
 from aria.actor import load_actor
-from aria.intelligence.ifp import Client, IFPError, IFPServer
+from aria.ifp import Client, IFPError, IFPServer
 from aria.show import Show
 
 ACTION_GROUPS = ["NaoIntencionais", "Emocoes", "Labial", "Olhos", "Cabeca", "All"]
@@ -358,7 +358,7 @@ def test_client_library_raises_ifp_error(client):
 def test_the_stage_clip_player_behind_get_animations_and_execute_animation(make_stepper):
     # The Show's own body animator (aria.stage.clips.ClipPlayer), not a test double.
     from aria.actor import load_actor
-    from aria.intelligence.ifp import IFPServer, ServerThread
+    from aria.ifp import IFPServer, ServerThread
     from aria.show import Show
 
     show = Show([load_actor("giggio")], seed=3)

@@ -7,7 +7,7 @@ import asyncio
 import random
 import time
 
-from aria.intelligence.ifp import AsyncClient, IFPError, Limits
+from aria.ifp import AsyncClient, IFPError, Limits
 
 CLIENTS = 200
 ACTIONS_EACH = 3
@@ -100,7 +100,7 @@ def test_async_client_named_methods(stepper, make_server):
 
 def test_embedding_the_server_in_an_asyncio_program(show, stepper):
     # IFPServer on the program's own loop (no ServerThread), with serve_forever.
-    from aria.intelligence.ifp import IFPServer
+    from aria.ifp import IFPServer
 
     async def main():
         server = IFPServer(show, port=0)

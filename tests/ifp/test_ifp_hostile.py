@@ -13,9 +13,9 @@ import pytest
 from aria import cli
 from aria.actor import load_actor
 from aria.errors import FileError
-from aria.intelligence.ifp import Client, IFPServer, Limits, ServerThread, Throttle, set_password
-from aria.intelligence.ifp.protocol import ProtocolError, parse_id, parse_number, parse_overrides
-from aria.intelligence.ifp.record import read_session
+from aria.ifp import Client, IFPServer, Limits, ServerThread, Throttle, set_password
+from aria.ifp.protocol import ProtocolError, parse_id, parse_number, parse_overrides
+from aria.ifp.record import read_session
 from aria.limits import INTENSITY_LIMIT, MAX_ACTION_SECONDS, MAX_CLIENTS_PER_ADDRESS, TIME_SCALE_RANGE
 from aria.show import Show
 from aria.stage.clips import Track

@@ -7,7 +7,7 @@ import io
 
 from aria import cli
 from aria.commands.ifp import PROMPT_HELP
-from aria.intelligence.ifp import Client, IFPServer
+from aria.ifp import Client, IFPServer
 
 
 def test_get_groups_right_after_execute_action_shows_it_queued(make_server, show):

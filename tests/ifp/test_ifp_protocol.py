@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aria.intelligence.ifp.client import MessageReader, Notice, Response, classify
-from aria.intelligence.ifp.protocol import (STATUS_TEXT, ProtocolError, decode_line, format_request,
+from aria.ifp.client import MessageReader, Notice, Response, classify
+from aria.ifp.protocol import (STATUS_TEXT, ProtocolError, decode_line, format_request,
                                             format_response, parse_overrides, parse_request)
 
 

@@ -11,8 +11,8 @@ import pytest
 
 from aria.actor import load_actor
 from aria.errors import FileError
-from aria.intelligence.ifp import Client, IFPServer, ServerThread
-from aria.intelligence.ifp.record import SessionRecorder, read_session, replay_session
+from aria.ifp import Client, IFPServer, ServerThread
+from aria.ifp.record import SessionRecorder, read_session, replay_session
 from aria.show import Show
 
 
@@ -99,7 +99,7 @@ def test_bad_session_logs_are_path_line_errors(tmp_path):
 
 
 def test_replay_reports_what_failed(show):
-    from aria.intelligence.ifp.record import Command
+    from aria.ifp.record import Command
     result = replay_session(show, [Command(0.5, "ACTOR Giggio ExecuteAction Emocoes nada"),
                                    Command(0.6, "ACTOR Nobody StopAll"),
                                    Command(0.7, "ACTOR Giggio StopAll")])

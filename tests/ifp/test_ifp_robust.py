@@ -14,8 +14,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from aria.intelligence.ifp import Client, Limits
-from aria.intelligence.ifp.protocol import STATUS_TEXT
+from aria.ifp import Client, Limits
+from aria.ifp.protocol import STATUS_TEXT
 
 LIMITS = Limits(max_line=256, max_request=1024, request_timeout=0.5, idle_timeout=30.0, max_clients=64,
                 write_timeout=1.0, max_output=64 * 1024)
@@ -255,7 +255,7 @@ def _auth_server(make_server, tmp_path_factory):
     # One server for all examples of the test (make_server is per test function).
     key = id(make_server)
     if key not in _AUTH_SERVERS:
-        from aria.intelligence.ifp import Throttle, set_password
+        from aria.ifp import Throttle, set_password
         users = tmp_path_factory.mktemp("users") / "users"
         set_password(users, "maestro", "s3cret", n=2 ** 10)
         _AUTH_SERVERS.clear()

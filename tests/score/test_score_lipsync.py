@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.score.lipsync import (MIN_CONSONANT, Consonant, MouthPlacer, Silence, Syllable,
                                              TempoMap, cues, fit_consonants, realize, vowel_shapes)
 

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from aria.actions.compositor import Overrides
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.score.lipsync import Syllable
 from aria.intelligence.score.performance import SCORES_DIR
 from aria.intelligence.score.player import ScorePlayer, prepare

@@ -12,7 +12,7 @@ import pytest
 
 from aria.intelligence.conductor.follower import Beat
 from aria.intelligence.conductor.status import (HINT_HOVER, HINT_WAITING, BatonTrace, conducting_status)
-from aria.intelligence.console.logic import device_statuses
+from aria.console.logic import device_statuses
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.pointer import MouseBaton
 from aria.performing.live import ConsoleInputs, production_status

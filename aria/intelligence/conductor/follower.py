@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.conductor.gesture import StrokeGate
 from aria.intelligence.conductor.ictus import IctusDetector, Preparation
 from aria.intelligence.conductor.tempo import TempoEstimator, fold_period

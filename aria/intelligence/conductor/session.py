@@ -13,7 +13,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.conductor.follower import Beat, BeatFollower, FollowerSettings
 from aria.intelligence.conductor.midiclock import MidiClockTracker
 from aria.intelligence.devices.events import Event

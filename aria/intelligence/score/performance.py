@@ -19,6 +19,7 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from aria.errors import FileError, Problem
+from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument
 
 if TYPE_CHECKING:
@@ -26,7 +27,6 @@ if TYPE_CHECKING:
     from aria.stage.scene import StageLayout
 
 PERFORMANCE_FILE = "performance.toml"
-PROJECT_ROOT = Path(__file__).resolve().parents[3]
 SCORES_DIR = PROJECT_ROOT / "scores"
 DEFAULT_SCORE = "mattinata"
 MUSICXML_SUFFIXES = (".mxl", ".musicxml", ".xml")

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from aria.actions.compositor import Overrides, UnknownAction
-from aria.intelligence.conductor.clock import MusicalClock
+from aria.clock import MusicalClock
 from aria.intelligence.score.chase import seconds_between, standing_cues
 from aria.intelligence.score.lipsync import MIN_SHAPE, LipTrack, MouthPlacer, Placed, Silence, Syllable
 from aria.intelligence.score.musicxml import Score

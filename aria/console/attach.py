@@ -10,7 +10,7 @@ from typing import Any
 
 import glfw
 
-from aria.intelligence.console.overlay import ImGuiLayer
+from aria.console.overlay import ImGuiLayer
 
 
 class _WindowScaled:

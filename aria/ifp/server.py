@@ -33,8 +33,8 @@ from typing import Any, Protocol
 from aria.actions.actionfile import ALL_GROUP
 from aria.actions.compositor import (ActionEvent, Compositor, Overrides, UnknownAction, UnknownActor,
                                      UnknownGroup)
-from aria.intelligence.ifp.auth import Throttle, Users
-from aria.intelligence.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, ANIMATION_NOT_FOUND,
+from aria.ifp.auth import Throttle, Users
+from aria.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, ANIMATION_NOT_FOUND,
                                             BAD_REQUEST, DEFAULT_PORT, GROUP_NOT_FOUND, NOT_IMPLEMENTED, OK,
                                             UNAUTHORIZED, VERSION, ProtocolError, Request, bad, decode_line,
                                             format_notice, format_number, format_response, parse_id,
@@ -151,7 +151,7 @@ class IFPServer:
         # (SPEC: "commands … time-stamped"), estimated from the last frame's
         # start; so it starts exactly there, and a recorded session replays
         # with identical results. ``recorder`` gets each command that changed
-        # the show (see aria.intelligence.ifp.record).
+        # the show (see aria.ifp.record).
         self.recorder = recorder
         self._anchor: tuple[float, float] | None = None     # (show time, perf_counter) of the last frame
         self._stamp: float | None = None                    # the current command's time

@@ -21,7 +21,7 @@ from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from aria.intelligence.ifp.protocol import (DEFAULT_PORT, OK, STATUS_TEXT, VERSION, format_number,
+from aria.ifp.protocol import (DEFAULT_PORT, OK, STATUS_TEXT, VERSION, format_number,
                                             format_request)
 
 _STATUS = re.compile(r"IFP/1\.0 ([0-9]{3})(?: (.*))?\Z")

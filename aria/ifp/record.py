@@ -28,7 +28,7 @@ from typing import Any
 
 from aria.errors import FileError, Problem
 from aria.jsonlines import JsonLinesWriter
-from aria.intelligence.ifp.server import IFPServer, ShowLike
+from aria.ifp.server import IFPServer, ShowLike
 
 LOG_VERSION = 1
 _STOP_BY_ID = re.compile(r"(ACTOR\s+\S+\s+StopAction\s+)([0-9]+)\s*\Z", re.IGNORECASE)

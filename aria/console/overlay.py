@@ -3,7 +3,7 @@ renderer and glfw input, with one ``draw(size)`` per frame.
 
 ``draw(size)`` draws over whatever framebuffer is bound, the same call the
 stage's HUD answers, so a layer goes wherever the HUD goes: over a window's
-screen (:func:`aria.intelligence.console.attach.attach_console`) and over an
+screen (:func:`aria.console.attach.attach_console`) and over an
 :class:`aria.stage.offscreen.OffscreenStage` image (its ``overlay=``)."""
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import glfw
 import moderngl
 from imgui_bundle import imgui
 
-from aria.intelligence.console import glfw_input
-from aria.intelligence.console.imgui_renderer import ImGuiRenderer
+from aria.console import glfw_input
+from aria.console.imgui_renderer import ImGuiRenderer
 
 
 class ImGuiLayer:

@@ -25,9 +25,9 @@ import numpy as np
 from imgui_bundle import imgui
 
 from aria.actions.compositing import BLEND_MODES
-from aria.intelligence.console import logic
-from aria.intelligence.console.camera_preview import camera_previews, draw_preview
-from aria.intelligence.console.overlay import ImGuiLayer
+from aria.console import logic
+from aria.console.camera_preview import camera_previews, draw_preview
+from aria.console.overlay import ImGuiLayer
 
 DRAG_TYPE = "ARIA_GROUP"
 _FALLING = imgui.ImVec4(0.55, 0.55, 0.6, 1.0)

@@ -21,9 +21,9 @@ from imgui_bundle import imgui
 from aria.actions.actionfile import expression_name_problem
 from aria.actor import ActorDefinition
 from aria.expressions.created import CreatedExpression, ExpressionTable
-from aria.intelligence.console.overlay import ImGuiLayer
-from aria.intelligence.console.tomledit import save_expression
-from aria.intelligence.console.undo import UndoStack
+from aria.console.overlay import ImGuiLayer
+from aria.console.tomledit import save_expression
+from aria.console.undo import UndoStack
 from aria.show import Frame, Show
 from aria.stage.scene import Camera, StageLayout, default_layout
 

@@ -1,7 +1,7 @@
 """IFP/1.0 benchmark: request → response latency with 1, 50 and 200 clients,
 and command → first frame that shows it.
 
-    python -m aria.intelligence.ifp.bench [--requests N] [--fps F]
+    python -m aria.ifp.bench [--requests N] [--fps F]
 
 Latency: ``aria serve --headless`` runs in a child process (its own GIL, its
 frame loop stepping Giggio and Valquiria), and asyncio clients in this
@@ -26,14 +26,14 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 
-from aria.intelligence.ifp.client import AsyncClient, Client
-from aria.intelligence.ifp.server import IFPServer, Limits, ServerThread
+from aria.paths import PROJECT_ROOT
+from aria.ifp.client import AsyncClient, Client
+from aria.ifp.server import IFPServer, Limits, ServerThread
 
-PROJECT = Path(__file__).resolve().parents[3]
+PROJECT = PROJECT_ROOT
 REQUESTS = ("GET Actors",
             "ACTOR Giggio ExecuteAction Labial AI TimeIn 0 TimeDur 0.05 TimeOut 0")
 
@@ -161,7 +161,7 @@ def _percentile(values: list[float], q: float) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m aria.intelligence.ifp.bench", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m aria.ifp.bench", description=__doc__.split("\n")[0])
     parser.add_argument("--requests", type=int, default=200, help="requests per client (default 200)")
     parser.add_argument("--fps", type=float, default=60.0, help="the server's frame rate (default 60)")
     parser.add_argument("--clients", type=int, nargs="*", default=[1, 50, 200])
