@@ -7,7 +7,10 @@ between the two threads, so the GUI and the test may both call Python."""
 
 from __future__ import annotations
 
+import faulthandler
 import shutil
+import signal
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -55,7 +58,26 @@ def drive(gui: Callable[[], None], test: Callable[[imgui.test_engine.TestContext
     params.callbacks.post_init = post_init
     params.callbacks.before_imgui_render = _textures_ok
     params.callbacks.before_exit_post_cleanup = unbind
-    testing.run(test_function=test, runner_params=params)
+    try:
+        testing.run(test_function=test, runner_params=params)
+    finally:
+        _restore_signals()
+
+
+# The ImGui Test Engine installs its crash handler for these and leaves it
+# behind; once the engine is gone the handler itself crashes, so a later
+# test whose thread writes to a closed pipe died with SIGSEGV instead of
+# getting BrokenPipeError (as Python, which ignores SIGPIPE, promises).
+_CRASH_SIGNALS = (signal.SIGSEGV, signal.SIGABRT, signal.SIGFPE, signal.SIGILL, signal.SIGBUS)
+
+
+def _restore_signals() -> None:
+    signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+    for number in _CRASH_SIGNALS:
+        signal.signal(number, signal.SIG_DFL)
+    if faulthandler.is_enabled():
+        faulthandler.disable()
+        faulthandler.enable(file=sys.__stderr__)
 
 
 def actor_copy(name: str, tmp_path: Path):

@@ -198,3 +198,20 @@ def test_editor_load_neutral_save_undo(tmp_path):
     saved = actor.expressions_path.read_text(encoding="utf-8")
     assert saved.startswith(original.rstrip("\n"))
     assert saved[len(original.rstrip("\n")):].strip() == "[espanto]\nahh = 1.5\nohh = -7.25"
+
+
+def test_after_the_test_engine_a_closed_pipe_is_an_error_not_a_crash(stage, tmp_path):
+    # The engine leaves its crash handler on SIGPIPE; a later thread writing
+    # to a player that died then crashed the whole run with SIGSEGV.
+    import subprocess
+    import sys
+
+    drive(stage.gui, lambda ctx: ctx.yield_(2))
+    ignored = int(next(line for line in open("/proc/self/status") if line.startswith("SigIgn:")).split()[1], 16)
+    assert ignored & (1 << (13 - 1))                      # SIGPIPE (13) ignored again
+    child = subprocess.Popen([sys.executable, "-c", "pass"], stdin=subprocess.PIPE)
+    child.wait()
+    with pytest.raises(BrokenPipeError):
+        for _ in range(64):
+            child.stdin.write(b"\0" * 65536)
+            child.stdin.flush()
