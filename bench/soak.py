@@ -21,7 +21,8 @@ the kiosk's work, over the full-rate frames only (an hour without visitors
 has no p99: nan).
 
 Per simulated hour: RSS, open file descriptors, threads, the p99 frame
-time, and the musical-clock drift (the beat the attract replay reaches 20 s
+time (wall, and the frame thread's CPU time, which leaves out what other
+processes on a shared machine take), and the musical-clock drift (the beat the attract replay reaches 20 s
 into each loop, against the first loop's). Goals: RSS growth ≤ 5 % after the
 first hour, descriptors and threads flat, no exceptions, p99 flat within
 10 % hour to hour. The last line is
@@ -40,12 +41,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from aria.performing.soak import HourRecord, Season, p99_by_day, summary_line  # noqa: E402
 
 HEADER = f"{'day':>3} {'hour':>4} {'visitors':>8} {'frames':>7} {'RSS MB':>7} {'fds':>4} {'threads':>7} " \
-         f"{'p99 ms':>7} {'drift beats':>11} {'exc':>4} {'wall s':>7}"
+         f"{'p99 ms':>7} {'cpu p99':>7} {'drift beats':>11} {'exc':>4} {'wall s':>7}"
 
 
 def row(r: HourRecord) -> str:
     return (f"{r.day:>3} {r.hour:>4} {r.visitors:>8} {r.frames:>7} {r.rss_mb:>7.1f} {r.fds:>4} {r.threads:>7} "
-            f"{r.p99_ms:>7.2f} {r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f}")
+            f"{r.p99_ms:>7.2f} {r.cpu_p99_ms:>7.2f} {r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f}")
 
 
 def plot(records: list[HourRecord], path: Path, title: str) -> None:
@@ -60,7 +61,9 @@ def plot(records: list[HourRecord], path: Path, title: str) -> None:
     axes[1].plot(hours, [r.threads for r in records], label="threads", color="tab:orange")
     axes[1].legend(loc="upper right")
     axes[1].set_ylabel("count")
-    axes[2].plot(hours, [r.p99_ms for r in records], color="tab:red")
+    axes[2].plot(hours, [r.p99_ms for r in records], color="tab:red", label="wall")
+    axes[2].plot(hours, [r.cpu_p99_ms for r in records], color="tab:brown", label="frame thread CPU")
+    axes[2].legend(loc="upper right")
     axes[2].set_ylabel("p99 frame ms")
     axes[3].plot(hours, [r.visitors for r in records], drawstyle="steps-mid", color="tab:purple")
     axes[3].set_ylabel("visitors")
@@ -115,9 +118,10 @@ def main() -> int:
           f"{sum(r.visitors for r in records)} visitors; p99 {min(p99):.2f}-{max(p99):.2f} ms, "
           f"largest hour-to-hour change {max(steps, default=0):.0f} %, "
           f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
-    first, last = p99_by_day(records)[0], p99_by_day(records)[-1]
-    print(f"p99 trend (median of each day's hours): first day {first:.2f} ms, last day {last:.2f} ms, "
-          f"ratio {last / first:.2f}")
+    for what, cpu in (("p99", False), ("cpu p99", True)):
+        by_day = p99_by_day(records, cpu=cpu)
+        print(f"{what} trend (median of each day's hours): first day {by_day[0]:.2f} ms, "
+              f"last day {by_day[-1]:.2f} ms, ratio {by_day[-1] / by_day[0]:.2f}")
     plot(records, args.plot, f"kiosk soak: {args.days:g} days x {args.hours:g} h (simulated)")
     print(f"plot: {args.plot}")
     print(summary_line(records, args.days if args.hours >= 12 or args.days > 1 else args.hours / 12))

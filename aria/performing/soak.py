@@ -204,6 +204,9 @@ class HeadlessKiosk:
         self.exceptions = 0
         self.last_exception = ""
         self.frame_ms: collections.deque[float] = collections.deque(maxlen=1 << 18)
+        # The frame loop's own CPU time per timed frame: what the kiosk costs,
+        # apart from what other processes on the machine take from it.
+        self.frame_cpu_ms: collections.deque[float] = collections.deque(maxlen=1 << 18)
 
     @property
     def kiosk(self):
@@ -215,7 +218,7 @@ class HeadlessKiosk:
         ``timed``: a frame at the full rate, its time kept in ``frame_ms``
         (the large idle steps are not frames a visitor sees)."""
         self.clock.t += dt
-        began = time.perf_counter()
+        began, began_cpu = time.perf_counter(), time.thread_time()
         try:
             self.runner.step()
             self.live.step(self.clock.t)
@@ -224,7 +227,12 @@ class HeadlessKiosk:
             self.last_exception = f"{type(exc).__name__}: {exc}"
         if timed:
             self.frame_ms.append((time.perf_counter() - began) * 1e3)
+            self.frame_cpu_ms.append((time.thread_time() - began_cpu) * 1e3)
         self.frames += 1
+
+    def clear_frame_times(self) -> None:
+        self.frame_ms.clear()
+        self.frame_cpu_ms.clear()
 
     def run_for(self, seconds: float, fps: float) -> None:
         end = self.clock.t + seconds
@@ -364,6 +372,7 @@ class HourRecord:
     drift_beats: float
     exceptions: int
     seconds: float
+    cpu_p99_ms: float = math.nan   # the same frames' CPU time in the frame thread: load on the machine left out
 
 
 @dataclass
@@ -403,7 +412,7 @@ class Season:
                     if stop():
                         return self.records
                     began = time.perf_counter()
-                    kiosk.frame_ms.clear()
+                    kiosk.clear_frame_times()
                     frames0, exc0 = kiosk.frames, kiosk.exceptions
                     hour_end = day_start + min(self.hours, hour + 1) * 3600.0
                     here = [v for v in plan if day_start + v.arrival < hour_end
@@ -413,15 +422,16 @@ class Season:
                         kiosk.visit(v, self.fps, on_frame=probe, away_fps=self.idle_fps)
                     if self.probe > 0:
                         self._idle_until(kiosk, hour_end - self.probe, probe)
-                        kiosk.frame_ms.clear()
+                        kiosk.clear_frame_times()
                         self._probe_until(kiosk, hour_end, probe)
                     else:
                         self._idle_until(kiosk, hour_end, probe)
                     gc.collect()
                     record = HourRecord(day + 1, hour + 1, len(here), kiosk.frames - frames0, rss_mb(), open_fds(),
                                         thread_count(),
-                                        float(np.percentile(kiosk.frame_ms, 99)) if kiosk.frame_ms else math.nan,
-                                        probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began)
+                                        _p99(kiosk.frame_ms),
+                                        probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began,
+                                        _p99(kiosk.frame_cpu_ms))
                     self.records.append(record)
                     if report is not None:
                         report(record)
@@ -475,14 +485,20 @@ class _AttractDrift:
         return worst
 
 
-def p99_by_day(records: list[HourRecord]) -> list[float]:
+def _p99(values: collections.deque[float]) -> float:
+    return float(np.percentile(values, 99)) if values else math.nan
+
+
+def p99_by_day(records: list[HourRecord], cpu: bool = False) -> list[float]:
     """The median of each simulated day's hourly p99 frame times (hours with
-    no probe left out): a slowdown over days shows here through the noise of
-    single hours on a shared machine."""
+    no probe left out), wall or (``cpu``) the frame thread's CPU time: a
+    slowdown over days shows here through the noise of single hours on a
+    shared machine."""
     days: dict[int, list[float]] = {}
     for r in records:
-        if r.p99_ms == r.p99_ms:
-            days.setdefault(r.day, []).append(r.p99_ms)
+        value = r.cpu_p99_ms if cpu else r.p99_ms
+        if value == value:
+            days.setdefault(r.day, []).append(value)
     return [float(np.median(v)) for _, v in sorted(days.items())] or [math.nan]
 
 

@@ -4,6 +4,7 @@ file descriptors and threads flat."""
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import tracemalloc
 import weakref
@@ -39,13 +40,13 @@ def test_a_hundred_visitors_leave_nothing_behind():
         tracemalloc.start(1)
         for v in _visitors(4, 50):                     # the production on stage now is traced too
             visit(v)
-        kiosk.frame_ms.clear()                         # the harness's own bounded buffer
+        kiosk.clear_frame_times()                      # the harness's own bounded buffers
         gc.collect()
         before = tracemalloc.take_snapshot()
         visitors = kiosk.kiosk.visitors
         for v in _visitors(100, 100):
             gone.append(visit(v))
-        kiosk.frame_ms.clear()
+        kiosk.clear_frame_times()
         gc.collect()
         after = tracemalloc.take_snapshot()
         tracemalloc.stop()
@@ -101,3 +102,43 @@ def test_the_beat_does_not_move_after_days_of_uptime():
         later = conducted_clock([dataclasses.replace(e, t=e.t + uptime) for e in events], settings)
         for t in (8.0, 20.0):
             assert abs(later.beat_at(uptime + t) - start.beat_at(t)) < 1e-6, (uptime, t)
+
+
+def test_the_attract_minute_costs_the_same_work_after_visitors_and_hours():
+    """What a quiet machine's soak could not settle (its hourly p99 rose over
+    four simulated days): whether the kiosk's own work per frame grows with
+    uptime. Counted, not timed, so the machine's load cannot blur it: the
+    Python calls of the first 20 s of an attract loop at 10 fps, and the
+    objects the collector tracks, after warm-up and again after ten more
+    visitors and two idle stretches."""
+    import cProfile
+    import pstats
+
+    kiosk = HeadlessKiosk(idle=0.5, ifp=True)
+
+    def attract_calls() -> int:
+        assert kiosk.run_until(lambda: kiosk.kiosk.state == "attract", 10.0, 120.0)
+        profile = cProfile.Profile()
+        profile.enable()
+        kiosk.run_for(20.0, 10.0)
+        profile.disable()
+        return sum(stat[1] for stat in pstats.Stats(profile).stats.values())
+
+    try:
+        for v in _visitors(4, 1):
+            kiosk.visit(v, fps=2.0, away_fps=0.5)
+        before = attract_calls()
+        gc.collect()
+        tracked = len(gc.get_objects())
+        for i, v in enumerate(_visitors(10, 20)):
+            if i % 5 == 4:
+                kiosk.run_for(600.0, 0.1)                  # ten minutes with nobody there
+            # each visit ends as the attract loop begins again: both counts start there
+            kiosk.visit(dataclasses.replace(v, ifp_clients=i % 3), fps=2.0, away_fps=0.5)
+        after = attract_calls()
+        gc.collect()
+        assert abs(after - before) / before < 0.01, (before, after)
+        assert len(gc.get_objects()) - tracked < 2000, (tracked, len(gc.get_objects()))
+        assert kiosk.exceptions == 0, kiosk.last_exception
+    finally:
+        kiosk.close()
