@@ -150,7 +150,7 @@ class DeviceStatus:
 
     @property
     def ok(self) -> bool:
-        return self.state in ("connected", "conducting")
+        return self.state in ("connected", "conducting", "replaying", "replayed")
 
 
 def device_status(device: Any) -> DeviceStatus:

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import gc
 import math
+from pathlib import Path
 
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.log import read_log
@@ -73,6 +74,7 @@ class Kiosk:
         self.profile = profile if profile is not None else KioskProfile()
         log_path = live.options.attract or DEFAULT_LOG
         attract = read_log(log_path)
+        self.attract_name = f"attract log {Path(log_path).name}"
         self.attract_events = shifted_to_zero(attract.events)
         a = attract.header.get("anticipation")
         self.attract_anticipation = float(a) if isinstance(a, (int, float)) else None
@@ -115,7 +117,7 @@ class Kiosk:
         live = self.live
         if self.state == "waiting":
             why += f"; the performance had reached beat {live.production.clock.beat_at(t):.1f}"
-        production = live.new_production(conducted=True, events=self.attract_events,
+        production = live.new_production(conducted=True, events=self.attract_events, events_name=self.attract_name,
                                          anticipation=self.attract_anticipation)
         live.play(production)
         # live input goes to a watcher meanwhile: its first beat means a visitor

@@ -116,9 +116,10 @@ def production_status(production: Production, now: float, source: str, device_lo
 
 
 class ConsoleInputs:
-    """The console's device list: the device runners, then the mouse and the
+    """The console's device list: the device runners, the recordings being
+    replayed (a bundled log, the kiosk's attract loop), then the mouse and the
     keyboard once they have conducted (a console that says "no devices"
-    while the mouse conducts tells the operator nothing)."""
+    while something conducts tells the operator nothing)."""
 
     def __init__(self, live: "LiveShow"):
         self.live = live
@@ -126,6 +127,10 @@ class ConsoleInputs:
     def __iter__(self):
         from aria.console.logic import DeviceStatus
         yield from self.live.hub.runners
+        for replay in self.live.production.replays:
+            total = len(replay.events)
+            yield DeviceStatus(replay.name, "replayed" if replay.done else "replaying",
+                               f"{replay.position} of {total} events")
         if self.live.mouse is not None:
             for name, state, detail in self.live.mouse.statuses(self.live.clock.now()):
                 yield DeviceStatus(name, state, detail)
@@ -176,7 +181,7 @@ class LiveShow:
     def say(self, text: str) -> None:
         print(f"aria perform: {text}", file=self.stream, flush=True)
 
-    def new_production(self, conducted: bool = True, events: list[Event] | None = None,
+    def new_production(self, conducted: bool = True, events: list[Event] | None = None, events_name: str = "",
                        anticipation: float | None = None) -> Production:
         """A fresh performance from the start (the actors and the parsed score reused)."""
         if anticipation is None:
@@ -187,7 +192,7 @@ class LiveShow:
         self._prepared = production.prepared
         if events is not None:
             offset = self.clock.now() + 0.05
-            production.add_feeder(EventFeeder(events, production.conductor.handle, offset=offset))
+            production.add_feeder(EventFeeder(events, production.conductor.handle, offset=offset, name=events_name))
         return production
 
     def play(self, production: Production, replay_recent: bool = False) -> None:
@@ -354,7 +359,8 @@ class LiveShow:
             self.supervisor.add(f"device {self.baton.adapter.name}", lambda stop: runner.run(until=stop.is_set))
         if self.baton.kind == "recording":
             # a recording plays on the show's clock through the hub (recorded again with --record)
-            self.recording = EventFeeder(self.baton.events, self.hub.handle, offset=self.clock.now() + 0.05)
+            self.recording = EventFeeder(self.baton.events, self.hub.handle, offset=self.clock.now() + 0.05,
+                                         name=f"log {Path(self.baton.spec).name}")
             self.production.add_feeder(self.recording)
         if o.midi_out is not None:
             import mido

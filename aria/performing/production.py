@@ -117,6 +117,11 @@ class Production:
         player: it hands the conductor the events due by ``t``."""
         self._feeders.append(feeder)
 
+    @property
+    def replays(self) -> list["EventFeeder"]:
+        """The named recordings feeding this production (the console lists them beside the devices)."""
+        return [f for f in self._feeders if isinstance(f, EventFeeder) and f.name]
+
     def _feed(self, t: float) -> None:
         for feeder in self._feeders:
             feeder(t)
@@ -151,13 +156,15 @@ class EventFeeder:
     the show's time reaches them: ``feeder(t)`` sends every event with a
     (shifted) time ≤ t. Deterministic: the same frames get the same events."""
 
-    def __init__(self, events: Iterable[Event], sink: Callable[[Event], object], offset: float = 0.0):
+    def __init__(self, events: Iterable[Event], sink: Callable[[Event], object], offset: float = 0.0,
+                 name: str = ""):
         # shared, not copied: a kiosk replays its attract log every few minutes for a season;
         # each event is shifted when it is sent
         self.events = events if isinstance(events, (list, tuple)) else list(events)
         self.offset = offset
         self.sink = sink
         self.position = 0
+        self.name = name          # what the console lists it as ("" for an internal feed)
 
     def __call__(self, t: float) -> int:
         sent = 0

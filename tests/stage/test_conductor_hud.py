@@ -69,7 +69,8 @@ def test_the_trace_keeps_the_last_seconds_of_samples_and_the_source():
 
 def test_the_mouse_and_the_keyboard_are_listed_once_they_conduct():
     mouse = MouseBaton(lambda e: None)
-    live = SimpleNamespace(hub=SimpleNamespace(runners=[]), mouse=mouse, clock=SimpleNamespace(now=lambda: 10.0))
+    live = SimpleNamespace(hub=SimpleNamespace(runners=[]), mouse=mouse, clock=SimpleNamespace(now=lambda: 10.0),
+                           production=SimpleNamespace(replays=[]))
     assert device_statuses(ConsoleInputs(live)) == []
     mouse.motion(9.0, 10, 10)                       # no button: conducts nothing
     assert mouse.samples == 0 and mouse.hovered_at == 9.0
@@ -80,6 +81,40 @@ def test_the_mouse_and_the_keyboard_are_listed_once_they_conduct():
     rows = device_statuses(ConsoleInputs(live))
     assert [(r.name, r.state, r.detail, r.ok) for r in rows] == [
         ("mouse (drag)", "conducting", "3 samples", True), ("keyboard (space)", "idle", "1 taps", False)]
+
+
+def test_a_replayed_log_is_listed_with_the_devices(tmp_path):
+    # the default run conducts from the bundled log, a kiosk's attract loop
+    # from its own: the console said "no devices" while either conducted
+    from aria.performing.baton import open_baton
+    from aria.performing.live import LiveOptions, LiveShow
+    from aria.performing.production import DEFAULT_LOG
+    from aria.performing.soak import HeadlessKiosk, RecentLines, VirtualClock
+
+    clock = VirtualClock()
+    live = LiveShow(None, open_baton(f"log:{DEFAULT_LOG}"), LiveOptions(audio=False, console=False, ifp=False),
+                    stream=RecentLines(), clock=clock)
+    try:
+        live.start_parts()
+        live.begin()
+        for _ in range(300):
+            clock.t += 1 / 30
+            live.step(clock.t)
+        rows = device_statuses(ConsoleInputs(live))
+        replay = [r for r in rows if r.name == f"log {DEFAULT_LOG.name}"]
+        assert len(replay) == 1 and replay[0].state == "replaying" and replay[0].ok, rows
+        sent, total = (int(w) for w in replay[0].detail.replace(" events", "").split(" of "))
+        assert 0 < sent < total == len(live.baton.events)
+    finally:
+        live.close()
+    kiosk = HeadlessKiosk(idle=0.5)
+    try:
+        assert kiosk.run_until(lambda: kiosk.kiosk.state == "attract", 10.0, 60.0)
+        kiosk.run_for(5.0, 10.0)
+        rows = device_statuses(ConsoleInputs(kiosk.live))
+        assert [r.name for r in rows if r.state == "replaying"] == [f"attract log {DEFAULT_LOG.name}"], rows
+    finally:
+        kiosk.close()
 
 
 @pytest.fixture(scope="module")
