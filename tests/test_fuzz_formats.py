@@ -28,8 +28,8 @@ from aria.errors import FileError
 from aria.expressions import ExpressionTable
 from aria.intelligence.devices.log import parse_log
 from aria.intelligence.devices.profile import profile_from_document
-from aria.ifp import IFPServer
-from aria.ifp.record import read_session
+from aria.ifp import Commands
+from aria.ifp.record import apply_request, read_session
 from aria.intelligence.score.musicxml import load_musicxml
 from aria.intelligence.score.performance import load_performance
 from aria.show import Show
@@ -297,7 +297,7 @@ def test_fuzz_ifp_commands():
     followed by frames of the real show (clip player included): every answer
     is a status code, and no command breaks a later frame."""
     show = Show([load_actor("giggio")], seed=11)
-    server = IFPServer(show, port=0)
+    commands = Commands(show)
     rng = random.Random(12)
     codes: dict[int, int] = {}
     t = 0.0
@@ -312,7 +312,8 @@ def test_fuzz_ifp_commands():
             request = " ".join(w for w in words if w)
             signal.setitimer(signal.ITIMER_REAL, TIME_LIMIT)
             try:
-                code, body = server.replay_command(request, t)
+                result = apply_request(commands, request, t)
+                code, body = result.code, result.lines
                 if i % 2:
                     show.step(t)           # what the command queued meets a frame
                     t += 1 / 30

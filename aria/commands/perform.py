@@ -97,10 +97,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"aria perform: --vmc-out {exc}", file=sys.stderr)
             return 2
     if args.ifp:
-        from aria.ifp.server import is_loopback
-        if args.users is None and not is_loopback(args.bind):
-            print(f"aria perform: refusing to serve IFP on {args.bind} without --users FILE (beyond loopback "
-                  "IFP requires authentication: aria passwd USER --users FILE)", file=sys.stderr)
+        from aria.ifp.server import check_bind
+        try:
+            check_bind(args.bind, args.users, "--users FILE")
+        except ValueError as exc:
+            print(f"aria perform: {exc}", file=sys.stderr)
             return 2
         # the IFP thread shares the interpreter with the frame loop: a switch interval
         # shorter than the default 5 ms lets it answer between numpy calls

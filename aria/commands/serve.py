@@ -25,7 +25,7 @@ from aria.errors import FileError
 from aria.ifp.auth import Users
 from aria.ifp.protocol import DEFAULT_PORT
 from aria.ifp.record import SessionRecorder, read_session, replay_session
-from aria.ifp.server import IFPServer, Limits, ServerThread, is_loopback
+from aria.ifp.server import IFPServer, Limits, ServerThread, check_bind
 from aria.show import Show, run_headless
 
 NAME = "serve"
@@ -120,9 +120,10 @@ def run(args: argparse.Namespace) -> int:
     if args.max_clients < 1 or args.idle_timeout <= 0:
         print("aria serve: --max-clients and --idle-timeout must be positive", file=sys.stderr)
         return 2
-    if args.users is None and not is_loopback(args.bind):
-        print(f"aria serve: refusing to listen on {args.bind} without --users FILE: beyond loopback IFP "
-              "requires authentication (create users with `aria passwd USER --users FILE`)", file=sys.stderr)
+    try:
+        check_bind(args.bind, args.users, "--users FILE")
+    except ValueError as exc:
+        print(f"aria serve: {exc}", file=sys.stderr)
         return 2
     names = list(args.actors) + list(args.actor) or list(DEFAULT_ACTORS)
     actors: list[ActorDefinition] = []

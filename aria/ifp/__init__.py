@@ -11,11 +11,12 @@ from aria.ifp.auth import Throttle, Users, delete_user, read_users, set_password
 from aria.ifp.client import (AsyncClient, Client, GroupInfo, IFPError, Notice, ProtocolViolation,
                                           Response)
 from aria.ifp.protocol import DEFAULT_PORT, STATUS_TEXT, VERSION
+from aria.ifp.commands import Commands, Result
 from aria.ifp.record import SessionRecorder, read_session, replay_session
-from aria.ifp.server import IFPServer, Limits, ServerThread, is_loopback
+from aria.ifp.server import IFPServer, Limits, ServerThread, check_bind, is_loopback
 
 __all__ = [
-    "AsyncClient", "Client", "DEFAULT_PORT", "GroupInfo", "IFPError", "IFPServer", "Limits", "Notice",
+    "AsyncClient", "Client", "Commands", "DEFAULT_PORT", "Result", "check_bind", "GroupInfo", "IFPError", "IFPServer", "Limits", "Notice",
     "ProtocolViolation", "Response", "STATUS_TEXT", "ServerThread", "SessionRecorder", "Throttle", "Users",
     "VERSION", "delete_user", "is_loopback", "read_session", "read_users", "replay_session", "set_password",
 ]

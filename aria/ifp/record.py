@@ -14,21 +14,24 @@ The log is JSON lines: a header ``{"aria_ifp_log": 1, "actors": [...],
 
 ``t`` is show time in seconds (null: before the first frame), ``conn`` the
 connection's number, ``id``/``action`` what an ExecuteAction started. Only
-ACTOR commands that answered 200 are logged; queries, AUTH (so no secret)
-and errors are not."""
+requests that altered the show are logged (:attr:`Result.changed`: ACTOR
+commands answered 200); queries, AUTH (so no secret) and errors are not.
+Replay runs the logged words through :class:`aria.ifp.commands.Commands`,
+the same layer the server answers with, with no server and no socket."""
 
 from __future__ import annotations
 
 import json
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from aria.errors import FileError, Problem
 from aria.jsonlines import JsonLinesWriter
-from aria.ifp.server import IFPServer, ShowLike
+from aria.ifp.commands import Commands, Result, ShowLike
+from aria.ifp.protocol import BAD_REQUEST, VERSION, ProtocolError, parse_request
 
 LOG_VERSION = 1
 _STOP_BY_ID = re.compile(r"(ACTOR\s+\S+\s+StopAction\s+)([0-9]+)\s*\Z", re.IGNORECASE)
@@ -43,6 +46,26 @@ class SessionRecorder(JsonLinesWriter):
 
     def __call__(self, record: dict[str, Any]) -> None:
         self.write_line(json.dumps(record, separators=(",", ":")))
+
+
+def log_record(at: float | None, conn: int, words: Sequence[str], result: Result) -> dict[str, Any]:
+    """The log line of one request that altered the show."""
+    record: dict[str, Any] = {"t": at, "conn": conn, "request": " ".join(words)}
+    if result.started is not None:
+        record["id"], record["action"] = result.started.instance, result.started.action
+    return record
+
+
+def apply_request(commands: Commands, text: str, at: float | None) -> Result:
+    """Apply one recorded ACTOR request (its text, without ``IFP/1.0``) at
+    show time ``at``; the result is what a client would have been answered."""
+    try:
+        request = parse_request([text, VERSION])
+    except ProtocolError as exc:
+        return Result(exc.code, error=exc.message)
+    if request.command != "ACTOR":
+        return Result(BAD_REQUEST, error="only ACTOR commands are replayed")
+    return commands.run(request.words, at)
 
 
 @dataclass(frozen=True)
@@ -140,22 +163,21 @@ def replay_session(show: ShowLike, commands: Iterable[Command]) -> ReplayResult:
     virtual one stepped as fast as possible); each applies when the show's
     time reaches its stamp, exactly as it did live. ActionIds in StopAction
     are mapped to the ids the replay gave the same actions."""
-    server = IFPServer(show, port=0)        # never started: its command dispatch only
+    layer = Commands(show)
     result = ReplayResult()
     for command in commands:
         text = command.request
         match = _STOP_BY_ID.match(text)
         if match and int(match.group(2)) in result.ids:
             text = match.group(1) + str(result.ids[int(match.group(2))])
-        code, body = server.replay_command(text, command.t)
-        if code != 200:
-            why = next((line[len("Error: "):] for line in body if line.startswith("Error: ")), "")
-            result.failed.append((command, code, why))
+        answer = apply_request(layer, text, command.t)
+        if answer.code != 200:
+            result.failed.append((command, answer.code, answer.error))
             continue
         result.applied += 1
-        started = server._started_now
+        started = answer.started
         if started is not None and command.id is not None:
-            result.ids[command.id] = started[0]
-            if command.action is not None and started[1] != command.action:
-                result.differed.append((command, started[1]))
+            result.ids[command.id] = started.instance
+            if command.action is not None and started.action != command.action:
+                result.differed.append((command, started.action))
     return result

@@ -1,5 +1,7 @@
-"""The IFP/1.0 server: asyncio over TCP, driving a show's compositor and body
-animator through their thread-safe command APIs only.
+"""The IFP/1.0 transport: asyncio over TCP. It frames requests, enforces the
+limits, authenticates and time-stamps; what a request does is
+:class:`aria.ifp.commands.Commands`' (words and a time → a result), which
+session replay uses without any socket.
 
 Commands are queued in the compositor and applied at the show's next frame;
 the server never touches compositor internals. When an action ends, the
@@ -13,7 +15,10 @@ connection closed (its framing can no longer be trusted); a request must be
 finished within ``request_timeout`` of its first line; a connection idle for
 ``idle_timeout`` is closed; at most ``max_clients`` at once; a client that
 stops reading is dropped once ``max_output`` bytes wait for it. Any exception
-inside a command is answered 400 and logged: the server keeps serving."""
+inside a command is answered 400 and logged: the server keeps serving.
+
+Beyond loopback, IFP needs a users file: :func:`check_bind` is that rule,
+for this server and for the commands that start one."""
 
 from __future__ import annotations
 
@@ -28,28 +33,17 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
 
-from aria.actions.actionfile import ALL_GROUP
-from aria.actions.compositor import (ActionEvent, Compositor, Overrides, UnknownAction, UnknownActor,
-                                     UnknownGroup)
+from aria.actions.compositor import ActionEvent, Compositor
 from aria.ifp.auth import Throttle, Users
-from aria.ifp.protocol import (ACTION_NOT_FOUND, ACTOR_NOT_FOUND, ANIMATION_NOT_FOUND,
-                                            BAD_REQUEST, DEFAULT_PORT, GROUP_NOT_FOUND, NOT_IMPLEMENTED, OK,
-                                            UNAUTHORIZED, VERSION, ProtocolError, Request, bad, decode_line,
-                                            format_notice, format_number, format_response, parse_id,
-                                            parse_number, parse_overrides, parse_request, shorten)
-from aria.limits import MAX_CLIENTS_PER_ADDRESS, TIME_SCALE_RANGE
+from aria.ifp.commands import Commands, ShowLike
+from aria.ifp.protocol import (BAD_REQUEST, DEFAULT_PORT, OK, UNAUTHORIZED, ProtocolError, Request, bad,
+                               decode_line, format_notice, format_number, format_response, parse_request,
+                               shorten)
+from aria.ifp.record import log_record
+from aria.limits import MAX_CLIENTS_PER_ADDRESS
 
 log = logging.getLogger("aria.ifp")
-
-
-class ShowLike(Protocol):
-    """What the server needs of a :class:`aria.show.Show`. ``body`` is read at
-    each request, so a stage that installs its animator later is seen."""
-
-    compositor: Compositor
-    body: Any
 
 
 @dataclass(frozen=True)
@@ -91,9 +85,18 @@ def is_loopback(host: str) -> bool:
     return bool(infos) and all(ipaddress.ip_address(info[4][0]).is_loopback for info in infos)
 
 
+def check_bind(host: str, users: object, users_option: str = "a users file") -> None:
+    """Refuse (``ValueError``) to serve IFP on ``host`` without ``users`` unless
+    every address it names is this machine's own. ``users_option`` names how
+    the caller passes users (``--users FILE`` for the commands)."""
+    if users is None and not is_loopback(host):
+        raise ValueError(f"refusing to listen on {host} without {users_option}: beyond loopback IFP "
+                         "requires authentication (create users with `aria passwd USER --users FILE`)")
+
+
 @dataclass(eq=False)
 class _Connection:
-    writer: asyncio.StreamWriter | None     # None: a replayed session (nobody to tell)
+    writer: asyncio.StreamWriter
     address: str
     authed: bool
     user: str | None = None
@@ -104,7 +107,7 @@ class _Connection:
 
     def send(self, data: bytes, limit: int) -> None:
         """Queue bytes without waiting; drop a client that reads nothing."""
-        if self.closed or self.writer is None:
+        if self.closed:
             return
         transport = self.writer.transport
         if transport.is_closing():
@@ -129,10 +132,9 @@ class IFPServer:
                  throttle: Throttle | None = None, recorder: Callable[[dict], None] | None = None):
         if isinstance(users, (str, Path)):
             users = Users(users)
-        if users is None and not is_loopback(host):
-            raise ValueError(f"refusing to listen on {host!r} without a users file: beyond loopback "
-                             "IFP needs authentication (create one with `aria passwd USER`, pass --users)")
+        check_bind(host, users)
         self.show = show
+        self.commands = Commands(show)
         self.host = host
         self.requested_port = port
         self.users = users
@@ -142,7 +144,7 @@ class IFPServer:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._connections: set[_Connection] = set()
         self._tasks: set[asyncio.Task] = set()
-        self._owners: dict[int, tuple[_Connection, str]] = {}   # id → (starter, actor)
+        self._owners: dict[int, _Connection] = {}     # instance id → the connection that started it
         self._auth_locks: dict[str, asyncio.Lock] = {}
         self._per_address: dict[str, int] = {}      # open connections by client address
         self._auth_waiting: dict[str, int] = {}
@@ -154,8 +156,6 @@ class IFPServer:
         # the show (see aria.ifp.record).
         self.recorder = recorder
         self._anchor: tuple[float, float] | None = None     # (show time, perf_counter) of the last frame
-        self._stamp: float | None = None                    # the current command's time
-        self._started_now: tuple[int, str] | None = None
         self._connection_numbers = itertools.count(1)
         self.attach(show)
 
@@ -164,6 +164,7 @@ class IFPServer:
         the next production): commands are stamped on its frames, and the
         instance ids started on the previous show are forgotten."""
         self.show = show
+        self.commands.attach(show)
         self._anchor = None
         self._owners.clear()
         hook = getattr(show, "before_frame", None)
@@ -259,10 +260,10 @@ class IFPServer:
             pass   # loop closed: the server is shutting down
 
     def _ended(self, instance: int) -> None:
-        owner = self._owners.pop(instance, None)
-        if owner is None:
+        self.commands.forget(instance)
+        conn = self._owners.pop(instance, None)
+        if conn is None:
             return
-        conn = owner[0]
         conn.ids.discard(instance)
         conn.send(format_notice([f"Action {instance} ended."]), self.limits.max_output)
 
@@ -311,6 +312,7 @@ class IFPServer:
                     self._per_address[address] = left
             for instance in conn.ids:
                 self._owners.pop(instance, None)
+                self.commands.forget(instance)
             conn.ids.clear()
             conn.closed = True
             try:
@@ -406,53 +408,28 @@ class IFPServer:
         command = request.command
         if not conn.authed and command not in ("AUTH", "QUIT"):
             return format_response(UNAUTHORIZED)
-        try:
-            if command == "AUTH":
-                return await self._auth(conn, request)
-            code, body = self._dispatch(conn, request, self.now())
-            return format_response(code, body)
-        except ProtocolError as exc:
-            return format_response(exc.code, error=exc.message)
-        except Exception as exc:
-            log.exception("ifp: request %r failed", " ".join(request.words)[:200])
-            return format_response(BAD_REQUEST, error=f"request failed: {shorten(str(exc), 120)}")
-
-    def _dispatch(self, conn: _Connection, request: Request, at: float | None) -> tuple[int, list[str]]:
-        """Run one non-AUTH command with time stamp ``at``; record it when it
-        changed the show."""
-        handler = self._COMMANDS.get(request.command)
-        if handler is None:
-            raise ProtocolError(NOT_IMPLEMENTED, f"unknown command {shorten(request.words[0])!r}")
-        self._stamp, self._started_now = at, None
-        code, body = handler(self, conn, request.words[1:])
-        if self.recorder is not None and code == OK and request.command == "ACTOR" \
-                and request.words[2].lower() in _CHANGES:
-            record: dict[str, Any] = {"t": at, "conn": conn.number, "request": " ".join(request.words)}
-            if self._started_now is not None:
-                record["id"], record["action"] = self._started_now
+        if command == "AUTH":
             try:
-                self.recorder(record)
+                return await self._auth(conn, request)
+            except ProtocolError as exc:
+                return format_response(exc.code, error=exc.message)
+            except Exception as exc:
+                log.exception("ifp: AUTH failed")
+                return format_response(BAD_REQUEST, error=f"request failed: {shorten(str(exc), 120)}")
+        at = self.now()
+        result = self.commands.run(request.words, at)
+        if result.started is not None:
+            # Registered before the response is written and before any frame's
+            # event can be delivered on this loop, so ``ended`` always follows it.
+            self._owners[result.started.instance] = conn
+            conn.ids.add(result.started.instance)
+        conn.quit = conn.quit or result.quit
+        if result.changed and self.recorder is not None:
+            try:
+                self.recorder(log_record(at, conn.number, request.words, result))
             except Exception:      # a full disk must not stop the show
                 log.exception("ifp: recording failed")
-        return code, body
-
-    def replay_command(self, text: str, at: float | None, conn: _Connection | None = None) -> tuple[int, list[str]]:
-        """Apply one recorded ACTOR command at show time ``at`` without any
-        socket (session replay); returns (code, body) as a client would see."""
-        try:
-            request = parse_request([text, VERSION])
-            if request.command != "ACTOR":
-                raise bad("only ACTOR commands are replayed")
-            return self._dispatch(conn or self._replay_conn, request, at)
-        except ProtocolError as exc:
-            return exc.code, [f"Error: {exc.message}"] if exc.message else []
-
-    @property
-    def _replay_conn(self) -> _Connection:
-        conn = getattr(self, "_replay_connection", None)
-        if conn is None:
-            conn = self._replay_connection = _Connection(None, "replay", authed=True)
-        return conn
+        return format_response(result.code, result.body, error=result.error)
 
     async def _auth(self, conn: _Connection, request: Request) -> bytes:
         if len(request.words) != 3:
@@ -492,263 +469,6 @@ class IFPServer:
         conn.user = login if ok else None
         return format_response(OK if ok else UNAUTHORIZED)
 
-    def _quit(self, conn: _Connection, args: Sequence[str]) -> tuple[int, list[str]]:
-        if args:
-            raise bad("QUIT takes no arguments: QUIT IFP/1.0")
-        conn.quit = True
-        return OK, []
-
-    # -- GET --------------------------------------------------------------------
-    def _get(self, conn: _Connection, args: Sequence[str]) -> tuple[int, list[str]]:
-        if not args:
-            raise bad("GET needs what to get: Actors, Actions, Expressions, Animations or Groups")
-        what = args[0].lower()
-        rest = args[1:]
-        if what == "actors":
-            if rest:
-                raise bad("GET Actors takes no arguments")
-            names = self.compositor.actor_names
-            return OK, [f"Number of Actors: {len(names)}", "Actor Names: " + " ".join(names)]
-        handler = self._GET.get(what)
-        if handler is None:
-            raise ProtocolError(NOT_IMPLEMENTED, f"unknown GET {shorten(args[0])!r}")
-        if len(rest) != 1:
-            raise bad(f"GET {args[0]} needs one actor name: GET {args[0]} <ActorName> IFP/1.0")
-        actor = self._actor(rest[0])
-        return OK, handler(self, actor)
-
-    def _get_actions(self, actor: str) -> list[str]:
-        groups = self.compositor.actor_actions(actor).groups
-        body = [f"Number of ActionGroups: {len(groups)}"]
-        for group in groups:
-            names = group.action_names
-            body += [f"ActionGroup: {group.name}", f"Number of Actions: {len(names)}",
-                     "Actions: " + " ".join(names)]
-        return body
-
-    def _get_expressions(self, actor: str) -> list[str]:
-        # The basic library's channels first (the appendix' example lists
-        # ahh ohh …), then the actor's created expressions and their aliases.
-        compositor = self.compositor
-        names = list(dict.fromkeys([*compositor.actor_channels(actor), *compositor.actor_expressions(actor)]))
-        return [f"Number of Expressions: {len(names)}", "Expressions: " + " ".join(names)]
-
-    def _get_animations(self, actor: str) -> list[str]:
-        names = tuple(self.show.body.animation_names(actor))
-        return [f"Number of Animations: {len(names)}", "Animations: " + " ".join(names)]
-
-    def _get_groups(self, actor: str) -> list[str]:
-        groups = self.compositor.groups(actor)
-        queued = self.compositor.queued(actor)
-        body = [f"Number of ActionGroups: {len(groups)}"]
-        for g in groups:
-            active = next((r for r in g.running if r.active), None)
-            waiting = "; ".join(f"{action} ActionId: {i}" for group, action, i in queued if group == g.name)
-            body += [f"ActionGroup: {g.name}", f"Transparency: {format_number(g.transparency)}",
-                     f"Mode: {g.mode}", f"Default: {g.default or ''}".rstrip(),
-                     (f"Active: {active.action} ActionId: {active.instance}" if active else "Active:"),
-                     f"Queued: {waiting}".rstrip()]
-        return body
-
-    _GET: dict[str, Callable[["IFPServer", str], list[str]]] = {
-        "actions": _get_actions, "actionfile": _get_actions,
-        "expressions": _get_expressions, "expressionfile": _get_expressions,
-        "animations": _get_animations, "groups": _get_groups,
-    }
-
-    # -- ACTOR ------------------------------------------------------------------
-    def _actor(self, name: str) -> str:
-        if name not in self.compositor.actor_names:
-            raise ProtocolError(ACTOR_NOT_FOUND, f"no actor {shorten(name)!r}; actors: "
-                                + shorten(" ".join(self.compositor.actor_names), 120))
-        return name
-
-    def _actor_command(self, conn: _Connection, args: Sequence[str]) -> tuple[int, list[str]]:
-        if len(args) < 2:
-            raise bad("ACTOR needs an actor name and a command: ACTOR <ActorName> <Command> … IFP/1.0")
-        handler = self._ACTOR.get(args[1].lower())
-        if handler is None:
-            raise ProtocolError(NOT_IMPLEMENTED, f"unknown ACTOR command {shorten(args[1])!r}")
-        actor = self._actor(args[0])
-        try:
-            return handler(self, conn, actor, list(args[2:]))
-        except UnknownActor:
-            raise ProtocolError(ACTOR_NOT_FOUND, f"no actor {shorten(actor)!r}") from None
-        except UnknownGroup as exc:
-            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {_key(exc)!r}; "
-                                + self._known_groups(actor)) from None
-        except UnknownAction as exc:
-            raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: no action {_key(exc)!r}; "
-                                + self._known_actions(actor, args[2] if len(args) > 2 else None)) from None
-        except ValueError as exc:
-            raise bad(shorten(str(exc), 200)) from None
-
-    def _known_groups(self, actor: str) -> str:
-        return "groups: " + shorten(" ".join(g.name for g in self.compositor.groups(actor)), 200)
-
-    def _known_actions(self, actor: str, group: str | None) -> str:
-        """The actions a client could have meant: the group's, or every one."""
-        actions = self.compositor.actor_actions(actor)
-        where = f"in {group}" if group is not None and actions.group(group) is not None else "of " + actor
-        return f"actions {where}: " + shorten(" ".join(actions.action_names_of(group)), 200)
-
-    def _started(self, conn: _Connection, actor: str, group: str, action: str, instance: int) -> list[str]:
-        # Registered before the response is written and before any frame's
-        # event can be delivered on this loop, so ``ended`` always follows it.
-        self._owners[instance] = (conn, actor)
-        self._started_now = (instance, action)
-        conn.ids.add(instance)
-        return [f"Action {group} {action} ActionId: {instance}", f"Action {instance} started."]
-
-    def _execute(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if len(args) < 2:
-            raise bad("ExecuteAction needs a group and an action: "
-                      "ExecuteAction <ActionGroup> <ActionName> [Intensity v] [TimeStart v] … IFP/1.0")
-        group, action = args[0], args[1]
-        overrides = Overrides(**parse_overrides(args[2:]))
-        instance = self.compositor.execute(actor, group, action, overrides, at=self._stamp)
-        return OK, self._started(conn, actor, group, action, instance)
-
-    def _execute_random(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if not args:
-            raise bad("ExecuteActionFromActionGroup needs a group: "
-                      "ExecuteActionFromActionGroup <ActionGroup> IFP/1.0")
-        group = args[0]
-        overrides = Overrides(**parse_overrides(args[1:]))
-        instance, action = self.compositor.execute_random(actor, group, overrides, at=self._stamp)
-        return OK, self._started(conn, actor, group, action, instance)
-
-    def _stop_action(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if len(args) == 1:
-            instance = parse_id(args[0])
-            if instance is None:
-                raise bad(f"StopAction takes an ActionId or a group and an action, got {shorten(args[0])!r}")
-            owner = self._owners.get(instance)
-            running = {r.instance for g in self.compositor.groups(actor) for r in g.running}
-            # An id this server handed out may still wait for its TimeStart.
-            mine = owner is not None and owner[1] == actor
-            if instance not in running and not mine:
-                raise ProtocolError(ACTION_NOT_FOUND, f"{actor} runs no action with ActionId {instance}")
-            self.compositor.stop(instance, at=self._stamp)
-            return OK, []
-        if len(args) == 2:
-            group, action = self._group(actor, args[0]), args[1]
-            actions = self.compositor.actor_actions(actor)
-            definition = actions.group(group)
-            known = (actions.find_action(action) if group == ALL_GROUP
-                     else definition.action(action) if definition is not None else None)
-            if known is None:
-                raise ProtocolError(ACTION_NOT_FOUND, f"{actor}: group {group} has no action {shorten(action)!r}; "
-                                    + self._known_actions(actor, group))
-            self.compositor.stop_action(actor, group, action, at=self._stamp)
-            return OK, []
-        raise bad("StopAction takes an ActionId, or a group and an action")
-
-    def _stop_group(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if len(args) != 1:
-            raise bad("StopActionGroup needs one group: StopActionGroup <ActionGroup> IFP/1.0")
-        self.compositor.stop_group(actor, args[0], at=self._stamp)
-        return OK, []
-
-    def _stop_all(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if args:
-            raise bad("StopAll takes no arguments")
-        self.compositor.stop_all(actor, at=self._stamp)
-        return OK, []
-
-    def _execute_animation(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if len(args) == 2 and args[1].lower() != "timescale":
-            name, scale_text = args
-        elif len(args) == 3 and args[1].lower() == "timescale":
-            name, scale_text = args[0], args[2]
-        elif len(args) == 1:
-            name, scale_text = args[0], None
-        else:
-            raise bad("ExecuteAnimation takes a name and an optional scale: "
-                      "ExecuteAnimation <AnimationName> [TimeScale <factor>] IFP/1.0")
-        scale = 1.0 if scale_text is None else parse_number(scale_text, "TimeScale")
-        low, high = TIME_SCALE_RANGE
-        if not low <= scale <= high:
-            raise bad(f"TimeScale must be between {low:g} and {high:g}, got {shorten(scale_text)}")
-        body = self.show.body
-        if name not in tuple(body.animation_names(actor)):
-            raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}")
-        try:
-            body.play(actor, name, time_scale=scale, at=self._stamp)
-        except KeyError:
-            raise ProtocolError(ANIMATION_NOT_FOUND, f"{actor} has no animation {shorten(name)!r}") from None
-        return OK, [f"Animation {name} TimeScale: {format_number(scale)}"]
-
-    def _set_transparency(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if len(args) != 2:
-            raise bad("SetTransparency needs a group and a value: SetTransparency <ActionGroup> <0..1> IFP/1.0")
-        value = parse_number(args[1], "transparency")
-        if not 0.0 <= value <= 1.0:
-            raise bad(f"transparency must be between 0 (opaque) and 1 (no influence), got {args[1]}")
-        group = self._group(actor, args[0])
-        self.compositor.set_transparency(actor, group, value, at=self._stamp)
-        return OK, []
-
-    def _set_mode(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        if len(args) != 2:
-            raise bad("SetMode needs a group and a mode: SetMode <ActionGroup> over|add IFP/1.0")
-        mode = args[1].lower()
-        if mode not in ("over", "add"):
-            raise bad(f"blend mode must be over or add, got {shorten(args[1])!r}")
-        group = self._group(actor, args[0])
-        self.compositor.set_mode(actor, group, mode, at=self._stamp)
-        return OK, []
-
-    def _set_order(self, conn: _Connection, actor: str, args: list[str]) -> tuple[int, list[str]]:
-        current = [g.name for g in self.compositor.groups(actor)]
-        for name in args:
-            if name not in current:
-                raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}; "
-                                + self._known_groups(actor))
-        if len(set(args)) != len(args):
-            raise bad("SetOrder names a group twice")
-        order = list(args)
-        if ALL_GROUP not in order:
-            order.append(ALL_GROUP)   # the automatic group of all actions stays on top unless placed
-        missing = [g for g in current if g not in order]
-        if missing:
-            raise bad("SetOrder must name every group, lowest priority first; missing: " + " ".join(missing))
-        self.compositor.set_order(actor, order, at=self._stamp)
-        return OK, []
-
-    def _group(self, actor: str, name: str) -> str:
-        if name not in {g.name for g in self.compositor.groups(actor)}:
-            raise ProtocolError(GROUP_NOT_FOUND, f"{actor} has no action group {shorten(name)!r}; "
-                                + self._known_groups(actor))
-        return name
-
-    _ACTOR: dict[str, Callable[..., tuple[int, list[str]]]] = {
-        "executeaction": _execute,
-        "executeactionfromactiongroup": _execute_random,
-        "stopaction": _stop_action,
-        "stopactiongroup": _stop_group,
-        "executeanimation": _execute_animation,
-        "settransparency": _set_transparency,
-        "setmode": _set_mode,
-        "setorder": _set_order,
-        "stopall": _stop_all,
-    }
-
-    _COMMANDS: dict[str, Callable[..., tuple[int, list[str]]]] = {
-        "GET": _get,
-        "ACTOR": _actor_command,
-        "QUIT": _quit,
-    }
-
-
-# ACTOR sub-commands that change the show (recorded); the others only read.
-_CHANGES = frozenset({"executeaction", "executeactionfromactiongroup", "stopaction", "stopactiongroup",
-                      "executeanimation", "settransparency", "setmode", "setorder", "stopall"})
-
-
-def _key(exc: KeyError) -> str:
-    return shorten(str(exc.args[0]) if exc.args else "?")
-
 
 class ServerThread:
     """An :class:`IFPServer` on its own event loop in a daemon thread, for a
@@ -768,6 +488,11 @@ class ServerThread:
     @property
     def port(self) -> int:
         return self.server.port
+
+    @property
+    def running(self) -> bool:
+        """True from start() until the loop's thread ends (stop(), or a failure)."""
+        return self._thread is not None and self._thread.is_alive()
 
     def start(self, timeout: float = 10.0) -> "ServerThread":
         self._thread = threading.Thread(target=self._run, name="ifp-server", daemon=True)

@@ -399,8 +399,7 @@ class LiveShow:
         supervisor starts a new one on the same server."""
         from aria.ifp.server import ServerThread
         while not stop.wait(0.5):
-            thread = self.ifp._thread
-            if thread is not None and not thread.is_alive():
+            if not self.ifp.running:
                 self.ifp = ServerThread(self.ifp.server)
                 self.ifp.start()
                 raise RuntimeError("the IFP server stopped; started again")

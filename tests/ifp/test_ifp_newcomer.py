@@ -7,7 +7,7 @@ import io
 
 from aria import cli
 from aria.commands.ifp import PROMPT_HELP
-from aria.ifp import Client, IFPServer
+from aria.ifp import Client, Commands
 
 
 def test_get_groups_right_after_execute_action_shows_it_queued(make_server, show):
@@ -42,5 +42,5 @@ def test_help_at_the_prompt_is_answered_there_and_names_every_request(server, ca
     assert out.count(PROMPT_HELP) == 2 and "Not Implemented" not in out
     assert out.count("IFP/1.0 200 OK") == 1, "only GET Actors went to the server"
     words = {w.lower() for w in PROMPT_HELP.split()}
-    assert set(IFPServer._ACTOR) <= words and set(IFPServer._GET) <= words
-    assert {c.lower() for c in IFPServer._COMMANDS} | {"auth"} <= words
+    assert set(Commands.ACTOR) <= words and set(Commands.GET) <= words
+    assert {c.lower() for c in Commands.REQUESTS} | {"auth"} <= words

@@ -105,3 +105,36 @@ def test_replay_reports_what_failed(show):
                                    Command(0.7, "ACTOR Giggio StopAll")])
     assert result.applied == 1
     assert [(code, why.split(":")[0]) for _, code, why in result.failed] == [(404, "Giggio"), (402, "no actor 'Nobody'; actors")]
+
+
+def test_only_requests_that_alter_the_show_are_recorded(show):
+    # Over a real socket: every query, a QUIT and an error leave the log empty;
+    # the one request that changes the show is its only line.
+    records: list[dict] = []
+    with ServerThread(IFPServer(show, port=0, recorder=records.append)) as server, \
+            Client("127.0.0.1", server.port) as c:
+        for query in ("GET Actors", "GET Actions Giggio", "GET ActionFile Giggio", "GET Expressions Giggio",
+                      "GET Animations Giggio", "GET Groups Giggio", "ACTOR Giggio SetMode Labial multiply"):
+            assert c.request(query).code in (200, 400), query
+        assert records == []
+        assert c.request("ACTOR Giggio SetTransparency Labial 0.25").code == 200
+    assert [r["request"] for r in records] == ["ACTOR Giggio SetTransparency Labial 0.25"]
+
+
+def test_the_command_layer_answers_without_a_server(show):
+    # Words and a time in, a result out: what started, and whether it changed the show.
+    from aria.ifp import Commands
+    commands = Commands(show)
+    query = commands.run(["GET", "Groups", "Giggio"], 0.5)
+    assert (query.code, query.changed, query.started) == (200, False, None) and "ActionGroup: Labial" in query.body
+    started = commands.run(["ACTOR", "Giggio", "ExecuteAction", "Emocoes", "feliz", "TimeStart", "2"], 0.5)
+    assert started.code == 200 and started.changed and started.started.action == "feliz"
+    assert started.body == (f"Action Emocoes feliz ActionId: {started.started.instance}",
+                            f"Action {started.started.instance} started.")
+    # still waiting for its TimeStart, so not running: stoppable because this layer handed it out
+    stop = commands.run(["ACTOR", "Giggio", "StopAction", str(started.started.instance)], 0.6)
+    assert (stop.code, stop.changed) == (200, True)
+    refused = commands.run(["ACTOR", "Giggio", "SetMode", "Labial", "multiply"], 0.7)
+    assert refused.code == 400 and not refused.changed and "blend mode" in refused.error
+    assert refused.lines == [f"Error: {refused.error}"]
+    assert commands.run(["QUIT"], None).quit
