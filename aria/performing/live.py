@@ -195,9 +195,7 @@ class LiveShow:
         old = self.production
         now = self.clock.now()
         if old is not production:
-            old.player.stop(now)
-            if old.player.accompaniment is not None:
-                old.player.accompaniment.stop()
+            old.stop(now)
         self.production = production
         self.ended_at = None
         self.router.switch(production.conductor, replay_recent)
@@ -205,7 +203,7 @@ class LiveShow:
             production.start_autonomous(now)
         port = self.midi_port or self.audio_port
         if port is not None:
-            production.player.play_accompaniment(port, now=self.clock.now, realtime=True)
+            production.play_accompaniment(port, now=self.clock.now, realtime=True)
         if self.window is not None:
             self.window.show = production.show
         if self.overlay is not None:
@@ -491,10 +489,7 @@ class LiveShow:
     def close(self) -> None:
         self.supervisor.stop()
         self.hub.stop()
-        for p in (self.production,):
-            p.player.stop(self.clock.now())
-            if p.player.accompaniment is not None:
-                p.player.accompaniment.stop()
+        self.production.stop(self.clock.now())
         if self.ifp is not None:
             self.ifp.stop()
         for sender in self.vmc:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
@@ -26,6 +27,7 @@ from aria.intelligence.devices.events import Event
 from aria.intelligence.score.performance import MUSICXML_SUFFIXES, find_performance
 from aria.paths import PROJECT_ROOT
 from aria.intelligence.score.player import ScorePlayer, prepare
+from aria.music.scheduler import Accompaniment
 from aria.show import Show, clip_player_for
 
 LOGS = PROJECT_ROOT / "devices" / "logs"
@@ -110,6 +112,33 @@ class Production:
             self.player.seek(0.0, start_bar)
         notes = list(self.score.accompaniment) + [n for part in self.score.vocal for n in part.notes]
         self.end_beat = max((n.beat + n.duration for n in notes), default=0.0)
+        self.accompaniment: Accompaniment | None = None
+        self._accompaniment_thread: threading.Thread | None = None
+
+    # -- the accompaniment and the end ---------------------------------------------
+    def play_accompaniment(self, output, now: Callable[[], float], melody: bool = False,
+                           realtime: bool = False) -> Accompaniment:
+        """Send the accompaniment (and the singers' lines with ``melody``) to
+        ``output`` (a mido port) in a thread of its own, with the scheduler's
+        fine timing on ``now`` (the show's time source); the player seeks it
+        and silences it on stop. ``realtime`` asks for real-time scheduling
+        of that thread (live performances)."""
+        accompaniment = self.player.accompaniment_for(output, melody)
+        self.player.follow(accompaniment, in_frames=False)
+        self.accompaniment = accompaniment
+        self._accompaniment_thread = threading.Thread(
+            target=accompaniment.run, kwargs={"now": now, "realtime": realtime}, name="score-accompaniment",
+            daemon=True)
+        self._accompaniment_thread.start()
+        return accompaniment
+
+    def stop(self, now: float) -> None:
+        """Leave the stage: the player stops (the singers rest, all notes off)
+        and the accompaniment's thread ends."""
+        self.player.stop(now)
+        if self.accompaniment is not None:
+            self.accompaniment.stop()
+
 
     # -- the conductor's input --------------------------------------------------
     def add_feeder(self, feeder: Callable[[float], None]) -> None:

@@ -1,7 +1,7 @@
 """A singer's line for the synthesizer, from the lip-sync's own placements.
 
 The mouth and the voice read one timeline: the score player's
-:class:`~aria.intelligence.score.player.Singer` places each shape with the
+:class:`~aria.intelligence.score.singing.SingerTrack` places each shape with the
 phoneme sung there (consonants before the vowel, the vowel on the note);
 :class:`LineBuilder` turns those same placements into phones, and the
 notes into tones (pitch in the singer's octave and range, loudness,
@@ -167,9 +167,9 @@ def realized_line(spec: SingerSpec, clock, breath=None, score: Score | None = No
     """A line placed with one beat → seconds map (``clock.time_of``: a
     finished clock, the score's :class:`TempoMap`) — ``aria sing``, tests —
     by the placer and breath rule the player uses."""
-    from aria.intelligence.score.player import Singer
+    from aria.intelligence.score.singing import SingerTrack
 
-    singer = Singer(spec.actor, spec.track, spec.group)
+    singer = SingerTrack(spec.actor, spec.track, spec.group)
     builder = LineBuilder(spec)
     if breath is not None and score is not None:
         for start, onset in singer.breaths_due(clock, breath, score, -math.inf, math.inf):
@@ -187,12 +187,12 @@ def conducted_lines(specs: Sequence[SingerSpec], events: Sequence, settings, fps
     :meth:`~aria.intelligence.score.player.ScorePlayer.frame` does.
     Returns (a builder per singer, the conductor)."""
     from aria.intelligence.conductor.session import Conductor
-    from aria.intelligence.score.player import Singer
+    from aria.intelligence.score.singing import SingerTrack
     from aria.performing.production import EventFeeder
 
     conductor = Conductor(settings)
     clock = conductor.clock
-    singers = [Singer(s.actor, s.track, s.group) for s in specs]
+    singers = [SingerTrack(s.actor, s.track, s.group) for s in specs]
     builders = [LineBuilder(s) for s in specs]
     if start_beat:
         clock.locate(0.0, start_beat)
