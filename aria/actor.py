@@ -182,3 +182,17 @@ def reload_actions(actor: ActorDefinition) -> ActorDefinition:
     one (hand it to ``Compositor.replace_actions`` only on success)."""
     actions = load_action_file(actor.actions_path, lambda e: actor.expressions.resolve(e) is not None)
     return replace(actor, actions=actions)
+
+
+class ActorCache(dict):
+    """Actors by the name a file casts them with (a folder name or a path),
+    each loaded once however many loaders ask: a performance file, its cast,
+    the production that puts them on stage. A dict, so a caller may hand in
+    actors it loaded already."""
+
+    def load(self, name: str) -> ActorDefinition:
+        """The actor ``name`` (``FileError`` when it cannot be loaded)."""
+        definition = self.get(name)
+        if definition is None:
+            definition = self[name] = load_actor(name)
+        return definition

@@ -41,12 +41,12 @@ def tenor_line():
     from aria.intelligence.score.lipsync import TempoMap
     from aria.intelligence.score.performance import find_performance
     from aria.intelligence.score.player import prepare
-    from aria.performing.production import load_cast_actors
+    from aria.actor import ActorCache
     from aria.voice.line import realized_line, singer_specs
     from aria.voice.sing import cast_voices
 
     path = find_performance("mattinata")
-    actors = load_cast_actors(path)
+    actors = ActorCache()            # filled by prepare: each cast actor loaded once
     performance, score, tracks = prepare(path, actors)
     specs, _ = singer_specs(score, tracks, cast_voices(performance, actors)[:1])
     clock = TempoMap.of(score, performance.tempo)

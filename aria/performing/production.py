@@ -15,18 +15,20 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-import tomllib
 from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
-from aria.actor import ActorDefinition, load_actor
+from aria.actor import ActorCache, ActorDefinition
 from aria.clock import MusicalClock
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.dispatch import Dispatcher
 from aria.intelligence.devices.events import Event
-from aria.intelligence.score.performance import MUSICXML_SUFFIXES, find_performance
-from aria.paths import PROJECT_ROOT
+from aria.intelligence.score.lipsync import LipTrack
+from aria.intelligence.score.musicxml import Score
+from aria.intelligence.score.performance import Performance, find_performance
 from aria.intelligence.score.player import ScorePlayer, prepare
+from aria.paths import PROJECT_ROOT
 from aria.music.scheduler import Accompaniment
 from aria.show import Show, clip_player_for
 
@@ -35,31 +37,25 @@ DEFAULT_LOG = LOGS / "baton-default.jsonl"
 PROFILES = PROJECT_ROOT / "devices"
 
 
-def _cast_names(path: Path) -> list[str]:
-    """The cast's actor names as the performance file writes them (to load
-    each actor once); a bare MusicXML file gets the default pair."""
-    if path.suffix.lower() in MUSICXML_SUFFIXES:
-        return ["giggio", "valquiria"]
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
-        return []           # the performance loader reports the mistake with its line
-    cast = data.get("cast")
-    if not isinstance(cast, list):
-        return []
-    return [c["actor"] for c in cast if isinstance(c, dict) and isinstance(c.get("actor"), str)]
+@dataclass(frozen=True)
+class Prepared:
+    """What a production loaded, for the next production of the same score
+    (a kiosk's next visitor) to reuse: the performance, its parsed score and
+    lip-sync tracks, its actors (each loaded once) and their body clips."""
 
+    path: Path
+    actors: ActorCache
+    performance: Performance
+    score: Score
+    tracks: dict[str, LipTrack]
+    clips: dict = dataclasses.field(default_factory=dict)
 
-def load_cast_actors(path: Path) -> dict[str, ActorDefinition]:
-    """The actors a performance file casts, each loaded once (one that
-    fails is left out: the performance loader reports it with its line)."""
-    actors = {}
-    for name in _cast_names(path):
-        try:
-            actors[name] = load_actor(name)
-        except Exception:
-            pass
-    return actors
+    @classmethod
+    def load(cls, score: str | Path | None) -> "Prepared":
+        path = find_performance(score)
+        actors = ActorCache()
+        performance, parsed, tracks = prepare(path, actors)
+        return cls(path, actors, performance, parsed, tracks)
 
 
 class Production:
@@ -73,21 +69,15 @@ class Production:
 
     def __init__(self, score: str | Path | None = None, seed: int | None = 0, fps: float = 30.0,
                  conducted: bool = True, start_bar: int | None = None, anticipation: float | None = None,
-                 on_camera: Callable[[str, float], object] | None = None, prepared: tuple | None = None):
+                 on_camera: Callable[[str, float], object] | None = None, prepared: Prepared | None = None):
         """``prepared``: another production's :attr:`prepared` (the same
         score): its actors and parsed score are reused, so a kiosk starts a
         fresh performance in milliseconds."""
-        if prepared is not None:
-            self.path, actors, self.performance, self.score, self.tracks, clips = prepared
-        else:
-            clips = {}
-            self.path = find_performance(score)
-            actors = load_cast_actors(self.path)
-            self.performance, self.score, self.tracks = prepare(self.path, actors)
+        self.prepared = prepared if prepared is not None else Prepared.load(score)
+        self.path, self.performance = self.prepared.path, self.prepared.performance
+        self.score, self.tracks, clips = self.prepared.score, self.prepared.tracks, self.prepared.clips
         p = self.performance
-        cast = [actors.get(c.actor) or load_actor(c.actor) for c in p.cast]
-        actors.update({c.actor: a for c, a in zip(p.cast, cast)})
-        self.prepared = (self.path, actors, self.performance, self.score, self.tracks, clips)
+        cast = [self.prepared.actors.load(c.actor) for c in p.cast]
         self.actors: tuple[ActorDefinition, ...] = tuple(cast)
         self.seed = seed
         self.fps = fps
@@ -138,7 +128,6 @@ class Production:
         self.player.stop(now)
         if self.accompaniment is not None:
             self.accompaniment.stop()
-
 
     # -- the conductor's input --------------------------------------------------
     def add_feeder(self, feeder: Callable[[float], None]) -> None:

@@ -78,10 +78,10 @@ def sing(score: str | Path | None, part: str | None = None, tempo: float | None 
     from aria.intelligence.score.lipsync import TempoMap
     from aria.intelligence.score.performance import find_performance
     from aria.intelligence.score.player import prepare
-    from aria.performing.production import load_cast_actors
+    from aria.actor import ActorCache
 
     path = find_performance(score)
-    actors = load_cast_actors(path)
+    actors = ActorCache()            # filled by prepare: each cast actor loaded once
     performance, parsed, tracks = prepare(path, actors)
     cast = cast_voices(performance, actors)
     if not parsed.vocal:

@@ -9,7 +9,7 @@ import pytest
 from aria.intelligence.score.lipsync import TempoMap
 from aria.intelligence.score.player import prepare
 from aria.intelligence.score.performance import find_performance
-from aria.performing.production import load_cast_actors
+from aria.actor import ActorCache
 from aria.voice.line import realized_line, singer_specs
 from aria.voice.sing import cast_voices
 from aria.voice.synth import RATE, VoiceSynth
@@ -23,7 +23,7 @@ SCORES = ["mattinata", "le-serment"] + [str(p) for p in SHARED]
 @pytest.mark.parametrize("score", SCORES, ids=lambda s: s.split("/")[-1][:24])
 def test_each_singer_sings_its_first_phrase_in_tune(score, aria_cache):
     path = find_performance(score)
-    actors = load_cast_actors(path)
+    actors = ActorCache()            # filled by prepare: each cast actor loaded once
     performance, parsed, tracks = prepare(path, actors)
     specs, _ = singer_specs(parsed, tracks, cast_voices(performance, actors))
     assert specs, "a singer is cast"

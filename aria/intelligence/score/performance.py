@@ -18,12 +18,14 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
+from aria.actor import ActorCache
 from aria.errors import FileError, Problem
 from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument
 
 if TYPE_CHECKING:
     from aria.intelligence.conductor.follower import FollowerSettings
+    from aria.intelligence.score.musicxml import Score
     from aria.stage.scene import StageLayout
 
 PERFORMANCE_FILE = "performance.toml"
@@ -158,7 +160,7 @@ def _type_name(value: Any) -> str:
             dict: "a table"}.get(type(value), type(value).__name__)
 
 
-class _Reader:
+class _TableReader:
     """Typed access to a TOML table that records every problem with its line."""
 
     def __init__(self, doc: TomlDocument, problems: list[Problem], table: str | None, data: dict,
@@ -213,6 +215,12 @@ class _Reader:
             return default
         return value
 
+    def entries(self, table: str) -> list["_TableReader"]:
+        """A reader for each ``[[table]]`` entry of the document."""
+        data = self.doc.data.get(table, [])
+        return [_TableReader(self.doc, self.problems, table, entry if isinstance(entry, dict) else {}, i)
+                for i, entry in enumerate(data if isinstance(data, list) else [])]
+
 
 def parse_at(text: str) -> tuple[int, float, int]:
     """``"17:1"``, ``"17:2.5"``, ``"23:1@2"`` → (bar, beat, pass)."""
@@ -222,286 +230,381 @@ def parse_at(text: str) -> tuple[int, float, int]:
     return int(m.group(1)), float(m.group(2)), int(m.group(3) or 1)
 
 
-def load_performance(path: str | Path, actors: dict | None = None, use_cache: bool = True) -> Performance:
-    """Read and validate a performance file against its score and actors.
+# -- loading: parse the sections, resolve the files, the score and the actors, validate the cues --
 
-    ``actors`` maps cast actor names to loaded
-    :class:`~aria.actor.ActorDefinition` (loaded here when missing)."""
-    from aria.actor import load_actor
-    from aria.intelligence.score.cache import load_score
+@dataclass(frozen=True)
+class _Settings:
+    """[score], [timing] and [breath] as read (files checked, score not loaded yet)."""
 
-    path = Path(path)
-    doc = TomlDocument.load(path)
-    problems: list[Problem] = []
-    top = _Reader(doc, problems, None, doc.data)
+    folder: Path
+    music: Path | None
+    midi: Path | None
+    midi_mode: str
+    sources: str | None
+    title: str | None
+    verse: int
+    language: str | None
+    anticipation: float
+    when_beats_stop: str
+    fermata: str
+    fermata_stretch: float
+    tempo: float | None
+    breath: Breath
+
+
+def _sections(doc: TomlDocument, problems: list[Problem]) -> dict[str, _TableReader]:
+    """A reader per known section; unknown sections and keys are problems."""
+    top = _TableReader(doc, problems, None, doc.data)
     for key, value in doc.data.items():
         if key in _SECTIONS:
             if not isinstance(value, dict):
                 top.problem(key, f"{key} must be a table ([{key}])")
         elif key not in ("cast", "cue"):
             top.problem(key, f"unknown section {key!r} (expected [score], [timing], [breath], [[cast]], [[cue]])")
-    sections = {name: _Reader(doc, problems, name, doc.data.get(name) if isinstance(doc.data.get(name), dict)
-                              else {}) for name in _SECTIONS}
-    for name, reader in sections.items():
-        reader.unknown(_SECTIONS[name], f"[{name}]")
+    readers = {None: top}
+    for name in _SECTIONS:
+        data = doc.data.get(name)
+        readers[name] = _TableReader(doc, problems, name, data if isinstance(data, dict) else {})
+        readers[name].unknown(_SECTIONS[name], f"[{name}]")
+    return readers
 
-    sc, tm, br = sections["score"], sections["timing"], sections["breath"]
+
+def _beside(section: _TableReader, key: str, what: str, folder: Path) -> Path | None:
+    """The file ``key`` names beside the performance file, or a problem."""
+    name = section.text(key)
+    if name is None:
+        return None
+    path = folder / name
+    if not path.is_file():
+        section.problem(key, f"{what} {name!r} not found beside the performance file")
+        return None
+    return path
+
+
+def _settings(doc: TomlDocument, path: Path, sections: dict[str, _TableReader]) -> _Settings:
+    score, timing, breath = sections["score"], sections["timing"], sections["breath"]
     folder = path.resolve().parent
-    music_name = sc.text("music")
-    music: Path | None = None
-    if music_name is None:
-        problems.append(Problem(str(path), sc.line() if "score" in doc.data else 1,
-                                "[score] needs music = \"FILE.mxl\" (the MusicXML of the piece)"))
+    music = None
+    if score.text("music") is None:
+        score.problems.append(Problem(str(path), score.line() if "score" in doc.data else 1,
+                                      "[score] needs music = \"FILE.mxl\" (the MusicXML of the piece)"))
     else:
-        music = (folder / music_name)
-        if not music.is_file():
-            sc.problem("music", f"music file {music_name!r} not found beside the performance file")
+        music = _beside(score, "music", "music file", folder)
+        if music is not None and music.suffix.lower() not in MUSICXML_SUFFIXES:
+            score.problem("music", f"music must be MusicXML ({', '.join(MUSICXML_SUFFIXES)}), not {music.suffix!r}")
             music = None
-        elif music.suffix.lower() not in MUSICXML_SUFFIXES:
-            sc.problem("music", f"music must be MusicXML ({', '.join(MUSICXML_SUFFIXES)}), not {music.suffix!r}")
-            music = None
-    midi_name = sc.text("midi")
-    midi = None
-    if midi_name is not None:
-        midi = folder / midi_name
-        if not midi.is_file():
-            sc.problem("midi", f"MIDI file {midi_name!r} not found beside the performance file")
-            midi = None
-    midi_mode = sc.text("midi_mode", "add", ("add", "replace"))
-    sources = sc.text("sources")
-    if sources is not None and not (folder / sources).is_file():
-        sc.problem("sources", f"sources file {sources!r} not found beside the performance file")
-    verse = int(sc.number("verse", 1, 1, 99, integer=True))
-    language = sc.text("language")
-    anticipation = tm.number("anticipation", 0.1, 0.0, 0.5)
-    when_stop = tm.text("when_beats_stop", "hold", ("hold", "continue"))
-    fermata = tm.text("fermata", "stretch", ("hold", "stretch", "ignore"))
-    stretch = tm.number("fermata_stretch", 1.8, 1.0, 8.0)
-    tempo = tm.number("tempo", None, 20.0, 300.0)
-    breath = Breath(br.text("group", "Cabeca"), br.text("action", "curvar"), br.number("intensity", -0.25, -5, 5),
-                    br.number("beats", 1.0, 0.0, 8.0), br.flag("mouth", True))
+    midi = _beside(score, "midi", "MIDI file", folder)
+    midi_mode = score.text("midi_mode", "add", ("add", "replace"))
+    sources = score.text("sources")
+    if sources is not None:
+        _beside(score, "sources", "sources file", folder)
+    return _Settings(
+        folder, music, midi, midi_mode, sources, score.text("title"),
+        int(score.number("verse", 1, 1, 99, integer=True)), score.text("language"),
+        timing.number("anticipation", 0.1, 0.0, 0.5), timing.text("when_beats_stop", "hold", ("hold", "continue")),
+        timing.text("fermata", "stretch", ("hold", "stretch", "ignore")),
+        timing.number("fermata_stretch", 1.8, 1.0, 8.0), timing.number("tempo", None, 20.0, 300.0),
+        Breath(breath.text("group", "Cabeca"), breath.text("action", "curvar"),
+               breath.number("intensity", -0.25, -5, 5), breath.number("beats", 1.0, 0.0, 8.0),
+               breath.flag("mouth", True)))
 
-    # the score (only when the file names one that exists)
-    score = tracks = None
-    if language is None and music is not None:
+
+def _language(settings: _Settings) -> str:
+    """The file's language, else the MusicXML's, else Italian."""
+    language = settings.language
+    if language is None and settings.music is not None:
         from aria.intelligence.score.language import musicxml_language
-        found = musicxml_language(music)
+        found = musicxml_language(settings.music)
         language = found.code if found else None
-    language = (language or "it").lower()
-    if music is not None:
-        try:
-            score, tracks = load_score(music, verse=verse, language=language, use_cache=use_cache)
-        except FileError as exc:
-            problems.extend(exc.problems)
-
-    # the cast
-    cast_data = doc.data.get("cast", [])
-    cast: list[CastMember] = []
-    loaded: dict[str, Any] = dict(actors or {})
-    names: dict[str, str] = {}
-    if not isinstance(cast_data, list) or not cast_data:
-        problems.append(Problem(str(path), 1, "a performance needs at least one [[cast]] entry (actor = …)"))
-        cast_data = cast_data if isinstance(cast_data, list) else []
-    sung_parts: dict[str, int] = {}
-    for i, entry in enumerate(cast_data):
-        r = _Reader(doc, problems, "cast", entry if isinstance(entry, dict) else {}, i)
-        r.unknown(_CAST_KEYS, "[[cast]]")
-        actor = r.text("actor")
-        if actor is None:
-            r.problem(None, "[[cast]] needs actor = \"NAME\"")
-            continue
-        if actor not in loaded:
-            try:
-                loaded[actor] = load_actor(actor)
-            except FileError as exc:
-                r.problem("actor", f"actor {actor!r}: {exc.problems[0].message}")
-                continue
-        definition = loaded[actor]
-        if definition.name in names.values():
-            r.problem("actor", f"actor {actor!r} is cast twice")
-            continue
-        names[actor] = definition.name
-        raw_part = entry.get("part")
-        part: str | None = None
-        if raw_part is not None and raw_part != "none":
-            if isinstance(raw_part, bool) or not isinstance(raw_part, (str, int)):
-                r.problem("part", f"part must be a vocal part's name, id or number, or \"none\", not {raw_part!r}")
-            elif score is not None:
-                try:
-                    part = score.part(raw_part).name
-                except KeyError as exc:
-                    r.problem("part", str(exc.args[0]))
-                else:
-                    if part in sung_parts:
-                        r.problem("part", f"part {part!r} is already sung by cast entry {sung_parts[part] + 1}")
-                    sung_parts[part] = i
-            else:
-                part = str(raw_part)
-        group = r.text("lipsync_group", "Labial")
-        if part is not None and definition.actions.group(group) is None:
-            r.problem("lipsync_group", f"actor {definition.name} has no action group {group!r} for lip-sync")
-        cast.append(CastMember(actor, part, r.number("x", 0.0, -20, 20), r.number("z", 0.0, -20, 20),
-                               r.number("facing", 0.0, -180, 180), group,
-                               r.text("lipsync_mode", "add", ("add", "over")), r.line()))
-
-    by_name = {**{k.casefold(): v for k, v in names.items()}, **{v.casefold(): v for v in names.values()}}
-    definitions = {names[k]: loaded[k] for k in names}
-    if breath.beats and cast:
-        for member in cast:
-            d = definitions.get(names.get(member.actor, ""))
-            if member.part is not None and d is not None:
-                g = d.actions.group(breath.group)
-                if g is None or g.action(breath.action) is None:
-                    br.problem("action" if "breath" in doc.data else None,
-                               f"actor {d.name} has no breath action {breath.group}/{breath.action}")
-
-    # the cues
-    cue_data = doc.data.get("cue", [])
-    cues: list[Cue] = []
-    if not isinstance(cue_data, list):
-        top.problem("cue", "cues are [[cue]] tables")
-        cue_data = []
-    clip_names: dict[str, tuple[str, ...] | None] = {}
-    for i, entry in enumerate(cue_data):
-        r = _Reader(doc, problems, "cue", entry if isinstance(entry, dict) else {}, i)
-        cue = _cue(r, score, by_name, definitions, clip_names)
-        if cue is not None:
-            cues.append(cue)
-    if problems:
-        raise FileError(sorted(problems, key=lambda p: p.line))
-    assert music is not None and score is not None
-    cues.sort(key=lambda c: (c.beat, c.line))
-    return Performance(str(path), folder, music, sc.text("title") or score.title, language, verse, midi,
-                       midi_mode, anticipation, when_stop, fermata, stretch, tempo, breath, tuple(cast),
-                       tuple(cues), MappingProxyType(names), sources or "")
+    return (language or "it").lower()
 
 
-def _clips(definition, cache: dict) -> tuple[str, ...] | None:
-    """The actor's body clips, None when its model cannot be read here (a
-    missing asset is the stage's problem, not the performance file's)."""
-    if definition.name not in cache:
-        try:
-            from aria.stage.clips import load_actor_clips
-            cache[definition.name] = tuple(load_actor_clips(definition))
-        except Exception:
-            cache[definition.name] = None
-    return cache[definition.name]
-
-
-def _cue(r: _Reader, score, by_name: dict, definitions: dict, clip_cache: dict) -> Cue | None:
-    r.unknown(_CUE_KEYS, "[[cue]]")
-    at = r.text("at")
-    if at is None:
-        r.problem(None, "[[cue]] needs at = \"bar:beat\"")
+def _music(settings: _Settings, language: str, use_cache: bool, problems: list[Problem]) -> "Score | None":
+    """The score, when the file names one that exists and it loads."""
+    from aria.intelligence.score.cache import load_score
+    if settings.music is None:
         return None
     try:
-        bar, beat_in_bar, occurrence = parse_at(at)
-    except ValueError as exc:
-        r.problem("at", str(exc))
+        score, _ = load_score(settings.music, verse=settings.verse, language=language, use_cache=use_cache)
+    except FileError as exc:
+        problems.extend(exc.problems)
         return None
-    beat = 0.0
-    if score is not None:
+    return score
+
+
+@dataclass
+class _Cast:
+    """The cast as read: its members, the name each cast actor loaded as, and the definitions."""
+
+    members: list[CastMember] = field(default_factory=list)
+    names: dict[str, str] = field(default_factory=dict)          # as written → as loaded
+    definitions: dict[str, Any] = field(default_factory=dict)    # as loaded → ActorDefinition
+
+    def by_name(self) -> dict[str, str]:
+        """Casefolded as written, or as loaded → as loaded (what a cue may say)."""
+        return {**{k.casefold(): v for k, v in self.names.items()}, **{v.casefold(): v for v in self.names.values()}}
+
+
+def _cast(doc: TomlDocument, problems: list[Problem], score: "Score | None", actors: ActorCache) -> _Cast:
+    cast = _Cast()
+    if not isinstance(doc.data.get("cast", []), list) or not doc.data.get("cast"):
+        problems.append(Problem(str(doc.path), 1, "a performance needs at least one [[cast]] entry (actor = …)"))
+    sung_parts: dict[str, int] = {}
+    for index, reader in enumerate(_TableReader(doc, problems, None, doc.data).entries("cast")):
+        reader.unknown(_CAST_KEYS, "[[cast]]")
+        actor = reader.text("actor")
+        if actor is None:
+            reader.problem(None, "[[cast]] needs actor = \"NAME\"")
+            continue
         try:
-            beat = score.beat_of(bar, beat_in_bar, occurrence)
-        except KeyError as exc:
-            r.problem("at", f"at {at!r}: {exc.args[0]}")
-            return None
-    kinds = [k for k in ("action", "animation", "camera", "transparency", "stop") if k in r.data]
-    if len(kinds) != 1:
-        r.problem(None, "a [[cue]] does one thing: action, animation, camera, transparency or stop "
-                        f"({'none' if not kinds else ' and '.join(kinds)} given)")
+            definition = actors.load(actor)
+        except FileError as exc:
+            reader.problem("actor", f"actor {actor!r}: {exc.problems[0].message}")
+            continue
+        if definition.name in cast.names.values():
+            reader.problem("actor", f"actor {actor!r} is cast twice")
+            continue
+        cast.names[actor] = definition.name
+        cast.definitions[definition.name] = definition
+        part = _part(reader, score, sung_parts, index)
+        group = reader.text("lipsync_group", "Labial")
+        if part is not None and definition.actions.group(group) is None:
+            reader.problem("lipsync_group", f"actor {definition.name} has no action group {group!r} for lip-sync")
+        cast.members.append(CastMember(actor, part, reader.number("x", 0.0, -20, 20), reader.number("z", 0.0, -20, 20),
+                                       reader.number("facing", 0.0, -180, 180), group,
+                                       reader.text("lipsync_mode", "add", ("add", "over")), reader.line()))
+    return cast
+
+
+def _part(reader: _TableReader, score: "Score | None", sung_parts: dict[str, int], index: int) -> str | None:
+    """The vocal part a cast entry sings (its name in the score), None for a listener."""
+    raw = reader.data.get("part")
+    if raw is None or raw == "none":
         return None
-    kind = kinds[0]
-    for key in r.data:
-        if key in _CUE_KEYS and key not in _CUE_KIND_KEYS[kind]:
-            r.problem(key, f"{key} does not apply to a{'n' if kind[0] in 'aeiou' else ''} {kind} cue")
-    if kind == "camera":
-        name = r.text("camera")
+    if isinstance(raw, bool) or not isinstance(raw, (str, int)):
+        reader.problem("part", f"part must be a vocal part's name, id or number, or \"none\", not {raw!r}")
+        return None
+    if score is None:
+        return str(raw)
+    try:
+        part = score.part(raw).name
+    except KeyError as exc:
+        reader.problem("part", str(exc.args[0]))
+        return None
+    if part in sung_parts:
+        reader.problem("part", f"part {part!r} is already sung by cast entry {sung_parts[part] + 1}")
+    sung_parts[part] = index
+    return part
+
+
+def _check_breath(doc: TomlDocument, breath_section: _TableReader, breath: Breath, cast: _Cast) -> None:
+    """Every singer must have the breath action (when breaths are on)."""
+    if not breath.beats:
+        return
+    for member in cast.members:
+        definition = cast.definitions.get(cast.names.get(member.actor, ""))
+        if member.part is not None and definition is not None:
+            group = definition.actions.group(breath.group)
+            if group is None or group.action(breath.action) is None:
+                breath_section.problem("action" if "breath" in doc.data else None,
+                                       f"actor {definition.name} has no breath action {breath.group}/{breath.action}")
+
+
+def load_performance(path: str | Path, actors: Mapping | None = None, use_cache: bool = True) -> Performance:
+    """Read and validate a performance file against its score and actors.
+
+    ``actors`` maps cast actor names to loaded
+    :class:`~aria.actor.ActorDefinition`; an :class:`~aria.actor.ActorCache`
+    is filled in place (each actor loaded once for everyone who asks)."""
+    path = Path(path)
+    cache = actors if isinstance(actors, ActorCache) else ActorCache(actors or {})
+    doc = TomlDocument.load(path)
+    problems: list[Problem] = []
+    sections = _sections(doc, problems)
+    settings = _settings(doc, path, sections)
+    language = _language(settings)
+    score = _music(settings, language, use_cache, problems)
+    cast = _cast(doc, problems, score, cache)
+    _check_breath(doc, sections["breath"], settings.breath, cast)
+    if not isinstance(doc.data.get("cue", []), list):
+        sections[None].problem("cue", "cues are [[cue]] tables")
+    cues = _CueReader(score, cast).read(sections[None].entries("cue"))
+    if problems:
+        raise FileError(sorted(problems, key=lambda p: p.line))
+    assert settings.music is not None and score is not None
+    return Performance(str(path), settings.folder, settings.music, settings.title or score.title, language,
+                       settings.verse, settings.midi, settings.midi_mode, settings.anticipation,
+                       settings.when_beats_stop, settings.fermata, settings.fermata_stretch, settings.tempo,
+                       settings.breath, tuple(cast.members), cues, MappingProxyType(dict(cast.names)),
+                       settings.sources or "")
+
+
+class _CueReader:
+    """The [[cue]] entries, each checked against the score and the cast; one
+    reader per kind of cue (``_KINDS``)."""
+
+    def __init__(self, score: "Score | None", cast: _Cast):
+        self.score, self.cast = score, cast
+        self.by_name = cast.by_name()
+        self._clips: dict[str, tuple[str, ...] | None] = {}
+
+    def read(self, entries: list[_TableReader]) -> tuple[Cue, ...]:
+        cues = [cue for cue in map(self.cue, entries) if cue is not None]
+        return tuple(sorted(cues, key=lambda c: (c.beat, c.line)))
+
+    def cue(self, reader: _TableReader) -> Cue | None:
+        reader.unknown(_CUE_KEYS, "[[cue]]")
+        where = self._where(reader)
+        if where is None:
+            return None
+        kinds = [kind for kind in CUE_KINDS if kind in reader.data]
+        if len(kinds) != 1:
+            reader.problem(None, "a [[cue]] does one thing: action, animation, camera, transparency or stop "
+                                 f"({'none' if not kinds else ' and '.join(kinds)} given)")
+            return None
+        kind = kinds[0]
+        for key in reader.data:
+            if key in _CUE_KEYS and key not in _CUE_KIND_KEYS[kind]:
+                reader.problem(key, f"{key} does not apply to a{'n' if kind[0] in 'aeiou' else ''} {kind} cue")
+        if kind == "camera":
+            return self._camera(reader, where)
+        actor = self._actor(reader, kind)
+        if actor is None:
+            return None
+        group = reader.text("group")
+        return self._KINDS[kind](self, reader, where, actor, self.cast.definitions[actor], group)
+
+    def _where(self, reader: _TableReader) -> tuple[str, float, int, int] | None:
+        """(at as written, beat, bar, pass) of a cue, or None (a problem)."""
+        at = reader.text("at")
+        if at is None:
+            reader.problem(None, "[[cue]] needs at = \"bar:beat\"")
+            return None
+        try:
+            bar, beat_in_bar, occurrence = parse_at(at)
+        except ValueError as exc:
+            reader.problem("at", str(exc))
+            return None
+        beat = 0.0
+        if self.score is not None:
+            try:
+                beat = self.score.beat_of(bar, beat_in_bar, occurrence)
+            except KeyError as exc:
+                reader.problem("at", f"at {at!r}: {exc.args[0]}")
+                return None
+        return at, beat, bar, occurrence
+
+    def _actor(self, reader: _TableReader, kind: str) -> str | None:
+        written = reader.text("actor")
+        if written is None:
+            reader.problem(None, f"a {kind} cue needs actor = \"NAME\"")
+            return None
+        actor = self.by_name.get(written.casefold())
+        if actor is None:
+            reader.problem("actor", f"actor {written!r} is not in the cast "
+                                    f"({', '.join(sorted(set(self.by_name.values()))) or 'empty'})")
+        return actor
+
+    @staticmethod
+    def _has_group(reader: _TableReader, key: str, group: str, actor: str, definition: Any, why: str = "") -> bool:
+        if definition.actions.group(group) is None:
+            reader.problem(key, f"actor {actor} has no action group {group!r}{why}")
+            return False
+        return True
+
+    def _camera(self, reader: _TableReader, where: tuple) -> Cue | None:
+        name = reader.text("camera")
         if not name:
             return None
-        cameras = ["stage", "wide", "close"] + [f"face:{n}" for n in sorted(set(by_name.values()))]
+        cameras = ["stage", "wide", "close"] + [f"face:{n}" for n in sorted(set(self.by_name.values()))]
         if name not in cameras:
-            r.problem("camera", f"no camera {name!r} (cameras: {', '.join(cameras)})")
+            reader.problem("camera", f"no camera {name!r} (cameras: {', '.join(cameras)})")
             return None
-        return Cue(at, beat, "camera", None, name, line=r.line("camera"))
-    actor_text = r.text("actor")
-    if actor_text is None:
-        r.problem(None, f"a {kind} cue needs actor = \"NAME\"")
-        return None
-    actor = by_name.get(actor_text.casefold())
-    if actor is None:
-        r.problem("actor", f"actor {actor_text!r} is not in the cast ({', '.join(sorted(set(by_name.values()))) or 'empty'})")
-        return None
-    d = definitions[actor]
-    group = r.text("group")
-    if kind == "action":
-        name = r.text("action")
+        return Cue(where[0], where[1], "camera", None, name, line=reader.line("camera"))
+
+    def _action(self, reader: _TableReader, where: tuple, actor: str, definition: Any,
+                group: str | None) -> Cue | None:
+        name = reader.text("action")
         if not name:
             return None
         if group is not None:
-            g = d.actions.group(group)
-            if g is None:
-                r.problem("group", f"actor {actor} has no action group {group!r}")
+            if not self._has_group(reader, "group", group, actor, definition):
                 return None
-            if g.action(name) is None:
-                r.problem("action", f"group {group} of {actor} has no action {name!r} "
-                                    f"(has: {', '.join(g.action_names)})")
+            found = definition.actions.group(group)
+            if found.action(name) is None:
+                reader.problem("action", f"group {group} of {actor} has no action {name!r} "
+                                         f"(has: {', '.join(found.action_names)})")
                 return None
         else:
-            owners = [g.name for g in d.actions.groups if g.action(name) is not None]
-            if not owners:
-                r.problem("action", f"actor {actor} has no action {name!r}")
-                return None
-            if len(owners) > 1:
-                r.problem("action", f"action {name!r} is in groups {' and '.join(owners)} of {actor}: "
-                                    f"say which with group = \"…\"")
+            owners = [g.name for g in definition.actions.groups if g.action(name) is not None]
+            if len(owners) != 1:
+                reader.problem("action", f"actor {actor} has no action {name!r}" if not owners else
+                               f"action {name!r} is in groups {' and '.join(owners)} of {actor}: "
+                               "say which with group = \"…\"")
                 return None
             group = owners[0]
-        times = {k: r.number(k, None, 0.0, 3600.0) for k in ("time_in", "time_dur", "time_out")}
-        beats = r.number("beats", None, 0.0, 1000.0)
+        times = {key: reader.number(key, None, 0.0, 3600.0) for key in ("time_in", "time_dur", "time_out")}
+        beats = reader.number("beats", None, 0.0, 1000.0)
         if beats is not None and times["time_dur"] is not None:
-            r.problem("beats", "give beats or time_dur, not both")
+            reader.problem("beats", "give beats or time_dur, not both")
         length = None
         if beats is not None:
-            unit = score.bar(bar, occurrence).beat_unit if score is not None else 1.0
+            unit = self.score.bar(where[2], where[3]).beat_unit if self.score is not None else 1.0
             length = beats * unit
-        return Cue(at, beat, "action", actor, name, group, r.number("intensity", 1.0, -5.0, 5.0),
-                   times["time_in"], times["time_dur"], times["time_out"], beats, length, line=r.line("action"))
-    if kind == "animation":
-        name = r.text("animation")
+        return Cue(where[0], where[1], "action", actor, name, group, reader.number("intensity", 1.0, -5.0, 5.0),
+                   times["time_in"], times["time_dur"], times["time_out"], beats, length, line=reader.line("action"))
+
+    def _animation(self, reader: _TableReader, where: tuple, actor: str, definition: Any,
+                   group: str | None) -> Cue | None:
+        name = reader.text("animation")
         if not name:
             return None
-        known = _clips(d, clip_cache)
+        known = self._clip_names(definition)
         if known is not None and name not in known:
-            r.problem("animation", f"actor {actor} has no body animation {name!r} (has: {', '.join(known) or 'none'})")
+            reader.problem("animation", f"actor {actor} has no body animation {name!r} "
+                                        f"(has: {', '.join(known) or 'none'})")
             return None
-        return Cue(at, beat, "animation", actor, name, time_scale=r.number("time_scale", 1.0, 0.05, 20.0),
-                   line=r.line("animation"))
-    if kind == "transparency":
-        value = r.number("transparency", 0.0, 0.0, 1.0)
+        return Cue(where[0], where[1], "animation", actor, name,
+                   time_scale=reader.number("time_scale", 1.0, 0.05, 20.0), line=reader.line("animation"))
+
+    def _transparency(self, reader: _TableReader, where: tuple, actor: str, definition: Any,
+                      group: str | None) -> Cue | None:
+        value = reader.number("transparency", 0.0, 0.0, 1.0)
         if group is None:
-            r.problem(None, "a transparency cue needs group = \"…\"")
+            reader.problem(None, "a transparency cue needs group = \"…\"")
             return None
-        if d.actions.group(group) is None:
-            r.problem("group", f"actor {actor} has no action group {group!r}")
+        if not self._has_group(reader, "group", group, actor, definition):
             return None
-        return Cue(at, beat, "transparency", actor, group, group, value=value, line=r.line("transparency"))
-    # stop: a group's running action falls out
-    name = r.text("stop")
-    if not name:
-        return None
-    if d.actions.group(name) is None:
-        r.problem("stop", f"actor {actor} has no action group {name!r} to stop")
-        return None
-    return Cue(at, beat, "stop", actor, name, name, line=r.line("stop"))
+        return Cue(where[0], where[1], "transparency", actor, group, group, value=value,
+                   line=reader.line("transparency"))
+
+    def _stop(self, reader: _TableReader, where: tuple, actor: str, definition: Any,
+              group: str | None) -> Cue | None:
+        # a group's running action falls out
+        name = reader.text("stop")
+        if not name or not self._has_group(reader, "stop", name, actor, definition, " to stop"):
+            return None
+        return Cue(where[0], where[1], "stop", actor, name, name, line=reader.line("stop"))
+
+    _KINDS = {"action": _action, "animation": _animation, "transparency": _transparency, "stop": _stop}
+
+    def _clip_names(self, definition: Any) -> tuple[str, ...] | None:
+        """The actor's body clips, None when its model cannot be read here (a
+        missing asset is the stage's problem, not the performance file's)."""
+        if definition.name not in self._clips:
+            try:
+                from aria.stage.clips import load_actor_clips
+                self._clips[definition.name] = tuple(load_actor_clips(definition))
+            except Exception:
+                self._clips[definition.name] = None
+        return self._clips[definition.name]
 
 
-def default_performance(music: str | Path, actors: dict | None = None, language: str | None = None,
+def default_performance(music: str | Path, actors: Mapping | None = None, language: str | None = None,
                         use_cache: bool = True) -> Performance:
     """A performance for a bare MusicXML file, no cues: one vocal part is
     Giggio's; of two, the lower (by median pitch) is Giggio's, the tenor, and
     the higher Valquiria's, the soprano; they stand side by side."""
-    from aria.actor import load_actor
     from aria.intelligence.score.cache import load_score
     from aria.intelligence.score.language import musicxml_language
 
@@ -509,7 +612,7 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
     found = musicxml_language(music)
     language = (language or (found.code if found else None) or "it").lower()
     score, _ = load_score(music, 1, language, use_cache, strict=False)
-    loaded = dict(actors or {})
+    loaded = actors if isinstance(actors, ActorCache) else ActorCache(actors or {})
     cast, names = [], {}
     parts = list(score.vocal[:2])
     if len(parts) == 2:
@@ -518,7 +621,7 @@ def default_performance(music: str | Path, actors: dict | None = None, language:
             return pitches[len(pitches) // 2]
         parts.sort(key=median)
     for i, actor in enumerate(("giggio", "valquiria")):
-        definition = loaded.get(actor) or load_actor(actor)
+        definition = loaded.load(actor)
         names[actor] = definition.name
         part = parts[i].name if i < len(parts) else None
         cast.append(CastMember(actor, part, x=(-0.65 if i == 0 else 0.65), facing=(15 if i == 0 else -15)))
