@@ -321,7 +321,7 @@ def live_fluidsynth_jitter(seconds: float = 6.0, load: int = 0) -> dict[str, flo
     from aria.music.fluid import fluidsynth_available, find_soundfont
     if not fluidsynth_available():
         return None
-    from aria.performing.audio import FluidSynthPort
+    from aria.music.fluid_port import FluidSynthPort
     clock, beats = thirty_seconds(seconds)
     with tempfile.TemporaryDirectory() as folder:
         port = FluidSynthPort(find_soundfont(), "file", file=f"{folder}/out.raw")

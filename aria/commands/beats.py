@@ -149,7 +149,7 @@ class _LiveAccompaniment:
         from aria.errors import FileError
         from aria.music.notes import read_midi_file
         from aria.music.scheduler import Accompaniment
-        from aria.performing.audio import open_live_synth
+        from aria.music.live import open_live_synth
         try:
             notes = read_midi_file(args.accompany)
         except FileError as exc:

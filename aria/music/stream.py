@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import mido
 import numpy as np
 
+from aria.music.drivers import audio_drivers
 from aria.music.synth import Voice, note_samples
 
 
@@ -170,8 +171,7 @@ def player_command(rate: int = 44100, drivers: list[str] | None = None,
     input on this machine's sound server or device, or None. ``drivers`` are
     the sound systems present (``pipewire``, ``pulseaudio``, ``alsa``)."""
     if drivers is None:
-        from aria.performing.audio import _drivers
-        drivers = _drivers()
+        drivers = audio_drivers()
     r = str(int(rate))
     options = {
         "pipewire": ("pw-cat", ["--playback", "--format", "f32", "--channels", "1", "--rate", r,

@@ -19,7 +19,8 @@ from aria.intelligence.devices.base import Adapter
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.profile import Profile, load_profile
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
-from aria.performing.production import PROFILES, shifted_to_zero
+from aria.intelligence.devices.log import shifted_to_zero
+from aria.performing.production import PROFILES
 
 WINDOW_SOURCES = ("mouse", "tap")
 
@@ -115,10 +116,10 @@ def detect_baton(clock: Callable[[], float] | None = None, folder: Path = PROFIL
             present = (d.get("vendor_id"), d.get("product_id")) in hid_found
         elif p.adapter == "midi":
             if midi_inputs is None:
-                from aria.performing.audio import _quiet_stderr
+                from aria.music.drivers import quiet_stderr
                 try:
                     import mido
-                    with _quiet_stderr():       # rtmidi prints ALSA's complaints where there is no sequencer
+                    with quiet_stderr():       # rtmidi prints ALSA's complaints where there is no sequencer
                         midi_inputs = list(mido.get_input_names())
                 except Exception:
                     midi_inputs = []

@@ -40,7 +40,8 @@ import math
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.log import read_log
 from aria.performing.kiosk_profile import KioskProfile
-from aria.performing.production import DEFAULT_LOG, shifted_to_zero
+from aria.intelligence.devices.log import shifted_to_zero
+from aria.performing.production import DEFAULT_LOG
 from aria.show import Frame
 
 END_HOLD = 3.0          # seconds after the last note before going back to the start

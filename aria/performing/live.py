@@ -31,7 +31,8 @@ from aria.intelligence.devices.base import close_quietly
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
 from aria.performing.baton import Baton
-from aria.performing.production import EventFeeder, Production
+from aria.intelligence.devices.log import EventFeeder
+from aria.performing.production import Production
 from aria.show import Frame, RealTimeClock
 from aria.supervise import Supervisor
 
@@ -362,7 +363,7 @@ class LiveShow:
                 raise RuntimeError(f"cannot open MIDI output {o.midi_out!r}: {exc}") from None
             self.say(f"accompaniment to MIDI port {self.midi_port.name}")
         elif o.audio:
-            from aria.performing.audio import open_live_synth
+            from aria.music.live import open_live_synth
             self.audio_port, why = open_live_synth(o.soundfont)
             self.say(f"accompaniment: {why}")
         if o.audio and o.voices and self.production.performance.singers():

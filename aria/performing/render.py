@@ -23,7 +23,8 @@ import numpy as np
 
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
 from aria.performing.encode import MuxedVideoWriter, mux_audio
-from aria.performing.production import DEFAULT_LOG, EventFeeder, Production, conducted_clock, shifted_to_zero
+from aria.intelligence.devices.log import EventFeeder, shifted_to_zero
+from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
 
 RATE = 44100
 TAIL = 2.0          # seconds rendered after the last note (the piano rings out)

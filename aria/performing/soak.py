@@ -50,7 +50,8 @@ from aria.intelligence.devices.log import read_log
 from aria.performing.baton import Baton
 from aria.performing.kiosk_profile import KioskProfile
 from aria.performing.live import LiveOptions, LiveShow
-from aria.performing.production import LOGS, shifted_to_zero
+from aria.intelligence.devices.log import shifted_to_zero
+from aria.performing.production import LOGS
 
 
 class VirtualClock:

@@ -188,7 +188,7 @@ def conducted_lines(specs: Sequence[SingerSpec], events: Sequence, settings, fps
     Returns (a builder per singer, the conductor)."""
     from aria.intelligence.conductor.session import Conductor
     from aria.intelligence.score.singing import SingerTrack
-    from aria.performing.production import EventFeeder
+    from aria.intelligence.devices.log import EventFeeder
 
     conductor = Conductor(settings)
     clock = conductor.clock

@@ -128,7 +128,7 @@ def open_live_voices(rate: int = RATE, seed: int = 0) -> tuple[object | None, Li
     """(a port playing the voices through a player program of their own —
     ``$ARIA_VOICE_PLAYER``, else the sound server's — the voices, what it
     is); the port None, with why, where there is no audio device."""
-    from aria.performing.audio import open_builtin_synth
+    from aria.music.live import open_builtin_synth
     voices = LiveVoices(rate, seed, gain=0.5)
     port, what = open_builtin_synth(rate, synth=voices, variable="ARIA_VOICE_PLAYER", block=BLOCK)
     if port is not None:

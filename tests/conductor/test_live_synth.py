@@ -129,7 +129,7 @@ def test_player_command_picks_the_sound_system_present():
 
 
 def test_live_audio_without_fluidsynth_plays_the_builtin_synth_through_the_player(tmp_path, monkeypatch):
-    from aria.performing.audio import open_live_synth
+    from aria.music.live import open_live_synth
     path = tmp_path / "live.f32"
     monkeypatch.setenv("ARIA_AUDIO_PLAYER", f"sh -c 'cat > {path}'")
     port, what = open_live_synth()
@@ -148,7 +148,7 @@ def test_live_audio_without_fluidsynth_plays_the_builtin_synth_through_the_playe
 
 
 def test_a_player_command_that_cannot_run_is_a_one_line_reason(monkeypatch):
-    from aria.performing.audio import open_live_synth
+    from aria.music.live import open_live_synth
     monkeypatch.setenv("ARIA_AUDIO_PLAYER", "sh -c 'cat > x")          # unbalanced quote
     port, why = open_live_synth()
     assert port is None and "ARIA_AUDIO_PLAYER is not a command line" in why and "\n" not in why
@@ -290,7 +290,7 @@ def _energy_onsets(samples: np.ndarray, window: int = 128, hop: int = 8) -> list
 def test_live_fluidsynth_places_notes_at_their_due_time_on_its_own_sample_clock(tmp_path):
     pytest.importorskip("fluidsynth")   # setup.sh installs it
     from aria.music.fluid import find_soundfont
-    from aria.performing.audio import FluidSynthPort
+    from aria.music.fluid_port import FluidSynthPort
     soundfont = find_soundfont()
     assert soundfont is not None, "scripts/setup.sh installs timgm6mb-soundfont"
     path = tmp_path / "live.raw"

@@ -93,7 +93,8 @@ def test_the_beat_does_not_move_after_days_of_uptime():
     import dataclasses
 
     from aria.intelligence.devices.log import read_log
-    from aria.performing.production import DEFAULT_LOG, Production, conducted_clock, shifted_to_zero
+    from aria.intelligence.devices.log import shifted_to_zero
+    from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
     events = [e for e in shifted_to_zero(read_log(DEFAULT_LOG).events) if e.t < 25.0]
     settings = Production(None).settings
     start = conducted_clock(events, settings)

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from aria.performing.encode import probe, read_frames
-from aria.performing.production import DEFAULT_LOG, EventFeeder, Production, conducted_clock
+from aria.intelligence.devices.log import EventFeeder
+from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
 from aria.performing.render import open_recording
 
 from e2e_fixtures import aria, audio_samples, mouth_centres, openness

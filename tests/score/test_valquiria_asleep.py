@@ -8,7 +8,8 @@ import math
 
 import numpy as np
 
-from aria.performing.production import DEFAULT_LOG, EventFeeder, Production
+from aria.intelligence.devices.log import EventFeeder
+from aria.performing.production import DEFAULT_LOG, Production
 from aria.performing.render import open_recording
 
 FPS = 6.0

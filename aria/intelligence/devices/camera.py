@@ -37,7 +37,7 @@ from aria.intelligence.devices.base import Adapter, DeviceLost
 from aria.intelligence.devices.events import Event
 
 if TYPE_CHECKING:
-    from aria.intelligence.devices.sources import FileSource
+    from aria.intelligence.devices.log import FileSource
 
 TRACKERS = ("bright", "colour", "motion")
 
@@ -140,7 +140,7 @@ def read_video_file(path: str | Path, settings: TrackerSettings = TrackerSetting
     """Every frame of a video tracked: the samples on the video's own clock."""
     import cv2
 
-    from aria.intelligence.devices.sources import FileSource
+    from aria.intelligence.devices.log import FileSource
     path = Path(path)
     if not path.is_file():
         raise FileError.single(path, 0, "no such video file")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +19,16 @@ from aria.intelligence.devices.events import BadEvent, Event
 from aria.jsonlines import JsonLinesWriter
 
 LOG_VERSION = 1
+
+
+@dataclass
+class FileSource:
+    """Events read from a file (a log, a CSV, a tracked video) on its own
+    clock, with how many lines were malformed and the file's header."""
+
+    events: list[Event]
+    malformed: int
+    header: dict
 
 
 class LogWriter(JsonLinesWriter):
@@ -100,3 +110,43 @@ def replay(events: Iterable[Event], sink: Callable[[Event], Any], speed: float |
 def iter_events(log: DeviceLog, kinds: Iterable[str] | None = None) -> Iterator[Event]:
     wanted = None if kinds is None else set(kinds)
     return (e for e in log.events if wanted is None or e.kind in wanted)
+
+
+class EventFeeder:
+    """A recorded list of events handed to a sink (the conductor, a hub) as
+    the show's time reaches them: ``feeder(t)`` sends every event with a
+    (shifted) time ≤ t. Deterministic: the same frames get the same events."""
+
+    def __init__(self, events: Iterable[Event], sink: Callable[[Event], object], offset: float = 0.0):
+        # shared, not copied: a kiosk replays its attract log every few minutes for a season;
+        # each event is shifted when it is sent
+        self.events = events if isinstance(events, (list, tuple)) else list(events)
+        self.offset = offset
+        self.sink = sink
+        self.position = 0
+
+    def __call__(self, t: float) -> int:
+        sent = 0
+        due = t + 1e-9 - self.offset
+        while self.position < len(self.events) and self.events[self.position].t <= due:
+            event = self.events[self.position]
+            self.sink(dataclasses.replace(event, t=event.t + self.offset) if self.offset else event)
+            self.position += 1
+            sent += 1
+        return sent
+
+    @property
+    def done(self) -> bool:
+        return self.position >= len(self.events)
+
+    @property
+    def last_time(self) -> float:
+        return self.events[-1].t + self.offset if self.events else 0.0
+
+
+def shifted_to_zero(events: Sequence[Event]) -> list[Event]:
+    """The events with the first at time 0 (a log's own clock may start anywhere)."""
+    if not events:
+        return []
+    t0 = events[0].t
+    return [dataclasses.replace(e, t=e.t - t0) for e in events]

@@ -7,13 +7,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 from aria.errors import FileError
 from aria.intelligence.devices.base import Adapter
 from aria.intelligence.devices.events import Event
-from aria.intelligence.devices.log import read_log
+from aria.intelligence.devices.log import FileSource, read_log
 from aria.intelligence.devices.profile import Axes, Profile
 from aria.intelligence.devices.records import CsvRecords
 
@@ -22,13 +21,6 @@ SCHEMES = ("csv", "log", "video", "serial", "midi", "osc", "camera")
 
 class SourceError(ValueError):
     pass
-
-
-@dataclass
-class FileSource:
-    events: list[Event]
-    malformed: int
-    header: dict
 
 
 def read_csv_file(path: str | Path, axes: Axes = Axes(), rate: float = 100.0) -> FileSource:

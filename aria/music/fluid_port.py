@@ -1,56 +1,20 @@
-"""Live sound for ``aria perform`` without a MIDI port: FluidSynth playing
-through its own audio driver (PulseAudio, PipeWire, ALSA), as a mido output
-the accompaniment scheduler sends to; without FluidSynth or a soundfont,
-the built-in synthesizer through a player program (``pw-cat``, ``pacat``,
-``aplay``; or the command in ``$ARIA_AUDIO_PLAYER``, which reads raw mono
-float32 at 44.1 kHz). Where there is no audio device either, the
-performance goes on silent and says so."""
+"""FluidSynth as a mido output port, playing through an audio driver on its
+own sequencer and sample clock (the accompaniment scheduler sends to it as
+to any MIDI port); :mod:`aria.music.fluid` finds and loads the library and
+the soundfont."""
 
 from __future__ import annotations
 
 import collections
-import contextlib
 import functools
-import glob
-import os
-import shlex
 import threading
 import time
 from collections.abc import Callable
 
 import mido
 
-from aria.music.fluid import find_soundfont, fluidsynth_missing, load_fluidsynth, select_general_midi, send_message
-
-
-def _drivers() -> list[str]:
-    """Audio drivers worth trying here (probing the others only prints errors)."""
-    found = []
-    runtime = os.environ.get("XDG_RUNTIME_DIR", "")
-    if os.environ.get("PULSE_SERVER") or (runtime and os.path.exists(os.path.join(runtime, "pulse"))):
-        found.append("pulseaudio")
-    if runtime and glob.glob(os.path.join(runtime, "pipewire-*")):
-        found.append("pipewire")
-    if glob.glob("/dev/snd/pcm*"):
-        found.append("alsa")
-    return found
-
-
-@contextlib.contextmanager
-def _quiet_stderr():
-    """The C library prints its failed attempts on fd 2: hide them."""
-    try:
-        saved = os.dup(2)
-    except OSError:
-        yield
-        return
-    try:
-        with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), 2)
-            yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+from aria.music.drivers import quiet_stderr
+from aria.music.fluid import load_fluidsynth, select_general_midi, send_message
 
 
 class FluidSynthPort(mido.ports.BaseOutput):
@@ -76,7 +40,7 @@ class FluidSynthPort(mido.ports.BaseOutput):
             # the soundfont before the driver: a driver rendering while it loads
             # has put non-finite samples out (seen with the file driver)
             select_general_midi(self._fs, soundfont)
-            with _quiet_stderr():
+            with quiet_stderr():
                 self._driver = fluidsynth.new_fluid_audio_driver(self._fs.settings, self._fs.synth)
             if not self._driver:
                 raise OSError(f"FluidSynth cannot open the {driver} audio device")
@@ -187,40 +151,3 @@ def _control_change():
         return None
     return fluidsynth.cfunc("fluid_event_control_change", None, ("evt", c_void_p, 1), ("channel", c_int, 1),
                             ("control", c_short, 1), ("val", c_short, 1))
-
-
-def open_live_synth(soundfont: str | None = None) -> tuple[mido.ports.BaseOutput | None, str]:
-    """(port, what it is) — or (None, why there is no sound)."""
-    why = fluidsynth_missing(soundfont)
-    if why is None and not os.environ.get("ARIA_AUDIO_PLAYER", "").strip():
-        path = find_soundfont(soundfont)
-        for driver in _drivers():
-            try:
-                return FluidSynthPort(path, driver), f"FluidSynth through {driver}"
-            except Exception:
-                continue
-    port, what = open_builtin_synth()
-    if port is not None:
-        return port, what if why is None else f"{what} ({why})"
-    return None, f"silent: {what}" + (f"; {why}" if why else "") + " (use --midi-out PORT; aria render mixes the sound in)"
-
-
-def open_builtin_synth(rate: int = 44100, synth=None, variable: str = "ARIA_AUDIO_PLAYER",
-                       block: int = 256) -> tuple[mido.ports.BaseOutput | None, str]:
-    """The built-in synthesizer playing live through a player program
-    (``synth``: another block renderer instead, such as the singing voices,
-    with its own ``variable`` naming a player command)."""
-    from aria.music.stream import LiveSynthPort, PlayerSink, player_command
-    custom = os.environ.get(variable, "").strip()
-    try:
-        command = shlex.split(custom) if custom else player_command(rate)
-    except ValueError as exc:   # unbalanced quotes in the variable
-        return None, f"{variable} is not a command line ({exc})"
-    if not command:
-        return None, "no audio device or player program (pw-cat, pacat, aplay) here"
-    try:
-        sink = PlayerSink(command)
-    except OSError as e:
-        return None, f"cannot start {command[0]}: {e.strerror or e}"
-    what = "built-in synthesizer" if synth is None else "voices"
-    return LiveSynthPort(sink, rate=rate, block=block, synth=synth), f"{what} through {os.path.basename(command[0])}"
