@@ -179,3 +179,44 @@ def test_the_checks_catch_what_they_are_for(tmp_path):
                          "| high | `aria.high` |\n<!-- /layers -->")
     assert layers.rooms[layers.room_of("aria.high")] > layers.rooms[layers.room_of(name)]
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+# -- no function over 80 lines ---------------------------------------------------------------
+
+MAX_FUNCTION_LINES = 80
+# The commands' argument tables (one add_argument per option) may run long.
+ARGUMENT_TABLES = {"add_arguments"}
+# Other helpers' branches bring these under the limit; the lead removes each
+# entry when that branch is merged (wt17v: stage/gltf.py, wt14: conductor/simulate.py).
+KNOWN_LONG = {("aria/stage/gltf.py", "_model"), ("aria/intelligence/conductor/simulate.py", "camera_take")}
+
+
+def long_functions(root: Path = PACKAGE) -> list[tuple[str, str, int]]:
+    """(file, function, lines) of every function or method longer than the limit."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > MAX_FUNCTION_LINES:
+                    found.append((path.relative_to(root.parent).as_posix(), node.name, lines))
+    return found
+
+
+def test_no_function_is_over_80_lines():
+    found = long_functions()
+    over = [(file, name, lines) for file, name, lines in found
+            if name not in ARGUMENT_TABLES and (file, name) not in KNOWN_LONG]
+    assert over == [], "split these (no function over 80 lines): " + ", ".join(
+        f"{file}:{name} ({lines})" for file, name, lines in over)
+    stale = KNOWN_LONG - {(file, name) for file, name, _ in found}
+    assert not stale, f"under the limit now: remove {sorted(stale)} from KNOWN_LONG"
+
+
+def test_the_length_check_measures_decorators_out_and_nested_functions_in(tmp_path):
+    package = tmp_path / "aria"
+    package.mkdir()
+    body = "\n".join(f"    x{i} = {i}" for i in range(MAX_FUNCTION_LINES))
+    (package / "m.py").write_text(f"@staticmethod\ndef long():\n{body}\n\ndef short():\n    def inner():\n"
+                                  "        pass\n", encoding="utf-8")
+    assert long_functions(package) == [("aria/m.py", "long", MAX_FUNCTION_LINES + 1)]

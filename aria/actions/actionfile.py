@@ -175,6 +175,101 @@ def parse_micro_action(tokens: list[str], line: int = 0) -> MicroActionDef:
     return MicroActionDef(expression, tstart, tin, tdur, tout, curve, trigger, line)
 
 
+class _ActionFileParser:
+    """One action file, line by line: groups, their actions, the micro-actions
+    under each; every mistake kept with its line."""
+
+    def __init__(self, path: str, known_expression: Callable[[str], bool] | None):
+        self.path, self.known_expression = path, known_expression
+        self.problems: list[Problem] = []
+        self.groups: list[dict] = []
+        self.group_names: set[str] = set()
+        self.current_action: dict | None = None
+
+    def line(self, number: int, tokens: list[str]) -> None:
+        keyword = tokens[0].casefold()
+        try:
+            if keyword == "actiongroup":
+                self.group(number, tokens)
+            elif keyword == "action":
+                self.action(number, tokens)
+            else:
+                if self.current_action is None:
+                    raise ValueError(f"micro-action {tokens[0]!r} outside an Action"
+                                     if self.groups else f"{tokens[0]!r} before any ActionGroup")
+                self.micro(tokens, number)
+        except ValueError as exc:
+            self.problems.append(Problem(self.path, number, str(exc)))
+
+    def group(self, number: int, tokens: list[str]) -> None:
+        self.current_action = None
+        if len(tokens) < 2:
+            raise ValueError("ActionGroup needs a name")
+        name = tokens[1]
+        if name == ALL_GROUP:
+            raise ValueError(f"group name {ALL_GROUP!r} is reserved for the group of all actions")
+        if name in self.group_names:
+            raise ValueError(f"group {name!r} defined twice")
+        self.group_names.add(name)
+        args = tokens[2:]
+        alpha = 0.0
+        if args and _is_number(args[0]):
+            alpha = float(args.pop(0))
+            if not 0.0 <= alpha <= 1.0:
+                raise ValueError(f"alpha (transparency) must be in [0, 1], got {alpha:g}")
+        if len(args) > 1:
+            raise ValueError(f"unexpected {' '.join(args[1:])!r} after the default action")
+        self.groups.append({"name": name, "alpha": alpha, "default": args[0] if args else None,
+                            "actions": [], "names": set(), "line": number})
+
+    def action(self, number: int, tokens: list[str]) -> None:
+        self.current_action = None
+        if not self.groups:
+            raise ValueError("Action before any ActionGroup")
+        if len(tokens) < 2:
+            raise ValueError("Action needs a name and tin tdur tout")
+        name = tokens[1]
+        group = self.groups[-1]
+        if name in group["names"]:
+            raise ValueError(f"action {name!r} defined twice in group {group['name']!r}")
+        tin, tdur, tout = _times(tokens[2:5], ("tin", "tdur", "tout"))
+        action = {"name": name, "tin": tin, "tdur": tdur, "tout": tout, "micro": [], "line": number}
+        group["actions"].append(action)
+        group["names"].add(name)
+        self.current_action = action
+        if len(tokens) > 5:          # Tabela 4.2: the micro-action on the same line
+            self.micro(tokens[5:], number)
+
+    def micro(self, tokens: list[str], number: int) -> None:
+        micro = parse_micro_action(tokens, number)
+        if self.known_expression is not None and not self.known_expression(micro.expression):
+            raise ValueError(f"unknown expression {micro.expression!r}")
+        self.current_action["micro"].append(micro)
+
+    def check_defaults(self) -> None:
+        for group in self.groups:
+            default = group["default"]
+            if default is not None and default not in group["names"]:
+                self.problems.append(Problem(self.path, group["line"], f"default action {default!r} is not an "
+                                                                       f"action of group {group['name']!r}"))
+            elif default is not None:
+                action = next(a for a in group["actions"] if a["name"] == default)
+                if action["tin"] + action["tdur"] <= 0 < action["tout"]:
+                    # it would fall the instant it starts, and return at once: the frame loop froze
+                    self.problems.append(Problem(
+                        self.path, action["line"], f"default action {default!r} of group {group['name']!r} falls "
+                        "as it starts (tin + tdur is 0): give it a rise or hold, or make all three times 0 "
+                        "(runs until stopped)"))
+
+    def result(self) -> ActionFile:
+        return ActionFile(self.path, tuple(
+            GroupDef(g["name"], g["alpha"], g["default"],
+                     tuple(ActionDef(a["name"], g["name"], a["tin"], a["tdur"], a["tout"], tuple(a["micro"]),
+                                     a["line"]) for a in g["actions"]),
+                     g["line"])
+            for g in self.groups))
+
+
 def parse_action_file(text: str, path: str | Path = "<actions>",
                       known_expression: Callable[[str], bool] | None = None) -> ActionFile:
     """Parse a whole file; raise :class:`FileError` listing every mistake.
@@ -182,92 +277,15 @@ def parse_action_file(text: str, path: str | Path = "<actions>",
     ``known_expression`` checks micro-action expression names against an actor
     (created expressions and basic-library channels); without it only syntax is
     checked."""
-    path = str(path)
-    problems: list[Problem] = []
-    groups: list[dict] = []
-    group_names: set[str] = set()
-    current_action: dict | None = None
-
-    def problem(line: int, message: str) -> None:
-        problems.append(Problem(path, line, message))
-
-    def add_micro(tokens: list[str], number: int) -> None:
-        micro = parse_micro_action(tokens, number)
-        if known_expression is not None and not known_expression(micro.expression):
-            raise ValueError(f"unknown expression {micro.expression!r}")
-        current_action["micro"].append(micro)
-
+    parser = _ActionFileParser(str(path), known_expression)
     for number, raw in enumerate(text.splitlines(), start=1):
         stripped = raw.strip()
-        if not stripped or stripped.startswith("#"):
-            continue
-        tokens = stripped.split()
-        keyword = tokens[0].casefold()
-        try:
-            if keyword == "actiongroup":
-                current_action = None
-                if len(tokens) < 2:
-                    raise ValueError("ActionGroup needs a name")
-                name = tokens[1]
-                if name == ALL_GROUP:
-                    raise ValueError(f"group name {ALL_GROUP!r} is reserved for the group of all actions")
-                if name in group_names:
-                    raise ValueError(f"group {name!r} defined twice")
-                group_names.add(name)
-                args = tokens[2:]
-                alpha = 0.0
-                if args and _is_number(args[0]):
-                    alpha = float(args.pop(0))
-                    if not 0.0 <= alpha <= 1.0:
-                        raise ValueError(f"alpha (transparency) must be in [0, 1], got {alpha:g}")
-                if len(args) > 1:
-                    raise ValueError(f"unexpected {' '.join(args[1:])!r} after the default action")
-                groups.append({"name": name, "alpha": alpha, "default": args[0] if args else None,
-                               "actions": [], "names": set(), "line": number})
-            elif keyword == "action":
-                current_action = None
-                if not groups:
-                    raise ValueError("Action before any ActionGroup")
-                if len(tokens) < 2:
-                    raise ValueError("Action needs a name and tin tdur tout")
-                name = tokens[1]
-                group = groups[-1]
-                if name in group["names"]:
-                    raise ValueError(f"action {name!r} defined twice in group {group['name']!r}")
-                tin, tdur, tout = _times(tokens[2:5], ("tin", "tdur", "tout"))
-                action = {"name": name, "tin": tin, "tdur": tdur, "tout": tout, "micro": [], "line": number}
-                group["actions"].append(action)
-                group["names"].add(name)
-                current_action = action
-                if len(tokens) > 5:          # Tabela 4.2: the micro-action on the same line
-                    add_micro(tokens[5:], number)
-            else:
-                if current_action is None:
-                    raise ValueError(f"micro-action {tokens[0]!r} outside an Action"
-                                     if groups else f"{tokens[0]!r} before any ActionGroup")
-                add_micro(tokens, number)
-        except ValueError as exc:
-            problem(number, str(exc))
-
-    for group in groups:
-        default = group["default"]
-        if default is not None and default not in group["names"]:
-            problem(group["line"], f"default action {default!r} is not an action of group {group['name']!r}")
-        elif default is not None:
-            action = next(a for a in group["actions"] if a["name"] == default)
-            if action["tin"] + action["tdur"] <= 0 < action["tout"]:
-                # it would fall the instant it starts, and return at once: the frame loop froze
-                problem(action["line"], f"default action {default!r} of group {group['name']!r} falls as it "
-                                        "starts (tin + tdur is 0): give it a rise or hold, or make all three "
-                                        "times 0 (runs until stopped)")
-    if problems:
-        raise FileError(problems)
-    return ActionFile(path, tuple(
-        GroupDef(g["name"], g["alpha"], g["default"],
-                 tuple(ActionDef(a["name"], g["name"], a["tin"], a["tdur"], a["tout"], tuple(a["micro"]), a["line"])
-                       for a in g["actions"]),
-                 g["line"])
-        for g in groups))
+        if stripped and not stripped.startswith("#"):
+            parser.line(number, stripped.split())
+    parser.check_defaults()
+    if parser.problems:
+        raise FileError(parser.problems)
+    return parser.result()
 
 
 def load_action_file(path: str | Path, known_expression: Callable[[str], bool] | None = None) -> ActionFile:

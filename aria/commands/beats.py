@@ -41,18 +41,64 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
 
 
-def run(args: argparse.Namespace) -> int:
+def _usage_error(args: argparse.Namespace) -> str | None:
     if args.speed is not None and args.speed <= 0:
-        print("aria beats: --speed must be positive", file=sys.stderr)
-        return 2
+        return "--speed must be positive"
     if args.play and (not args.accompany or args.wav):
-        print("aria beats: --play needs --accompany MIDI (and no --wav)", file=sys.stderr)
-        return 2
+        return "--play needs --accompany MIDI (and no --wav)"
     if not args.play and bool(args.accompany) != bool(args.wav):
-        print("aria beats: --accompany and --wav go together", file=sys.stderr)
-        return 2
+        return "--accompany and --wav go together"
     if args.record and same_file(args.record, args.baton.partition(":")[2]):
-        print(f"aria beats: --record {args.record} is the --baton log: recording would overwrite it", file=sys.stderr)
+        return f"--record {args.record} is the --baton log: recording would overwrite it"
+    return None
+
+
+def _follow(args: argparse.Namespace, source, sink, live: "_LiveAccompaniment | None") -> tuple[int, bool]:
+    """Feed the source's events to ``sink``: (malformed records, whether a device never opened)."""
+    if isinstance(source, FileSource):
+        if live is not None:
+            # heard as it is conducted: live speed, on the clock the music plays by
+            replay(source.events, sink, speed=1.0, restamp=True)
+        else:
+            replay(source.events, sink, speed=args.speed)
+        return source.malformed, False
+    runner = DeviceRunner(source, sink, on_status=lambda line: print(f"aria beats: {line}", file=sys.stderr,
+                                                                     flush=True))
+    end = None if args.seconds is None else time.monotonic() + args.seconds
+    try:
+        runner.run(until=lambda: end is not None and time.monotonic() >= end)
+    except KeyboardInterrupt:
+        pass
+    return source.stats.malformed, not runner.ever_open
+
+
+def _report(args: argparse.Namespace, conductor: Conductor, file_clock: bool) -> None:
+    """The beats, tempo and dynamics (a table, or JSON), and --wav's render."""
+    # a file's beats on the file's own clock; a live device's from its first event
+    summary = conductor.summary(from_start=not file_clock)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        clock = "s, the source's clock" if file_clock else "s from the start"
+        print(f"{'beat':>5} {'time (' + clock + ')':>10} {'tempo':>8} {'dynamics':>8}")
+        for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
+            print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
+        print(f"{len(conductor.beats)} beats", file=sys.stderr)
+    if args.wav:                 # (with --play the accompaniment was heard as it was conducted)
+        from aria.music.fluid import render_best
+        from aria.music.notes import read_midi_file
+        from aria.music.synth import accompaniment_messages, write_wav
+        notes = read_midi_file(args.accompany)
+        samples, which = render_best(accompaniment_messages(notes, conductor.clock), start=conductor.origin or 0.0,
+                                     soundfont=args.soundfont)
+        write_wav(args.wav, samples)
+        print(f"aria beats: {len(notes)} notes on the conducted clock → {args.wav} ({which})", file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    problem = _usage_error(args)
+    if problem is not None:
+        print(f"aria beats: {problem}", file=sys.stderr)
         return 2
     profile = load_profile(args.profile) if args.profile else None
     settings = profile.conductor if profile is not None else FollowerSettings()
@@ -81,50 +127,14 @@ def run(args: argparse.Namespace) -> int:
             writer.close()
         return 1
     sink = conductor.handle if writer is None else (lambda e: (writer.write(e), conductor.handle(e)))
-    malformed = 0
-    never_opened = False
     try:
-        if isinstance(source, FileSource):
-            if live is not None:
-                # heard as it is conducted: live speed, on the clock the music plays by
-                replay(source.events, sink, speed=1.0, restamp=True)
-            else:
-                replay(source.events, sink, speed=args.speed)
-            malformed = source.malformed
-        else:
-            runner = DeviceRunner(source, sink, on_status=lambda line: print(f"aria beats: {line}", file=sys.stderr,
-                                                                             flush=True))
-            end = None if args.seconds is None else time.monotonic() + args.seconds
-            try:
-                runner.run(until=lambda: end is not None and time.monotonic() >= end)
-            except KeyboardInterrupt:
-                pass
-            malformed = source.stats.malformed
-            never_opened = not runner.ever_open
+        malformed, never_opened = _follow(args, source, sink, live)
     finally:
         if writer is not None:
             writer.close()
         if live is not None:
             live.close()
-    # a file's beats on the file's own clock; a live device's from its first event
-    summary = conductor.summary(from_start=not isinstance(source, FileSource))
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        clock = "s, the source's clock" if isinstance(source, FileSource) else "s from the start"
-        print(f"{'beat':>5} {'time (' + clock + ')':>10} {'tempo':>8} {'dynamics':>8}")
-        for b, t, bpm, dyn in zip(conductor.beats, summary["beats"], summary["tempo"], summary["dynamics"]):
-            print(f"{b.index:>5} {t:>10.3f} {bpm:>8.1f} {dyn:>8.2f}")
-        print(f"{len(conductor.beats)} beats", file=sys.stderr)
-    if args.wav:                 # (with --play the accompaniment was heard as it was conducted)
-        from aria.music.fluid import render_best
-        from aria.music.notes import read_midi_file
-        from aria.music.synth import accompaniment_messages, write_wav
-        notes = read_midi_file(args.accompany)
-        samples, which = render_best(accompaniment_messages(notes, conductor.clock), start=conductor.origin or 0.0,
-                                     soundfont=args.soundfont)
-        write_wav(args.wav, samples)
-        print(f"aria beats: {len(notes)} notes on the conducted clock → {args.wav} ({which})", file=sys.stderr)
+    _report(args, conductor, isinstance(source, FileSource))
     if malformed or conductor.errors:
         print(f"aria beats: {malformed + conductor.errors} malformed records dropped", file=sys.stderr)
     if never_opened:

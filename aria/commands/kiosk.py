@@ -79,25 +79,16 @@ def run(args: argparse.Namespace) -> int:
     return _install(args, default_state_dir())
 
 
-def install_files(config: Path, state: Path, perform_args: list[str], python: str = sys.executable) -> dict[str, str]:
-    """The files ``aria kiosk install`` writes: path (under ``config``) → text."""
-    perform = [python, "-m", "aria", "perform", "--kiosk", *perform_args]
-    if "--kiosk-profile" not in perform_args:
-        profile = config / "aria" / "kiosk.toml"
-        perform += ["--kiosk-profile", str(profile)]
-    exec_line = shlex.join(perform)
-    log = state / "kiosk.log"
-    supervise = shlex.join([python, "-m", "aria", "kiosk", "supervise", "--", *perform])
-    files = {
-        f"systemd/user/{UNIT}": f"""[Unit]
+# The files `aria kiosk install` writes, filled in by install_files (str.format: {{ }} are braces).
+_SERVICE = """[Unit]
 Description=Aria kiosk: virtual singers that follow a conductor
 After=graphical-session.target
 
 [Service]
 Type=notify
 NotifyAccess=main
-WorkingDirectory={ROOT}
-Environment=XDG_STATE_HOME={state.parent}
+WorkingDirectory={root}
+Environment=XDG_STATE_HOME={state_home}
 ExecStart={exec_line}
 # a crash: started again in a second; a frozen frame loop (no watchdog ping for 6 s): killed and started
 # again, so a visitor waits under 10 s
@@ -111,15 +102,17 @@ StandardError=append:{log}
 [Install]
 # started at login (with `loginctl enable-linger` even before anyone logs in)
 WantedBy=default.target
-""",
-        f"systemd/user/{ROTATE_UNIT}.service": f"""[Unit]
+"""
+
+_ROTATE_SERVICE = """[Unit]
 Description=Rotate the Aria kiosk's log
 
 [Service]
 Type=oneshot
-ExecStart=/usr/sbin/logrotate --state {state / 'logrotate.state'} {config / 'aria' / 'logrotate.conf'}
-""",
-        f"systemd/user/{ROTATE_UNIT}.timer": """[Unit]
+ExecStart=/usr/sbin/logrotate --state {rotate_state} {rotate_config}
+"""
+
+_ROTATE_TIMER = """[Unit]
 Description=Rotate the Aria kiosk's log every day
 
 [Timer]
@@ -128,8 +121,9 @@ Persistent=true
 
 [Install]
 WantedBy=timers.target
-""",
-        "aria/logrotate.conf": f"""# the Aria kiosk's log: one file a day, two weeks kept (copytruncate: the kiosk keeps writing)
+"""
+
+_LOGROTATE = """# the Aria kiosk's log: one file a day, two weeks kept (copytruncate: the kiosk keeps writing)
 {log} {{
     daily
     rotate 14
@@ -139,20 +133,20 @@ WantedBy=timers.target
     delaycompress
     copytruncate
 }}
-""",
-        # a desktop session: the systemd unit when there is a user manager, else our own supervisor
-        "autostart/aria-kiosk.desktop": f"""[Desktop Entry]
+"""
+
+# a desktop session: the systemd unit when there is a user manager, else our own supervisor
+_DESKTOP = """[Desktop Entry]
 Type=Application
 Name=Aria kiosk
 Comment=Virtual singers that follow a conductor (unattended)
-Exec=sh -c {shlex.quote(f"systemctl --user start {UNIT} 2>/dev/null || exec {supervise} >>{shlex.quote(str(log))} 2>&1")}
-Path={ROOT}
+Exec=sh -c {desktop_command}
+Path={root}
 X-GNOME-Autostart-enabled=true
 NoDisplay=true
-""",
-    }
-    if "--kiosk-profile" not in perform_args:
-        files["aria/kiosk.toml"] = f"""# The kiosk's profile: the captions' language and text, where its state goes (docs/perform.md).
+"""
+
+_PROFILE = """# The kiosk's profile: the captions' language and text, where its state goes (docs/perform.md).
 [kiosk]
 language = "en"            # en, pt, es, it, de, fr
 state_dir = "{state}"
@@ -160,6 +154,31 @@ state_dir = "{state}"
 # [captions]               # any caption replaced; {{source}} the baton, {{count}} the count-in beat
 # invite = "Pick up the baton — or raise your hand — and conduct"
 """
+
+
+def install_files(config: Path, state: Path, perform_args: list[str], python: str = sys.executable) -> dict[str, str]:
+    """The files ``aria kiosk install`` writes: path (under ``config``) → text."""
+    perform = [python, "-m", "aria", "perform", "--kiosk", *perform_args]
+    if "--kiosk-profile" not in perform_args:
+        profile = config / "aria" / "kiosk.toml"
+        perform += ["--kiosk-profile", str(profile)]
+    log = state / "kiosk.log"
+    supervise = shlex.join([python, "-m", "aria", "kiosk", "supervise", "--", *perform])
+    fields = {
+        "root": ROOT, "state": state, "state_home": state.parent, "exec_line": shlex.join(perform), "log": log,
+        "rotate_state": state / "logrotate.state", "rotate_config": config / "aria" / "logrotate.conf",
+        "desktop_command": shlex.quote(f"systemctl --user start {UNIT} 2>/dev/null || exec {supervise} "
+                                       f">>{shlex.quote(str(log))} 2>&1"),
+    }
+    files = {
+        f"systemd/user/{UNIT}": _SERVICE.format(**fields),
+        f"systemd/user/{ROTATE_UNIT}.service": _ROTATE_SERVICE.format(**fields),
+        f"systemd/user/{ROTATE_UNIT}.timer": _ROTATE_TIMER,
+        "aria/logrotate.conf": _LOGROTATE.format(**fields),
+        "autostart/aria-kiosk.desktop": _DESKTOP.format(**fields),
+    }
+    if "--kiosk-profile" not in perform_args:
+        files["aria/kiosk.toml"] = _PROFILE.format(**fields)
     return files
 
 

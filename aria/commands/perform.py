@@ -8,8 +8,12 @@ import os
 import signal
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from aria.commands.arguments import BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, parse_size, writable_path
+
+if TYPE_CHECKING:
+    from aria.performing.live import LiveOptions, LiveShow
 
 NAME = "perform"
 HELP = "perform a score live in a window, following a conductor (baton, MIDI, OSC, mouse, taps or a log)"
@@ -64,13 +68,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--windowed", action="store_true", help="kiosk: in a window, not fullscreen")
 
 
-def run(args: argparse.Namespace) -> int:
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        print(NO_DISPLAY.format(why="DISPLAY is not set"), file=sys.stderr)
-        return 1
+def _options(args: argparse.Namespace) -> "tuple[LiveOptions | None, int]":
+    """The live show's options from the arguments, or an exit status (after saying why)."""
+    from aria.performing.live import LiveOptions
     if args.frames is not None and args.frames < 1 or args.seconds is not None and args.seconds <= 0:
         print("aria perform: --frames and --seconds must be positive", file=sys.stderr)
-        return 2
+        return None, 2
     kiosk_profile = None
     if args.kiosk_profile is not None:
         from aria.errors import FileError
@@ -79,15 +82,15 @@ def run(args: argparse.Namespace) -> int:
             kiosk_profile = load_kiosk_profile(args.kiosk_profile)
         except FileError as exc:
             print(exc, file=sys.stderr)
-            return 1
+            return None, 1
     if args.idle is None:
         args.idle = kiosk_profile.idle if kiosk_profile is not None and kiosk_profile.idle else 30.0
     if args.idle <= 0:
         print("aria perform: --idle must be positive", file=sys.stderr)
-        return 2
+        return None, 2
     if args.attract is not None and not args.attract.is_file():
         print(f"{args.attract}:0: no such log file", file=sys.stderr)
-        return 1
+        return None, 1
     vmc = None
     if args.vmc_out:
         from aria.broadcast.vmc import parse_target
@@ -95,47 +98,44 @@ def run(args: argparse.Namespace) -> int:
             vmc = parse_target(args.vmc_out)
         except ValueError as exc:
             print(f"aria perform: --vmc-out {exc}", file=sys.stderr)
-            return 2
+            return None, 2
     if args.ifp:
         from aria.ifp.server import check_bind
         try:
             check_bind(args.bind, args.users, "--users FILE")
         except ValueError as exc:
             print(f"aria perform: {exc}", file=sys.stderr)
-            return 2
+            return None, 2
         # the IFP thread shares the interpreter with the frame loop: a switch interval
         # shorter than the default 5 ms lets it answer between numpy calls
         sys.setswitchinterval(0.0005)
+    return LiveOptions.from_args(args, vmc_out=vmc, kiosk_profile=kiosk_profile), 0
 
+
+def _open(args: argparse.Namespace, options: "LiveOptions") -> "tuple[LiveShow | None, int]":
+    """The live show with its window and parts started, or an exit status."""
     from aria.intelligence.devices.profile import load_profile
     from aria.intelligence.devices.sources import SourceError
     from aria.performing.baton import open_baton
-    from aria.performing.live import LiveOptions, LiveShow
+    from aria.performing.live import LiveShow
+    from aria.show import RealTimeClock
 
     profile = load_profile(args.profile) if args.profile else None      # FileError → path:line: message
-    options = LiveOptions(size=args.size, fullscreen=args.fullscreen or (args.kiosk and not args.windowed),
-                          frames=args.frames, seconds=args.seconds, seed=args.seed, start_bar=args.start_bar,
-                          camera=args.camera, record=args.record, ifp=args.ifp, ifp_port=args.port,
-                          ifp_bind=args.bind, users=args.users, vmc_out=vmc, midi_out=args.midi_out,
-                          audio=not args.no_audio, soundfont=args.soundfont, console=not args.no_console,
-                          hud=not args.no_hud, vsync=not args.no_vsync, kiosk=args.kiosk, idle=args.idle,
-                          attract=args.attract, unlock=args.unlock, kiosk_profile=kiosk_profile)
     live = None
     try:
-        from aria.show import RealTimeClock
         clock = RealTimeClock()
         baton = open_baton(args.baton, profile, clock=clock.now)
         live = LiveShow(args.score, baton, options, clock=clock)
-        if args.camera is not None and args.camera not in [c.name for c in live.production.layout().cameras]:
-            names = ", ".join(c.name for c in live.production.layout().cameras)
-            print(f"aria perform: no camera {args.camera!r} (cameras: {names})", file=sys.stderr)
-            return 2
+        cameras = [c.name for c in live.production.layout().cameras]
+        if args.camera is not None and args.camera not in cameras:
+            print(f"aria perform: no camera {args.camera!r} (cameras: {', '.join(cameras)})", file=sys.stderr)
+            return None, 2
         try:
             from aria.stage.window import WindowError
             live.open_window()
         except WindowError as exc:
             print(NO_DISPLAY.format(why=str(exc)), file=sys.stderr)
-            return 1
+            return None, 1
         p = live.production
         live.say(f"{p.performance.title}: {' '.join(a.name for a in p.actors)}; conductor: {baton.spec}"
                  + (f" ({baton.note})" if baton.note else "")
@@ -143,12 +143,25 @@ def run(args: argparse.Namespace) -> int:
         live.start_parts()
     except SourceError as exc:
         print(f"aria perform: {exc}", file=sys.stderr)
-        return 2
+        return None, 2
     except (RuntimeError, OSError) as exc:
         print(f"aria perform: {exc}", file=sys.stderr)
         if live is not None:
             live.close()
+        return None, 1
+    return live, 0
+
+
+def run(args: argparse.Namespace) -> int:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print(NO_DISPLAY.format(why="DISPLAY is not set"), file=sys.stderr)
         return 1
+    options, status = _options(args)
+    if options is None:
+        return status
+    live, status = _open(args, options)
+    if live is None:
+        return status
     previous = signal.signal(signal.SIGTERM, lambda *_: live.stop_event.set())
     try:
         drawn = live.run()

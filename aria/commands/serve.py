@@ -110,21 +110,25 @@ def _run_window(window: Any, seconds: float | None, should_stop: Callable[[], bo
         window.run(seconds=seconds, should_stop=should_stop)
 
 
-def run(args: argparse.Namespace) -> int:
+def _usage_error(args: argparse.Namespace) -> str | None:
+    """What is wrong with the numbers and the bind address, if anything."""
     if not 1 <= args.fps <= 1000:
-        print(f"aria serve: --fps must be between 1 and 1000, got {args.fps:g}", file=sys.stderr)
-        return 2
+        return f"--fps must be between 1 and 1000, got {args.fps:g}"
     if not 0 <= args.port <= 65535:
-        print(f"aria serve: --port must be between 0 and 65535, got {args.port}", file=sys.stderr)
-        return 2
+        return f"--port must be between 0 and 65535, got {args.port}"
     if args.max_clients < 1 or args.idle_timeout <= 0:
-        print("aria serve: --max-clients and --idle-timeout must be positive", file=sys.stderr)
-        return 2
+        return "--max-clients and --idle-timeout must be positive"
     try:
         check_bind(args.bind, args.users, "--users FILE")
     except ValueError as exc:
-        print(f"aria serve: {exc}", file=sys.stderr)
-        return 2
+        return str(exc)
+    if args.record is not None and args.replay is not None and same_file(args.record, args.replay):
+        return f"--record {args.record} is the --replay log: recording would overwrite it"
+    return None
+
+
+def _cast(args: argparse.Namespace) -> tuple[list[ActorDefinition], int]:
+    """The actors named (actor folders, or a performance's cast), or an exit status."""
     names = list(args.actors) + list(args.actor) or list(DEFAULT_ACTORS)
     actors: list[ActorDefinition] = []
     by_hand: set[str] = set()
@@ -133,35 +137,68 @@ def run(args: argparse.Namespace) -> int:
         if loaded is None:
             print(f"aria serve: {name}: neither an actor nor a performance (a name under actors/ or "
                   "scores/, or a folder with actor.toml or performance.toml)", file=sys.stderr)
-            return 1        # no such file, as for every command
+            return [], 1        # no such file, as for every command
         single = _is_actor(name)
         for actor in loaded:
             if single and actor.name in by_hand:
                 print(f"aria serve: actor {actor.name!r} named twice", file=sys.stderr)
-                return 2
+                return [], 2
             if single:
                 by_hand.add(actor.name)
             if all(a.name != actor.name for a in actors):   # a cast overlapping other actors just joins
                 actors.append(actor)
-    if args.record is not None and args.replay is not None and same_file(args.record, args.replay):
-        print(f"aria serve: --record {args.record} is the --replay log: recording would overwrite it",
-              file=sys.stderr)
+    return actors, 0
+
+
+def _replay(args: argparse.Namespace, show: Show, actors: list[ActorDefinition]) -> list[str]:
+    """Queue the --replay session into ``show``; the lines to print about it."""
+    notes: list[str] = []
+    session = read_session(args.replay)          # FileError → path:line: message
+    recorded = session.header.get("actors"), session.header.get("seed")
+    if recorded != ([a.name for a in actors], args.seed):
+        notes.append(f"aria serve: warning: {args.replay} was recorded with actors {recorded[0]} and seed "
+                     f"{recorded[1]}; replaying with {[a.name for a in actors]} and {args.seed}")
+    result = replay_session(show, session.commands)
+    notes.append(f"aria serve: replaying {result.applied} commands from {args.replay}"
+                 + (f" ({len(result.failed)} refused)" if result.failed else ""))
+    if session.cut_line:
+        notes.append(f"{args.replay}:{session.cut_line}: last line cut short (the recording was "
+                     "interrupted); replaying the complete lines before it")
+    notes += [f"{args.replay}:{command.line}: {code}: {why}" for command, code, why in result.failed[:5]]
+    return notes
+
+
+def _frames(args: argparse.Namespace, show: Show) -> None:
+    """Step the show (in a window when there is one) until the time is up or SIGTERM."""
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        window = None
+        if not args.headless:
+            window, reason = _open_window(show)
+            if window is None:
+                print(f"aria serve: no window: {reason}; running headless", file=sys.stderr, flush=True)
+        if window is not None:
+            _run_window(window, args.seconds, stop.is_set)
+        else:
+            run_headless(show, args.fps, args.seconds, should_stop=stop.is_set)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def run(args: argparse.Namespace) -> int:
+    problem = _usage_error(args)
+    if problem is not None:
+        print(f"aria serve: {problem}", file=sys.stderr)
         return 2
+    actors, status = _cast(args)
+    if status:
+        return status
     show = Show(actors, seed=args.seed)
-    notes: list[str] = []          # printed after the "listening" line, which scripts read first
-    if args.replay is not None:
-        session = read_session(args.replay)          # FileError → path:line: message
-        recorded = session.header.get("actors"), session.header.get("seed")
-        if recorded != ([a.name for a in actors], args.seed):
-            notes.append(f"aria serve: warning: {args.replay} was recorded with actors {recorded[0]} and seed "
-                         f"{recorded[1]}; replaying with {[a.name for a in actors]} and {args.seed}")
-        result = replay_session(show, session.commands)
-        notes.append(f"aria serve: replaying {result.applied} commands from {args.replay}"
-                     + (f" ({len(result.failed)} refused)" if result.failed else ""))
-        if session.cut_line:
-            notes.append(f"{args.replay}:{session.cut_line}: last line cut short (the recording was "
-                         "interrupted); replaying the complete lines before it")
-        notes += [f"{args.replay}:{command.line}: {code}: {why}" for command, code, why in result.failed[:5]]
+    # printed after the "listening" line, which scripts read first
+    notes = _replay(args, show, actors) if args.replay is not None else []
     recorder = None
     if args.record is not None:
         try:
@@ -192,23 +229,9 @@ def run(args: argparse.Namespace) -> int:
           f"{' '.join(a.name for a in actors)}; {args.fps:g} fps", file=sys.stderr, flush=True)
     for note in notes:
         print(note, file=sys.stderr, flush=True)
-
-    stop = threading.Event()
-    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     try:
-        window = None
-        if not args.headless:
-            window, reason = _open_window(show)
-            if window is None:
-                print(f"aria serve: no window: {reason}; running headless", file=sys.stderr, flush=True)
-        if window is not None:
-            _run_window(window, args.seconds, stop.is_set)
-        else:
-            run_headless(show, args.fps, args.seconds, should_stop=stop.is_set)
-    except KeyboardInterrupt:
-        pass
+        _frames(args, show)
     finally:
-        signal.signal(signal.SIGTERM, previous)
         server.stop()
         if recorder is not None:
             recorder.close()

@@ -21,7 +21,6 @@ import logging
 import sys
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +31,7 @@ from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
 from aria.performing.baton import Baton
 from aria.intelligence.devices.log import EventFeeder
+from aria.performing.options import LiveOptions
 from aria.performing.production import Production
 from aria.show import Frame, RealTimeClock
 from aria.supervise import Supervisor
@@ -40,35 +40,6 @@ log = logging.getLogger("aria.perform")
 
 END_HOLD = 3.0          # seconds the stage stays after the last note before a recording's run closes
 RECENT = 3.0            # seconds of live input kept to hand a new production (it sees the preparation)
-
-
-@dataclass
-class LiveOptions:
-    size: tuple[int, int] = (1280, 720)
-    fullscreen: bool = False
-    frames: int | None = None
-    seconds: float | None = None
-    seed: int | None = None
-    start_bar: int | None = None
-    camera: str | None = None          # one camera throughout (else the cues')
-    record: Path | None = None
-    ifp: bool = False
-    ifp_port: int = 2571
-    ifp_bind: str = "127.0.0.1"
-    users: Path | None = None
-    vmc_out: tuple[str, int] | None = None
-    midi_out: str | None = None
-    audio: bool = True                 # FluidSynth live audio when there is no --midi-out
-    voices: bool = True                # the singers' voices through their own audio player
-    soundfont: str | None = None
-    console: bool = True
-    hud: bool = True
-    vsync: bool = True
-    kiosk: bool = False
-    idle: float = 30.0                 # kiosk: seconds without conducting before the attract loop
-    attract: Path | None = None        # kiosk: the log the attract loop replays
-    unlock: str = "aria"               # kiosk: typed, shows or hides the console
-    kiosk_profile: Any = None          # kiosk: captions, language, state folder (KioskProfile)
 
 
 class Router:

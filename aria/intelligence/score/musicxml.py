@@ -24,7 +24,7 @@ import time
 import warnings
 import zipfile
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from aria.errors import FileError
@@ -264,22 +264,9 @@ def _time_budget(seconds: float):
             signal.setitimer(signal.ITIMER_REAL, max(1e-3, outer - (time.monotonic() - start)))
 
 
-def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True,
-                  time_budget: float = MUSICXML_PARSE_SECONDS) -> Score:
-    """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
-
-    Raises :class:`FileError` for unreadable files and, when ``strict``,
-    for scores with no lyrics at all (nothing for a singer to sing; see
-    :func:`require_lyrics`). Otherwise such a score's parts named like
-    voices ("Voice", "Tenor", "Soprano" …) are its vocal parts, without
-    words (the singers sing them on "a"), and a score with none of those
-    has no vocal part (the accompaniment plays alone)."""
+def _parse(path: Path, time_budget: float):
+    """(the score as printed, as played: repeats expanded) by music21."""
     import music21 as m21
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileError.single(path, 0, "no such MusicXML file")
-    check_musicxml_size(path)
     try:
         with warnings.catch_warnings(), _time_budget(time_budget):
             warnings.simplefilter("ignore")
@@ -297,17 +284,23 @@ def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True,
             played = parsed.expandRepeats() if _has_repeats(parsed) else parsed
     except Exception as exc:
         # a repeat structure music21 cannot follow: sing it as printed
-        warnings.warn(f"{path}: repeats left as printed ({exc})", stacklevel=2)
+        warnings.warn(f"{path}: repeats left as printed ({exc})", stacklevel=3)
         played = parsed
+    return parsed, played
 
-    part_names = _unique_names([p.partName or p.id or f"Part {i + 1}" for i, p in enumerate(played.parts)])
-    bars = _bars(played.parts[0])
-    occurrence_at = _passes(played.parts[0])
 
-    vocal: list[VocalPart] = []
-    accompaniment: list[Note] = []
-    tempos: dict[float, float] = {}
-    fermatas: set[float] = set()
+@dataclass
+class _Parts:
+    """The parts read: the sung ones, the accompaniment's notes, tempo marks and fermatas."""
+
+    vocal: list[VocalPart] = field(default_factory=list)
+    accompaniment: list[Note] = field(default_factory=list)
+    tempos: dict[float, float] = field(default_factory=dict)
+    fermatas: set[float] = field(default_factory=set)
+
+
+def _read_parts(path: Path, played, part_names: list[str], occurrence_at, verse: int) -> _Parts:
+    out = _Parts()
     channel = 0
     for index, part in enumerate(played.parts):
         all_notes = list(part.recurse().notes)
@@ -321,37 +314,63 @@ def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True,
             raise FileError.single(path, 0, f"part {part_names[index]!r}: none of its sung notes has a length "
                                             "(grace or zero-length notes only: nothing to sing)")
         for beat, bpm in events.tempos:
-            tempos.setdefault(round(beat, 6), bpm)
-        fermatas.update(n.beat for n in events.notes if n.fermata)
+            out.tempos.setdefault(round(beat, 6), bpm)
+        out.fermatas.update(n.beat for n in events.notes if n.fermata)
         if is_vocal:
             clefs = list(part.recurse().getElementsByClass("Clef"))
             plain = bool(clefs) and clefs[0].sign == "G" and not (clefs[0].octaveChange or 0)
-            vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), plain))
+            out.vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), plain))
         else:
-            ch = channel if channel < 9 else channel + 1      # leave the GM drum channel alone
+            midi_channel = channel if channel < 9 else channel + 1      # leave the GM drum channel alone
             channel += 1
-            accompaniment.extend(Note(n.beat, n.duration, n.pitch, 72, min(ch, 15)) for n in events.notes)
-    if not vocal:
+            out.accompaniment.extend(Note(n.beat, n.duration, n.pitch, 72, min(midi_channel, 15))
+                                     for n in events.notes)
+    if not out.vocal:
         # no lyrics anywhere: the parts named like voices are sung without words
         for index, part in enumerate(played.parts):
             if _VOICE_NAME.search(str(part_names[index])):
                 events = _part_events(part, occurrence_at, verse, vocal=True)
-                vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), False))
+                out.vocal.append(VocalPart(part_names[index], str(part.id), index, tuple(events.notes), False))
                 # every part went to the accompaniment, the index-th on this channel: out of it
                 channel = min(index if index < 9 else index + 1, 15)
-                accompaniment = [n for n in accompaniment if n.channel != channel]
+                out.accompaniment = [n for n in out.accompaniment if n.channel != channel]
+    return out
+
+
+def _tempo_list(tempos: dict[float, float]) -> list[tuple[float, float]]:
+    """(beat, bpm) marks in order, one per beat (the first: parts repeat the
+    same mark), starting at beat 0; 100 bpm when the score has none."""
     if not tempos:
-        tempos[0.0] = 100.0
-    tempo_list = sorted(tempos.items())
-    if tempo_list[0][0] > 0:
-        tempo_list.insert(0, (0.0, tempo_list[0][1]))
-    # one mark per beat: keep the first (parts repeat the same mark)
+        tempos = {0.0: 100.0}
+    marks = sorted(tempos.items())
+    if marks[0][0] > 0:
+        marks.insert(0, (0.0, marks[0][1]))
+    return marks
+
+
+def load_musicxml(path: str | Path, verse: int = 1, strict: bool = True,
+                  time_budget: float = MUSICXML_PARSE_SECONDS) -> Score:
+    """Read a MusicXML file (.musicxml, .xml, .mxl) into a :class:`Score`.
+
+    Raises :class:`FileError` for unreadable files and, when ``strict``,
+    for scores with no lyrics at all (nothing for a singer to sing; see
+    :func:`require_lyrics`). Otherwise such a score's parts named like
+    voices ("Voice", "Tenor", "Soprano" …) are its vocal parts, without
+    words (the singers sing them on "a"), and a score with none of those
+    has no vocal part (the accompaniment plays alone)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileError.single(path, 0, "no such MusicXML file")
+    check_musicxml_size(path)
+    parsed, played = _parse(path, time_budget)
+    part_names = _unique_names([p.partName or p.id or f"Part {i + 1}" for i, p in enumerate(played.parts)])
+    bars = _bars(played.parts[0])
+    parts = _read_parts(path, played, part_names, _passes(played.parts[0]), verse)
     length = max((b.beat + b.length for b in bars), default=0.0)
-    title = _title(parsed, path)
     language = musicxml_language(path)
-    score = Score(str(path), title, tuple(part_names), tuple(vocal), tuple(sorted(accompaniment)),
-                  tuple(tempo_list), tuple(bars), length, language.code if language else None,
-                  tuple(sorted(fermatas)))
+    score = Score(str(path), _title(parsed, path), tuple(part_names), tuple(parts.vocal),
+                  tuple(sorted(parts.accompaniment)), tuple(_tempo_list(parts.tempos)), tuple(bars), length,
+                  language.code if language else None, tuple(sorted(parts.fermatas)))
     if strict:
         require_lyrics(score)
     return score

@@ -40,115 +40,109 @@ _IT_SIMPLE = {"b": "b", "d": "d", "f": "f", "l": "l", "m": "m", "n": "n", "p": "
               "s": "s", "t": "t", "v": "v", "z": "ts", "j": "j", "k": "k", "w": "w", "y": "i"}
 
 
+class _ItalianLetters:
+    """A word's letters, each with its syllable, and the context the rules read."""
+
+    _FRONT = ("e", "é", "è", "i", "ì", "í", "î")
+    _I = ("i", "ì", "í")
+
+    def __init__(self, syllables: Sequence[str]):
+        # apostrophes vanish: "ch'io" reads as "chio", "l'alba" as "lalba"
+        self.letters = [(ch, index) for index, syllable in enumerate(syllables)
+                        for ch in syllable.lower() if ch.isalpha() or ch == " "]
+
+    def at(self, i: int) -> str:
+        return self.letters[i][0] if 0 <= i < len(self.letters) else ""
+
+    def front(self, i: int) -> bool:     # e or i (with accents) at i
+        return self.at(i) in self._FRONT
+
+    def vowel(self, i: int) -> bool:
+        return self.at(i) in _IT_VOWELS
+
+    def same_syllable(self, i: int, j: int) -> bool:
+        return 0 <= j < len(self.letters) and self.letters[i][1] == self.letters[j][1]
+
+    def velar(self, i: int) -> tuple[tuple[str, ...], int]:
+        """c or g at ``i``: (phonemes, letters read)."""
+        ch, at = self.at(i), self.at
+        hard, soft = ("k", "tʃ") if ch == "c" else ("ɡ", "dʒ")
+        if ch == "g" and at(i + 1) == "n":
+            return ("ɲ",), 2
+        if ch == "g" and at(i + 1) == "l" and at(i + 2) in self._I:
+            # gli + vowel: the i only marks the ʎ ("figlio" → fiʎo)
+            return ("ʎ",), 3 if self.vowel(i + 3) else 2
+        if ch == "c" and at(i + 1) == "q":     # acqua: a geminate k
+            return ("k",), 1
+        if at(i + 1) == ch:
+            # cc/gg: a geminate; before e/i its first half is the stop of tʃ/dʒ
+            return (("t" if ch == "c" else "d") if self.front(i + 2) else hard,), 1
+        if at(i + 1) == "h":
+            return (hard,), 2
+        if self.front(i + 1):
+            # ci/gi + vowel: the i only softens ("cielo", "giorno", "ghiaccio")
+            return (soft,), 2 if at(i + 1) == "i" and self.vowel(i + 2) else 1
+        return (hard,), 1
+
+    def sc(self, i: int) -> tuple[tuple[str, ...], int] | None:
+        """s c at ``i`` before h or e/i; None: the s reads alone."""
+        if self.at(i + 2) == "h":
+            return ("s", "k"), 3
+        if self.front(i + 2):
+            return ("ʃ",), 3 if self.at(i + 2) == "i" and self.vowel(i + 3) else 2
+        return None
+
+    def vowel_sound(self, i: int) -> str:
+        """The vowel at ``i``, or the glide it is. An unstressed i/u before
+        another vowel of the same syllable is a glide: "chiaro" kjaro,
+        "buono" bwɔno, "qua" kwa ("schiu" skju, "più" pju); u before i stays
+        a vowel ("lui", "fui") except after q and g ("qui" kwi, "guida" gwida)."""
+        ch, at = self.at(i), self.at
+        glide = self.vowel(i + 1) and self.same_syllable(i, i + 1)
+        if ch == "i" and glide and at(i + 1) not in self._I:
+            return "j"
+        if ch == "u" and glide and (at(i + 1) not in ("i", "ì", "í", "u") or at(i - 1) in ("q", "g")):
+            return "w"
+        if ch == "u" and at(i - 1) == "q" and self.vowel(i + 1):
+            return "w"
+        return _IT_VOWELS[ch]
+
+    def read(self, i: int) -> tuple[tuple[str, ...], int]:
+        """The phonemes the letters from ``i`` give, and how many letters they take."""
+        ch = self.at(i)
+        if ch in (" ", "h"):
+            return (), 1                            # h is silent
+        if ch in ("c", "g"):
+            return self.velar(i)
+        if ch == "s" and self.at(i + 1) == "c":
+            found = self.sc(i)
+            if found is not None:
+                return found
+        if ch == "q":
+            return ("k",), 1
+        if ch == "x":
+            return ("k", "s"), 1
+        if ch in _IT_VOWELS:
+            return (self.vowel_sound(i),), 1
+        if ch in _IT_SIMPLE:
+            return (_IT_SIMPLE[ch],), 1
+        # a letter Italian does not use (a foreign name): spell it out
+        return tuple(_letters_word(ch)), 1
+
+
 def italian_syllables(syllables: Sequence[str]) -> list[Phonemes]:
     """Phonemes of one Italian word given as its sung syllables ("gno", "cchi").
 
     Rules act on the whole word (a ``c`` at the end of one syllable reads
     the next one's vowel) and every phoneme stays with the syllable of the
     letter that starts it, so "cit"+"tà" gives (tʃ i t)(t a)."""
-    letters: list[tuple[str, int]] = []
-    for si, syl in enumerate(syllables):
-        for ch in syl.lower():
-            if ch.isalpha() or ch == " ":
-                letters.append((ch, si))
-            # apostrophes vanish: "ch'io" reads as "chio", "l'alba" as "lalba"
+    word = _ItalianLetters(syllables)
     out: list[list[str]] = [[] for _ in syllables]
-    n = len(letters)
-
-    def at(i: int) -> str:
-        return letters[i][0] if 0 <= i < n else ""
-
-    def front(i: int) -> bool:     # e or i (with accents) at i
-        return at(i) in ("e", "é", "è", "i", "ì", "í", "î")
-
-    def vowel(i: int) -> bool:
-        return at(i) in _IT_VOWELS
-
-    def same_syllable(i: int, j: int) -> bool:
-        return 0 <= j < n and letters[i][1] == letters[j][1]
-
     i = 0
-    while i < n:
-        ch, si = letters[i]
-        emit = out[si]
-        if ch == " ":
-            i += 1
-            continue
-        if ch == "h":
-            i += 1                                  # silent
-            continue
-        if ch in ("c", "g"):
-            hard, soft = ("k", "tʃ") if ch == "c" else ("ɡ", "dʒ")
-            if ch == "g" and at(i + 1) == "n":
-                emit.append("ɲ")
-                i += 2
-                continue
-            if ch == "g" and at(i + 1) == "l" and front(i + 2) and at(i + 2) in ("i", "ì", "í"):
-                emit.append("ʎ")
-                # gli + vowel: the i only marks the ʎ ("figlio" → fiʎo)
-                i += 3 if vowel(i + 3) else 2
-                continue
-            if ch == "c" and at(i + 1) == "q":     # acqua: a geminate k
-                emit.append("k")
-                i += 1
-                continue
-            if at(i + 1) == ch:
-                # cc/gg: a geminate; before e/i its first half is the stop of tʃ/dʒ
-                emit.append(("t" if ch == "c" else "d") if front(i + 2) else hard)
-                i += 1
-                continue
-            if at(i + 1) == "h":
-                emit.append(hard)
-                i += 2
-                continue
-            if front(i + 1):
-                emit.append(soft)
-                # ci/gi + vowel: the i only softens ("cielo", "giorno", "ghiaccio")
-                i += 2 if at(i + 1) == "i" and vowel(i + 2) else 1
-                continue
-            emit.append(hard)
-            i += 1
-            continue
-        if ch == "s" and at(i + 1) == "c":
-            if at(i + 2) == "h":
-                emit.extend(("s", "k"))
-                i += 3
-                continue
-            if front(i + 2):
-                emit.append("ʃ")
-                i += 3 if at(i + 2) == "i" and vowel(i + 3) else 2
-                continue
-        if ch == "q":
-            emit.append("k")
-            i += 1
-            continue
-        if ch == "x":
-            emit.extend(("k", "s"))
-            i += 1
-            continue
-        if ch in _IT_VOWELS:
-            ph = _IT_VOWELS[ch]
-            # an unstressed i/u before another vowel of the same syllable is
-            # a glide: "chiaro" kjaro, "buono" bwɔno, "qua" kwa
-            # ("schiu" skju, "più" pju); u before i stays a vowel ("lui", "fui")
-            # except after q and g ("qui" kwi, "guida" gwida)
-            if ch == "i" and vowel(i + 1) and same_syllable(i, i + 1) and at(i + 1) not in ("i", "ì", "í"):
-                ph = "j"
-            elif ch == "u" and vowel(i + 1) and same_syllable(i, i + 1) and \
-                    (at(i + 1) not in ("i", "ì", "í", "u") or at(i - 1) in ("q", "g")):
-                ph = "w"
-            elif ch == "u" and at(i - 1) == "q" and vowel(i + 1):
-                ph = "w"
-            emit.append(ph)
-            i += 1
-            continue
-        if ch in _IT_SIMPLE:
-            emit.append(_IT_SIMPLE[ch])
-            i += 1
-            continue
-        # a letter Italian does not use (a foreign name): spell it out
-        emit.extend(_letters_word(ch))
-        i += 1
+    while i < len(word.letters):
+        phonemes, taken = word.read(i)
+        out[word.letters[i][1]].extend(phonemes)
+        i += taken
     return [tuple(p) for p in out]
 
 
