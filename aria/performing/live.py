@@ -22,19 +22,30 @@ import sys
 import threading
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.conductor.status import BatonTrace, ConductingStatus, conducting_status, source_words
-from aria.intelligence.devices.base import close_quietly
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
 from aria.performing.baton import Baton
 from aria.intelligence.devices.log import EventFeeder
 from aria.performing.options import LiveOptions
-from aria.performing.production import Production
+from aria.performing.parts import IfpService, LivePart, Recording, Voices, first, parts_for
+from aria.performing.production import Prepared, Production
 from aria.show import Frame, RealTimeClock
 from aria.supervise import Supervisor
+
+if TYPE_CHECKING:
+    import mido
+
+    from aria.console.panels import ConsoleOverlay
+    from aria.ifp.server import ServerThread
+    from aria.performing.kiosk import Kiosk
+    from aria.performing.watchdog import StateFile, Watchdog
+    from aria.stage.caption import Caption
+    from aria.stage.window import StageWindow
+    from aria.voice.live import LiveVoices
 
 log = logging.getLogger("aria.perform")
 
@@ -115,24 +126,20 @@ class LiveShow:
         self.clock = clock if clock is not None else RealTimeClock()
         self.supervisor = Supervisor()
         self.stop_event = threading.Event()
-        self.window: Any = None
-        self.overlay: Any = None
-        self.ifp: Any = None
-        self.vmc: list = []
-        self.midi_port: Any = None
-        self.audio_port: Any = None
-        self.voice_port: Any = None
-        self.voices: Any = None
+        self.window: "StageWindow | None" = None
+        self.overlay: "ConsoleOverlay | None" = None
+        self.parts: list[LivePart] = []              # the optional parts, started by start_parts
+        self._open_parts: list[LivePart] = []        # … and not closed yet
         self.ended_at: float | None = None
-        self.on_production: list[Callable[[Production], None]] = []
+        self.on_production: list[Callable[[Production], None]] = []   # told of each production on stage
+        self.frame_outputs: list[Callable[[Frame], None]] = []         # every frame (VMC out)
         self.frame_hooks: list[Callable[[Frame], None]] = []
-        self.kiosk: Any = None
-        self.caption: Any = None
-        self.state_file: Any = None         # kiosk: what `aria kiosk status` reads
-        self.watchdog: Any = None           # kiosk: pings the service manager from the frame loop
-        self.recording: EventFeeder | None = None
+        self.kiosk: "Kiosk | None" = None
+        self.caption: "Caption | None" = None
+        self.state_file: "StateFile | None" = None   # kiosk: what `aria kiosk status` reads
+        self.watchdog: "Watchdog | None" = None      # kiosk: pings the service manager from the frame loop
         self._held_since: float | None = None
-        self._prepared: tuple | None = None
+        self._prepared: Prepared | None = None
         self.production = self.new_production(conducted=baton.kind != "score")
         self.router = Router(self.production.conductor)
         header = {"source": baton.spec, "recorded_by": "aria perform",
@@ -173,18 +180,13 @@ class LiveShow:
         self.router.switch(production.conductor, replay_recent)
         if not production.conducted:
             production.start_autonomous(now)
-        port = self.midi_port or self.audio_port
-        if port is not None:
-            production.play_accompaniment(port, now=self.clock.now, realtime=True)
         if self.window is not None:
             self.window.show = production.show
         if self.overlay is not None:
             from aria.console.panels import OperatorConsole
             self.overlay.console = OperatorConsole(production.show, production.clock, self.inputs,
                                                    position=production.position)
-        if self.ifp is not None:
-            self.ifp.server.attach(production.show)
-        for hook in self.on_production:
+        for hook in self.on_production:      # the accompaniment's output, the voices, IFP
             hook(production)
 
     def _camera_cue(self, name: str, at: float) -> None:
@@ -249,35 +251,11 @@ class LiveShow:
 
     def _input(self) -> None:
         """The mouse as a baton (drag) and the space bar as a tap, always there."""
-        import glfw
-
         from aria.intelligence.devices.pointer import MouseBaton
-        win = self.window.window
+        from aria.stage.input import bind_pointer
         self.mouse = MouseBaton(self.hub.handle)
-        mouse = self.mouse
-        clock = self.clock
-        previous_key = glfw.set_key_callback(win, None)
-
-        def on_key(window, key, scancode, action, mods):
-            if action == glfw.PRESS and key == glfw.KEY_SPACE:
-                mouse.key(clock.now(), "space")
-                return
-            if previous_key is not None:
-                previous_key(window, key, scancode, action, mods)
-
-        glfw.set_key_callback(win, on_key)
-
-        def on_button(window, button, action, mods):
-            if button != glfw.MOUSE_BUTTON_LEFT:
-                return
-            x, y = glfw.get_cursor_pos(window)
-            (mouse.press if action == glfw.PRESS else mouse.release)(clock.now(), x, y)
-
-        def on_cursor(window, x, y):
-            mouse.motion(clock.now(), x, y)
-
-        glfw.set_mouse_button_callback(win, on_button)
-        glfw.set_cursor_pos_callback(win, on_cursor)
+        bind_pointer(self.window.window, self.clock.now, self.mouse.press, self.mouse.release, self.mouse.motion,
+                     self.mouse.key)
 
     def _console(self) -> None:
         try:
@@ -298,87 +276,51 @@ class LiveShow:
 
     def _unlock_sequence(self) -> None:
         """Kiosk: typing the unlock word shows (and hides) the console."""
-        import glfw
-        win = self.window.window
-        word = self.options.unlock.lower()
-        typed: list[str] = []
-        previous = glfw.set_char_callback(win, None)
+        from aria.stage.input import bind_word
+        overlay = self.overlay
 
-        def on_char(window, codepoint):
-            typed.append(chr(codepoint).lower())
-            del typed[:-len(word)]
-            if "".join(typed) == word:
-                typed.clear()
-                self.overlay.visible = not self.overlay.visible
-                self.say("console " + ("shown" if self.overlay.visible else "hidden"))
-            elif previous is not None and self.overlay.visible:
-                previous(window, codepoint)
-
-        glfw.set_char_callback(win, on_char)
+        def toggle() -> None:
+            overlay.visible = not overlay.visible
+            self.say("console " + ("shown" if overlay.visible else "hidden"))
+        bind_word(self.window.window, self.options.unlock, toggle, pass_on=lambda: overlay.visible)
 
     def start_parts(self) -> None:
-        """Devices, accompaniment output, IFP, VMC: each optional."""
-        o = self.options
-        if self.baton.kind == "device" and self.baton.adapter is not None:
-            runner = self.hub.add(self.baton.adapter)
-            self.supervisor.add(f"device {self.baton.adapter.name}", lambda stop: runner.run(until=stop.is_set))
-        if self.baton.kind == "recording":
-            # a recording plays on the show's clock through the hub (recorded again with --record)
-            self.recording = EventFeeder(self.baton.events, self.hub.handle, offset=self.clock.now() + 0.05)
-            self.production.add_feeder(self.recording)
-        if o.midi_out is not None:
-            import mido
-            try:
-                self.midi_port = mido.open_output(o.midi_out or None)
-            except Exception as exc:
-                raise RuntimeError(f"cannot open MIDI output {o.midi_out!r}: {exc}") from None
-            self.say(f"accompaniment to MIDI port {self.midi_port.name}")
-        elif o.audio:
-            from aria.music.live import open_live_synth
-            self.audio_port, why = open_live_synth(o.soundfont)
-            self.say(f"accompaniment: {why}")
-        if o.audio and o.voices and self.production.performance.singers():
-            from aria.voice.live import open_live_voices
-            self.voice_port, voices, why = open_live_voices(seed=o.seed or 0)
-            self.say(f"singing: {why}")
-            if self.voice_port is not None:
-                self.voice_port.use_clock(self.clock.now)
-                self.on_production.append(voices.attach)
-                self.voices = voices
-        if o.ifp:
-            from aria.ifp.server import IFPServer, ServerThread
-            from aria.ifp.auth import Users
-            users = Users(o.users) if o.users is not None else None
-            server = IFPServer(self.production.show, host=o.ifp_bind, port=o.ifp_port, users=users)
-            self.ifp = ServerThread(server)
-            self.ifp.start()            # a bind error is reported now, in this thread
-            self.say(f"IFP/1.0 on {o.ifp_bind}:{self.ifp.port}")
-            self.supervisor.add("ifp", self._keep_ifp)
-        if o.vmc_out is not None:
-            from aria.broadcast.vmc import VmcSender
-            host, port = o.vmc_out
-            self.vmc = [VmcSender(host, port + i, actor.channels) for i, actor in enumerate(self.production.actors)]
-            self.say("VMC out: " + ", ".join(f"{a.name} → {host}:{port + i}"
-                                             for i, a in enumerate(self.production.actors)))
+        """Devices, accompaniment output, voices, IFP, VMC: each optional
+        (:mod:`aria.performing.parts`), started in order, closed in reverse."""
+        for part in parts_for(self.options, self):
+            part.start(self)
+            self.parts.append(part)
+            self._open_parts.append(part)
         self.play(self.production)
         for warning in self.voices.warnings if self.voices is not None else ():
             self.say(f"warning: {warning}")
 
-    def _keep_ifp(self, stop: threading.Event) -> None:
-        """Supervised: if the server's thread dies, this raises and the
-        supervisor starts a new one on the same server."""
-        from aria.ifp.server import ServerThread
-        while not stop.wait(0.5):
-            if not self.ifp.running:
-                self.ifp = ServerThread(self.ifp.server)
-                self.ifp.start()
-                raise RuntimeError("the IFP server stopped; started again")
+    # -- the parts, by what they are ---------------------------------------------------
+    @property
+    def ifp(self) -> "ServerThread | None":
+        service = first(self.parts, IfpService)
+        return service.thread if service is not None else None
+
+    @property
+    def voices(self) -> "LiveVoices | None":
+        part = first(self.parts, Voices)
+        return part.voices if part is not None else None
+
+    @property
+    def voice_port(self) -> "mido.ports.BaseOutput | None":
+        part = first(self.parts, Voices)
+        return part.port if part is not None else None
+
+    @property
+    def recording(self) -> EventFeeder | None:
+        """The recording conducting, when one does."""
+        part = first(self.parts, Recording)
+        return part.feeder if part is not None else None
 
     # -- the frame loop -----------------------------------------------------------------
     def _on_frame(self, frame: Frame) -> None:
-        for i, sender in enumerate(self.vmc):
-            if i < len(frame.vectors):
-                sender.send(frame.vectors[i], frame.poses[i], frame.time)
+        for output in self.frame_outputs:
+            output(frame)
         for hook in list(self.frame_hooks):
             hook(frame)
 
@@ -462,11 +404,7 @@ class LiveShow:
         self.supervisor.stop()
         self.hub.stop()
         self.production.stop(self.clock.now())
-        if self.ifp is not None:
-            self.ifp.stop()
-        for sender in self.vmc:
-            sender.close()
-        for port in (self.midi_port, self.audio_port, self.voice_port):
-            close_quietly(port)
+        while self._open_parts:          # each once, the last started first
+            self._open_parts.pop().close()
         if self.window is not None:
             self.window.close()

@@ -176,3 +176,41 @@ def test_seconds_count_the_show_drawn_not_the_start_up(e2e_cache):
     live.window = SteppedWindow(live, clock)
     drawn = live.run()
     assert drawn in (60, 61) and abs(clock.t - 52.0) < 0.04     # 2 s of frames at 30 fps (float steps)
+
+
+def test_the_optional_parts_start_in_order_work_and_close_once(e2e_cache):
+    """IFP and VMC out asked for: the live show starts exactly those parts,
+    VMC gets each actor's frames on its own port, IFP answers, and close()
+    shuts both (the server refuses connections, the senders are closed)."""
+    import socket
+
+    from aria.ifp.client import Client
+    from aria.performing.parts import IfpService, VmcOut
+
+    receivers = []
+    for _ in range(2):           # two neighbouring free UDP ports: Giggio's and Valquiria's
+        receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        receiver.bind(("127.0.0.1", 0 if not receivers else receivers[0].getsockname()[1] + 1))
+        receiver.settimeout(5)
+        receivers.append(receiver)
+    base = receivers[0].getsockname()[1]
+    live = LiveShow(None, Baton("test", "window"),
+                    LiveOptions(audio=False, ifp=True, ifp_port=0, vmc_out=("127.0.0.1", base)),
+                    stream=open("/dev/null", "w"))
+    try:
+        live.start_parts()
+        assert [type(part) for part in live.parts] == [IfpService, VmcOut]
+        live.step(0.5)
+        assert all(len(receiver.recv(65536)) > 0 for receiver in receivers)   # one actor per port
+        port = live.ifp.port
+        with Client("127.0.0.1", port) as client:
+            assert client.actors() == ["Giggio", "Valquiria"]
+        vmc = live.parts[1]
+    finally:
+        live.close()
+        for receiver in receivers:
+            receiver.close()
+    live.close()                                        # a second close closes nothing twice
+    assert all(sender._socket.fileno() == -1 for sender in vmc.senders)
+    with socket.socket() as probe:
+        assert probe.connect_ex(("127.0.0.1", port)) != 0
