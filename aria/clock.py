@@ -184,6 +184,11 @@ class MusicalClock:
             now = self._commit(now)
             self._append(now, self.beat_at(now), 1.0 / period)
 
+    @property
+    def committed(self) -> float:
+        """The latest time the clock was written at: its history up to there is fixed."""
+        return self._committed
+
     def hold(self, now: float, beat: float) -> None:
         """Stop at ``beat`` when the plan reaches it (now, if already past)."""
         with self._lock:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -50,9 +50,32 @@ class BodyAnimator(Protocol):
         """Start clip ``name`` (KeyError when the actor has no such clip);
         time_scale 2.0 plays twice as slowly (Appendix II ``ExecuteAnimation``)."""
 
-    # Optional (Show.step skips them when absent):
-    # advance(t) applies the queued commands due by t;
-    # pose(actor, t, pose) returns the face rig's pose combined with the clips at t.
+    # Optional, each declared below as a protocol of its own: PosingBody (advance,
+    # pose: Show.step leaves the rig's poses as they are without them) and
+    # ClipCatalogue (clip, playing: the chase and the console read them).
+
+
+@runtime_checkable
+class PosingBody(Protocol):
+    """A body animator that moves the skeleton (an animator that only records
+    commands, a test double or a remote stage, does not)."""
+
+    def advance(self, t: float) -> None:
+        """Apply the queued commands due by ``t``."""
+
+    def pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
+        """The face rig's ``pose`` combined with the clips at ``t``."""
+
+
+@runtime_checkable
+class ClipCatalogue(Protocol):
+    """A body animator that can say what its clips are and which one plays."""
+
+    def clip(self, actor: str, name: str) -> Any:
+        """The clip ``name`` of ``actor`` (KeyError when it has none): ``duration``, ``loop``."""
+
+    def playing(self, actor: str) -> str | None:
+        """The clip ``actor`` plays now, if any."""
 
 
 class NoBodyAnimations:
@@ -127,15 +150,11 @@ class Show:
         values = self.compositor.evaluate(t)
         vectors = tuple(self.compositor.actor_vector(values, a.name) for a in self.actors)
         t1 = time.perf_counter()
-        # advance/pose are optional: an animator that only records commands
-        # (a test double, a remote stage) leaves the rig's poses as they are
-        advance = getattr(self.body, "advance", None)
-        if advance is not None:
-            advance(t)
-        body_pose = getattr(self.body, "pose", None)
         poses = tuple(a.rig.pose(v) for a, v in zip(self.actors, vectors))
-        if body_pose is not None:
-            poses = tuple(body_pose(a.name, t, p) for a, p in zip(self.actors, poses))
+        body = self.body
+        if isinstance(body, PosingBody):
+            body.advance(t)
+            poses = tuple(body.pose(a.name, t, p) for a, p in zip(self.actors, poses))
         self.timings = {"compositing": (t1 - t0) * 1e3, "rig": (time.perf_counter() - t1) * 1e3}
         frame = Frame(self._frame_index, t, tuple(a.name for a in self.actors), vectors, poses)
         self._frame_index += 1

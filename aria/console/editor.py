@@ -24,7 +24,7 @@ from aria.expressions.created import CreatedExpression, ExpressionTable
 from aria.console.overlay import ImGuiLayer
 from aria.console.tomledit import save_expression
 from aria.console.undo import UndoStack
-from aria.show import Frame, Show
+from aria.show import Frame, PosingBody, Show
 from aria.stage.scene import Camera, StageLayout, default_layout
 
 SLIDER_RANGE = 5.0      # thesis 5.2.2: sliders from −5 to +5; typed values may go beyond
@@ -319,9 +319,8 @@ class PreviewShow(Show):
         vector = self.editor.vector()
         actor = self.actors[0]
         pose = actor.rig.pose(vector)
-        body_pose = getattr(self.body, "pose", None)
-        if body_pose is not None:
-            pose = body_pose(actor.name, t, pose)
+        if isinstance(self.body, PosingBody):
+            pose = self.body.pose(actor.name, t, pose)
         return replace(frame, vectors=(vector,), poses=(pose,))
 
 

@@ -28,6 +28,7 @@ from aria.actions.compositing import BLEND_MODES
 from aria.console import logic
 from aria.console.camera_preview import camera_previews, draw_preview
 from aria.console.overlay import ImGuiLayer
+from aria.show import ClipCatalogue
 
 DRAG_TYPE = "ARIA_GROUP"
 _FALLING = imgui.ImVec4(0.55, 0.55, 0.6, 1.0)
@@ -266,10 +267,9 @@ class OperatorConsole:
             imgui.text_disabled("no body animations")
             return
         imgui.text("Body animations")
-        playing = getattr(body, "playing", None)
-        if playing is not None:
+        if isinstance(body, ClipCatalogue):
             imgui.same_line()
-            imgui.text_disabled(f"playing: {playing(actor) or '-'}")
+            imgui.text_disabled(f"playing: {body.playing(actor) or '-'}")
         imgui.push_id("body")
         imgui.set_next_item_width(120)
         scale = self.time_scales.get(actor, 1.0)

@@ -459,14 +459,14 @@ class _AttractDrift:
         self._production = None
 
     def __call__(self) -> None:
-        k = self.kiosk.kiosk
-        if k.state != "attract" or k.live.production is self._production:
+        kiosk = self.kiosk.kiosk
+        if kiosk.state != "attract" or kiosk.live.production is self._production:
             return
-        t = k.since + self.at
+        t = kiosk.since + self.at
         if self.kiosk.clock.t < t:
             return
-        beat = k.live.production.clock.beat_at(t)
-        self._production = k.live.production
+        beat = kiosk.live.production.clock.beat_at(t)
+        self._production = kiosk.live.production
         if self.reference is None:
             self.reference = beat
         self.worst = max(self.worst, abs(beat - self.reference))

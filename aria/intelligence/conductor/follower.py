@@ -196,6 +196,11 @@ class BeatFollower:
         self._started = False
         self.tempo.reset(self.tempo.period)
 
+    @property
+    def dynamics(self) -> float:
+        """The loudness the conductor asks for now, 0 to 1."""
+        return self._dynamics
+
     def set_dynamics(self, value: float) -> None:
         self._dynamics = min(1.0, max(0.0, float(value)))
 
@@ -214,7 +219,7 @@ class BeatFollower:
 
     def _cap(self, index: int) -> None:
         if self.settings.on_stop == "hold":
-            self.clock.hold(self.clock._committed, index + 1 + self.settings.hold_beats)
+            self.clock.hold(self.clock.committed, index + 1 + self.settings.hold_beats)
 
     def _beat(self, sound: float, ictus: float, now: float, dynamics: float,
               index: int | None = None, trusted_period: bool = False) -> Beat | None:

@@ -83,7 +83,7 @@ class Conductor:
             return []
         if k == "dynamics":
             f.set_dynamics(float(d["value"]))
-            self.dynamics.append((e.t, f._dynamics))
+            self.dynamics.append((e.t, f.dynamics))
             return []
         if k == "start":
             if e.source.startswith("midi"):

@@ -18,6 +18,8 @@ from aria.intelligence.score.chase import EPS, standing_cues
 from aria.intelligence.score.performance import Cue
 from aria.intelligence.score.tempo import TempoPlan
 
+from aria.show import ClipCatalogue
+
 if TYPE_CHECKING:
     from aria.show import Show
 
@@ -197,11 +199,11 @@ class CueTrack:
 
     def _clip_stands(self, cue: Cue, at: float, now: float) -> bool:
         """Whether the body clip of ``cue`` fired at ``at`` still plays at ``now``."""
-        clip_of = getattr(self.show.body, "clip", None)
-        if clip_of is None:
+        body = self.show.body
+        if not isinstance(body, ClipCatalogue):
             return False
         try:
-            clip = clip_of(cue.actor, cue.name)
+            clip = body.clip(cue.actor, cue.name)
         except KeyError:
             return False
         return clip.loop or (now - at) / cue.time_scale < clip.duration
