@@ -14,18 +14,23 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
-from collections.abc import Callable, Iterable, Sequence
+import threading
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
-from aria.actor import ActorDefinition, load_actor
+from aria.actor import ActorCache, ActorDefinition
 from aria.clock import MusicalClock
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.dispatch import Dispatcher
 from aria.intelligence.devices.events import Event
-from aria.intelligence.score.performance import MUSICXML_SUFFIXES, find_performance
-from aria.paths import PROJECT_ROOT
+from aria.intelligence.devices.log import EventFeeder
+from aria.intelligence.score.lipsync import LipTrack
+from aria.intelligence.score.musicxml import Score
+from aria.intelligence.score.performance import Performance, find_performance
 from aria.intelligence.score.player import ScorePlayer, prepare
+from aria.paths import PROJECT_ROOT
+from aria.music.scheduler import Accompaniment
 from aria.show import Show, clip_player_for
 
 LOGS = PROJECT_ROOT / "devices" / "logs"
@@ -33,31 +38,25 @@ DEFAULT_LOG = LOGS / "baton-default.jsonl"
 PROFILES = PROJECT_ROOT / "devices"
 
 
-def _cast_names(path: Path) -> list[str]:
-    """The cast's actor names as the performance file writes them (to load
-    each actor once); a bare MusicXML file gets the default pair."""
-    if path.suffix.lower() in MUSICXML_SUFFIXES:
-        return ["giggio", "valquiria"]
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
-        return []           # the performance loader reports the mistake with its line
-    cast = data.get("cast")
-    if not isinstance(cast, list):
-        return []
-    return [c["actor"] for c in cast if isinstance(c, dict) and isinstance(c.get("actor"), str)]
+@dataclass(frozen=True)
+class Prepared:
+    """What a production loaded, for the next production of the same score
+    (a kiosk's next visitor) to reuse: the performance, its parsed score and
+    lip-sync tracks, its actors (each loaded once) and their body clips."""
 
+    path: Path
+    actors: ActorCache
+    performance: Performance
+    score: Score
+    tracks: dict[str, LipTrack]
+    clips: dict = dataclasses.field(default_factory=dict)
 
-def load_cast_actors(path: Path) -> dict[str, ActorDefinition]:
-    """The actors a performance file casts, each loaded once (one that
-    fails is left out: the performance loader reports it with its line)."""
-    actors = {}
-    for name in _cast_names(path):
-        try:
-            actors[name] = load_actor(name)
-        except Exception:
-            pass
-    return actors
+    @classmethod
+    def load(cls, score: str | Path | None) -> "Prepared":
+        path = find_performance(score)
+        actors = ActorCache()
+        performance, parsed, tracks = prepare(path, actors)
+        return cls(path, actors, performance, parsed, tracks)
 
 
 class Production:
@@ -71,21 +70,15 @@ class Production:
 
     def __init__(self, score: str | Path | None = None, seed: int | None = 0, fps: float = 30.0,
                  conducted: bool = True, start_bar: int | None = None, anticipation: float | None = None,
-                 on_camera: Callable[[str, float], object] | None = None, prepared: tuple | None = None):
+                 on_camera: Callable[[str, float], object] | None = None, prepared: Prepared | None = None):
         """``prepared``: another production's :attr:`prepared` (the same
         score): its actors and parsed score are reused, so a kiosk starts a
         fresh performance in milliseconds."""
-        if prepared is not None:
-            self.path, actors, self.performance, self.score, self.tracks, clips = prepared
-        else:
-            clips = {}
-            self.path = find_performance(score)
-            actors = load_cast_actors(self.path)
-            self.performance, self.score, self.tracks = prepare(self.path, actors)
+        self.prepared = prepared if prepared is not None else Prepared.load(score)
+        self.path, self.performance = self.prepared.path, self.prepared.performance
+        self.score, self.tracks, clips = self.prepared.score, self.prepared.tracks, self.prepared.clips
         p = self.performance
-        cast = [actors.get(c.actor) or load_actor(c.actor) for c in p.cast]
-        actors.update({c.actor: a for c, a in zip(p.cast, cast)})
-        self.prepared = (self.path, actors, self.performance, self.score, self.tracks, clips)
+        cast = [self.prepared.actors.load(c.actor) for c in p.cast]
         self.actors: tuple[ActorDefinition, ...] = tuple(cast)
         self.seed = seed
         self.fps = fps
@@ -110,6 +103,32 @@ class Production:
             self.player.seek(0.0, start_bar)
         notes = list(self.score.accompaniment) + [n for part in self.score.vocal for n in part.notes]
         self.end_beat = max((n.beat + n.duration for n in notes), default=0.0)
+        self.accompaniment: Accompaniment | None = None
+        self._accompaniment_thread: threading.Thread | None = None
+
+    # -- the accompaniment and the end ---------------------------------------------
+    def play_accompaniment(self, output, now: Callable[[], float], melody: bool = False,
+                           realtime: bool = False) -> Accompaniment:
+        """Send the accompaniment (and the singers' lines with ``melody``) to
+        ``output`` (a mido port) in a thread of its own, with the scheduler's
+        fine timing on ``now`` (the show's time source); the player seeks it
+        and silences it on stop. ``realtime`` asks for real-time scheduling
+        of that thread (live performances)."""
+        accompaniment = self.player.accompaniment_for(output, melody)
+        self.player.follow(accompaniment, in_frames=False)
+        self.accompaniment = accompaniment
+        self._accompaniment_thread = threading.Thread(
+            target=accompaniment.run, kwargs={"now": now, "realtime": realtime}, name="score-accompaniment",
+            daemon=True)
+        self._accompaniment_thread.start()
+        return accompaniment
+
+    def stop(self, now: float) -> None:
+        """Leave the stage: the player stops (the singers rest, all notes off)
+        and the accompaniment's thread ends."""
+        self.player.stop(now)
+        if self.accompaniment is not None:
+            self.accompaniment.stop()
 
     # -- the conductor's input --------------------------------------------------
     def add_feeder(self, feeder: Callable[[float], None]) -> None:
@@ -118,7 +137,7 @@ class Production:
         self._feeders.append(feeder)
 
     @property
-    def replays(self) -> list["EventFeeder"]:
+    def replays(self) -> list[EventFeeder]:
         """The named recordings feeding this production (the console lists them beside the devices)."""
         return [f for f in self._feeders if isinstance(f, EventFeeder) and f.name]
 
@@ -149,48 +168,6 @@ class Production:
 
     def melody_notes(self):
         return self.player.melody_notes()
-
-
-class EventFeeder:
-    """A recorded list of events handed to a sink (the conductor, a hub) as
-    the show's time reaches them: ``feeder(t)`` sends every event with a
-    (shifted) time ≤ t. Deterministic: the same frames get the same events."""
-
-    def __init__(self, events: Iterable[Event], sink: Callable[[Event], object], offset: float = 0.0,
-                 name: str = ""):
-        # shared, not copied: a kiosk replays its attract log every few minutes for a season;
-        # each event is shifted when it is sent
-        self.events = events if isinstance(events, (list, tuple)) else list(events)
-        self.offset = offset
-        self.sink = sink
-        self.position = 0
-        self.name = name          # what the console lists it as ("" for an internal feed)
-
-    def __call__(self, t: float) -> int:
-        sent = 0
-        due = t + 1e-9 - self.offset
-        while self.position < len(self.events) and self.events[self.position].t <= due:
-            event = self.events[self.position]
-            self.sink(dataclasses.replace(event, t=event.t + self.offset) if self.offset else event)
-            self.position += 1
-            sent += 1
-        return sent
-
-    @property
-    def done(self) -> bool:
-        return self.position >= len(self.events)
-
-    @property
-    def last_time(self) -> float:
-        return self.events[-1].t + self.offset if self.events else 0.0
-
-
-def shifted_to_zero(events: Sequence[Event]) -> list[Event]:
-    """The events with the first at time 0 (a log's own clock may start anywhere)."""
-    if not events:
-        return []
-    t0 = events[0].t
-    return [dataclasses.replace(e, t=e.t - t0) for e in events]
 
 
 def conducted_clock(events: Iterable[Event], settings, start_beat: float = 0.0) -> MusicalClock:
