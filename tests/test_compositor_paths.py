@@ -173,3 +173,47 @@ def test_envelopes_for_one_time_equal_the_vectorised_ones():
     np.testing.assert_array_equal([envelope_at(*x) for x in zip(u, tin, tdur, tout)], envelope(u, tin, tdur, tout))
     np.testing.assert_array_equal([action_envelope_at(*x) for x in zip(u, tin, tdur, tout, stop_age, stop_level)],
                                   action_envelope(u, tin, tdur, tout, stop_age, stop_level))
+
+
+def levels_on_both_paths(text: str, commands: list, times: list[float]) -> tuple[list, list, np.ndarray, np.ndarray]:
+    """Each running action's level and the frames, frame by frame, on the plain path and on the vectorised one."""
+    runs = []
+    for plain_limit in (10**9, -1):
+        comp = Compositor(seed=3, plain_limit=plain_limit)
+        comp.add_actor("A", actions(text), plain_expressions())
+        for at, group, action, overrides in commands:
+            comp.execute("A", group, action, overrides, at=at)
+        frames, levels = [], []
+        for t in times:
+            frames.append(comp.evaluate(t))
+            levels.append([(g.name, r.action, r.level) for g in comp.groups("A") for r in g.running])
+        runs.append((levels, np.array(frames)))
+    return runs[0][0], runs[1][0], runs[0][1], runs[1][1]
+
+
+def test_an_action_without_micro_actions_has_the_same_level_on_both_paths():
+    # An action with no micro-actions moves no channel, but its level (what GET Groups shows) follows its
+    # envelope. The vectorised path kept it at its level when it started (0): only instances with
+    # micro-action rows were in its tables.
+    text = ("ActionGroup G 0\n  Action empty 0.2 0.5 0.3\n  Action full 0.2 0.5 0.3\n"
+            "    feliz 0 0 0 0 constante 1\n")
+    times = [0.0, 0.1, 0.3, 0.6, 0.85, 1.05]
+    plain, arrays, _, _ = levels_on_both_paths(text, [(0.0, "G", "empty", Overrides())], times)
+    assert [len(frame) for frame in plain] == [1, 1, 1, 1, 1, 0]          # it ends at 1.0
+    assert [frame[0][2] for frame in plain[:5]] == pytest.approx([0.0, 0.5, 1.0, 1.0, 0.5])
+    assert arrays == plain
+
+
+def test_the_plain_paths_short_cuts_at_the_envelopes_edges():
+    # The plain path skips envelope_at where the answer is sure (holding at 1, past the end); frames exactly
+    # at each phase's edges, and a hair either side, give what the vectorised path's envelope gives.
+    text = ("ActionGroup G 0\n  Action a 0.25 0.5 0.25\n    feliz 0.125 0.25 0.5 0.125 constante 1\n"
+            "    rotx 0 0 0.5 0 sin 2 1\n  Action b 0 0.75 0\n    rotz 0 0.5 0.25 0 constante 1\n")
+    edges = sorted({0.125, 0.25, 0.375, 0.75, 0.875, 1.0, 0.5, 0.625})
+    times = sorted({max(0.0, e + d) for e in edges for d in (-1e-12, 0.0, 1e-12)})
+    commands = [(0.0, "G", "a", Overrides()), (1.5, "G", "b", Overrides())]
+    times += [1.5 + x for x in times]
+    plain, arrays, plain_frames, array_frames = levels_on_both_paths(text, commands, times)
+    np.testing.assert_array_equal(plain_frames, array_frames)
+    assert plain == arrays
+    assert np.count_nonzero(plain_frames) > 20

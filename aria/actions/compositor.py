@@ -126,12 +126,22 @@ class _Instance:
     level: float = 0.0   # action envelope at the last frame (the plain path's copy)
     version: int = 0     # bumps on stop so stale events are ignored
     ended: bool = False
-    # The plain path's view, made on first use: the channels it touches, and its micro-actions.
-    plain: "tuple[tuple[int, ...], list[_PlainRow]] | None" = None
+    plain: "_PlainView | None" = None     # the plain path's view, made on first use
 
     @property
     def forever(self) -> bool:
         return self.tin == 0 and self.tdur == 0 and self.tout == 0
+
+    def holding(self, age: float) -> bool:
+        """At 1 at ``age`` for sure, as :func:`action_envelope_at` would say
+        (not stopped; forever, or past its rise and before its fall); False
+        where it cannot tell without the call."""
+        if self.stopped_at != math.inf or age < 0:
+            return False
+        if self.tin == 0 and self.tdur == 0 and self.tout == 0:
+            return True
+        remaining = self.tin + self.tdur + self.tout - age
+        return age >= self.tin and remaining >= self.tout and remaining > 0
 
     def natural_level(self, t: float) -> float:
         return envelope_at(t - self.start, self.tin, self.tdur, self.tout)
@@ -146,7 +156,8 @@ class _Group:
     mode: str = OVER
     definition: GroupDef | None = None     # None for the All group
     active: _Instance | None = None
-    instances: set = field(default_factory=set)
+    # running instances in the order they started (a dict as an ordered set: sums add up the same way every run)
+    instances: dict = field(default_factory=dict)
     orphan: bool = False                   # removed from the file by a reload
 
     @property
@@ -177,16 +188,27 @@ class _Actor:
 class _PlainRow:
     """One running micro-action as the plain path evaluates it."""
 
-    entries: tuple[tuple[int, float], ...]    # (place in the instance's channels, weight), weights ≠ 0
+    entries: tuple[tuple[int, float], ...]    # (global channel, weight), weights ≠ 0
     curve: Callable[[float], float]
     trigger: RiseTable | None
+    trigger_step: float          # the trigger's grid step (its table is quiet while age / step < clear_to)
     tstart: float
     tin: float
     tdur: float
     tout: float
+    total: float                 # tin + tdur + tout, summed as envelope_at sums them
     forever: bool                # all four times 0: 1 from its start on
     trigger_last: float          # these two: the trigger state, while the plain path holds it
     trigger_scanned: float
+
+
+@dataclass(eq=False, slots=True)
+class _PlainView:
+    """An instance as the plain path sees it: its micro-actions and the channels they touch."""
+
+    channels: tuple[int, ...]    # global channels, each once
+    rows: list[_PlainRow]
+    disjoint: bool               # no two rows share a channel: a row's coverage is its envelope
 
 
 class _Rows:
@@ -289,6 +311,7 @@ class Compositor:
         # or the arrays (False); handed over when the path changes.
         self._plain_state = False
         self._to_attach: list[_Instance] = []      # started in this frame, rows to come
+        self._plain_scratch: tuple[list[float], list[float]] = ([], [])
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -610,7 +633,7 @@ class Compositor:
         if not self._plain_state:
             self._to_attach.append(instance)
         self._instances[instance_id] = instance
-        group.instances.add(instance)
+        group.instances[instance] = None
         group.active = instance
         self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
         self._schedule_fall_and_end(instance)
@@ -732,7 +755,7 @@ class Compositor:
         group = instance.group
         if group.active is instance:
             group.active = None
-        group.instances.discard(instance)
+        group.instances.pop(instance, None)
         del self._instances[instance.id]
         if instance.row >= 0:
             for mrow in instance.micro_rows:
@@ -786,25 +809,29 @@ class Compositor:
         self._to_attach = []
         return self._composite_arrays(t)
 
-    def _plain_rows(self, instance: _Instance) -> tuple[tuple[int, ...], list[_PlainRow]]:
+    def _plain_rows(self, instance: _Instance) -> _PlainView:
         """The instance's micro-actions for the plain path, their trigger state
         taken from the tables where it has rows there."""
         ma = self._micro.arrays
         rows = []
-        place: dict[int, int] = {}       # global channel: its place in the instance's own list
+        touched: dict[int, None] = {}       # global channels in first-use order
+        shared = False
         for i, micro in enumerate(instance.action.micro):
             channels, weights = self._weights(instance.actor, micro.expression)
             seed, trigger_seed = instance.seeds[i]
             state = ((float(ma["trigger_last"][instance.micro_rows[i]]),
                       float(ma["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
-            entries = tuple((place.setdefault(c, len(place)), w) for c, w in zip(channels.tolist(), weights.tolist()))
+            entries = tuple(zip(channels.tolist(), weights.tolist()))
+            shared = shared or any(c in touched for c, _ in entries)
+            touched.update(dict.fromkeys(c for c, _ in entries))
+            trigger = None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed))
             rows.append(_PlainRow(
-                entries, micro.curve.scalar(int(seed)),
-                None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed)),
-                micro.tstart, micro.tin, micro.tdur, micro.tout,
+                entries, micro.curve.scalar(int(seed)), trigger,
+                micro.trigger.edge_curve().grid_step() if trigger is not None else 0.0,
+                micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
                 micro.tin == 0 and micro.tdur == 0 and micro.tout == 0, *state))
-        instance.plain = (tuple(place), rows)
+        instance.plain = _PlainView(tuple(touched), rows, not shared)
         return instance.plain
 
     def _store_plain_state(self) -> None:
@@ -814,82 +841,112 @@ class Compositor:
         ma = self._micro.arrays
         for instance in self._instances.values():
             self._inst.arrays["level"][instance.row] = instance.level
-            for row, mrow in zip(instance.plain[1] if instance.plain else (), instance.micro_rows):
+            for row, mrow in zip(instance.plain.rows if instance.plain else (), instance.micro_rows):
                 ma["trigger_last"][mrow] = row.trigger_last
                 ma["trigger_scanned"][mrow] = row.trigger_scanned
         self._plain_state = False
 
     def _composite_plain(self, t: float) -> np.ndarray:
-        """:meth:`_composite_arrays` in plain Python, instance by instance."""
-        sums: dict[int, dict[int, list[float]]] = {}    # slot: channel: [g, k]
-        for instance in self._instances.values():
-            age = t - instance.start
+        """:meth:`_composite_arrays` in plain Python, actor by actor, group by
+        group: each group's sum (g) and coverage (k) gathered in two lists over
+        the channels, folded into the actor's vector, and cleared again."""
+        nch = len(self.channels)
+        g, k = self._plain_sums(nch)
+        out = []
+        for actor in self._actors:
+            v = [0.0] * nch
+            for group in actor.order:
+                instances = group.instances
+                if not instances:
+                    continue
+                touched = None if len(instances) == 1 else {}
+                for instance in instances:
+                    view = instance.plain if instance.plain is not None else self._plain_rows(instance)
+                    self._plain_instance(instance, view, t, g, k)
+                    if touched is None:
+                        touched = view.channels
+                    else:
+                        touched.update(dict.fromkeys(view.channels))
+                o = 1.0 - group.transparency
+                if group.mode == ADD:
+                    for channel in touched:
+                        v[channel] += o * g[channel]
+                        g[channel] = k[channel] = 0.0
+                else:
+                    for channel in touched:
+                        kc = k[channel]
+                        v[channel] = o * g[channel] + (1.0 - o * (kc if kc < 1.0 else 1.0)) * v[channel]
+                        g[channel] = k[channel] = 0.0
+            out.append(v)
+        return np.array(out).reshape(len(self._actors), nch)
+
+    def _plain_sums(self, nch: int) -> tuple[list[float], list[float]]:
+        """The plain path's two scratch lists (all zeros between groups), kept across frames."""
+        sums = self._plain_scratch
+        if len(sums[0]) != nch:
+            sums = self._plain_scratch = ([0.0] * nch, [0.0] * nch)
+        return sums
+
+    @staticmethod
+    def _plain_instance(instance: _Instance, view: _PlainView, t: float, g: list[float], k: list[float]) -> None:
+        """Add one instance's contribution at ``t`` to ``g`` and its coverage to ``k``."""
+        age = t - instance.start
+        if instance.holding(age):
+            ae = 1.0
+        else:
             ae = action_envelope_at(age, instance.tin, instance.tdur, instance.tout,
                                     instance.stopped_at - instance.start, instance.stop_level)
-            instance.level = ae
-            strength = ae * instance.intensity
-            channels, rows = instance.plain if instance.plain is not None else self._plain_rows(instance)
-            g = [0.0] * len(channels)
-            cover = [0.0] * len(channels)
-            for row in rows:
-                tau = age
-                if row.trigger is not None:
-                    rise = row.trigger.latest(row.trigger_scanned, age)
+        instance.level = ae
+        strength = ae * instance.intensity
+        cover = None if view.disjoint else {}
+        for row in view.rows:
+            tau = age
+            trigger = row.trigger
+            if trigger is not None:
+                # The table is quiet (no new rise) while age / step < clear_to: latest's answer, without the call.
+                if age / row.trigger_step >= trigger.clear_to:
+                    rise = trigger.latest(row.trigger_scanned, age)
                     if rise == rise:                # not NaN: a new rise
                         row.trigger_last = rise
-                    row.trigger_scanned = age
-                    tau = age - row.trigger_last
-                    if tau != tau:                  # no trigger yet: no influence
-                        continue
-                u = tau - row.tstart
-                if row.forever:                     # envelope_at's answer, without the call
-                    if u < 0:
-                        continue
-                    e = 1.0
+                row.trigger_scanned = age
+                tau = age - row.trigger_last
+                if tau != tau:                      # no trigger yet: no influence
+                    continue
+            u = tau - row.tstart
+            if row.forever:                         # envelope_at's answer, without the call
+                if u < 0:
+                    continue
+                e = 1.0
+            else:
+                remaining = row.total - u
+                if remaining <= 0.0:                # past its end (envelope_at gives ±0 there)
+                    continue
+                if u >= row.tin and remaining >= row.tout:
+                    e = 1.0                         # holding: both of envelope_at's slopes are ≥ 1
                 else:
                     e = envelope_at(u, row.tin, row.tdur, row.tout)
                     if e == 0.0:
                         continue
-                val = e * row.curve(u) * strength
-                for j, weight in row.entries:
-                    g[j] += val * weight
-                    cover[j] += e
-            acc = sums.get(instance.group.slot)
-            if acc is None:
-                acc = sums[instance.group.slot] = {}
-            for j, channel in enumerate(channels):
-                c = cover[j]
-                if c == 0.0:                        # nothing reached it in this frame
-                    continue
-                kj = (c if c < 1.0 else 1.0) * ae
-                cell = acc.get(channel)
-                if cell is None:
-                    acc[channel] = [g[j], kj]
-                else:
-                    cell[0] += g[j]
-                    cell[1] += kj
-        out = []
-        for actor in self._actors:
-            v = [0.0] * len(self.channels)
-            for group in actor.order:
-                acc = sums.get(group.slot)
-                if acc is None:
-                    continue
-                o = 1.0 - group.transparency
-                if group.mode == ADD:
-                    for channel, (gc, _) in acc.items():
-                        v[channel] = v[channel] + o * gc
-                else:
-                    for channel, (gc, kc) in acc.items():
-                        v[channel] = o * gc + (1.0 - o * (kc if kc < 1.0 else 1.0)) * v[channel]
-            out.append(v)
-        return np.array(out).reshape(len(self._actors), len(self.channels))
+            val = e * row.curve(u) * strength
+            if cover is None:
+                ke = e * ae                         # e ≤ 1: the coverage, already clipped
+                for channel, weight in row.entries:
+                    g[channel] += val * weight
+                    k[channel] += ke
+            else:
+                for channel, weight in row.entries:
+                    g[channel] += val * weight
+                    cover[channel] = cover.get(channel, 0.0) + e
+        if cover:
+            for channel, c in cover.items():
+                k[channel] += (c if c < 1.0 else 1.0) * ae
 
     def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
         nslots = self._slots
         if self._layout is None:
-            self._layout = _Layout.build(self._by_definition, self._inst.arrays, self._micro.arrays, nch)
+            live = np.fromiter((i.row for i in self._instances.values()), np.int64, len(self._instances))
+            self._layout = _Layout.build(self._by_definition, live, self._inst.arrays, self._micro.arrays, nch)
         lay = self._layout
         ia, ma = self._inst.arrays, self._micro.arrays
         inst = lay.instances
@@ -970,7 +1027,9 @@ class _Layout:
     pair_slot_channel: np.ndarray
 
     @classmethod
-    def build(cls, by_definition: dict, inst_arrays: dict, micro_arrays: dict, nch: int) -> "_Layout":
+    def build(cls, by_definition: dict, live: np.ndarray, inst_arrays: dict, micro_arrays: dict,
+              nch: int) -> "_Layout":
+        """``live``: the rows of every running instance (those without micro-actions too: their level moves)."""
         definitions, chunks, start = [], [], 0
         for micro, rows in by_definition.items():
             chunks.append(np.fromiter(sorted(rows), np.int64, len(rows)))
@@ -998,7 +1057,10 @@ class _Layout:
         constants = per_row([m.curve.params[0] if isinstance(m.curve, Constant) else 0.0 for m in micros])
         timing = [per_row([getattr(m, name) for m in micros]) for name in ("tstart", "tin", "tdur", "tout")]
         inst_of_row = micro_arrays["inst"][rows]
-        instances, row_instance = _unique_with_inverse(inst_of_row, len(inst_arrays["slot"]))
+        instances = np.sort(live)
+        place = np.empty(len(inst_arrays["slot"]), np.int64)
+        place[instances] = np.arange(len(instances))
+        row_instance = place[inst_of_row]
         weight = micro_arrays["weight"][rows]
         entry_row, column = np.nonzero(weight)
         channel = micro_arrays["channel"][rows][entry_row, column]

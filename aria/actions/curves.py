@@ -313,7 +313,11 @@ class RiseTable:
     """:meth:`Curve.latest_rise` for one seed, answered from the curve's grid
     sampled a block at a time (one numpy call per block of samples, kept while
     it is recent), so an answer costs a look-up: the same samples, the same
-    edges. Runtime state of one running micro-action, never shared."""
+    edges. Runtime state of one running micro-action, never shared.
+
+    Scanned frame after frame (each ``latest(t0, t1)`` from the last one's
+    ``t1``), the answer is NaN while ``t1 / grid_step < clear_to``: callers
+    may skip the call then."""
 
     BLOCK = 1024
     KEPT = 4
@@ -325,7 +329,7 @@ class RiseTable:
         self._blocks: dict[int, tuple[list[float], list[float]]] = {}
         # What the last look-up learnt: no sample in [clear_from, clear_to) rises,
         # and the one just before (hit, its edge) does, when there is one.
-        self._clear_from = self._clear_to = 0.0
+        self._clear_from = self.clear_to = 0.0
         self._hit: tuple[float, float] | None = None
 
     def _block(self, b: int) -> tuple[list[float], list[float]]:
@@ -353,7 +357,7 @@ class RiseTable:
         k_last = float(math.floor(t1 / h))
         if k_last < k_first:
             return math.nan
-        if k_last < self._clear_to:             # most frames: nothing new since the last look
+        if k_last < self.clear_to:             # most frames: nothing new since the last look
             if k_first >= self._clear_from:
                 return math.nan
             hit = self._hit
@@ -364,7 +368,7 @@ class RiseTable:
         i = bisect.bisect_right(ks, k_last) - 1
         self._hit = (ks[i], edges[i]) if i >= 0 else None
         self._clear_from = ks[i] + 1.0 if i >= 0 else float(b * self.BLOCK)
-        self._clear_to = ks[i + 1] if i + 1 < len(ks) else float((b + 1) * self.BLOCK)
+        self.clear_to = ks[i + 1] if i + 1 < len(ks) else float((b + 1) * self.BLOCK)
         lowest = int(k_first) // self.BLOCK
         while b >= lowest:
             ks, edges = self._block(b)
