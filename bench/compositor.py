@@ -12,7 +12,12 @@ morphTargetInfluences, ``crossFadeTo`` for each new mouth shape), installed
 with npm into a temporary folder, and both figures are printed side by side
 with their ratio.
 
-Run: .venv/bin/python bench/compositor.py [--peer] [--quick]
+With ``--cpu`` each side is timed by its own process's CPU time over the
+counted frames (node: ``process.cpuUsage``, its compiler and collector threads
+included), not by wall time: on a loaded machine the time spent waiting for a
+core then counts against neither.
+
+Run: .venv/bin/python bench/compositor.py [--peer] [--quick] [--cpu]
 The last line is ``compositor us per actor-frame: X`` (1000 actors) or, with
 ``--peer``, ``compositor aria/three.js worst ratio: X`` (goal: ≤ 1.0)."""
 
@@ -20,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -48,8 +54,10 @@ SECONDS = {1: 4.0, 10: 4.0, 100: 3.0, 1000: 2.0}
 PEERS = Path(__file__).resolve().parent / "peers"
 
 
-def measure(actors: int, seconds: float, warmup: float = WARMUP) -> float:
-    """Aria's µs per actor-frame for ``actors`` singers over ``seconds``."""
+def measure(actors: int, seconds: float, warmup: float = WARMUP, cpu: bool = False) -> float:
+    """Aria's µs per actor-frame for ``actors`` singers over ``seconds``: each
+    frame's wall time summed, or with ``cpu`` the process's CPU time over all
+    the counted frames (what other processes on a loaded machine cannot add to)."""
     giggio = load_actor("giggio")
     comp = Compositor(seed=1)
     names = [f"giggio{i}" for i in range(actors)]
@@ -62,8 +70,11 @@ def measure(actors: int, seconds: float, warmup: float = WARMUP) -> float:
     shape_index = [i % len(SHAPES) for i in range(actors)]
     elapsed = 0.0
     counted = 0
+    first = int(math.ceil(warmup * FPS - 1e-9))       # the first frame with t >= warmup
     for k in range(frames):
         t = k / FPS
+        if cpu and k == first:
+            cpu_began = time.process_time()
         start = time.perf_counter()
         for i, name in enumerate(names):
             while next_shape[i] <= t:
@@ -74,6 +85,8 @@ def measure(actors: int, seconds: float, warmup: float = WARMUP) -> float:
         if t >= warmup:
             elapsed += time.perf_counter() - start
             counted += 1
+    if cpu:
+        elapsed = time.process_time() - cpu_began
     return elapsed / counted / actors * 1e6
 
 
@@ -140,9 +153,9 @@ class Peer:
         print(f"peer: three.js {version} (r{version.split('.')[1]}) on node {node_version}", flush=True)
         return cls(folder, node)
 
-    def measure(self, actors: int, seconds: float) -> float:
+    def measure(self, actors: int, seconds: float, cpu: bool = False) -> float:
         work = self.folder / "workload.json"
-        work.write_text(json.dumps(peer_workload({actors: seconds})))
+        work.write_text(json.dumps(peer_workload({actors: seconds}) | {"clock": "cpu" if cpu else "wall"}))
         ran = subprocess.run([self.node, "three_mixer.mjs", str(work)], cwd=self.folder,
                              capture_output=True, text=True, check=True)
         return json.loads(ran.stdout.splitlines()[-1])["us_per_actor_frame"]
@@ -155,19 +168,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=2,
                         help="runs of each side per actor count, alternating; the best of each is shown "
                              "(other processes on a shared machine only ever add time)")
+    parser.add_argument("--cpu", action="store_true",
+                        help="time each side by its process's CPU time over the counted frames instead of "
+                             "summing each frame's wall time (on a loaded machine, waiting for a core is not "
+                             "counted against either side)")
     args = parser.parse_args(argv)
     seconds = {n: s / 4 if args.quick else s for n, s in SECONDS.items()}
     with tempfile.TemporaryDirectory(prefix="aria-peer-") as tmp:
         peer = Peer.install(Path(tmp)) if args.peer else None
-        print(f"{FPS:g} fps, {WARMUP:g} s warm-up, best of {args.repeat} runs each", flush=True)
+        print(f"{FPS:g} fps, {WARMUP:g} s warm-up, best of {args.repeat} runs each, "
+              f"{'CPU time' if args.cpu else 'wall time'}", flush=True)
         rows = []
         with threadpool_limits(1):
             for actors, span in seconds.items():
                 ours, theirs = [], []
                 for _ in range(max(1, args.repeat)):
                     if peer is not None:
-                        theirs.append(peer.measure(actors, span))
-                    ours.append(measure(actors, span))
+                        theirs.append(peer.measure(actors, span, args.cpu))
+                    ours.append(measure(actors, span, cpu=args.cpu))
                 us = min(ours)
                 line = (f"{actors:>5} actors: aria {us:8.2f} us per actor-frame "
                         f"({us * actors / 1000:.3f} ms per frame)")

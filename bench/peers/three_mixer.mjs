@@ -11,6 +11,8 @@ import { readFileSync } from 'node:fs';
 import * as THREE from 'three';
 
 const work = JSON.parse(readFileSync(process.argv[2], 'utf8'));
+// "cpu": the process's CPU time over the counted frames instead of each frame's wall time summed.
+const cpu = work.clock === 'cpu';
 
 function clipOf(name, duration, tracks) {
   return new THREE.AnimationClip(name, duration, tracks.map(
@@ -43,8 +45,10 @@ function measure(count) {
   const shapeIndex = actors.map((_, i) => i % shapes.length);
   let elapsed = 0n;
   let counted = 0;
+  let cpuBegan = null;
   for (let k = 0; k < frames; k++) {
     const t = k / work.fps;
+    if (cpu && cpuBegan === null && t >= work.warmup) cpuBegan = process.cpuUsage();
     const began = process.hrtime.bigint();
     for (let i = 0; i < count; i++) {
       const actor = actors[i];
@@ -63,9 +67,14 @@ function measure(count) {
       counted += 1;
     }
   }
+  let us = Number(elapsed) / 1e3;
+  if (cpu) {
+    const used = process.cpuUsage(cpuBegan);
+    us = used.user + used.system;
+  }
   // Read the result so nothing is optimised away.
   const check = actors.reduce((s, a) => s + a.mesh.morphTargetInfluences.reduce((x, y) => x + y, 0), 0);
-  return { actors: count, us_per_actor_frame: Number(elapsed) / 1e3 / counted / count, check };
+  return { actors: count, us_per_actor_frame: us / counted / count, check };
 }
 
 for (const count of work.counts) console.log(JSON.stringify(measure(count)));
