@@ -21,11 +21,17 @@ def composite_groups(g: np.ndarray, k: np.ndarray, transparency: np.ndarray,
     ``additive`` (bool) have shape (..., groups). Returns (..., channels)."""
     g = np.asarray(g, dtype=float)
     k = np.asarray(k, dtype=float)
-    opacity = 1.0 - np.asarray(transparency, dtype=float)
-    additive = np.asarray(additive, dtype=bool)
-    v = np.zeros(g.shape[:-2] + g.shape[-1:]) if base is None else np.array(base, dtype=float)
+    opacity = (1.0 - np.asarray(transparency, dtype=float))[..., None]
+    additive = np.asarray(additive, dtype=bool)[..., None]
+    # Each group is v ← keep·v + o·g, keep = 1 − o·k (over) or 1 (add): both factors for
+    # every group at once, then two operations a group (the same numbers as the formulas above).
+    add_on = opacity * g
+    keep = np.where(additive, 1.0, 1.0 - opacity * k)
+    if base is None:
+        v = np.zeros(g.shape[:-2] + g.shape[-1:])
+    else:
+        v = np.array(np.broadcast_to(base, g.shape[:-2] + g.shape[-1:]), dtype=float)
     for j in range(g.shape[-2]):
-        o = opacity[..., j, None]
-        og = o * g[..., j, :]
-        v = np.where(additive[..., j, None], v + og, og + (1.0 - o * k[..., j, :]) * v)
+        v *= keep[..., j, :]
+        v += add_on[..., j, :]
     return v

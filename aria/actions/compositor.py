@@ -312,6 +312,7 @@ class Compositor:
         self._plain_state = False
         self._to_attach: list[_Instance] = []      # started in this frame, rows to come
         self._plain_scratch: tuple[list[float], list[float]] = ([], [])
+        self._busy_columns: tuple[object, np.ndarray | None] = (None, None)   # (layout, order): their columns
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -993,6 +994,13 @@ class Compositor:
                 matrix[a.index, : len(a.order)] = [grp.slot for grp in a.order]
             self._order_matrix = matrix
         order = self._order_matrix
+        made_for = self._busy_columns[0]
+        if made_for is None or made_for[0] is not lay or made_for[1] is not order:
+            # Columns of the order whose groups run nothing in any actor leave v as it is: skipped.
+            used = np.zeros(nslots + 1, dtype=bool)
+            used[ia["slot"][inst]] = True
+            self._busy_columns = ((lay, order), order[:, used[order].any(axis=0)])
+        order = self._busy_columns[1]
         transparency = self._slot_transparency[order]
         additive = self._slot_additive[order]
         return composite_groups(g[order], k[order], transparency, additive)
