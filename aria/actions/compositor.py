@@ -817,18 +817,19 @@ class Compositor:
         rows = []
         touched: dict[int, None] = {}       # global channels in first-use order
         shared = False
+        seeds = instance.seeds.tolist()     # Python ints: numpy scalars cost more than the rest of a row
         for i, micro in enumerate(instance.action.micro):
             channels, weights = self._weights(instance.actor, micro.expression)
-            seed, trigger_seed = instance.seeds[i]
+            seed, trigger_seed = seeds[i]
             state = ((float(ma["trigger_last"][instance.micro_rows[i]]),
                       float(ma["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
             entries = tuple(zip(channels.tolist(), weights.tolist()))
             shared = shared or any(c in touched for c, _ in entries)
             touched.update(dict.fromkeys(c for c, _ in entries))
-            trigger = None if micro.trigger is None else RiseTable(micro.trigger, int(trigger_seed))
+            trigger = None if micro.trigger is None else RiseTable(micro.trigger, trigger_seed)
             rows.append(_PlainRow(
-                entries, micro.curve.scalar(int(seed)), trigger,
+                entries, micro.curve.scalar(seed), trigger,
                 micro.trigger.edge_curve().grid_step() if trigger is not None else 0.0,
                 micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
                 micro.tin == 0 and micro.tdur == 0 and micro.tout == 0, *state))
