@@ -5,9 +5,10 @@ and a renderer holding the actors' geometry. ``render(frame)`` returns the
 image as an (height, width, 3) uint8 array, top row first.
 
 ``submit(frame)`` and ``collect()`` split that in two for a pipeline: the
-frame is drawn and read back into a pixel-buffer object while the caller
-works on the next one (a CPU rasteriser draws on its own threads), and
-``collect`` waits for the pixels, bottom row first as GL has them."""
+frame is drawn (the commands flushed, so a CPU rasteriser works on its own
+threads) while the caller works on the next one, and ``collect`` waits for
+the drawing without holding the GIL, then reads the pixels back through a
+pixel-buffer object, bottom row first as GL has them."""
 
 from __future__ import annotations
 
@@ -60,13 +61,14 @@ def load_actor_assets(actor: ActorDefinition) -> tuple[ActorAsset, ActorAsset | 
     return asset, (build_asset(actor.name, load_model(far), actor.rig) if far.exists() else None)
 
 
-def _gl_flush() -> "ctypes._CFuncPtr | None":
-    """glFlush (moderngl has no call for it): hands queued commands to the
-    driver now, so drawing starts while Python goes on. None where no GL
-    library is found (then the work starts when the pixels are asked for)."""
-    for name in ("libOpenGL.so.0", "libGL.so.1", ctypes.util.find_library("GL")):
+def _gl_function(name: str) -> "ctypes._CFuncPtr | None":
+    """A GL entry point moderngl has no call for (glFlush, glFinish), through
+    ctypes: it lets go of the GIL while it runs, so other threads (the video
+    writer, the sound) go on while the driver works. None where no GL library
+    is found."""
+    for library in ("libOpenGL.so.0", "libGL.so.1", ctypes.util.find_library("GL")):
         try:
-            return ctypes.CDLL(name).glFlush if name else None
+            return getattr(ctypes.CDLL(library), name) if library else None
         except (OSError, AttributeError):
             continue
     return None
@@ -89,7 +91,8 @@ class RenderTarget:
         else:
             self.resolved = self.fbo
         self._pixels: moderngl.Buffer | None = None     # the pixel-buffer object of read_start
-        self._flush = _gl_flush()
+        self._flush = _gl_function("glFlush")
+        self._finish = _gl_function("glFinish")
 
     def use(self) -> None:
         self.fbo.use()
@@ -110,7 +113,14 @@ class RenderTarget:
         w, h = self.size
         if self._pixels is None:
             self._pixels = self.ctx.buffer(reserve=w * h * 3)
+        if self._finish is not None:
+            # A CPU rasteriser finishes the frame inside the read, holding the GIL (moderngl keeps
+            # it): waited for here without it, the video writer and the sound thread run meanwhile.
+            self._finish()
         self.resolved.read_into(self._pixels, components=3, alignment=1)
+
+    def flush(self) -> None:
+        """Hand the queued drawing to the driver now (a CPU rasteriser starts on its threads)."""
         if self._flush is not None:
             self._flush()
 
@@ -184,10 +194,13 @@ class OffscreenStage:
         self.renderer.draw(self.camera(camera), self.target.fbo)
         if overlay is not None:
             overlay.draw(self.size)
-        self.target.read_start()
+        # Rasterising starts now, on the driver's threads, while the caller steps the next frame;
+        # the read-back waits in collect (a CPU rasteriser reads synchronously: nothing to gain earlier).
+        self.target.flush()
 
     def collect(self) -> np.ndarray:
         """The submitted frame's image, (height, width, 3) uint8, bottom row first."""
+        self.target.read_start()
         return self.target.read_finish()
 
     def release(self) -> None:

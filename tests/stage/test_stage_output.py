@@ -154,3 +154,22 @@ def test_aria_show_png(tmp_path):
     assert bad.returncode == 1
     lines = bad.stderr.strip().splitlines()
     assert len(lines) == 1 and "nobody" in lines[0] and "no such actor" in lines[0]
+
+
+def test_pipelined_frames_are_the_frames_drawn_one_by_one(ctx, giggio):
+    # aria render's pipeline: submit frame i (flushed to the rasteriser), step frame i + 1, collect frame i
+    # (its drawing waited for without the GIL, then read back through a pixel-buffer object).
+    show_a, show_b = Show([giggio], seed=4), Show([giggio], seed=4)
+    with OffscreenStage([giggio], size=(160, 120), samples=0, ctx=ctx) as stage:
+        assert stage.target._flush is not None and stage.target._finish is not None   # glFlush, glFinish found
+        one_by_one = [stage.render(show_a.step(i / 30)) for i in range(6)]
+        pipelined = []
+        stage.submit(show_b.step(0.0))
+        for i in range(6):
+            upcoming = show_b.step((i + 1) / 30)
+            pipelined.append(stage.collect())
+            stage.submit(upcoming)
+        stage.collect()
+    for top_first, bottom_first in zip(one_by_one, pipelined):
+        np.testing.assert_array_equal(top_first, bottom_first[::-1])
+    assert not np.array_equal(one_by_one[0], one_by_one[5])      # the face moved
