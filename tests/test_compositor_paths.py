@@ -217,3 +217,27 @@ def test_the_plain_paths_short_cuts_at_the_envelopes_edges():
     np.testing.assert_array_equal(plain_frames, array_frames)
     assert plain == arrays
     assert np.count_nonzero(plain_frames) > 20
+
+
+def test_noise_rows_in_one_call_equal_each_curve_alone():
+    # The vectorised path scans every noise-edged trigger and impulse, and evaluates every noise, in one call
+    # with each row's own parameters: the same samples, so exactly the same values and edges as curve by curve.
+    from aria.actions.curves import NoiseEdges
+    rng = np.random.default_rng(11)
+    curves = [Noise(1, 1, -0.15), Noise(1, 1, -0.25), Noise(0.05, 0.7, 0.1), Impulse(0.9, 1, 0.15, 0.1).edge_curve(),
+              Noise(2.3, 0.35, 0.0)]
+    counts = [40, 25, 30, 20, 35]
+    rows = NoiseEdges(curves, counts)
+    owner = np.repeat(np.arange(len(curves)), counts)
+    seeds = rng.integers(0, 2**63, len(owner), dtype=np.uint64)
+    t0 = rng.uniform(-1, 20, len(owner))
+    t1 = t0 + rng.choice([0.0, 0.016, 0.3, 3.0], len(owner))
+    got_sample, got_edge = rows.latest_rise_sample(t0, t1, seeds)
+    got_value = rows.value(t1, seeds)
+    for i, curve in enumerate(curves):
+        mine = owner == i
+        sample, edge = curve.latest_rise_sample(t0[mine], t1[mine], seeds[mine])
+        np.testing.assert_array_equal(got_sample[mine], sample)
+        np.testing.assert_array_equal(got_edge[mine], edge)
+        np.testing.assert_array_equal(got_value[mine], curve.value(t1[mine], seeds[mine]))
+    assert 0 < np.isnan(got_edge).sum() < len(owner)          # rises found and not found

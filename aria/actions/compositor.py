@@ -31,7 +31,7 @@ import numpy as np
 
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
-from aria.actions.curves import Constant, Curve, Impulse, RiseTable
+from aria.actions.curves import Constant, Curve, Impulse, Noise, NoiseEdges, RiseTable
 from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at, envelope_length
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
@@ -960,7 +960,7 @@ class Compositor:
 
         # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
         tau = age[lay.row_instance]
-        for trigger, pos, rows in lay.triggers:          # one call per distinct trigger curve
+        for trigger, pos, rows in lay.triggers:          # one call for the noises, one per other trigger curve
             age_rows = tau[pos]
             rise = trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
             seen = ~np.isnan(rise)
@@ -974,7 +974,7 @@ class Compositor:
         # One call per distinct curve; the constants are a gather.
         val = lay.constants.copy()
         for curve, pos, rows in lay.curves:
-            if isinstance(curve, Impulse) and curve.params[3] > 0:
+            if isinstance(curve, _Impulses):
                 val[pos] = _impulse_values(curve, u[pos], rows, ma)
             else:
                 val[pos] = curve.value(u[pos], ma["seed"][rows])
@@ -1023,8 +1023,11 @@ class _Layout:
     tin: np.ndarray
     tdur: np.ndarray
     tout: np.ndarray
-    triggers: tuple[tuple[Curve, np.ndarray, np.ndarray], ...]     # distinct trigger: its positions and rows
-    curves: tuple[tuple[Curve, np.ndarray, np.ndarray], ...]       # distinct curve but constants: the same
+    # distinct trigger: its positions and rows (those on noise, impulses' included, as one NoiseEdges)
+    triggers: tuple[tuple[Curve | NoiseEdges, np.ndarray, np.ndarray], ...]
+    # distinct curve but constants: the same (every impulse of some duration as one _Impulses,
+    # every noise as one NoiseEdges)
+    curves: tuple[tuple[Curve | _Impulses, np.ndarray, np.ndarray], ...]
     constants: np.ndarray    # a constant curve's value on its rows (others are overwritten each frame)
     instances: np.ndarray
     row_instance: np.ndarray
@@ -1063,6 +1066,20 @@ class _Layout:
         def groups(by: dict) -> tuple:
             return tuple((curve, pos, rows[pos]) for curve, parts in by.items()
                          for pos in [np.concatenate(parts)])
+
+        def noises_merged(found: tuple, edged: Callable[[Curve], bool], merge: Callable) -> tuple:
+            """The groups whose rising edges are noise's, scanned in one call for all of them."""
+            noisy = [(c, pos, r) for c, pos, r in found if edged(c)]
+            if not noisy:
+                return found
+            merged = merge([c for c, _, _ in noisy], [len(pos) for _, pos, _ in noisy])
+            return (tuple(x for x in found if not edged(x[0]))
+                    + ((merged, np.concatenate([pos for _, pos, _ in noisy]),
+                        np.concatenate([r for _, _, r in noisy])),))
+        triggers = noises_merged(groups(by_trigger), lambda c: isinstance(c.edge_curve(), Noise),
+                                 lambda cs, counts: NoiseEdges([c.edge_curve() for c in cs], counts))
+        curves = noises_merged(groups(by_curve), lambda c: isinstance(c, Impulse) and c.params[3] > 0, _Impulses)
+        curves = noises_merged(curves, lambda c: type(c) is Noise, NoiseEdges)
         constants = per_row([m.curve.params[0] if isinstance(m.curve, Constant) else 0.0 for m in micros])
         timing = [per_row([getattr(m, name) for m in micros]) for name in ("tstart", "tin", "tdur", "tout")]
         inst_of_row = micro_arrays["inst"][rows]
@@ -1079,7 +1096,7 @@ class _Layout:
         pair_key = entry_inst * nch + channel
         pairs, entry_pair = _unique_with_inverse(pair_key, len(instances) * nch)
         pair_instance = pairs // nch
-        return cls(tuple(definitions), rows, *timing, groups(by_trigger), groups(by_curve), constants,
+        return cls(tuple(definitions), rows, *timing, triggers, curves, constants,
                    instances, row_instance, entry_row, entry_weight,
                    slot[entry_inst] * nch + channel, entry_pair, pair_instance,
                    slot[pair_instance] * nch + pairs % nch)
@@ -1093,22 +1110,30 @@ def _unique_with_inverse(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.n
     return np.flatnonzero(present), (np.cumsum(present) - 1)[keys]
 
 
-def _impulse_values(curve: Impulse, t: np.ndarray, rows: np.ndarray, ma: dict) -> np.ndarray:
-    """``curve.value(t, seed)`` of the rows, looking only at the grid samples
-    since each row's last look: an impulse is 1 while its newest rise is at
-    most its duration old, and the newest rise only changes where new samples
-    rise. Where t went back (a trigger restarted the curve) the whole window is
-    looked at again."""
-    duration = curve.params[3]
-    since = t - duration
+class _Impulses:
+    """Impulse curves of many rows as one: their noises' edges and their durations, row by row."""
+
+    def __init__(self, curves: list[Impulse], counts: list[int]):
+        self.edges = NoiseEdges([c.edge_curve() for c in curves], counts)
+        self.duration = np.repeat(np.array([c.params[3] for c in curves], dtype=float), counts)
+
+
+def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, ma: dict) -> np.ndarray:
+    """``curve.value(t, seed)`` of each row's impulse curve, looking only at the
+    grid samples since each row's last look: an impulse is 1 while its newest
+    rise is at most its duration old, and the newest rise only changes where
+    new samples rise. Where t went back (a trigger restarted the curve) the
+    whole window is looked at again."""
+    since = t - impulses.duration
     scanned = ma["impulse_scanned"][rows]
     again = ~(t >= scanned)                 # never looked (NaN) or went back
     newest = np.where(again, -np.inf, ma["impulse_last"][rows])
-    sample, _ = curve.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t, ma["seed"][rows])
+    sample, _ = impulses.edges.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t,
+                                                  ma["seed"][rows])
     newest = np.where(np.isnan(sample), newest, sample)
     ma["impulse_scanned"][rows] = t
     ma["impulse_last"][rows] = newest
-    return (newest >= np.floor(since / curve.grid_step()) + 1.0).astype(float)
+    return (newest >= np.floor(since / impulses.edges.grid_step()) + 1.0).astype(float)
 
 
 def _check_expressions(actions: ActionFile, expressions: ExpressionTable) -> None:

@@ -80,38 +80,9 @@ class Curve:
         that is the first above 0 there; both NaN where there is no rise."""
         curve = self.edge_curve()
         t0 = np.asarray(t0, dtype=float)
-        t1 = np.broadcast_to(np.asarray(t1, dtype=float), t0.shape)
         seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), t0.shape)
-        h = curve.grid_step()
-        k_last = np.floor(t1 / h)
-        k_first = np.maximum(np.floor(t0 / h) + 1.0, k_last - MAX_RISE_SAMPLES)
-        result = np.full(t0.shape, np.nan)
-        sample = np.full(t0.shape, np.nan)
-        todo = k_last >= k_first
-        if not todo.any():
-            return sample, result
-        chunk = int(min(512.0, np.max(np.where(todo, k_last - k_first, 0.0)) + 1.0))
-        hi = k_last.copy()
-        while todo.any():
-            rows = np.nonzero(todo)[0]
-            top = hi[rows]
-            # Samples k = top, top-1, …, top-chunk: each column's predecessor is the next one.
-            k = top[:, None] - np.arange(chunk + 1)[None, :]
-            samples = curve.value(k * h, seed[rows][:, None])
-            now, before, k = samples[:, :-1], samples[:, 1:], k[:, :-1]
-            valid = k >= k_first[rows][:, None]
-            rising = valid & (before <= 0.0) & (now > 0.0)
-            found = rising.any(axis=1)
-            first = np.argmax(rising, axis=1)            # newest rising sample
-            pick = np.arange(len(rows))
-            v0, v1 = before[pick, first], now[pick, first]
-            frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
-            edge = (k[pick, first] - 1.0 + frac) * h
-            result[rows[found]] = edge[found]
-            sample[rows[found]] = k[pick, first][found]
-            hi[rows] = top - chunk
-            todo[rows] = ~found & (hi[rows] >= k_first[rows])
-        return sample, result
+        return scan_latest_rise(lambda times, rows: curve.value(times, seed[rows][:, None]),
+                                t0, t1, curve.grid_step())
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}{self.params}"
@@ -121,6 +92,47 @@ class Curve:
 
     def __hash__(self) -> int:
         return hash((type(self), self.params))
+
+
+def scan_latest_rise(value: Callable[[np.ndarray, np.ndarray], np.ndarray], t0: np.ndarray, t1: np.ndarray,
+                     h: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Curve.latest_rise_sample` for rows whose curves ``value(times,
+    rows)`` gives (times: one row of grid times for each of ``rows``), on grid
+    steps ``h`` (one, or one per row)."""
+    t0 = np.asarray(t0, dtype=float)
+    t1 = np.broadcast_to(np.asarray(t1, dtype=float), t0.shape)
+    h = np.asarray(h, dtype=float)
+    per_row = h.ndim > 0
+    k_last = np.floor(t1 / h)
+    k_first = np.maximum(np.floor(t0 / h) + 1.0, k_last - MAX_RISE_SAMPLES)
+    result = np.full(t0.shape, np.nan)
+    sample = np.full(t0.shape, np.nan)
+    todo = k_last >= k_first
+    if not todo.any():
+        return sample, result
+    chunk = int(min(512.0, np.max(np.where(todo, k_last - k_first, 0.0)) + 1.0))
+    hi = k_last.copy()
+    while todo.any():
+        rows = np.nonzero(todo)[0]
+        top = hi[rows]
+        step = h[rows][:, None] if per_row else h
+        # Samples k = top, top-1, …, top-chunk: each column's predecessor is the next one.
+        k = top[:, None] - np.arange(chunk + 1)[None, :]
+        samples = value(k * step, rows)
+        now, before, k = samples[:, :-1], samples[:, 1:], k[:, :-1]
+        valid = k >= k_first[rows][:, None]
+        rising = valid & (before <= 0.0) & (now > 0.0)
+        found = rising.any(axis=1)
+        first = np.argmax(rising, axis=1)            # newest rising sample
+        pick = np.arange(len(rows))
+        v0, v1 = before[pick, first], now[pick, first]
+        frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
+        edge = (k[pick, first] - 1.0 + frac) * (step[:, 0] if per_row else h)
+        result[rows[found]] = edge[found]
+        sample[rows[found]] = k[pick, first][found]
+        hi[rows] = top - chunk
+        todo[rows] = ~found & (hi[rows] >= k_first[rows])
+    return sample, result
 
 
 class Constant(Curve):
@@ -307,6 +319,40 @@ class Impulse(Curve):
             return lambda t: 0.0
         rises = RiseTable(self, int(seed))
         return lambda t: 0.0 if math.isnan(rises.latest(t - duration, t)) else 1.0
+
+
+class NoiseEdges:
+    """Many rows' noise curves as one (each row its own period, amplitude,
+    offset and grid step): their values, and their rising edges in one
+    vectorised scan — what each row's curve's :meth:`Noise.value` and
+    :meth:`Curve.latest_rise_sample` give, with the same samples, in one call
+    for all the noises, triggers and impulses built on noise."""
+
+    def __init__(self, curves: Sequence[Noise], counts: Sequence[int]):
+        """``counts[i]`` rows in a row have ``curves[i]``."""
+        params = np.repeat(np.array([c.params for c in curves], dtype=float).reshape(-1, 3), counts, axis=0)
+        self.period, self.amplitude, self.offset = (params[:, i].copy() for i in range(3))
+        self.h = np.repeat(np.array([c.grid_step() for c in curves], dtype=float), counts)
+
+    def grid_step(self) -> np.ndarray:
+        return self.h
+
+    def value(self, t: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        """Each row's noise at its time: :meth:`Noise.value`, row by row."""
+        return self.offset + self.amplitude * perlin(np.asarray(t, dtype=float) / self.period, seed)
+
+    def latest_rise_sample(self, t0: np.ndarray, t1: np.ndarray,
+                           seed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        seed = np.asarray(seed, dtype=np.uint64)
+
+        def value(times: np.ndarray, rows: np.ndarray) -> np.ndarray:
+            # Noise.value's formula, row by row with each row's parameters
+            return (self.offset[rows][:, None] + self.amplitude[rows][:, None]
+                    * perlin(times / self.period[rows][:, None], seed[rows][:, None]))
+        return scan_latest_rise(value, t0, t1, self.h)
+
+    def latest_rise(self, t0: np.ndarray, t1: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        return self.latest_rise_sample(t0, t1, seed)[1]
 
 
 class RiseTable:
