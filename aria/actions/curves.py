@@ -365,7 +365,7 @@ class RiseTable:
     ``t1``), the answer is NaN while ``t1 / grid_step < clear_to``: callers
     may skip the call then."""
 
-    BLOCK = 1024
+    BLOCK = 4096             # samples a numpy call: its set-up shared by more of them
     KEPT = 4
 
     def __init__(self, curve: Curve, seed: int):

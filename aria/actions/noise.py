@@ -46,7 +46,7 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
         base = cell.min(axis=1, keepdims=True)
         offset = (cell - base).astype(np.intp)
         width = int(offset.max()) + 2
-        if width <= 8:
+        if width <= 64:
             table = gradients(seed, base + np.arange(width))
             row = np.arange(len(table))[:, None]
             g0 = table[row, offset]
