@@ -13,17 +13,18 @@ from aria.actions.actionfile import ActionFile, load_action_file
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
-from aria.expressions.rig import MicroExpression, Node, Rig
+from aria.expressions.rig import LIMIT_FIELDS, Limit, MicroExpression, Node, Rig
 from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 ACTOR_FILE = "actor.toml"
 
 _TOP_KEYS = {"name", "voice", "expressions", "actions", "model", "animation_default", "extra_channels",
-             "node", "micro", "clips", "singing"}
+             "node", "micro", "limit", "clips", "singing"}
 _NODE_KEYS = {"name", "parent", "translation", "rotation", "scale"}
 _MICRO_KEYS = {"expression", "object", "translation", "rotation_x", "rotation_y", "rotation_z", "rotation",
                "scale", "morph", "index", "morph_target", "weight"}
+_LIMIT_KEYS = {"object", "morph_target", "weight"} | set(LIMIT_FIELDS)
 
 
 @dataclass(frozen=True)
@@ -145,12 +146,36 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
                 target_weight=_number(entry.get("weight", 1.0), "weight")))
         except ValueError as exc:
             problem(line, str(exc))
+    limits = _parse_limits(doc, names, problem)
     if problems:
         raise FileError(problems)
     try:
-        return channels, Rig(channels, tuple(nodes), tuple(micro))
+        return channels, Rig(channels, tuple(nodes), tuple(micro), limits)
     except ValueError as exc:
         raise FileError.single(doc.path, 1, str(exc)) from None
+
+
+def _parse_limits(doc: TomlDocument, names: set[str], problem) -> tuple[Limit, ...]:
+    """``[[limit]]`` tables: ``object`` and one of rotation_x/y/z = [low, high],
+    or ``morph_target`` and ``weight`` = [low, high] (docs/actors.md)."""
+    limits: list[Limit] = []
+    for i, entry in enumerate(doc.data.get("limit", [])):
+        line = doc.line_of("object", "limit", i)
+        try:
+            reject_unknown_keys(entry, _LIMIT_KEYS, "limit")
+            obj = entry.get("object")
+            if obj not in names:
+                raise ValueError(f"limit: unknown node {obj!r}")
+            fields = [f for f in LIMIT_FIELDS if f in entry] + (["weight"] if "morph_target" in entry else [])
+            if len(fields) != 1:
+                raise ValueError("a limit names one of rotation_x, rotation_y, rotation_z, or morph_target and weight")
+            low, high = _vector(entry.get(fields[0]), 2, f"{fields[0]} (low, high)")
+            if low > high:
+                raise ValueError(f"{fields[0]}: low {low} is above high {high}")
+            limits.append(Limit(obj, fields[0], low, high, entry.get("morph_target")))
+        except ValueError as exc:
+            problem(line, str(exc))
+    return tuple(limits)
 
 
 def load_actor(actor: str | Path, actions_path: str | Path | None = None) -> ActorDefinition:

@@ -60,7 +60,9 @@ class Builder:
             if not np.allclose(pose.world[i][:3, :3], np.eye(3)):
                 raise SystemExit(f"node {n} is rotated in the neutral pose; the generator assumes it is not")
         self.parts: dict[str, list[tuple[Mesh, float]]] = {}
-        self.morph: dict[str, tuple[Mesh, dict[str, np.ndarray]]] = {}
+        # node -> [(mesh, morph offsets, two-sided)]: the mouth, and what moves with it
+        self.morph: dict[str, list[tuple[Mesh, dict[str, tuple[np.ndarray, np.ndarray]], bool]]] = {}
+        self.upper_lip: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.h = self.world["head"][1] - self.world["head_rot_y"][1]
 
     def add(self, node: str, mesh: Mesh, roughness: float = 0.75, two_sided: bool = False) -> None:
@@ -266,14 +268,16 @@ def mouth_points(h: float, surface: HeadSurface, center_y: float, p: dict) -> tu
         if u <= U_IN:
             s = u / U_IN
             x, y = cx + (xi - cx) * s, cy + (yi - cy) * s
-            lift = 0.004 * h
+            # well off the skin: blends of points on the curved head lie
+            # behind it, and the skin showed through the open mouth
+            lift = 0.025 * h
         else:
             s = (u - U_IN) / (1 - U_IN)
             x, y = xi + (xo - xi) * s, yi + (yo - yi) * s
             lift = (0.004 + 0.05 * p.get("pout", 1.0) * math.sin(math.pi * min(1.0, s * 1.15))) * h
         z = surface.z(x, y + center_y) + lift + p.get("forward", 0.0) * h * (1 - s * 0.5 if u > U_IN else 1)
         rows.append(np.stack([x, y + center_y, z], -1))
-    center = np.array([[cx, cy + center_y, surface.z(cx, cy + center_y) + 0.004 * h + p.get("forward", 0.0) * h]])
+    center = np.array([[cx, cy + center_y, surface.z(cx, cy + center_y) + 0.025 * h + p.get("forward", 0.0) * h]])
     return np.concatenate([center, np.concatenate(rows)]), us
 
 
@@ -281,14 +285,19 @@ def make_mouth(b: Builder, look: dict, surface: HeadSurface) -> None:
     h = b.h
     center_y = b.head_local("mouth")[1]
     wide = look["head_shape"] == "jowly"
-    neutral = dict(a=0.34 if wide else 0.29, k=0.10, bo_u=0.06, bo_l=0.075, bi_u=0.008, bi_l=0.008,
+    # The lips are closed at rest (the inner ring nearly shut) and keep their
+    # thickness in every shape. Only ahh and ohh change the opening, and only
+    # outwards, so no blend of shapes (the rig keeps those two weights >= 0)
+    # crosses the inner edges: crossed edges fold triangles away from the
+    # camera, and the skin behind showed through as a gap in the lips.
+    neutral = dict(a=0.34 if wide else 0.29, k=0.10, bo_u=0.085, bo_l=0.105, bi_u=0.006, bi_l=0.006,
                    pout=0.9 if wide else 1.1)
     shapes = {
-        "ahh": dict(neutral, a=neutral["a"] * 0.88, k=0.02, dy=-0.04, bo_u=0.12, bo_l=0.30, bi_u=0.07, bi_l=0.24),
-        "ohh": dict(neutral, a=neutral["a"] * 0.55, ai=0.62, k=0.0, dy=-0.03, bo_u=0.17, bo_l=0.22, bi_u=0.09,
+        "ahh": dict(neutral, a=neutral["a"] * 0.88, k=0.02, dy=-0.04, bo_u=0.14, bo_l=0.34, bi_u=0.07, bi_l=0.24),
+        "ohh": dict(neutral, a=neutral["a"] * 0.55, ai=0.62, k=0.0, dy=-0.03, bo_u=0.19, bo_l=0.235, bi_u=0.09,
                     bi_l=0.13, pout=1.8, forward=0.03),
-        "smile_left": dict(neutral, left_dy=0.16, left_dx=0.06, bi_u=0.012, bi_l=0.03),
-        "smile_right": dict(neutral, right_dy=0.16, right_dx=0.06, bi_u=0.012, bi_l=0.03),
+        "smile_left": dict(neutral, left_dy=0.16, left_dx=0.06),
+        "smile_right": dict(neutral, right_dy=0.16, right_dx=0.06),
         "doubt_left": dict(neutral, left_dy=-0.13, left_dx=-0.05, dy=-0.01),
         "doubt_right": dict(neutral, right_dy=-0.13, right_dx=-0.05, dy=-0.01),
     }
@@ -319,12 +328,36 @@ def make_mouth(b: Builder, look: dict, surface: HeadSurface) -> None:
     if np.mean(mesh.normals[:, 2]) < 0:
         mesh = mesh.flipped()
         tris = mesh.indices
-    offsets = {}
+    offsets, upper_lip = {}, {}
+    upper = slice(len(base) - MOUTH_COLS, len(base))      # the outer ring
     for name, params in shapes.items():
         pts, _ = mouth_points(h, surface, center_y, params)
         normals = smooth_normals(pts, tris)
         offsets[name] = (pts - base, normals - mesh.normals)
-    b.morph["mouth"] = (mesh.translated(-b.world["mouth"]), offsets)
+        upper_lip[name] = (base[upper], pts[upper] - base[upper])
+    b.morph.setdefault("mouth", []).append((mesh.translated(-b.world["mouth"]), offsets, True))
+    b.upper_lip = upper_lip
+
+
+def follow_upper_lip(b: Builder, mesh: Mesh) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Morph offsets that move a mesh over the mouth (a moustache) with the
+    upper lip: each vertex takes the displacement of the upper lip's outer
+    edge at its own x (the corner's beyond the corners), so a smile lifts the
+    moustache's end instead of pushing the lip corner through it."""
+    offsets = {}
+    local = mesh.positions - b.world["head"]
+    for name, (ring, moved) in b.upper_lip.items():
+        top = ring[:, 1] >= np.median(ring[:, 1])          # the upper half of the outer ring
+        order = np.argsort(ring[top, 0])
+        xs, disp = ring[top, 0][order], moved[top][order]
+        d = np.stack([np.interp(local[:, 0], xs, disp[:, k]) for k in range(3)], -1)
+        # up and down with the lip, a little less than it (the ends would reach
+        # the eyes in a full smile); never narrower when the lips round or open
+        d[:, 0] = np.where(np.sign(d[:, 0]) == np.sign(local[:, 0]), d[:, 0], 0.0)
+        d[:, 1] *= 0.75
+        pts = mesh.positions + d
+        offsets[name] = (d, smooth_normals(pts, mesh.indices) - mesh.normals)
+    return offsets
 
 
 # ---------------------------------------------------------------------------
@@ -373,7 +406,9 @@ def make_giggio_hair(b: Builder, look: dict) -> None:
     path = np.stack([xs * h, (-0.27 + 0.12 * np.abs(xs / 0.5) ** 3) * h, (0.1 - 0.3 * (xs / 0.5) ** 2) * h], -1)
     path = path + n
     radii = h * (0.03 + 0.06 * np.sin(np.linspace(0.05, np.pi - 0.05, 11)) ** 1.5)
-    b.add("nose", tube(path, radii, color, segs=8, flat=0.7), 0.45)
+    # on the mouth, morphing with the upper lip (it follows the smile)
+    moustache = tube(path, radii, color, segs=8, flat=0.7)
+    b.morph["mouth"].append((moustache.translated(-b.world["mouth"]), follow_upper_lip(b, moustache), False))
 
 
 def make_valquiria_hair(b: Builder, look: dict) -> None:
@@ -760,10 +795,9 @@ def build(key: str, level: float = 1.0) -> GlbWriter:
     targets = tuple(t for n, t in b.rig.morph_targets if n == "mouth")
     for node in b.rig.node_names:
         prims = []
-        if node in b.morph:
-            mesh, offsets = b.morph[node]
+        for mesh, offsets, two_sided in b.morph.get(node, []):
             prims.append(MeshData(mesh.positions, mesh.normals, mesh.indices, mesh.colors,
-                                  {k: v for k, v in offsets.items()}, roughness=0.45))
+                                  {k: offsets[k] for k in targets}, roughness=0.45, double_sided=two_sided))
         by_material: dict[tuple[float, bool], list[Mesh]] = {}
         for mesh, material in b.parts.get(node, []):
             by_material.setdefault(material, []).append(mesh)

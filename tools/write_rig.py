@@ -112,13 +112,40 @@ breathiness = {p["breathiness"]:g}
         m.append(micro(f"lid_{side}", f"lid_lower_{side}", rotation_x=-0.45))
     for side in ("left", "right"):
         m.append(micro("eyes_vertical", f"eye_{side}", rotation_x=-0.35))
+    for side in ("left", "right"):    # the lids follow the gaze up and down, so the pupil stays in view
+        m.append(micro("eyes_vertical", f"lid_upper_{side}", rotation_x=-0.2))
+        m.append(micro("eyes_vertical", f"lid_lower_{side}", rotation_x=-0.3))
     for side in ("left", "right"):
         m.append(micro("eyes_horizontal", f"eye_{side}", rotation_y=0.5))
     m.append(micro("head_x", "head_rot_x", rotation_x=-0.5236))
     m.append(micro("head_y", "head_rot_y", rotation_y=0.7853))
     m.append(micro("head_z", "head_rot_z", rotation_z=0.35))
     out += [x + "\n" for x in m]
+    out.append("# ---- limits: the ranges the face's geometry is built for (docs/actors.md) ----\n"
+               "# Summed angles and morph weights are clamped to them, so any intensity\n"
+               "# (extrapolation: -1.5, +1.5) keeps the pupils in the eyes, the lids on\n"
+               "# the eyes and the mouth a closed surface inside the face.\n")
+    out += [limit(*entry) + "\n" for entry in LIMITS]
     return "".join(out).rstrip() + "\n"
+
+
+# (node, field or morph target, low, high)
+LIMITS = [("mouth", "ahh", 0.0, 1.3), ("mouth", "ohh", 0.0, 1.4),
+          ("mouth", "smile_left", -1.2, 1.2), ("mouth", "smile_right", -1.2, 1.2),
+          ("mouth", "doubt_left", -0.6, 1.3), ("mouth", "doubt_right", -0.6, 1.3),
+          ("jaw", "rotation_x", 0.0, 0.21)] + [
+    entry for side in ("left", "right") for entry in (
+        (f"eye_{side}", "rotation_x", -0.45, 0.4), (f"eye_{side}", "rotation_y", -0.55, 0.55),
+        (f"lid_upper_{side}", "rotation_x", -0.3, 1.25), (f"lid_lower_{side}", "rotation_x", -0.5, 0.4))]
+
+
+def limit(obj, field, low, high):
+    lines = ["[[limit]]", f'object = "{obj}"']
+    if field.startswith("rotation_"):
+        lines.append(f"{field} = [{low:g}, {high:g}]")
+    else:
+        lines += [f'morph_target = "{field}"', f"weight = [{low:g}, {high:g}]"]
+    return "\n".join(lines) + "\n"
 
 
 def main() -> int:

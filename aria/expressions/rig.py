@@ -3,7 +3,11 @@ of basic-library intensities becomes node transforms and morph weights.
 
 A micro-expression is linear in its intensity w (angles × w, translation × w,
 scale 1 + w·(s − 1), displacements × w) and contributions on one node add, so
-the whole rig is one matrix product followed by building rotations."""
+the whole rig is one matrix product followed by building rotations. A
+:class:`Limit` then clamps a node's summed angle or a morph target's summed
+weight to the range its geometry was built for (an eye turns no further than
+its socket shows, a mouth opens no less than closed), so extrapolated
+intensities never tear the face."""
 
 from __future__ import annotations
 
@@ -51,6 +55,21 @@ class MicroExpression:
     target_weight: float = 1.0
 
 
+@dataclass(frozen=True)
+class Limit:
+    """The range of one node angle (``field`` rotation_x/y/z) or, with
+    ``target``, of the summed weight of the node's morph target."""
+
+    object: str
+    field: str
+    low: float
+    high: float
+    target: str | None = None
+
+
+LIMIT_FIELDS = ("rotation_x", "rotation_y", "rotation_z")
+
+
 # Columns of the linear rig matrix, per node.
 _RX, _RY, _RZ, _T, _S, _AX = 0, 1, 2, slice(3, 6), slice(6, 9), slice(9, 12)
 _FIELDS = 12
@@ -78,7 +97,8 @@ class RigPose:
 class Rig:
     """A compiled rig: the node tree plus the micro-expressions of every channel."""
 
-    def __init__(self, channels: ChannelSet, nodes: tuple[Node, ...], micro: tuple[MicroExpression, ...]):
+    def __init__(self, channels: ChannelSet, nodes: tuple[Node, ...], micro: tuple[MicroExpression, ...],
+                 limits: tuple[Limit, ...] = ()):
         self.channels = channels
         self.nodes = _topological(nodes)
         self.node_names = tuple(n.name for n in self.nodes)
@@ -130,9 +150,30 @@ class Rig:
         self.morph_targets = tuple(targets)
         self._targets = np.array(target_matrix).T if targets else np.zeros((len(channels), 0))
         self._morphs = morphs
+        self.limits = tuple(limits)
+        self._angle_limits, self._weight_limits = self._compile_limits(index)
         self._neutral_t = np.array([n.translation for n in self.nodes], dtype=float)
         self._neutral_r = quaternion_matrix(np.array([n.rotation for n in self.nodes], dtype=float))
         self._neutral_s = np.array([n.scale for n in self.nodes], dtype=float)
+
+    def _compile_limits(self, index: dict[str, int]):
+        """(node, column, low, high) for angles; (target column, low, high) for weights."""
+        angles, weights = [], []
+        for limit in self.limits:
+            if limit.object not in index:
+                raise ValueError(f"limit: unknown node {limit.object!r}")
+            if limit.low > limit.high:
+                raise ValueError(f"limit on {limit.object!r}: low {limit.low} above high {limit.high}")
+            if limit.target is not None:
+                if (limit.object, limit.target) not in self.morph_targets:
+                    raise ValueError(f"limit: no micro-expression drives morph target {limit.target!r} "
+                                     f"of {limit.object!r}")
+                weights.append((self.morph_targets.index((limit.object, limit.target)), limit.low, limit.high))
+            elif limit.field in LIMIT_FIELDS:
+                angles.append((index[limit.object], LIMIT_FIELDS.index(limit.field), limit.low, limit.high))
+            else:
+                raise ValueError(f"limit on {limit.object!r}: unknown field {limit.field!r}")
+        return tuple(angles), tuple(weights)
 
     def channels_moving(self, node: str) -> tuple[str, ...]:
         return tuple(sorted({m.expression for m in self.micro if m.object == node}))
@@ -145,6 +186,8 @@ class Rig:
         v = np.asarray(vector, dtype=float)
         lead = v.shape[:-1]
         lin = (v @ self._linear).reshape(lead + (len(self.nodes), _FIELDS))
+        for node, column, low, high in self._angle_limits:
+            lin[..., node, column] = np.clip(lin[..., node, column], low, high)
         rot = (self._neutral_r @ rotation_y(lin[..., _RY]) @ rotation_x(lin[..., _RX])
                @ rotation_z(lin[..., _RZ]) @ rotation_vector(lin[..., _AX]))
         local = compose(self._neutral_t + lin[..., _T], rot, self._neutral_s * (1.0 + lin[..., _S]))
@@ -164,7 +207,10 @@ class Rig:
                 else:
                     acc[..., idx, :] += w * disp
             displacements[node] = acc
-        return RigPose(self.node_names, local, world, self.morph_targets, v @ self._targets, displacements)
+        weights = v @ self._targets
+        for column, low, high in self._weight_limits:
+            weights[..., column] = np.clip(weights[..., column], low, high)
+        return RigPose(self.node_names, local, world, self.morph_targets, weights, displacements)
 
 
 def _topological(nodes: tuple[Node, ...]) -> tuple[Node, ...]:

@@ -1,5 +1,7 @@
 """The default performance's staging reads: Valquiria sleeps through the
-first verse (eyes shut, head dropped, turned from the audience) and wakes at
+first verse (eyes shut, head dropped on her chest and a little aside, the
+closed lids still towards the audience: turned away, the face could not be
+read as asleep) and wakes at
 bar 24, "Metti anche tu la veste bianca", to look at Giggio."""
 
 from __future__ import annotations
@@ -45,8 +47,9 @@ def test_asleep_through_the_first_verse_of_the_default_render():
     assert len(seen) > 30 * FPS, "the render covers the whole first verse"
     shut, away, drop = (np.array(column) for column in zip(*seen))
     assert shut.min() > 0.99, "eyes shut throughout"
-    assert np.abs(away).min() > 40, f"turned from the audience ({np.abs(away).min():.0f}° at least)"
-    assert drop.min() > 15, f"head dropped ({drop.min():.0f}° at least)"
+    assert 12 < np.abs(away).min() and np.abs(away).max() < 50, \
+        f"a little aside, the face still seen ({np.abs(away).min():.0f}°..{np.abs(away).max():.0f}°)"
+    assert drop.min() > 30, f"head dropped ({drop.min():.0f}° at least)"
 
 
 def test_she_wakes_at_bar_24_and_looks_up():
@@ -64,7 +67,7 @@ def test_she_wakes_at_bar_24_and_looks_up():
             awake = head_state(production, frame)
             break
     assert asleep is not None and awake is not None
-    assert asleep[0] > 0.99 and abs(asleep[1]) > 40, asleep
+    assert asleep[0] > 0.99 and asleep[2] > 30, asleep
     shut, away, drop = awake
     assert shut < 0.3, "eyes open"
     assert abs(away) < 35 and drop < 12, f"awake, the face up and to the front ({away:.0f}°, {drop:.0f}°)"
