@@ -32,25 +32,27 @@ FACE_CHANNELS = tuple(c for c in BASIC_CHANNELS if not c.startswith("head_"))
 CHANNEL_VALUES = (-1.5, 0.0, 1.5)
 LOOKS = {"look left": {"eyes_horizontal": 1.0}, "look right": {"eyes_horizontal": -1.0},
          "look up": {"eyes_vertical": 1.0}, "look down": {"eyes_vertical": -1.0}}
-TILE = (200, 200)
+TILE = (160, 160)
 
 
 def emotions(actor: ActorDefinition) -> tuple[str, ...]:
-    """The created expressions the actor's action files use as emotions: the
-    actions of the group Emocoes and the ungrouped ones (Tabela I.3), by
-    the expression each one drives."""
-    names = []
-    for group in actor.actions.groups:
-        if group.name not in ("Emocoes", "All"):
-            continue
-        for action in group.actions:
-            if action.name == "Espirro":     # a sneeze is a sequence, not a face
-                continue
-            for expression in action.expressions:
-                if expression not in names and actor.expressions.resolve(expression) is not None \
-                        and expression not in ("rotx", "roty", "rotz"):
-                    names.append(expression)
-    return tuple(names)
+    """The emotions of the actor's action file: the actions of the group
+    Emocoes and the ungrouped ones (Tabela I.3; the sneeze is a sequence, not
+    a face), then sleep where the actor has it."""
+    names = [a.name for g in actor.actions.groups if g.name in ("Emocoes", "All") for a in g.actions
+             if a.name != "Espirro"]
+    return tuple(names) + tuple(a.name for a in actor.actions.all_actions() if a.name == "dormir")
+
+
+def action_vector(actor: ActorDefinition, name: str) -> np.ndarray:
+    """An action held at full strength: its micro-actions' expressions at the
+    value of a constant curve, or 1 for the moving ones (noise around 1)."""
+    v = np.zeros(len(actor.channels))
+    action = next((a for a in actor.actions.all_actions() if a.name == name), None)
+    for micro in action.micro if action is not None else ():
+        level = micro.curve.params[0] if "constante" in micro.curve.names else 1.0
+        v += level * actor.expressions.resolve(micro.expression).vector(actor.channels)
+    return v
 
 
 def vector(actor: ActorDefinition, weights: dict[str, float] | None = None, expression: str | None = None,
@@ -113,15 +115,16 @@ def emotion_sheet(actors: Sequence[ActorDefinition], out: Path, size: tuple[int,
     are drawn there: what reads here reads from the stalls."""
     from aria.stage.offscreen import OffscreenStage
     names = [a.name for a in actors]
-    shown = ["neutral"] + [e for e in emotions(actors[0]) if all(a.expressions.resolve(e) for a in actors)]
+    shown = ["neutral"] + list(dict.fromkeys(e for a in actors for e in emotions(a)))
     tiles = []
     with OffscreenStage(actors, size=size, samples=4) as stage:
         for emotion in shown:
-            poses = [a.rig.pose(vector(a) if emotion == "neutral" else vector(a, expression=emotion)) for a in actors]
+            poses = [a.rig.pose(action_vector(a, emotion)) for a in actors]
             image = stage.render_poses(names, poses, "stage")
             h, w = image.shape[:2]
-            crop = image[int(h * 0.02):int(h * 0.42), int(w * 0.22):int(w * 0.78)]
-            tiles.append(labelled(crop, emotion))
+            crop = image[int(h * 0.03):int(h * 0.40), int(w * 0.24):int(w * 0.76)]
+            who = [a.name for a in actors if emotion != "neutral" and emotion not in emotions(a)]
+            tiles.append(labelled(crop, emotion + (f" ({', '.join(who)}: none)" if who else "")))
     return _save(out / "faces-emotions.png", sheet(tiles, 2))
 
 
