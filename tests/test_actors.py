@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from aria.actions.compositor import Compositor
+from aria.actions.compositor import Compositor, Overrides
 from aria.actor import load_actor
 from aria.errors import FileError
 from aria.expressions import BASIC_CHANNELS
@@ -114,3 +114,58 @@ def test_reloading_a_changed_action_file_while_running(tmp_path):
     v = comp.actor_vector(comp.evaluate(1.5), actor.name)
     assert v[BASIC_CHANNELS.index("head_z")] == pytest.approx(0.5)
     assert v[BASIC_CHANNELS.index("smile_left")] != 0
+
+
+@pytest.mark.parametrize("entry, message", [
+    ('object = "eye_left"\nrotation_y = [0.5, -0.5]', "low 0.5 is above high -0.5"),
+    ('object = "eyeball"\nrotation_y = [-0.5, 0.5]', "unknown node 'eyeball'"),
+    ('object = "mouth"\nmorph_target = "ahh"', "weight (low, high) must be a list of 2 numbers"),
+    ('object = "mouth"\nrotation_x = [0, 1]\nmorph_target = "ahh"\nweight = [0, 1]', "names one of"),
+    ('object = "mouth"\nmorph_target = "grin"\nweight = [0, 1]', "morph target 'grin'"),
+])
+def test_a_broken_limit_names_its_line(tmp_path, entry, message):
+    folder = tmp_path / "broken"
+    folder.mkdir()
+    source = (PROJECT / "actors" / "giggio" / "actor.toml").read_text(encoding="utf-8")
+    for name in ("expressions.toml", "actions.txt"):
+        (folder / name).write_text((PROJECT / "actors" / "giggio" / name).read_text(encoding="utf-8"),
+                                   encoding="utf-8")
+    source = source.replace('model = "giggio.glb"\n', "")
+    lines = source.rstrip("\n").splitlines() + ["", "[[limit]]"] + entry.splitlines()
+    (folder / "actor.toml").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    with pytest.raises(FileError) as caught:
+        load_actor(folder)
+    problem = caught.value.problems[0]
+    assert problem.path.endswith("actor.toml") and message in problem.message, problem
+    if "grin" not in message:                           # the rig's own check reports line 1
+        assert lines[problem.line - 1].startswith("object =")
+
+
+def test_the_shipped_limits_hold_the_eyes_and_mouth(actor):
+    rest = actor.rig.pose(np.zeros(len(actor.channels)))
+    for channel in ("eyes_horizontal", "eyes_vertical", "ahh", "ohh", "smile_left"):
+        for w in (-1.5, 1.5):
+            v = np.zeros(len(actor.channels))
+            v[actor.channels.index(channel)] = w
+            pose = actor.rig.pose(v)
+            assert np.all(pose.morph_weights >= -1.2) and np.all(pose.morph_weights <= 1.4), (channel, w)
+            for (node, target), weight in zip(pose.morph_targets, pose.morph_weights):
+                if target in ("ahh", "ohh"):
+                    assert weight >= 0.0, (channel, w, target)
+            eye = pose.local[pose.node_index("eye_left")][:3, 2]
+            assert np.degrees(np.arccos(np.clip(eye @ rest.local[rest.node_index("eye_left")][:3, 2], -1, 1))) < 33
+
+
+def test_sadness_shows_through_a_held_sung_vowel(actor):
+    """The lip-sync group is composited over the emotions and owns the mouth
+    while a vowel is held; triste must still read by brows, lids and head."""
+    comp = Compositor(seed=3)
+    comp.add_actor(actor.name, actor.actions, actor.expressions, start_defaults=False)
+    comp.execute(actor.name, "Emocoes", "triste", at=0.0)
+    comp.execute(actor.name, "Labial", "AI", Overrides(time_in=0.1, time_dur=4.0, time_out=0.2), at=0.5)
+    names = actor.channels.names
+    for t in np.arange(1.5, 4.0, 0.25):
+        v = dict(zip(names, comp.actor_vector(comp.evaluate(float(t)), actor.name)))
+        assert v["ahh"] > 0.9, "the vowel holds the mouth open"
+        assert v["brow_left"] < -0.3 and v["brow_right"] < -0.3, v
+        assert v["blink_left"] > 0.1 and v["head_x"] < -0.1, v

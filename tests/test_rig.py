@@ -89,3 +89,32 @@ def test_bad_rigs_are_refused():
         Rig(CH, (Node("a", "b"), Node("b", "a")), ())
     with pytest.raises(ValueError, match="unknown parent"):
         Rig(CH, (Node("a", "z"),), ())
+
+
+def test_limits_clamp_the_summed_angle_and_morph_weight():
+    from aria.expressions.rig import Limit
+    micro = (MicroExpression("eyes_horizontal", "lid", rotation_y=0.5),
+             MicroExpression("blink_left", "lid", rotation_y=0.2),
+             MicroExpression("ahh", "mouth", morph_target="open"),
+             MicroExpression("ohh", "mouth", morph_target="open", target_weight=0.5))
+    limits = (Limit("lid", "rotation_y", -0.55, 0.55), Limit("mouth", "weight", 0.0, 1.3, target="open"))
+    r = Rig(CH, rig().nodes, micro, limits)
+    lid = r.node_names.index("lid")
+    for h, b, expected in ((1.0, 0.0, 0.5), (1.0, 1.0, 0.55), (-1.5, 0.0, -0.55), (-1.5, 2.0, -0.35)):
+        pose = r.pose(vec(eyes_horizontal=h, blink_left=b))      # the sum is clamped, not each part
+        np.testing.assert_allclose(pose.local[lid][:3, :3], rotation_y(expected), atol=1e-12)
+    weights = r.pose(np.stack([vec(ahh=-1.5), vec(ahh=1.0, ohh=0.4), vec(ahh=1.0, ohh=1.0)])).target_weight("mouth",
+                                                                                                           "open")
+    np.testing.assert_allclose(weights, [0.0, 1.2, 1.3])
+    unlimited = Rig(CH, rig().nodes, micro)
+    assert unlimited.pose(vec(ahh=-1.5)).target_weight("mouth", "open") == -1.5
+
+
+def test_a_limit_on_what_the_rig_lacks_is_refused():
+    from aria.expressions.rig import Limit
+    with pytest.raises(ValueError, match="unknown node"):
+        Rig(CH, rig().nodes, (), (Limit("chin", "rotation_x", 0, 1),))
+    with pytest.raises(ValueError, match="no micro-expression drives morph target"):
+        Rig(CH, rig().nodes, (), (Limit("mouth", "weight", 0, 1, target="open"),))
+    with pytest.raises(ValueError, match="low 1 above high 0"):
+        Rig(CH, rig().nodes, (), (Limit("lid", "rotation_x", 1, 0),))

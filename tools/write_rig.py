@@ -114,7 +114,7 @@ breathiness = {p["breathiness"]:g}
         m.append(micro("eyes_vertical", f"eye_{side}", rotation_x=-0.35))
     for side in ("left", "right"):    # the lids follow the gaze up and down, so the pupil stays in view
         m.append(micro("eyes_vertical", f"lid_upper_{side}", rotation_x=-0.2))
-        m.append(micro("eyes_vertical", f"lid_lower_{side}", rotation_x=-0.3))
+        m.append(micro("eyes_vertical", f"lid_lower_{side}", rotation_x=-0.15))
     for side in ("left", "right"):
         m.append(micro("eyes_horizontal", f"eye_{side}", rotation_y=0.5))
     m.append(micro("head_x", "head_rot_x", rotation_x=-0.5236))
@@ -135,7 +135,7 @@ LIMITS = [("mouth", "ahh", 0.0, 1.3), ("mouth", "ohh", 0.0, 1.4),
           ("mouth", "doubt_left", -0.6, 1.3), ("mouth", "doubt_right", -0.6, 1.3),
           ("jaw", "rotation_x", 0.0, 0.21)] + [
     entry for side in ("left", "right") for entry in (
-        (f"eye_{side}", "rotation_x", -0.45, 0.4), (f"eye_{side}", "rotation_y", -0.55, 0.55),
+        (f"eye_{side}", "rotation_x", -0.45, 0.3), (f"eye_{side}", "rotation_y", -0.55, 0.55),
         (f"lid_upper_{side}", "rotation_x", -0.3, 1.25), (f"lid_lower_{side}", "rotation_x", -0.5, 0.4))]
 
 

@@ -178,3 +178,34 @@ def test_the_pupils_stay_in_the_eyes_at_full_look(eye_faces, look):
     for (size, rim), (size0, _) in zip(looked, rest):
         assert size > 0.6 * size0, f"{actor.name} {look}: a pupil half hidden ({size} of {size0} px)"
         assert rim == 0, f"{actor.name} {look}: a pupil touches the skin ({rim} px)"
+
+
+def corner_lift(ids: np.ndarray) -> float:
+    """How far (pixels) the mouth's corners sit above its middle: a smile is
+    positive, a frown negative."""
+    mouth = (ids == LIPS) | (ids == INSIDE)
+    cols = np.where(mouth.any(axis=0))[0]
+    left, right = cols.min(), cols.max()
+    middle = (left + right) // 2
+
+    def row(a: int, b: int) -> float:
+        return float(np.argwhere(mouth[:, a:b + 1])[:, 0].mean())
+    return row(middle - 2, middle + 2) - (row(left, left + 2) + row(right - 2, right)) / 2
+
+
+def test_the_emotions_read_by_mouth_and_eyes(mouth_faces, ctx):
+    """feliz smiles with the eyes open (it read as a sleepy squint), medo
+    opens the eyes wide over a mouth whose corners fall (it read as a grin),
+    triste turns the corners down under heavy lids."""
+    actor = mouth_faces.actor
+    eyes = Faces(ctx, actor, {k: CODES[k] for k in (SKIN, WHITE, IRIS, PUPIL)})
+    try:
+        def read(v):
+            return corner_lift(mouth_faces.render(v)), np.count_nonzero(np.isin(eyes.render(v), (WHITE, IRIS, PUPIL)))
+        lift0, eye0 = read(vector(actor))
+        emotion = {name: read(actor.expressions[name].vector(actor.channels)) for name in ("feliz", "medo", "triste")}
+    finally:
+        eyes.stage.release()
+    assert emotion["feliz"][0] > lift0 + 5 and emotion["feliz"][1] > 0.75 * eye0, (lift0, eye0, emotion)
+    assert emotion["medo"][0] < min(0.0, lift0 - 5) and emotion["medo"][1] > 1.25 * eye0, (lift0, eye0, emotion)
+    assert emotion["triste"][0] < lift0 - 5 and emotion["triste"][1] < 0.85 * eye0, (lift0, eye0, emotion)
