@@ -121,22 +121,25 @@ breathiness = {p["breathiness"]:g}
     m.append(micro("head_y", "head_rot_y", rotation_y=0.7853))
     m.append(micro("head_z", "head_rot_z", rotation_z=0.35))
     out += [x + "\n" for x in m]
-    out.append("# ---- limits: the ranges the face's geometry is built for (docs/actors.md) ----\n"
-               "# Summed angles and morph weights are clamped to them, so any intensity\n"
-               "# (extrapolation: -1.5, +1.5) keeps the pupils in the eyes, the lids on\n"
-               "# the eyes and the mouth a closed surface inside the face.\n")
-    out += [limit(*entry) + "\n" for entry in LIMITS]
+    out += limits_toml()
     return "".join(out).rstrip() + "\n"
 
 
 # (node, field or morph target, low, high)
 LIMITS = [("mouth", "ahh", 0.0, 1.3), ("mouth", "ohh", 0.0, 1.4),
           ("mouth", "smile_left", -1.2, 1.2), ("mouth", "smile_right", -1.2, 1.2),
-          ("mouth", "doubt_left", -0.6, 1.3), ("mouth", "doubt_right", -0.6, 1.3),
+          ("mouth", "doubt_left", -0.6, 1.0), ("mouth", "doubt_right", -0.6, 1.0),
           ("jaw", "rotation_x", 0.0, 0.21)] + [
     entry for side in ("left", "right") for entry in (
         (f"eye_{side}", "rotation_x", -0.45, 0.3), (f"eye_{side}", "rotation_y", -0.55, 0.55),
         (f"lid_upper_{side}", "rotation_x", -0.3, 1.25), (f"lid_lower_{side}", "rotation_x", -0.5, 0.4))]
+
+
+def limits_toml() -> list[str]:
+    return ["# ---- limits: the ranges the face's geometry is built for (docs/actors.md) ----\n"
+            "# Summed angles and morph weights are clamped to them, so any intensity\n"
+            "# (extrapolation: -1.5, +1.5) keeps the pupils in the eyes, the lids on\n"
+            "# the eyes and the mouth a closed surface inside the face.\n"] + [limit(*e) + "\n" for e in LIMITS]
 
 
 def limit(obj, field, low, high):
