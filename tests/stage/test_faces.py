@@ -206,6 +206,6 @@ def test_the_emotions_read_by_mouth_and_eyes(mouth_faces, ctx):
         emotion = {name: read(actor.expressions[name].vector(actor.channels)) for name in ("feliz", "medo", "triste")}
     finally:
         eyes.stage.release()
-    assert emotion["feliz"][0] > lift0 + 5 and emotion["feliz"][1] > 0.75 * eye0, (lift0, eye0, emotion)
+    assert emotion["feliz"][0] > lift0 + 5 and emotion["feliz"][1] > 0.8 * eye0, (lift0, eye0, emotion)
     assert emotion["medo"][0] < min(0.0, lift0 - 5) and emotion["medo"][1] > 1.25 * eye0, (lift0, eye0, emotion)
     assert emotion["triste"][0] < lift0 - 5 and emotion["triste"][1] < 0.85 * eye0, (lift0, eye0, emotion)
