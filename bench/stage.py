@@ -95,35 +95,39 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
 
 
 def against_empty(ctx, frames: int, samples: int, size: tuple[int, int] = (1280, 720)) -> tuple[np.ndarray, ...]:
-    """Milliseconds per frame: 2 actors with the HUD, and an empty scene with the HUD, alternating."""
+    """Milliseconds per frame: 2 actors with the HUD, and an empty scene with the HUD, alternating;
+    wall-clock times, then the process's CPU time (all its threads: llvmpipe's too), which
+    other processes on a loaded machine disturb far less."""
     actors = cast(2)
     show = Show(actors, seed=11)
     show.body.play(actors[1].name, "dance")
     hud = Hud(ctx)
-    full, empty = [], []
+    full, empty, full_cpu, empty_cpu = [], [], [], []
     with OffscreenStage(actors, size=size, samples=samples, ctx=ctx) as stage:
         r, target = stage.renderer, stage.target
         for i in range(frames + 10):
             t = i / 60
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             frame = show.step(t)
             r.prepare(frame.actors, frame.poses)
             r.draw(stage.camera("stage"), target.fbo)
             hud.tick(t, show.compositor.compositions, "stage")
             hud.draw(size)
             target.read()
-            t1 = time.perf_counter()
+            t1, c1 = time.perf_counter(), time.process_time()
             target.use()
             ctx.clear(0.0, 0.0, 0.0, 1.0)
             hud.tick(t, show.compositor.compositions, "stage")
             hud.draw(size)
             target.read()
-            t2 = time.perf_counter()
+            t2, c2 = time.perf_counter(), time.process_time()
             if i >= 10:
                 full.append((t1 - t0) * 1e3)
                 empty.append((t2 - t1) * 1e3)
+                full_cpu.append((c1 - c0) * 1e3)
+                empty_cpu.append((c2 - c1) * 1e3)
     hud.release()
-    return np.array(full), np.array(empty)
+    return tuple(np.array(v) for v in (full, empty, full_cpu, empty_cpu))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -145,10 +149,12 @@ def main(argv: list[str] | None = None) -> int:
     if not args.floor_only:
         table(ctx, args)
     pairs = [against_empty(ctx, args.frames, args.samples) for _ in range(max(1, args.repeat))]
-    full, empty = min(pairs, key=lambda p: np.percentile(p[0], 95))
+    full, empty, full_cpu, empty_cpu = min(pairs, key=lambda p: np.percentile(p[0], 95))
     f95, e95 = np.percentile(full, 95), np.percentile(empty, 95)
     print(f"2 actors 1280x720 with the HUD: med {np.median(full):.2f} p95 {f95:.2f} ms; "
           f"empty scene (clear, HUD, read-back): med {np.median(empty):.2f} p95 {e95:.2f} ms")
+    print(f"CPU time of the process (every thread): stage med {np.median(full_cpu):.2f}, "
+          f"empty scene med {np.median(empty_cpu):.2f} ms, ratio {np.median(full_cpu) / np.median(empty_cpu):.2f}")
     print(f"stage / empty-scene p95 ratio: {f95 / e95:.2f}")
     return 0
 

@@ -19,6 +19,7 @@ from aria.stage.assets import ActorAsset
 from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery
+from aria.stage.shading import build_programs
 
 HEAD_SIZE = 0.4      # metres: a cartoon singer's head, for choosing the level of detail
 
@@ -45,89 +46,6 @@ void main() {
 }
 """
 
-VERTEX_SHADER = """
-#version 330
-uniform mat4 view_proj;
-uniform vec3 spot_position; uniform vec3 spot_axis; uniform vec2 spot_cos;
-uniform vec3 key_dir; uniform vec3 key_color;
-uniform vec3 fill_dir; uniform vec3 fill_color;
-uniform vec3 sky; uniform vec3 ground;
-in vec3 in_position;                    // stage space: posed on the CPU (aria.stage.assets)
-in vec3 in_normal;
-in vec3 in_color;
-in vec3 in_material;                    // gloss, emission, two-sided
-out vec3 v_position;
-out vec3 v_normal;
-out vec3 v_front;                       // diffuse light (albedo excluded) for the front face
-out vec3 v_back;                        // and for the back face of a two-sided shell
-out vec3 v_color;
-out vec2 v_material;
-out float v_spot;
-
-float wrap(vec3 n, vec3 l, float w) { return max((dot(n, l) + w) / (1.0 + w), 0.0); }
-
-vec3 diffuse(vec3 n, float spot) {
-    return key_color * wrap(n, key_dir, 0.25) * spot + fill_color * wrap(n, fill_dir, 0.5)
-         + mix(ground, sky, n.y * 0.5 + 0.5);
-}
-
-void main() {
-    vec3 normal = normalize(in_normal);
-    v_normal = normal;
-    v_position = in_position;
-    // The key is a theatre spot with a soft edge. Diffuse light is smooth, so
-    // it is lit per vertex; highlights and the rim stay per pixel. On a CPU
-    // rasteriser the fragment shader is a third of the frame.
-    vec3 to_vertex = normalize(in_position - spot_position);
-    v_spot = 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(to_vertex, spot_axis));
-    v_front = diffuse(normal, v_spot);
-    // only two-sided shells show their backs: spare the rest the second lighting
-    v_back = in_material.z > 0.5 ? diffuse(-normal, v_spot) : v_front;
-    v_color = in_color;
-    v_material = in_material.xy;
-    gl_Position = view_proj * vec4(in_position, 1.0);
-}
-"""
-
-
-FRAGMENT_SHADER = """
-#version 330
-uniform vec3 eye;
-uniform vec3 key_dir; uniform vec3 key_color;
-uniform vec3 rim_dir; uniform vec3 rim_color;
-in vec3 v_position;
-in vec3 v_normal;
-in vec3 v_front;
-in vec3 v_back;
-in vec3 v_color;
-in vec2 v_material;
-in float v_spot;
-out vec4 frag;
-
-void main() {
-    vec3 n = normalize(v_normal);
-    vec3 light = v_front;
-    if (!gl_FrontFacing) {                // thin shells (lids, the cape) are two-sided
-        n = -n;
-        light = v_back;
-    }
-    vec3 v = normalize(eye - v_position);
-    float gloss = v_material.x;
-    vec3 albedo = v_color;
-    vec3 lit = albedo * light;
-    // Blinn highlight; exp2 of a line approximates pow(n·h, power) near the peak for one instruction
-    float nh = max(dot(n, normalize(key_dir + v)), 0.0);
-    float power = mix(12.0, 120.0, gloss);
-    lit += key_color * (v_spot * gloss * 0.45 * (power + 8.0) / 64.0) * exp2(power * 1.4427 * (nh - 1.0));
-    float facing = 1.0 - max(dot(n, v), 0.0);
-    lit += rim_color * albedo * 0.35 * (facing * facing * facing) * max(dot(n, rim_dir) + 0.4, 0.0);
-    lit = mix(lit, albedo, v_material.y);  // emission: the painted sky, the moon
-    lit = lit / (1.0 + 0.18 * lit);        // a soft shoulder instead of clipped highlights
-    frag = vec4(sqrt(lit), 1.0);          // gamma 2.0: close to sRGB, far cheaper than pow
-}
-"""
-
-
 @dataclass
 class _GpuMesh:
     """One level of detail of an actor on the GPU."""
@@ -136,11 +54,11 @@ class _GpuMesh:
     dynamic: moderngl.Buffer          # stage-space position + normal, written every frame
     static: moderngl.Buffer
     index: moderngl.Buffer
-    vao: moderngl.VertexArray
+    vaos: dict[str, moderngl.VertexArray]   # one per shader program (aria.stage.shading)
     posed: bool = False               # the vertex buffer holds the actor's current pose
 
     def release(self) -> None:
-        for obj in (self.vao, self.dynamic, self.static, self.index):
+        for obj in (*self.vaos.values(), self.dynamic, self.static, self.index):
             obj.release()
 
 
@@ -154,6 +72,7 @@ class _GpuActor:
     palette: np.ndarray | None = None
     pose: RigPose | None = None
     lod: int = 0                      # the level the last draw used
+    small: bool = False               # drawn small on screen: lit per vertex
 
     @property
     def mesh(self) -> _GpuMesh:
@@ -171,7 +90,7 @@ class Renderer:
     def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True):
         self.ctx = ctx
         self.layout = layout
-        self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
+        self.programs = build_programs(ctx)
         self.shadow_program = ctx.program(vertex_shader=SHADOW_VERTEX, fragment_shader=SHADOW_FRAGMENT)
         corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4") * 1.6
         self._shadow_vbo = ctx.buffer(corners.tobytes())
@@ -189,8 +108,14 @@ class Renderer:
         self.far_below_px = 170.0
         self._set_lights(layout.lights)
 
+    @property
+    def program(self) -> moderngl.Program:
+        """The per-pixel program (close-ups and the set)."""
+        return self.programs["pixel"]
+
     def _set_lights(self, lights: Lights) -> None:
-        self._set_program_lights(self.program, lights)
+        for program in self.programs.values():
+            self._set_program_lights(program, lights)
 
     @staticmethod
     def _set_program_lights(p: moderngl.Program, lights: Lights) -> None:
@@ -214,11 +139,11 @@ class Renderer:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
-        vao = self.ctx.vertex_array(self.program, [
+        vaos = {name: self.ctx.vertex_array(program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
-        ], index_buffer=index, index_element_size=4)
-        return _GpuMesh(asset, dynamic, static, index, vao)
+        ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()}
+        return _GpuMesh(asset, dynamic, static, index, vaos)
 
     def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None) -> _GpuActor:
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []
@@ -291,8 +216,11 @@ class Renderer:
         ctx = self.ctx
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
-        self.program["view_proj"].write(view_proj)
-        self.program["eye"].value = tuple(float(v) for v in camera.eye)
+        eye = tuple(float(v) for v in camera.eye)
+        for program in self.programs.values():
+            program["view_proj"].write(view_proj)
+            if "eye" in program:
+                program["eye"].value = eye
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         if self._scenery is not None:
@@ -308,7 +236,8 @@ class Renderer:
         for name, gpu in self._actors.items():
             if gpu.palette is None:
                 continue
-            gpu.lod = self._level_of_detail(gpu, camera, size)
+            gpu.small = self._head_pixels(gpu, camera, size) < self.far_below_px
+            gpu.lod = 1 if gpu.small and len(gpu.meshes) > 1 else 0
             if not gpu.mesh.posed:
                 self.prepare_morphs(name)
         if self._scenery is not None and placed:
@@ -326,15 +255,13 @@ class Renderer:
         for gpu in placed:
             self._draw(gpu)
 
-    def _level_of_detail(self, gpu: _GpuActor, camera: Camera, size: tuple[int, int]) -> int:
-        """The far level when the head would be under ``far_below_px`` pixels tall."""
-        if len(gpu.meshes) < 2 or self.far_below_px <= 0:
-            return 0
+    def _head_pixels(self, gpu: _GpuActor, camera: Camera, size: tuple[int, int]) -> float:
+        """How tall the actor's head is on screen: under ``far_below_px`` it is
+        drawn from its far level of detail (if it has one) and lit per vertex."""
         head = gpu.palette[gpu.head_node][:3, 3]
         distance = float(np.linalg.norm(head - np.asarray(camera.eye, float)))
         visible = 2 * distance * np.tan(np.radians(camera.fov_y) / 2)
-        head_px = HEAD_SIZE / visible * size[1]
-        return 1 if head_px < self.far_below_px else 0
+        return HEAD_SIZE / visible * size[1]
 
     def _background(self, camera: Camera, fbo: moderngl.Framebuffer) -> moderngl.Framebuffer:
         key = (camera, fbo.size, fbo.samples)
@@ -354,17 +281,25 @@ class Renderer:
             cached = self._backgrounds[key] = (bg, color, depth)
         return cached[0]
 
+    def _programs_for(self, gpu: _GpuActor) -> tuple[str, str]:
+        """The shader programs of an actor's one-sided and two-sided triangles
+        (the place where a material could choose its own)."""
+        if gpu.small:
+            return "vertex", "vertex_two_sided"
+        return "pixel", "pixel"
+
     def _draw(self, gpu: _GpuActor) -> None:
         mesh = gpu.mesh
+        one_program, two_program = self._programs_for(gpu)
         # Closed surfaces with back faces culled: on a CPU rasteriser the
         # hidden half of every mesh is most of the cost of a frame.
         total, one = len(mesh.asset.indices), mesh.asset.one_sided
         if one:
             self.ctx.enable(moderngl.CULL_FACE)
-            mesh.vao.render(moderngl.TRIANGLES, vertices=one, first=0)
+            mesh.vaos[one_program].render(moderngl.TRIANGLES, vertices=one, first=0)
             self.ctx.disable(moderngl.CULL_FACE)
         if total > one:
-            mesh.vao.render(moderngl.TRIANGLES, vertices=total - one, first=one)
+            mesh.vaos[two_program].render(moderngl.TRIANGLES, vertices=total - one, first=one)
 
     def release(self) -> None:
         for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
@@ -375,5 +310,5 @@ class Renderer:
                 obj.release()
         self._backgrounds.clear()
         self._actors.clear()
-        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program):
+        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, *self.programs.values()):
             obj.release()
