@@ -94,40 +94,38 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
     return {k: np.array(v) for k, v in out.items()}
 
 
-def against_empty(ctx, frames: int, samples: int, size: tuple[int, int] = (1280, 720)) -> tuple[np.ndarray, ...]:
-    """Milliseconds per frame: 2 actors with the HUD, and an empty scene with the HUD, alternating;
-    wall-clock times, then the process's CPU time (all its threads: llvmpipe's too), which
-    other processes on a loaded machine disturb far less."""
+def against_empty(ctx, frames: int, samples: int, size: tuple[int, int] = (1280, 720)) -> dict[str, np.ndarray]:
+    """Milliseconds per frame of 2 actors with the HUD (antialiased outlines on, as by
+    default, and off) and of an empty scene with the HUD, the three alternating;
+    wall-clock times, and the process's CPU time (all its threads: llvmpipe's too),
+    which other processes on a loaded machine disturb far less."""
     actors = cast(2)
     show = Show(actors, seed=11)
     show.body.play(actors[1].name, "dance")
     hud = Hud(ctx)
-    full, empty, full_cpu, empty_cpu = [], [], [], []
+    out: dict[str, list[float]] = {k: [] for k in ("stage", "plain", "empty", "stage cpu", "plain cpu", "empty cpu")}
     with OffscreenStage(actors, size=size, samples=samples, ctx=ctx) as stage:
         r, target = stage.renderer, stage.target
         for i in range(frames + 10):
             t = i / 60
-            t0, c0 = time.perf_counter(), time.process_time()
-            frame = show.step(t)
-            r.prepare(frame.actors, frame.poses)
-            r.draw(stage.camera("stage"), target.fbo)
-            hud.tick(t, show.compositor.compositions, "stage")
-            hud.draw(size)
-            target.read()
-            t1, c1 = time.perf_counter(), time.process_time()
-            target.use()
-            ctx.clear(0.0, 0.0, 0.0, 1.0)
-            hud.tick(t, show.compositor.compositions, "stage")
-            hud.draw(size)
-            target.read()
-            t2, c2 = time.perf_counter(), time.process_time()
-            if i >= 10:
-                full.append((t1 - t0) * 1e3)
-                empty.append((t2 - t1) * 1e3)
-                full_cpu.append((c1 - c0) * 1e3)
-                empty_cpu.append((c2 - c1) * 1e3)
+            for kind in ("stage", "plain", "empty"):
+                t0, c0 = time.perf_counter(), time.process_time()
+                if kind == "empty":
+                    target.use()
+                    ctx.clear(0.0, 0.0, 0.0, 1.0)
+                else:
+                    r.antialias = kind == "stage"
+                    frame = show.step(t)
+                    r.prepare(frame.actors, frame.poses)
+                    r.draw(stage.camera("stage"), target.fbo)
+                hud.tick(t, show.compositor.compositions, "stage")
+                hud.draw(size)
+                target.read()
+                if i >= 10:
+                    out[kind].append((time.perf_counter() - t0) * 1e3)
+                    out[kind + " cpu"].append((time.process_time() - c0) * 1e3)
     hud.release()
-    return tuple(np.array(v) for v in (full, empty, full_cpu, empty_cpu))
+    return {k: np.array(v) for k, v in out.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -149,12 +147,17 @@ def main(argv: list[str] | None = None) -> int:
     if not args.floor_only:
         table(ctx, args)
     pairs = [against_empty(ctx, args.frames, args.samples) for _ in range(max(1, args.repeat))]
-    full, empty, full_cpu, empty_cpu = min(pairs, key=lambda p: np.percentile(p[0], 95))
-    f95, e95 = np.percentile(full, 95), np.percentile(empty, 95)
-    print(f"2 actors 1280x720 with the HUD: med {np.median(full):.2f} p95 {f95:.2f} ms; "
-          f"empty scene (clear, HUD, read-back): med {np.median(empty):.2f} p95 {e95:.2f} ms")
-    print(f"CPU time of the process (every thread): stage med {np.median(full_cpu):.2f}, "
-          f"empty scene med {np.median(empty_cpu):.2f} ms, ratio {np.median(full_cpu) / np.median(empty_cpu):.2f}")
+    best = min(pairs, key=lambda p: np.percentile(p["stage"], 95))
+    f95, e95, p95 = (np.percentile(best[k], 95) for k in ("stage", "empty", "plain"))
+    med = {k: np.median(v) for k, v in best.items()}
+    print(f"2 actors 1280x720 with the HUD: med {med['stage']:.2f} p95 {f95:.2f} ms; "
+          f"empty scene (clear, HUD, read-back): med {med['empty']:.2f} p95 {e95:.2f} ms")
+    print(f"antialiasing (outlines): with med {med['stage']:.2f} p95 {f95:.2f}, without med {med['plain']:.2f} "
+          f"p95 {p95:.2f} ms; CPU med {med['stage cpu']:.2f} against {med['plain cpu']:.2f} ms"
+          + ("" if args.samples <= 1 else " (multisampled: no outlines either way)"))
+    print(f"CPU time of the process (every thread): stage med {med['stage cpu']:.2f}, "
+          f"empty scene med {med['empty cpu']:.2f} ms, ratio {med['stage cpu'] / med['empty cpu']:.2f}")
+    print(f"stage without antialiasing / empty-scene p95 ratio: {p95 / e95:.2f}")
     print(f"stage / empty-scene p95 ratio: {f95 / e95:.2f}")
     return 0
 

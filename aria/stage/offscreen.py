@@ -129,14 +129,15 @@ class RenderTarget:
 
 class OffscreenStage:
     """Actors on the set, drawn through EGL. ``samples`` sets multisampling
-    (4 is smooth; 0 is what a CPU renderer affords at high resolutions)."""
+    (4 is smooth; 0 is what a CPU renderer affords at high resolutions, and
+    then ``antialias`` smooths the actors' outlines: aria.stage.antialias)."""
 
     def __init__(self, actors: Sequence[ActorDefinition], size: tuple[int, int] = (640, 480),
                  layout: StageLayout | None = None, samples: int = 4, ctx: moderngl.Context | None = None,
-                 scenery: bool = True):
+                 scenery: bool = True, antialias: bool = True):
         self.ctx = ctx or headless_context()
         self.layout = layout or default_layout([a.name for a in actors])
-        self.renderer = Renderer(self.ctx, self.layout, scenery=scenery)
+        self.renderer = Renderer(self.ctx, self.layout, scenery=scenery, antialias=antialias)
         for actor in actors:
             asset, far = load_actor_assets(actor)
             self.renderer.add_actor(asset, far=far)

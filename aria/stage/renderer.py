@@ -15,36 +15,16 @@ import moderngl
 import numpy as np
 
 from aria.expressions.rig import RigPose
+from aria.stage.antialias import EdgeTable, edge_table, silhouette
 from aria.stage.assets import ActorAsset
 from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery
 from aria.stage.shading import build_programs
+from aria.stage.shadows import FloorShadows, caster_nodes
 
+GL_LINE_SMOOTH = 0x0B20   # not among moderngl's flags
 HEAD_SIZE = 0.4      # metres: a cartoon singer's head, for choosing the level of detail
-
-# Soft blob shadows: one floor quad per actor, blended over the cached set.
-SHADOW_VERTEX = """
-#version 330
-uniform mat4 view_proj;
-uniform vec3 center;      // x, z, radius
-in vec2 in_corner;
-out vec2 v_uv;
-void main() {
-    v_uv = in_corner;
-    gl_Position = view_proj * vec4(center.x + in_corner.x * center.z, 0.004, center.y + in_corner.y * center.z, 1.0);
-}
-"""
-SHADOW_FRAGMENT = """
-#version 330
-uniform float strength;
-in vec2 v_uv;
-out vec4 frag;
-void main() {
-    float a = strength * exp(-2.8 * dot(v_uv, v_uv));
-    frag = vec4(0.0, 0.0, 0.0, a);
-}
-"""
 
 @dataclass
 class _GpuMesh:
@@ -55,11 +35,16 @@ class _GpuMesh:
     static: moderngl.Buffer
     index: moderngl.Buffer
     vaos: dict[str, moderngl.VertexArray]   # one per shader program (aria.stage.shading)
+    edges: EdgeTable | None = None    # for the antialiased outline (aria.stage.antialias)
+    outline: moderngl.Buffer | None = None   # its line indices, written every frame
+    outline_vao: moderngl.VertexArray | None = None
+    vertices: np.ndarray | None = None       # what the vertex buffer holds (stage space)
     posed: bool = False               # the vertex buffer holds the actor's current pose
 
     def release(self) -> None:
-        for obj in (*self.vaos.values(), self.dynamic, self.static, self.index):
-            obj.release()
+        for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic, self.static, self.index):
+            if obj is not None:
+                obj.release()
 
 
 @dataclass
@@ -67,7 +52,7 @@ class _GpuActor:
     asset: ActorAsset                 # the full-detail asset (palette, node names)
     placement: Placement
     meshes: list[_GpuMesh]            # level 0 (full detail), then a far level if the actor has one
-    shadow_node: int
+    casters: tuple[np.ndarray, np.ndarray]   # nodes that cast shadows, their radii (aria.stage.shadows)
     head_node: int
     palette: np.ndarray | None = None
     pose: RigPose | None = None
@@ -87,25 +72,27 @@ class Renderer:
     millisecond at 1280×720 on llvmpipe, against tens of milliseconds to
     shade the backdrop again) and then draws only shadows and actors."""
 
-    def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True):
+    def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True,
+                 antialias: bool = True):
         self.ctx = ctx
         self.layout = layout
         self.programs = build_programs(ctx)
-        self.shadow_program = ctx.program(vertex_shader=SHADOW_VERTEX, fragment_shader=SHADOW_FRAGMENT)
-        corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4") * 1.6
-        self._shadow_vbo = ctx.buffer(corners.tobytes())
-        self._shadow_vao = ctx.vertex_array(self.shadow_program, [(self._shadow_vbo, "2f", "in_corner")])
+        self.shadows = FloorShadows(ctx)
         self._actors: dict[str, _GpuActor] = {}
         self._scenery: _GpuActor | None = None
         self._backgrounds: dict[tuple, tuple] = {}
         if scenery:
             half = max([abs(pl.x) for pl in layout.placements.values()] or [0.0])
-            self._scenery = self._upload(build_scenery(half), Placement())
+            self._scenery = self._upload(build_scenery(half), Placement(), outline=False)
             self._scenery.palette = np.eye(4)[None]
         self.clear_color = (0.02, 0.02, 0.035)
         # Heads smaller than this on screen are drawn from the far level of
         # detail; 0 always draws full detail.
         self.far_below_px = 170.0
+        # Antialiased outlines over frames drawn into plain framebuffers (multisampled
+        # ones need none); the cached set is multisampled with this many samples either way.
+        self.antialias = antialias
+        self.set_samples = min(4, ctx.max_samples)
         self._set_lights(layout.lights)
 
     @property
@@ -135,7 +122,7 @@ class Renderer:
         a = np.radians(lights.spot_angle)
         put("spot_cos", (float(np.cos(a)), float(np.cos(a * 1.9))))
 
-    def _upload_mesh(self, asset: ActorAsset) -> _GpuMesh:
+    def _upload_mesh(self, asset: ActorAsset, outline: bool = True) -> _GpuMesh:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
@@ -143,17 +130,26 @@ class Renderer:
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
         ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()}
-        return _GpuMesh(asset, dynamic, static, index, vaos)
+        mesh = _GpuMesh(asset, dynamic, static, index, vaos)
+        if outline:
+            mesh.edges = edge_table(asset.indices)
+            mesh.outline = self.ctx.buffer(reserve=max(8, mesh.edges.vertices.nbytes), dynamic=True)
+            mesh.outline_vao = self.ctx.vertex_array(self.programs["vertex"], [
+                (dynamic, "3f 3f", "in_position", "in_normal"),
+                (static, "3f 3f", "in_color", "in_material"),
+            ], index_buffer=mesh.outline, index_element_size=4)
+        return mesh
 
-    def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None) -> _GpuActor:
+    def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None,
+                outline: bool = True) -> _GpuActor:
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []
         if far is not None and (far.model is None or [n.name for n in far.model.nodes] != names):
             raise GltfError(far.model.path if far.model else "far model",
                             "the far level of detail must have the same nodes, in the same order, as the model")
-        meshes = [self._upload_mesh(asset)] + ([self._upload_mesh(far)] if far is not None else [])
-        shadow_node = names.index("hips") if "hips" in names else 0
-        head_node = names.index("head") if "head" in names else shadow_node
-        return _GpuActor(asset, placement, meshes, shadow_node, head_node)
+        meshes = [self._upload_mesh(m, outline) for m in ([asset] if far is None else [asset, far])]
+        casters = caster_nodes(names) if names else (np.zeros(1, int), np.array([0.3]))
+        head_node = names.index("head") if "head" in names else int(casters[0][0])
+        return _GpuActor(asset, placement, meshes, casters, head_node)
 
     def add_actor(self, asset: ActorAsset, placement: Placement | None = None, far: ActorAsset | None = None) -> None:
         """Put an actor on stage; ``far`` is an optional lighter version of the
@@ -196,7 +192,8 @@ class Renderer:
         if gpu.pose is None:
             return
         mesh = gpu.mesh      # the level of detail the last draw chose; draw() fixes a wrong guess
-        mesh.dynamic.write(mesh.asset.vertices(gpu.pose, gpu.palette).tobytes())
+        mesh.vertices = mesh.asset.vertices(gpu.pose, gpu.palette)
+        mesh.dynamic.write(mesh.vertices.tobytes())
         mesh.posed = True
 
     def prepare(self, actors: tuple[str, ...], poses: tuple[RigPose, ...]) -> None:
@@ -212,7 +209,9 @@ class Renderer:
         return gpu.palette[names.index(node)][:3, 3].copy()
 
     def draw(self, camera: Camera, fbo: moderngl.Framebuffer) -> None:
-        """Draw the set, shadows and every prepared actor into ``fbo``."""
+        """Draw the set, shadows and every prepared actor into ``fbo``; on a
+        plain (not multisampled) framebuffer the actors' outlines are
+        antialiased when ``antialias`` is on."""
         ctx = self.ctx
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
@@ -241,19 +240,34 @@ class Renderer:
             if not gpu.mesh.posed:
                 self.prepare_morphs(name)
         if self._scenery is not None and placed:
-            self.shadow_program["view_proj"].write(view_proj)
-            self.shadow_program["strength"].value = 0.55
-            ctx.enable(moderngl.BLEND)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-            ctx.depth_mask = False
-            for gpu in placed:
-                hips = gpu.palette[gpu.shadow_node][:3, 3]
-                self.shadow_program["center"].value = (float(hips[0]), float(hips[2]), 0.42)
-                self._shadow_vao.render(moderngl.TRIANGLES)
-            ctx.depth_mask = True
-            ctx.disable(moderngl.BLEND)
+            bodies = [np.hstack([g.palette[g.casters[0]][:, :3, 3], g.casters[1][:, None]]) for g in placed]
+            self.shadows.draw(view_proj, np.asarray(self.layout.lights.spot_position, float), bodies)
         for gpu in placed:
             self._draw(gpu)
+        if self.antialias and fbo.samples <= 1 and placed:
+            self._draw_outlines(placed, camera)
+
+    def _draw_outlines(self, placed: list[_GpuActor], camera: Camera) -> None:
+        """Smooth lines along every actor's silhouette (aria.stage.antialias)."""
+        ctx = self.ctx
+        eye = np.asarray(camera.eye, np.float32)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        ctx.depth_mask = False
+        ctx.depth_func = "<="
+        ctx.enable_direct(GL_LINE_SMOOTH)
+        for gpu in placed:
+            mesh = gpu.mesh
+            if mesh.edges is None or mesh.vertices is None:
+                continue
+            lines = silhouette(mesh.vertices[:, :3], mesh.asset.indices, mesh.edges, eye)
+            if len(lines):
+                mesh.outline.write(lines.tobytes())
+                mesh.outline_vao.render(moderngl.LINES, vertices=lines.size)
+        ctx.disable_direct(GL_LINE_SMOOTH)
+        ctx.depth_func = "<"
+        ctx.depth_mask = True
+        ctx.disable(moderngl.BLEND)
 
     def _head_pixels(self, gpu: _GpuActor, camera: Camera, size: tuple[int, int]) -> float:
         """How tall the actor's head is on screen: under ``far_below_px`` it is
@@ -271,10 +285,19 @@ class Renderer:
             color = ctx.renderbuffer(fbo.size, 4, samples=fbo.samples)
             depth = ctx.depth_renderbuffer(fbo.size, samples=fbo.samples)
             bg = ctx.framebuffer([color], depth)
-            bg.use()
+            samples = fbo.samples if fbo.samples > 1 else self.set_samples
+            # drawn once, so always multisampled; resolved into a plain cache for plain frames
+            drawn = (bg,) if samples == fbo.samples else (ctx.renderbuffer(fbo.size, 4, samples=samples),
+                                                         ctx.depth_renderbuffer(fbo.size, samples=samples))
+            into = bg if len(drawn) == 1 else ctx.framebuffer(list(drawn[:1]), drawn[1])
+            into.use()
             ctx.viewport = (0, 0) + fbo.size
             ctx.clear(*self.clear_color, 1.0)
             self._draw(self._scenery)
+            if into is not bg:
+                ctx.copy_framebuffer(bg, into)
+                for obj in (into, *drawn):
+                    obj.release()
             if len(self._backgrounds) > 8:      # cameras and window sizes come and go
                 for old in self._backgrounds.pop(next(iter(self._backgrounds))):
                     old.release()
@@ -310,5 +333,7 @@ class Renderer:
                 obj.release()
         self._backgrounds.clear()
         self._actors.clear()
-        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, *self.programs.values()):
-            obj.release()
+        self.shadows.release()
+        for program in self.programs.values():
+            program.release()
+
