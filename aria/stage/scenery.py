@@ -18,7 +18,13 @@ def _plane(x0, x1, y0, y1, z, color, nx=2, ny=2) -> Mesh:
     return grid(p, color)
 
 
-def _floor(half_width: float, back: float, front: float, rng: np.random.Generator) -> Mesh:
+def _pool(x: np.ndarray, z: np.ndarray, width: float, centre_z: float = 0.3, depth: float = 2.4) -> np.ndarray:
+    """How much of the stage wash reaches a floor point: full round the cast,
+    falling off into the wings and upstage (a theatre lights its actors, not its floor)."""
+    return 0.35 + 0.65 * np.exp(-(x / width) ** 2 - ((z - centre_z) / depth) ** 2)
+
+
+def _floor(half_width: float, back: float, front: float, rng: np.random.Generator, cast: float) -> Mesh:
     parts = []
     width = 0.22
     x = -half_width
@@ -28,7 +34,8 @@ def _floor(half_width: float, back: float, front: float, rng: np.random.Generato
         zs = np.linspace(front, back, 24)
         p = np.array([[[x + 0.006, 0.0, z], [x + width - 0.006, 0.0, z]] for z in zs])
         grain = 1.0 + 0.05 * np.sin(zs * rng.uniform(3, 7) + rng.uniform(0, 6))[:, None, None]
-        parts.append(grid(p, np.broadcast_to(shade, p.shape) * grain))
+        wash = _pool(p[..., 0], p[..., 2], cast)[..., None]
+        parts.append(grid(p, np.broadcast_to(shade, p.shape) * grain * wash))
         x += width
     # the dark gaps between boards
     parts.append(_floor_base(half_width, back, front))
@@ -52,7 +59,10 @@ def _backdrop(half_width: float, z: float, height: float, rng: np.random.Generat
     p = np.concatenate([p, np.full(p.shape[:2] + (1,), z)], -1)
     s = (ys / height)[:, None, None]
     top, low = srgb((0.03, 0.05, 0.16)), srgb((0.30, 0.14, 0.36))
-    sky = grid(p, low * (1 - s) ** 1.6 + top * (1 - (1 - s) ** 1.6))
+    # a cyclorama: the horizon glows behind the singers and the sky darkens towards the wings
+    across = np.exp(-(xs / (0.45 * half_width)) ** 2)[None, :, None]
+    glow = srgb((0.55, 0.26, 0.40)) * np.exp(-((ys / height) / 0.22) ** 2)[:, None, None] * across
+    sky = grid(p, (low * (1 - s) ** 1.6 + top * (1 - (1 - s) ** 1.6)) * (0.55 + 0.45 * across) + glow)
     glow = []
     # the moon: a disc with a soft halo, upper stage right
     cx, cy = 1.7, 0.52 * height
@@ -84,7 +94,9 @@ def _curtain(x_inner: float, x_outer: float, z: float, height: float, folds: flo
     x = xs[None, :] + gather
     p = np.stack([x, np.broadcast_to(ys[:, None], x.shape), z + np.broadcast_to(depth, x.shape)], -1)
     shade = 0.75 + 0.25 * np.cos(u * folds * 2 * np.pi)
-    color = srgb((0.62, 0.04, 0.08))[None, None, :] * np.broadcast_to(shade, x.shape)[..., None]
+    # the stage wash spills onto the inner edge; the outer folds and the top fall into shadow
+    spill = (0.45 + 0.55 * np.exp(-(u / 0.35) ** 2))[None, :] * (0.6 + 0.4 * (1 - ys / height))[:, None]
+    color = srgb((0.62, 0.04, 0.08))[None, None, :] * (np.broadcast_to(shade, x.shape) * spill)[..., None]
     return grid(p, color)
 
 
@@ -107,7 +119,7 @@ def build_scenery(cast_half_width: float = 1.0) -> ActorAsset:
     rng = np.random.default_rng(7)       # the same set every time
     inner = max(2.0, cast_half_width + 1.0)
     half = inner + 5.0
-    floor = _floor(half, -2.6, 3.2, rng)
+    floor = _floor(half, -2.6, 3.2, rng, inner + 0.5)
     sky, glow = _backdrop(half, -2.6, 6.0, rng)
     curtains = combine([_curtain(-inner, -half, -1.2, 5.5, 7.5), _curtain(inner, half, -1.2, 5.5, 7.5)])
     valance, trim = _valance(half, -1.1, 3.1 + 0.3 * cast_half_width, 6.0)

@@ -10,7 +10,11 @@
   looks the same either way and costs half (bench/stage.py).
 
 The light: a warm key spot with a soft edge, a cool fill, a rim from behind,
-a sky/floor ambient; diffuse light wraps a little past the terminator."""
+a sky/floor ambient. Diffuse light wraps past the terminator, and what it
+adds there comes back tinted by the albedo (subsurface-like: skin turns warm
+at the shadow's edge, dark cloth does not glow). The rim is strongest at
+grazing angles on the side facing the rim light, with a little white sheen so
+that dark costumes still separate from the dark backdrop."""
 
 from __future__ import annotations
 
@@ -24,6 +28,7 @@ uniform vec3 fill_dir; uniform vec3 fill_color;
 uniform vec3 rim_dir; uniform vec3 rim_color;
 uniform vec3 sky; uniform vec3 ground;
 uniform vec3 eye;
+const float SCATTER = 0.5;        // how far the key wraps past the terminator
 
 float wrap(float nl, float w) { return max((nl + w) / (1.0 + w), 0.0); }
 
@@ -31,9 +36,14 @@ float spot_at(vec3 p) {
     return 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(normalize(p - spot_position), spot_axis));
 }
 
-// Diffuse light leaving a surface of this albedo (albedo included).
+// Diffuse light leaving a surface of this albedo (albedo included). The key wraps
+// past the terminator, and what the wrap adds comes back tinted by the albedo once
+// more, as light scattered under the surface would: skin warms at the shadow's edge.
 vec3 diffuse(vec3 n, vec3 albedo, float spot) {
-    return albedo * (key_color * wrap(dot(n, key_dir), 0.25) * spot + fill_color * wrap(dot(n, fill_dir), 0.5)
+    float nl = dot(n, key_dir);
+    float lambert = max(nl, 0.0);
+    vec3 scattered = (wrap(nl, SCATTER) - lambert) * min(albedo * 1.8, vec3(1.0));
+    return albedo * (key_color * spot * (lambert + scattered) + fill_color * wrap(dot(n, fill_dir), 0.5)
                      + mix(ground, sky, n.y * 0.5 + 0.5));
 }
 
@@ -44,9 +54,11 @@ vec3 highlight(vec3 n, vec3 v, float gloss, float spot) {
     return key_color * (spot * gloss * 0.45 * (power + 8.0) / 64.0) * exp2(power * 1.4427 * (nh - 1.0));
 }
 
+// The rim: grazing angles on the side towards the rim light, the surface's colour
+// plus a little white sheen, so dark costumes still part from the dark backdrop.
 vec3 rim(vec3 n, vec3 v, vec3 albedo) {
     float facing = 1.0 - max(dot(n, v), 0.0);
-    return rim_color * albedo * 0.35 * (facing * facing * facing) * max(dot(n, rim_dir) + 0.4, 0.0);
+    return rim_color * (albedo * 0.5 + 0.06) * (facing * facing * facing) * max(dot(n, rim_dir) + 0.6, 0.0);
 }
 
 // A soft shoulder instead of clipped highlights, then gamma 2.0 (close to sRGB, far cheaper than pow).

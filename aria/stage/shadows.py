@@ -32,7 +32,7 @@ in vec2 in_corner;            // 0..1
 out vec3 v_floor;
 void main() {
     v_floor = vec3(mix(rect.x, rect.z, in_corner.x), 0.0, mix(rect.y, rect.w, in_corner.y));
-    gl_Position = view_proj * vec4(v_floor + vec3(0.0, 0.004, 0.0), 1.0);
+    gl_Position = view_proj * vec4(v_floor, 1.0);
 }
 """
 
@@ -110,6 +110,9 @@ class FloorShadows:
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         ctx.depth_mask = False
+        # the quad lies on the floor: pull it forward by its depth slope, or a grazing
+        # view loses it to the floor's own depth (the cached set is multisampled)
+        ctx.polygon_offset = (-4.0, -4.0)
         for spheres in bodies:
             light = np.asarray(spot_position, float) - spheres[:, :3].mean(axis=0)
             light /= np.linalg.norm(light)
@@ -120,6 +123,7 @@ class FloorShadows:
             program["light"].value = tuple(light)
             program["rect"].value = floor_rect(spheres, light)
             self._vao.render(moderngl.TRIANGLE_STRIP)
+        ctx.polygon_offset = (0.0, 0.0)
         ctx.depth_mask = True
         ctx.disable(moderngl.BLEND)
 

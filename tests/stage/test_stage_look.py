@@ -8,6 +8,8 @@ import pytest
 
 from aria.stage.antialias import edge_table, silhouette
 from aria.stage.offscreen import OffscreenStage
+from aria.stage.shadows import CASTER_RADII, REACH, caster_nodes, floor_rect
+from aria.stage.scene import Light, Lights, Placement, StageLayout, default_cameras
 from stage_helpers import changed, vector
 
 SIZE = (320, 240)
@@ -85,3 +87,73 @@ def test_a_multisampled_frame_draws_no_outlines(ctx, giggio):
         stage.renderer.antialias = False
         without = stage.render_poses(["Giggio"], pose)
     assert np.array_equal(with_outlines, without)
+
+
+def _luma(image: np.ndarray) -> np.ndarray:
+    return image.astype(float) @ [0.3, 0.59, 0.11]
+
+
+def _floor_box(stage, point, half: int = 4) -> tuple[slice, slice]:
+    x, y = stage.camera("wide").project(np.asarray(point, float), stage.size)
+    return slice(int(y) - half, int(y) + half + 1), slice(int(x) - half, int(x) + half + 1)
+
+
+def test_the_actor_darkens_the_floor_under_it_and_casts_away_from_the_key(ctx, giggio):
+    layout = StageLayout({"Giggio": Placement(0.0)}, default_cameras({"Giggio": Placement(0.0)}))
+    with OffscreenStage([giggio], size=SIZE, samples=0, ctx=ctx, layout=layout) as stage:
+        lit = _luma(stage.render_poses(["Giggio"], [neutral(giggio)], "wide"))
+        feet = stage.renderer.world_position("Giggio", "foot_left")
+        torso = stage.renderer.world_position("Giggio", "torso")
+    light = np.asarray(layout.lights.spot_position) - torso
+    light /= np.linalg.norm(light)
+    with OffscreenStage([], size=SIZE, samples=0, ctx=ctx, layout=layout) as empty:
+        bare = _luma(empty.render_poses([], [], "wide"))
+    # just in front of the feet: the contact shadow
+    front = _floor_box(stage, [feet[0], 0.0, feet[2] + 0.16])
+    assert lit[front].mean() < 0.8 * bare[front].mean()
+    # far off in the wings nothing changes
+    wings = _floor_box(stage, [-2.6, 0.0, 1.5])
+    assert abs(lit[wings].mean() - bare[wings].mean()) < 1.0
+    # the key's shadow falls on the side away from the spot, not towards it
+    # (where the torso's centre meets the floor along the ray from the spot, and the mirror point)
+    shadow = torso - light * torso[1] / light[1]
+    behind = _floor_box(stage, shadow)
+    before = _floor_box(stage, 2 * np.array([torso[0], 0.0, torso[2]]) - shadow)
+    assert lit[behind].mean() < 0.85 * bare[behind].mean()
+    assert lit[before].mean() > 0.95 * bare[before].mean()
+
+
+def test_the_rim_light_brightens_the_silhouette_more_than_the_middle(ctx, giggio):
+    place = {"Giggio": Placement(0.0)}
+    dark = Lights(rim=Light(Lights().rim.direction, (0.0, 0.0, 0.0)))
+    frames = []
+    for lights in (dark, Lights()):
+        layout = StageLayout(place, default_cameras(place), lights)
+        with OffscreenStage([giggio], size=SIZE, samples=0, ctx=ctx, layout=layout, scenery=False,
+                            antialias=False) as stage:
+            frames.append(stage.render_poses(["Giggio"], [neutral(giggio)]))
+    without, with_rim = frames
+    actor = np.abs(without.astype(int) - without[0, 0].astype(int)).max(axis=2) > 0
+    inside = actor.copy()
+    for _ in range(2):      # two pixels in from the silhouette
+        inside &= np.roll(inside, 1, 0) & np.roll(inside, -1, 0) & np.roll(inside, 1, 1) & np.roll(inside, -1, 1)
+    rim = actor & ~inside
+    middle = inside.copy()
+    for _ in range(5):
+        middle &= np.roll(middle, 1, 0) & np.roll(middle, -1, 0) & np.roll(middle, 1, 1) & np.roll(middle, -1, 1)
+    gain = _luma(with_rim) - _luma(without)
+    assert gain[rim].mean() > 6.0
+    assert gain[rim].mean() > 3.0 * max(gain[middle].mean(), 0.5)
+
+
+def test_shadow_casters_and_the_floor_rectangle_they_need():
+    nodes, radii = caster_nodes(["root", "hips", "cape", "head"])
+    assert nodes.tolist() == [1, 3] and radii.tolist() == [CASTER_RADII["hips"], CASTER_RADII["head"]]
+    assert caster_nodes(["Armature", "Spine"])[0].tolist() == [0], "an unknown rig casts one sphere"
+    spheres = np.array([[0.0, 1.0, 0.0, 0.2], [0.0, 0.05, 0.0, 0.07]])
+    light = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)        # from the front, 45 degrees up
+    x0, z0, x1, z1 = floor_rect(spheres, light)
+    # the contact patch round the feet, and the head-high sphere's shadow 1 m upstage
+    assert x0 <= -0.07 * REACH and x1 >= 0.07 * REACH
+    assert z0 <= -1.0 - 0.2 * REACH + 1e-9 and z1 >= 0.2 * REACH - 1e-9
+    assert z1 < 0.2 * REACH + 0.01, "nothing wasted downstage"

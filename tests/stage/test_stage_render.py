@@ -78,7 +78,10 @@ def test_each_actor_appears_where_it_is_placed(ctx, giggio):
 
 
 def test_two_actors_in_one_frame(ctx, duo, giggio, valquiria):
+    # only the bodies count here: the key spot's shadows fall into the gap (test_stage_look)
+    strength, duo.renderer.shadows.strength = duo.renderer.shadows.strength, (0.0, 0.0)
     image = duo.render_poses(["Giggio", "Valquiria"], [neutral(giggio), neutral(valquiria)])
+    duo.renderer.shadows.strength = strength
     with OffscreenStage([], size=duo.size, samples=0, ctx=ctx, layout=duo.layout) as empty:
         background = empty.render_poses([], [], "stage")
     mask = changed(image, background)
@@ -146,6 +149,8 @@ def test_head_y_turns_the_silhouette(face, giggio):
 def test_a_body_clip_moves_an_arm(duo, giggio, valquiria):
     from aria.show import Show
     show = Show([giggio, valquiria], seed=1, start_defaults=False)
+    # the shadows off: Giggio's arm would move its shadow on the floor behind Valquiria
+    strength, duo.renderer.shadows.strength = duo.renderer.shadows.strength, (0.0, 0.0)
     rest = show.step(0.0)
     before = duo.render(rest)
     hand_before = duo.renderer.world_position("Giggio", "hand_left")
@@ -153,6 +158,7 @@ def test_a_body_clip_moves_an_arm(duo, giggio, valquiria):
     show.step(0.05)
     frame = show.step(1.5)
     after = duo.render(frame)
+    duo.renderer.shadows.strength = strength
     hand_after = duo.renderer.world_position("Giggio", "hand_left")
     assert hand_after[1] - hand_before[1] > 0.35, "the left hand rises"
     assert hand_after[0] - hand_before[0] > 0.2, "and goes out to the side"
@@ -166,7 +172,8 @@ def test_a_body_clip_moves_an_arm(duo, giggio, valquiria):
 
 def test_multisampling_smooths_edges(ctx, giggio):
     layout = default_layout(["Giggio"])
-    sharp = OffscreenStage([giggio], size=(160, 120), samples=0, ctx=ctx, layout=layout)
+    # (the plain frame without its antialiased outlines: test_stage_look measures those)
+    sharp = OffscreenStage([giggio], size=(160, 120), samples=0, ctx=ctx, layout=layout, antialias=False)
     smooth = OffscreenStage([giggio], size=(160, 120), samples=4, ctx=ctx, layout=layout)
     try:
         a = sharp.render_poses(["Giggio"], [neutral(giggio)])
@@ -190,7 +197,8 @@ def test_replacing_an_actors_geometry_keeps_its_mark(ctx, giggio, valquiria):
         # Valquiria's model on Giggio's rig (the node names match): the costume changes, the place does not
         stage.renderer.replace_actor(build_asset("Giggio", load_model(valquiria.model_path), giggio.rig))
         after = stage.render_poses(["Giggio"], [neutral(giggio)])
-        assert gold(before).sum() == 0 and gold(after)[:, :80].sum() > 20 and gold(after)[:, 80:].sum() == 0
+        # (a pixel or two of Giggio's skin, warm where the key wraps past the terminator, may pass for gold)
+        assert gold(before).sum() <= 2 and gold(after)[:, :80].sum() > 20 and gold(after)[:, 80:].sum() == 0
 
 
 def test_far_level_of_detail_when_faces_are_small(ctx, giggio):
