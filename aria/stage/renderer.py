@@ -19,7 +19,7 @@ from aria.stage.antialias import EdgeTable, edge_table, silhouette
 from aria.stage.assets import ActorAsset
 from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
-from aria.stage.scenery import build_scenery
+from aria.stage.scenery import build_scenery, open_floor
 from aria.stage.shading import build_programs
 from aria.stage.shadows import FloorShadows, caster_nodes
 
@@ -83,6 +83,7 @@ class Renderer:
         self._backgrounds: dict[tuple, tuple] = {}
         if scenery:
             half = max([abs(pl.x) for pl in layout.placements.values()] or [0.0])
+            self._open_floor = open_floor(half)
             self._scenery = self._upload(build_scenery(half), Placement(), outline=False)
             self._scenery.palette = np.eye(4)[None]
         self.clear_color = (0.02, 0.02, 0.035)
@@ -241,7 +242,8 @@ class Renderer:
                 self.prepare_morphs(name)
         if self._scenery is not None and placed:
             bodies = [np.hstack([g.palette[g.casters[0]][:, :3, 3], g.casters[1][:, None]]) for g in placed]
-            self.shadows.draw(view_proj, np.asarray(self.layout.lights.spot_position, float), bodies)
+            self.shadows.draw(view_proj, np.asarray(self.layout.lights.spot_position, float), bodies,
+                              self._open_floor)
         for gpu in placed:
             self._draw(gpu)
         if self.antialias and fbo.samples <= 1 and placed:

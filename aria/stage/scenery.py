@@ -114,13 +114,29 @@ def _valance(half_width: float, z: float, y0: float, y1: float) -> tuple[Mesh, M
     return cloth, grid(trim, srgb((0.85, 0.62, 0.18)))
 
 
+BACKDROP_Z = -2.6     # the painted sky hangs here; the floor runs from it to the lip
+LIP_Z = 3.2
+
+
+def curtain_gap(cast_half_width: float) -> float:
+    """Half the width between the curtains, for a cast spread over ±``cast_half_width`` metres."""
+    return max(2.0, cast_half_width + 1.0)
+
+
+def open_floor(cast_half_width: float) -> tuple[float, float, float, float]:
+    """The floor nothing of the set stands on or hides (x0, z0, x1, z1): between
+    the curtains, from the backdrop to the lip."""
+    inner = curtain_gap(cast_half_width)
+    return -inner, BACKDROP_Z, inner, LIP_Z
+
+
 def build_scenery(cast_half_width: float = 1.0) -> ActorAsset:
     """The set for a cast spread over ±``cast_half_width`` metres."""
     rng = np.random.default_rng(7)       # the same set every time
-    inner = max(2.0, cast_half_width + 1.0)
+    inner = curtain_gap(cast_half_width)
     half = inner + 5.0
-    floor = _floor(half, -2.6, 3.2, rng, inner + 0.5)
-    sky, glow = _backdrop(half, -2.6, 6.0, rng)
+    floor = _floor(half, BACKDROP_Z, LIP_Z, rng, inner + 0.5)
+    sky, glow = _backdrop(half, BACKDROP_Z, 6.0, rng)
     curtains = combine([_curtain(-inner, -half, -1.2, 5.5, 7.5), _curtain(inner, half, -1.2, 5.5, 7.5)])
     valance, trim = _valance(half, -1.1, 3.1 + 0.3 * cast_half_width, 6.0)
     parts = [(floor, 0.35, 0.0), (sky, 0.0, 0.85), (glow, 0.0, 1.0), (curtains, 0.3, 0.0),

@@ -8,7 +8,7 @@ import pytest
 
 from aria.stage.antialias import edge_table, silhouette
 from aria.stage.offscreen import OffscreenStage
-from aria.stage.shadows import CASTER_RADII, REACH, caster_nodes, floor_rect
+from aria.stage.shadows import CASTER_RADII, REACH, caster_nodes, floor_rects
 from aria.stage.scene import Light, Lights, Placement, StageLayout, default_cameras
 from stage_helpers import changed, vector
 
@@ -146,14 +146,16 @@ def test_the_rim_light_brightens_the_silhouette_more_than_the_middle(ctx, giggio
     assert gain[rim].mean() > 3.0 * max(gain[middle].mean(), 0.5)
 
 
-def test_shadow_casters_and_the_floor_rectangle_they_need():
+def test_shadow_casters_and_the_floor_rectangles_they_need():
     nodes, radii = caster_nodes(["root", "hips", "cape", "head"])
     assert nodes.tolist() == [1, 3] and radii.tolist() == [CASTER_RADII["hips"], CASTER_RADII["head"]]
     assert caster_nodes(["Armature", "Spine"])[0].tolist() == [0], "an unknown rig casts one sphere"
     spheres = np.array([[0.0, 1.0, 0.0, 0.2], [0.0, 0.05, 0.0, 0.07]])
     light = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)        # from the front, 45 degrees up
-    x0, z0, x1, z1 = floor_rect(spheres, light)
-    # the contact patch round the feet, and the head-high sphere's shadow 1 m upstage
-    assert x0 <= -0.07 * REACH and x1 >= 0.07 * REACH
-    assert z0 <= -1.0 - 0.2 * REACH + 1e-9 and z1 >= 0.2 * REACH - 1e-9
-    assert z1 < 0.2 * REACH + 0.01, "nothing wasted downstage"
+    high, foot = floor_rects(spheres, light)
+    # the foot's occlusion circle round it; the high sphere's shadow 1 m upstage, stretched
+    # along the light by the ray's slant (1 / sin 45 degrees), and no occlusion (too high)
+    circle = np.sqrt((REACH * 0.07) ** 2 - 0.05 ** 2)
+    assert np.allclose(foot[[0, 2]], [-circle, circle]) and foot[1] <= -circle and foot[3] >= circle
+    across = 1.2 * 0.2 + 0.07 * np.sqrt(2)
+    assert np.allclose(high, [-across, -1.0 - across * np.sqrt(2), across, -1.0 + across * np.sqrt(2)])
