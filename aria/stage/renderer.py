@@ -15,118 +15,16 @@ import moderngl
 import numpy as np
 
 from aria.expressions.rig import RigPose
+from aria.stage.antialias import EdgeTable, edge_table, silhouette
 from aria.stage.assets import ActorAsset
 from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
-from aria.stage.scenery import build_scenery
+from aria.stage.scenery import build_scenery, open_floor
+from aria.stage.shading import build_programs
+from aria.stage.shadows import FloorShadows, caster_nodes
 
+GL_LINE_SMOOTH = 0x0B20   # not among moderngl's flags
 HEAD_SIZE = 0.4      # metres: a cartoon singer's head, for choosing the level of detail
-
-# Soft blob shadows: one floor quad per actor, blended over the cached set.
-SHADOW_VERTEX = """
-#version 330
-uniform mat4 view_proj;
-uniform vec3 center;      // x, z, radius
-in vec2 in_corner;
-out vec2 v_uv;
-void main() {
-    v_uv = in_corner;
-    gl_Position = view_proj * vec4(center.x + in_corner.x * center.z, 0.004, center.y + in_corner.y * center.z, 1.0);
-}
-"""
-SHADOW_FRAGMENT = """
-#version 330
-uniform float strength;
-in vec2 v_uv;
-out vec4 frag;
-void main() {
-    float a = strength * exp(-2.8 * dot(v_uv, v_uv));
-    frag = vec4(0.0, 0.0, 0.0, a);
-}
-"""
-
-VERTEX_SHADER = """
-#version 330
-uniform mat4 view_proj;
-uniform vec3 spot_position; uniform vec3 spot_axis; uniform vec2 spot_cos;
-uniform vec3 key_dir; uniform vec3 key_color;
-uniform vec3 fill_dir; uniform vec3 fill_color;
-uniform vec3 sky; uniform vec3 ground;
-in vec3 in_position;                    // stage space: posed on the CPU (aria.stage.assets)
-in vec3 in_normal;
-in vec3 in_color;
-in vec3 in_material;                    // gloss, emission, two-sided
-out vec3 v_position;
-out vec3 v_normal;
-out vec3 v_front;                       // diffuse light (albedo excluded) for the front face
-out vec3 v_back;                        // and for the back face of a two-sided shell
-out vec3 v_color;
-out vec2 v_material;
-out float v_spot;
-
-float wrap(vec3 n, vec3 l, float w) { return max((dot(n, l) + w) / (1.0 + w), 0.0); }
-
-vec3 diffuse(vec3 n, float spot) {
-    return key_color * wrap(n, key_dir, 0.25) * spot + fill_color * wrap(n, fill_dir, 0.5)
-         + mix(ground, sky, n.y * 0.5 + 0.5);
-}
-
-void main() {
-    vec3 normal = normalize(in_normal);
-    v_normal = normal;
-    v_position = in_position;
-    // The key is a theatre spot with a soft edge. Diffuse light is smooth, so
-    // it is lit per vertex; highlights and the rim stay per pixel. On a CPU
-    // rasteriser the fragment shader is a third of the frame.
-    vec3 to_vertex = normalize(in_position - spot_position);
-    v_spot = 0.22 + 0.78 * smoothstep(spot_cos.y, spot_cos.x, dot(to_vertex, spot_axis));
-    v_front = diffuse(normal, v_spot);
-    // only two-sided shells show their backs: spare the rest the second lighting
-    v_back = in_material.z > 0.5 ? diffuse(-normal, v_spot) : v_front;
-    v_color = in_color;
-    v_material = in_material.xy;
-    gl_Position = view_proj * vec4(in_position, 1.0);
-}
-"""
-
-
-FRAGMENT_SHADER = """
-#version 330
-uniform vec3 eye;
-uniform vec3 key_dir; uniform vec3 key_color;
-uniform vec3 rim_dir; uniform vec3 rim_color;
-in vec3 v_position;
-in vec3 v_normal;
-in vec3 v_front;
-in vec3 v_back;
-in vec3 v_color;
-in vec2 v_material;
-in float v_spot;
-out vec4 frag;
-
-void main() {
-    vec3 n = normalize(v_normal);
-    vec3 light = v_front;
-    if (!gl_FrontFacing) {                // thin shells (lids, the cape) are two-sided
-        n = -n;
-        light = v_back;
-    }
-    vec3 v = normalize(eye - v_position);
-    float gloss = v_material.x;
-    vec3 albedo = v_color;
-    vec3 lit = albedo * light;
-    // Blinn highlight; exp2 of a line approximates pow(n·h, power) near the peak for one instruction
-    float nh = max(dot(n, normalize(key_dir + v)), 0.0);
-    float power = mix(12.0, 120.0, gloss);
-    lit += key_color * (v_spot * gloss * 0.45 * (power + 8.0) / 64.0) * exp2(power * 1.4427 * (nh - 1.0));
-    float facing = 1.0 - max(dot(n, v), 0.0);
-    lit += rim_color * albedo * 0.35 * (facing * facing * facing) * max(dot(n, rim_dir) + 0.4, 0.0);
-    lit = mix(lit, albedo, v_material.y);  // emission: the painted sky, the moon
-    lit = lit / (1.0 + 0.18 * lit);        // a soft shoulder instead of clipped highlights
-    frag = vec4(sqrt(lit), 1.0);          // gamma 2.0: close to sRGB, far cheaper than pow
-}
-"""
-
 
 @dataclass
 class _GpuMesh:
@@ -136,12 +34,17 @@ class _GpuMesh:
     dynamic: moderngl.Buffer          # stage-space position + normal, written every frame
     static: moderngl.Buffer
     index: moderngl.Buffer
-    vao: moderngl.VertexArray
+    vaos: dict[str, moderngl.VertexArray]   # one per shader program (aria.stage.shading)
+    edges: EdgeTable | None = None    # for the antialiased outline (aria.stage.antialias)
+    outline: moderngl.Buffer | None = None   # its line indices, written every frame
+    outline_vao: moderngl.VertexArray | None = None
+    vertices: np.ndarray | None = None       # what the vertex buffer holds (stage space)
     posed: bool = False               # the vertex buffer holds the actor's current pose
 
     def release(self) -> None:
-        for obj in (self.vao, self.dynamic, self.static, self.index):
-            obj.release()
+        for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic, self.static, self.index):
+            if obj is not None:
+                obj.release()
 
 
 @dataclass
@@ -149,11 +52,12 @@ class _GpuActor:
     asset: ActorAsset                 # the full-detail asset (palette, node names)
     placement: Placement
     meshes: list[_GpuMesh]            # level 0 (full detail), then a far level if the actor has one
-    shadow_node: int
+    casters: tuple[np.ndarray, np.ndarray]   # nodes that cast shadows, their radii (aria.stage.shadows)
     head_node: int
     palette: np.ndarray | None = None
     pose: RigPose | None = None
     lod: int = 0                      # the level the last draw used
+    small: bool = False               # drawn small on screen: lit per vertex
 
     @property
     def mesh(self) -> _GpuMesh:
@@ -168,29 +72,38 @@ class Renderer:
     millisecond at 1280×720 on llvmpipe, against tens of milliseconds to
     shade the backdrop again) and then draws only shadows and actors."""
 
-    def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True):
+    def __init__(self, ctx: moderngl.Context, layout: StageLayout, scenery: bool = True,
+                 antialias: bool = True):
         self.ctx = ctx
         self.layout = layout
-        self.program = ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
-        self.shadow_program = ctx.program(vertex_shader=SHADOW_VERTEX, fragment_shader=SHADOW_FRAGMENT)
-        corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4") * 1.6
-        self._shadow_vbo = ctx.buffer(corners.tobytes())
-        self._shadow_vao = ctx.vertex_array(self.shadow_program, [(self._shadow_vbo, "2f", "in_corner")])
+        self.programs = build_programs(ctx)
+        self.shadows = FloorShadows(ctx)
         self._actors: dict[str, _GpuActor] = {}
         self._scenery: _GpuActor | None = None
         self._backgrounds: dict[tuple, tuple] = {}
         if scenery:
             half = max([abs(pl.x) for pl in layout.placements.values()] or [0.0])
-            self._scenery = self._upload(build_scenery(half), Placement())
+            self._open_floor = open_floor(half)
+            self._scenery = self._upload(build_scenery(half), Placement(), outline=False)
             self._scenery.palette = np.eye(4)[None]
         self.clear_color = (0.02, 0.02, 0.035)
         # Heads smaller than this on screen are drawn from the far level of
         # detail; 0 always draws full detail.
         self.far_below_px = 170.0
+        # Antialiased outlines over frames drawn into plain framebuffers (multisampled
+        # ones need none); the cached set is multisampled with this many samples either way.
+        self.antialias = antialias
+        self.set_samples = min(4, ctx.max_samples)
         self._set_lights(layout.lights)
 
+    @property
+    def program(self) -> moderngl.Program:
+        """The per-pixel program (close-ups and the set)."""
+        return self.programs["pixel"]
+
     def _set_lights(self, lights: Lights) -> None:
-        self._set_program_lights(self.program, lights)
+        for program in self.programs.values():
+            self._set_program_lights(program, lights)
 
     @staticmethod
     def _set_program_lights(p: moderngl.Program, lights: Lights) -> None:
@@ -210,25 +123,34 @@ class Renderer:
         a = np.radians(lights.spot_angle)
         put("spot_cos", (float(np.cos(a)), float(np.cos(a * 1.9))))
 
-    def _upload_mesh(self, asset: ActorAsset) -> _GpuMesh:
+    def _upload_mesh(self, asset: ActorAsset, outline: bool = True) -> _GpuMesh:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
-        vao = self.ctx.vertex_array(self.program, [
+        vaos = {name: self.ctx.vertex_array(program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
-        ], index_buffer=index, index_element_size=4)
-        return _GpuMesh(asset, dynamic, static, index, vao)
+        ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()}
+        mesh = _GpuMesh(asset, dynamic, static, index, vaos)
+        if outline:
+            mesh.edges = edge_table(asset.indices)
+            mesh.outline = self.ctx.buffer(reserve=max(8, mesh.edges.vertices.nbytes), dynamic=True)
+            mesh.outline_vao = self.ctx.vertex_array(self.programs["vertex"], [
+                (dynamic, "3f 3f", "in_position", "in_normal"),
+                (static, "3f 3f", "in_color", "in_material"),
+            ], index_buffer=mesh.outline, index_element_size=4)
+        return mesh
 
-    def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None) -> _GpuActor:
+    def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None,
+                outline: bool = True) -> _GpuActor:
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []
         if far is not None and (far.model is None or [n.name for n in far.model.nodes] != names):
             raise GltfError(far.model.path if far.model else "far model",
                             "the far level of detail must have the same nodes, in the same order, as the model")
-        meshes = [self._upload_mesh(asset)] + ([self._upload_mesh(far)] if far is not None else [])
-        shadow_node = names.index("hips") if "hips" in names else 0
-        head_node = names.index("head") if "head" in names else shadow_node
-        return _GpuActor(asset, placement, meshes, shadow_node, head_node)
+        meshes = [self._upload_mesh(m, outline) for m in ([asset] if far is None else [asset, far])]
+        casters = caster_nodes(names) if names else (np.zeros(1, int), np.array([0.3]))
+        head_node = names.index("head") if "head" in names else int(casters[0][0])
+        return _GpuActor(asset, placement, meshes, casters, head_node)
 
     def add_actor(self, asset: ActorAsset, placement: Placement | None = None, far: ActorAsset | None = None) -> None:
         """Put an actor on stage; ``far`` is an optional lighter version of the
@@ -271,7 +193,8 @@ class Renderer:
         if gpu.pose is None:
             return
         mesh = gpu.mesh      # the level of detail the last draw chose; draw() fixes a wrong guess
-        mesh.dynamic.write(mesh.asset.vertices(gpu.pose, gpu.palette).tobytes())
+        mesh.vertices = mesh.asset.vertices(gpu.pose, gpu.palette)
+        mesh.dynamic.write(mesh.vertices.tobytes())
         mesh.posed = True
 
     def prepare(self, actors: tuple[str, ...], poses: tuple[RigPose, ...]) -> None:
@@ -287,12 +210,17 @@ class Renderer:
         return gpu.palette[names.index(node)][:3, 3].copy()
 
     def draw(self, camera: Camera, fbo: moderngl.Framebuffer) -> None:
-        """Draw the set, shadows and every prepared actor into ``fbo``."""
+        """Draw the set, shadows and every prepared actor into ``fbo``; on a
+        plain (not multisampled) framebuffer the actors' outlines are
+        antialiased when ``antialias`` is on."""
         ctx = self.ctx
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
-        self.program["view_proj"].write(view_proj)
-        self.program["eye"].value = tuple(float(v) for v in camera.eye)
+        eye = tuple(float(v) for v in camera.eye)
+        for program in self.programs.values():
+            program["view_proj"].write(view_proj)
+            if "eye" in program:
+                program["eye"].value = eye
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         if self._scenery is not None:
@@ -308,33 +236,48 @@ class Renderer:
         for name, gpu in self._actors.items():
             if gpu.palette is None:
                 continue
-            gpu.lod = self._level_of_detail(gpu, camera, size)
+            gpu.small = self._head_pixels(gpu, camera, size) < self.far_below_px
+            gpu.lod = 1 if gpu.small and len(gpu.meshes) > 1 else 0
             if not gpu.mesh.posed:
                 self.prepare_morphs(name)
         if self._scenery is not None and placed:
-            self.shadow_program["view_proj"].write(view_proj)
-            self.shadow_program["strength"].value = 0.55
-            ctx.enable(moderngl.BLEND)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-            ctx.depth_mask = False
-            for gpu in placed:
-                hips = gpu.palette[gpu.shadow_node][:3, 3]
-                self.shadow_program["center"].value = (float(hips[0]), float(hips[2]), 0.42)
-                self._shadow_vao.render(moderngl.TRIANGLES)
-            ctx.depth_mask = True
-            ctx.disable(moderngl.BLEND)
+            bodies = [np.hstack([g.palette[g.casters[0]][:, :3, 3], g.casters[1][:, None]]) for g in placed]
+            self.shadows.draw(view_proj, np.asarray(self.layout.lights.spot_position, float), bodies,
+                              self._open_floor)
         for gpu in placed:
             self._draw(gpu)
+        if self.antialias and fbo.samples <= 1 and placed:
+            self._draw_outlines(placed, camera)
 
-    def _level_of_detail(self, gpu: _GpuActor, camera: Camera, size: tuple[int, int]) -> int:
-        """The far level when the head would be under ``far_below_px`` pixels tall."""
-        if len(gpu.meshes) < 2 or self.far_below_px <= 0:
-            return 0
+    def _draw_outlines(self, placed: list[_GpuActor], camera: Camera) -> None:
+        """Smooth lines along every actor's silhouette (aria.stage.antialias)."""
+        ctx = self.ctx
+        eye = np.asarray(camera.eye, np.float32)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        ctx.depth_mask = False
+        ctx.depth_func = "<="
+        ctx.enable_direct(GL_LINE_SMOOTH)
+        for gpu in placed:
+            mesh = gpu.mesh
+            if mesh.edges is None or mesh.vertices is None:
+                continue
+            lines = silhouette(mesh.vertices[:, :3], mesh.asset.indices, mesh.edges, eye)
+            if len(lines):
+                mesh.outline.write(lines.tobytes())
+                mesh.outline_vao.render(moderngl.LINES, vertices=lines.size)
+        ctx.disable_direct(GL_LINE_SMOOTH)
+        ctx.depth_func = "<"
+        ctx.depth_mask = True
+        ctx.disable(moderngl.BLEND)
+
+    def _head_pixels(self, gpu: _GpuActor, camera: Camera, size: tuple[int, int]) -> float:
+        """How tall the actor's head is on screen: under ``far_below_px`` it is
+        drawn from its far level of detail (if it has one) and lit per vertex."""
         head = gpu.palette[gpu.head_node][:3, 3]
         distance = float(np.linalg.norm(head - np.asarray(camera.eye, float)))
         visible = 2 * distance * np.tan(np.radians(camera.fov_y) / 2)
-        head_px = HEAD_SIZE / visible * size[1]
-        return 1 if head_px < self.far_below_px else 0
+        return HEAD_SIZE / visible * size[1]
 
     def _background(self, camera: Camera, fbo: moderngl.Framebuffer) -> moderngl.Framebuffer:
         key = (camera, fbo.size, fbo.samples)
@@ -344,27 +287,44 @@ class Renderer:
             color = ctx.renderbuffer(fbo.size, 4, samples=fbo.samples)
             depth = ctx.depth_renderbuffer(fbo.size, samples=fbo.samples)
             bg = ctx.framebuffer([color], depth)
-            bg.use()
+            samples = fbo.samples if fbo.samples > 1 else self.set_samples
+            # drawn once, so always multisampled; resolved into a plain cache for plain frames
+            drawn = (bg,) if samples == fbo.samples else (ctx.renderbuffer(fbo.size, 4, samples=samples),
+                                                         ctx.depth_renderbuffer(fbo.size, samples=samples))
+            into = bg if len(drawn) == 1 else ctx.framebuffer(list(drawn[:1]), drawn[1])
+            into.use()
             ctx.viewport = (0, 0) + fbo.size
             ctx.clear(*self.clear_color, 1.0)
             self._draw(self._scenery)
+            if into is not bg:
+                ctx.copy_framebuffer(bg, into)
+                for obj in (into, *drawn):
+                    obj.release()
             if len(self._backgrounds) > 8:      # cameras and window sizes come and go
                 for old in self._backgrounds.pop(next(iter(self._backgrounds))):
                     old.release()
             cached = self._backgrounds[key] = (bg, color, depth)
         return cached[0]
 
+    def _programs_for(self, gpu: _GpuActor) -> tuple[str, str]:
+        """The shader programs of an actor's one-sided and two-sided triangles
+        (the place where a material could choose its own)."""
+        if gpu.small:
+            return "vertex", "vertex_two_sided"
+        return "pixel", "pixel"
+
     def _draw(self, gpu: _GpuActor) -> None:
         mesh = gpu.mesh
+        one_program, two_program = self._programs_for(gpu)
         # Closed surfaces with back faces culled: on a CPU rasteriser the
         # hidden half of every mesh is most of the cost of a frame.
         total, one = len(mesh.asset.indices), mesh.asset.one_sided
         if one:
             self.ctx.enable(moderngl.CULL_FACE)
-            mesh.vao.render(moderngl.TRIANGLES, vertices=one, first=0)
+            mesh.vaos[one_program].render(moderngl.TRIANGLES, vertices=one, first=0)
             self.ctx.disable(moderngl.CULL_FACE)
         if total > one:
-            mesh.vao.render(moderngl.TRIANGLES, vertices=total - one, first=one)
+            mesh.vaos[two_program].render(moderngl.TRIANGLES, vertices=total - one, first=one)
 
     def release(self) -> None:
         for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
@@ -375,5 +335,7 @@ class Renderer:
                 obj.release()
         self._backgrounds.clear()
         self._actors.clear()
-        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program):
-            obj.release()
+        self.shadows.release()
+        for program in self.programs.values():
+            program.release()
+
