@@ -75,7 +75,7 @@ class Faces:
     def __init__(self, ctx, actor, classes):
         self.actor, self.classes = actor, classes
         self.stage = OffscreenStage([], size=SIZE, layout=default_layout([actor.name]), samples=0, ctx=ctx,
-                                    scenery=False)
+                                    scenery=False, antialias=False)     # flat class colours, no blended outlines
         self.stage.renderer.add_actor(id_asset(actor, classes))
 
     def render(self, v: np.ndarray) -> np.ndarray:
