@@ -14,13 +14,14 @@ from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
 from aria.expressions.rig import MicroExpression, Node, Rig
+from aria.expressions.vrm import parse_vrm_table
 from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 ACTOR_FILE = "actor.toml"
 
 _TOP_KEYS = {"name", "voice", "expressions", "actions", "model", "animation_default", "extra_channels",
-             "node", "micro", "clips", "singing"}
+             "node", "micro", "clips", "singing", "vrm", "humanoid", "clips_from"}
 _NODE_KEYS = {"name", "parent", "translation", "rotation", "scale"}
 _MICRO_KEYS = {"expression", "object", "translation", "rotation_x", "rotation_y", "rotation_z", "rotation",
                "scale", "morph", "index", "morph_target", "weight"}
@@ -145,10 +146,12 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
                 target_weight=_number(entry.get("weight", 1.0), "weight")))
         except ValueError as exc:
             problem(line, str(exc))
+    layer, vrm_problems = parse_vrm_table(doc, channels)
+    problems += vrm_problems
     if problems:
         raise FileError(problems)
     try:
-        return channels, Rig(channels, tuple(nodes), tuple(micro))
+        return channels, Rig(channels, tuple(nodes), tuple(micro), layer)
     except ValueError as exc:
         raise FileError.single(doc.path, 1, str(exc)) from None
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aria.expressions.library import ChannelSet
+from aria.expressions.vrm import ExpressionLayer
 from aria.expressions.transforms import (compose, quaternion_matrix, rotation_vector,
                                          rotation_x, rotation_y, rotation_z)
 
@@ -78,8 +79,11 @@ class RigPose:
 class Rig:
     """A compiled rig: the node tree plus the micro-expressions of every channel."""
 
-    def __init__(self, channels: ChannelSet, nodes: tuple[Node, ...], micro: tuple[MicroExpression, ...]):
+    def __init__(self, channels: ChannelSet, nodes: tuple[Node, ...], micro: tuple[MicroExpression, ...],
+                 expression_layer: ExpressionLayer | None = None):
         self.channels = channels
+        # a VRM avatar's expressions (aria.expressions.vrm): morph weights after the micro-expressions' own
+        self.expression_layer = expression_layer
         self.nodes = _topological(nodes)
         self.node_names = tuple(n.name for n in self.nodes)
         index = {n: i for i, n in enumerate(self.node_names)}
@@ -127,7 +131,7 @@ class Rig:
                                      f"for {len(idx)} indices")
                 morphs.setdefault(m.object, []).append((c, disp, idx))
         self._linear = linear.reshape(len(channels), count * _FIELDS)
-        self.morph_targets = tuple(targets)
+        self.morph_targets = tuple(targets) + (expression_layer.morph_targets if expression_layer else ())
         self._targets = np.array(target_matrix).T if targets else np.zeros((len(channels), 0))
         self._morphs = morphs
         self._neutral_t = np.array([n.translation for n in self.nodes], dtype=float)
@@ -164,7 +168,10 @@ class Rig:
                 else:
                     acc[..., idx, :] += w * disp
             displacements[node] = acc
-        return RigPose(self.node_names, local, world, self.morph_targets, v @ self._targets, displacements)
+        morph_weights = v @ self._targets
+        if self.expression_layer is not None:
+            morph_weights = np.concatenate([morph_weights, self.expression_layer.morph_weights(v)], axis=-1)
+        return RigPose(self.node_names, local, world, self.morph_targets, morph_weights, displacements)
 
 
 def _topological(nodes: tuple[Node, ...]) -> tuple[Node, ...]:

@@ -324,7 +324,8 @@ def load_gltf(path: str | Path) -> GltfModel:
             raise GltfError(path, f"truncated glTF binary: header says {length} bytes, file has "
                                   f"{path.stat().st_size}")
     try:
-        gltf = pygltflib.GLTF2().load(str(path))
+        # by content, not suffix: a .vrm is a glTF binary too
+        gltf = pygltflib.GLTF2.load_binary(str(path)) if is_binary else pygltflib.GLTF2.load_json(str(path))
     except Exception as exc:   # pygltflib raises whatever its parsers raise
         raise GltfError(path, f"not a readable glTF file ({type(exc).__name__}: {exc})".splitlines()[0]) from None
     if gltf is None:
@@ -346,13 +347,22 @@ def load_gltf(path: str | Path) -> GltfModel:
 
 
 def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
+    parents, order = _tree(gltf, reader)
+    nodes = _nodes(gltf, reader, parents)
+    meshes = tuple(_mesh(reader, mesh, m) for m, mesh in enumerate(gltf.meshes))
+    skins = tuple(_skin(reader, skin, k, len(nodes)) for k, skin in enumerate(gltf.skins))
+    animations = tuple(_animation(reader, anim, a, len(nodes)) for a, anim in enumerate(gltf.animations))
+    return GltfModel(path, nodes, meshes, skins, animations, order)
+
+
+def _tree(gltf: pygltflib.GLTF2, reader: _Reader) -> tuple[list[int], tuple[int, ...]]:
+    """Each node's parent (−1 for a root) and the nodes ordered parents first."""
     parents = [-1] * len(gltf.nodes)
     for i, node in enumerate(gltf.nodes):
         for child in node.children or []:
             if not 0 <= child < len(gltf.nodes) or parents[child] != -1 or child == i:
                 raise reader.fail(f"node {i}: bad child {child} (nodes must form a tree)")
             parents[child] = i
-    order: list[int] = []          # parents before children
     depth = [0] * len(gltf.nodes)
     for i in range(len(gltf.nodes)):
         j, steps = i, 0
@@ -361,7 +371,13 @@ def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
             if steps > len(gltf.nodes):
                 raise reader.fail(f"node {i} is its own ancestor (nodes must form a tree)")
         depth[i] = steps
-    order = sorted(range(len(gltf.nodes)), key=lambda k: (depth[k], k))
+    return parents, tuple(sorted(range(len(gltf.nodes)), key=lambda k: (depth[k], k)))
+
+
+_IDENTITY = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]
+
+
+def _nodes(gltf: pygltflib.GLTF2, reader: _Reader, parents: list[int]) -> tuple[GltfNode, ...]:
     names: list[str] = []
     for i, node in enumerate(gltf.nodes):
         name = node.name or f"node_{i}"
@@ -374,7 +390,7 @@ def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
         t = tuple(float(v) for v in (node.translation or (0.0, 0.0, 0.0)))
         r = tuple(float(v) for v in (node.rotation or (0.0, 0.0, 0.0, 1.0)))
         s = tuple(float(v) for v in (node.scale or (1.0, 1.0, 1.0)))
-        if node.matrix is not None and list(node.matrix) != [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]:
+        if node.matrix is not None and list(node.matrix) != _IDENTITY:
             matrix = np.asarray(node.matrix, dtype=float).reshape(4, 4).T   # column-major in the file
         else:
             matrix = _trs_matrix(t, r, s)
@@ -383,71 +399,74 @@ def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
         if node.skin is not None and not 0 <= node.skin < len(gltf.skins):
             raise reader.fail(f"node {name!r}: skin {node.skin} does not exist")
         nodes.append(GltfNode(name, parents[i], t, r, s, matrix, node.mesh, node.skin))
+    return tuple(nodes)
 
-    meshes = []
-    for m, mesh in enumerate(gltf.meshes):
-        extras = mesh.extras if isinstance(mesh.extras, dict) else {}
-        count = max((len(p.targets or []) for p in mesh.primitives), default=0)
-        target_names = tuple(str(x) for x in extras.get("targetNames", ()))
-        if not target_names:
-            target_names = tuple(f"target_{k}" for k in range(count))
-        if len(target_names) != count:
-            raise reader.fail(f"mesh {mesh.name or m!r}: {len(target_names)} target names for {count} targets")
-        prims = tuple(_primitive(reader, p, f"mesh {mesh.name or m!r} primitive {k}", count)
-                      for k, p in enumerate(mesh.primitives))
-        weights = tuple(float(w) for w in (mesh.weights or [0.0] * count))
-        meshes.append(GltfMesh(mesh.name or f"mesh_{m}", prims, target_names, weights))
 
-    skins = []
-    for k, skin in enumerate(gltf.skins):
-        joints = tuple(skin.joints)
-        if any(not 0 <= j < len(nodes) for j in joints):
-            raise reader.fail(f"skin {k}: joint beyond the {len(nodes)} nodes")
-        if skin.inverseBindMatrices is not None:
-            ibm = reader.accessor(skin.inverseBindMatrices).astype(float).reshape(-1, 4, 4).transpose(0, 2, 1)
-        else:
-            ibm = np.broadcast_to(np.eye(4), (len(joints), 4, 4)).copy()
-        if len(ibm) != len(joints):
-            raise reader.fail(f"skin {k}: {len(ibm)} inverse bind matrices for {len(joints)} joints")
-        skins.append(GltfSkin(skin.name or f"skin_{k}", joints, ibm))
+def _mesh(reader: _Reader, mesh: Any, m: int) -> GltfMesh:
+    extras = mesh.extras if isinstance(mesh.extras, dict) else {}
+    count = max((len(p.targets or []) for p in mesh.primitives), default=0)
+    target_names = tuple(str(x) for x in extras.get("targetNames", ()))
+    if not target_names:
+        target_names = tuple(f"target_{k}" for k in range(count))
+    if len(target_names) != count:
+        raise reader.fail(f"mesh {mesh.name or m!r}: {len(target_names)} target names for {count} targets")
+    prims = tuple(_primitive(reader, p, f"mesh {mesh.name or m!r} primitive {k}", count)
+                  for k, p in enumerate(mesh.primitives))
+    weights = tuple(float(w) for w in (mesh.weights or [0.0] * count))
+    return GltfMesh(mesh.name or f"mesh_{m}", prims, target_names, weights)
 
-    animations = []
-    for a, anim in enumerate(gltf.animations):
-        channels = []
-        name = anim.name or f"animation_{a}"
-        for c, ch in enumerate(anim.channels):
-            where = f"animation {name!r} channel {c}"
-            if ch.target is None or ch.target.node is None:
-                continue   # a channel for an extension's target: nothing we can drive
-            if not 0 <= ch.target.node < len(nodes):
-                raise reader.fail(f"{where}: node {ch.target.node} does not exist")
-            try:
-                sampler = anim.samplers[ch.sampler]
-            except (IndexError, TypeError):
-                raise reader.fail(f"{where}: sampler {ch.sampler} does not exist") from None
-            times = reader.accessor(sampler.input).astype(float).reshape(-1)
-            values = reader.accessor(sampler.output).astype(float)
-            values = values.reshape(len(values), -1)
-            interpolation = (sampler.interpolation or "LINEAR").upper()
-            if interpolation not in ("LINEAR", "STEP", "CUBICSPLINE"):
-                raise reader.fail(f"{where}: unknown interpolation {interpolation}")
-            if len(times) == 0 or np.any(np.diff(times) <= 0):
-                raise reader.fail(f"{where}: key times must increase")
-            per_key = 3 if interpolation == "CUBICSPLINE" else 1
-            if ch.target.path == "weights":
-                width = values.size // (len(times) * per_key)
-                values = values.reshape(len(times) * per_key, width)
-            elif ch.target.path not in ("translation", "rotation", "scale"):
-                raise reader.fail(f"{where}: unknown target path {ch.target.path!r}")
-            if len(values) != len(times) * per_key:
-                raise reader.fail(f"{where}: {len(values)} values for {len(times)} key times")
-            if per_key == 3:
-                values = values.reshape(len(times), 3, -1)
-            channels.append(AnimationChannel(ch.target.node, ch.target.path, interpolation, times, values))
-        extras = anim.extras if isinstance(anim.extras, dict) else {}
-        animations.append(GltfAnimation(name, tuple(channels), dict(extras)))
 
-    return GltfModel(path, tuple(nodes), tuple(meshes), tuple(skins), tuple(animations), tuple(order))
+def _skin(reader: _Reader, skin: Any, k: int, node_count: int) -> GltfSkin:
+    joints = tuple(skin.joints)
+    if any(not 0 <= j < node_count for j in joints):
+        raise reader.fail(f"skin {k}: joint beyond the {node_count} nodes")
+    if skin.inverseBindMatrices is not None:
+        ibm = reader.accessor(skin.inverseBindMatrices).astype(float).reshape(-1, 4, 4).transpose(0, 2, 1)
+    else:
+        ibm = np.broadcast_to(np.eye(4), (len(joints), 4, 4)).copy()
+    if len(ibm) != len(joints):
+        raise reader.fail(f"skin {k}: {len(ibm)} inverse bind matrices for {len(joints)} joints")
+    return GltfSkin(skin.name or f"skin_{k}", joints, ibm)
+
+
+def _animation(reader: _Reader, anim: Any, a: int, node_count: int) -> GltfAnimation:
+    channels = []
+    name = anim.name or f"animation_{a}"
+    for c, ch in enumerate(anim.channels):
+        where = f"animation {name!r} channel {c}"
+        if ch.target is None or ch.target.node is None:
+            continue   # a channel for an extension's target: nothing we can drive
+        if not 0 <= ch.target.node < node_count:
+            raise reader.fail(f"{where}: node {ch.target.node} does not exist")
+        try:
+            sampler = anim.samplers[ch.sampler]
+        except (IndexError, TypeError):
+            raise reader.fail(f"{where}: sampler {ch.sampler} does not exist") from None
+        channels.append(_channel(reader, sampler, ch.target, where))
+    extras = anim.extras if isinstance(anim.extras, dict) else {}
+    return GltfAnimation(name, tuple(channels), dict(extras))
+
+
+def _channel(reader: _Reader, sampler: Any, target: Any, where: str) -> AnimationChannel:
+    times = reader.accessor(sampler.input).astype(float).reshape(-1)
+    values = reader.accessor(sampler.output).astype(float)
+    values = values.reshape(len(values), -1)
+    interpolation = (sampler.interpolation or "LINEAR").upper()
+    if interpolation not in ("LINEAR", "STEP", "CUBICSPLINE"):
+        raise reader.fail(f"{where}: unknown interpolation {interpolation}")
+    if len(times) == 0 or np.any(np.diff(times) <= 0):
+        raise reader.fail(f"{where}: key times must increase")
+    per_key = 3 if interpolation == "CUBICSPLINE" else 1
+    if target.path == "weights":
+        width = values.size // (len(times) * per_key)
+        values = values.reshape(len(times) * per_key, width)
+    elif target.path not in ("translation", "rotation", "scale"):
+        raise reader.fail(f"{where}: unknown target path {target.path!r}")
+    if len(values) != len(times) * per_key:
+        raise reader.fail(f"{where}: {len(values)} values for {len(times)} key times")
+    if per_key == 3:
+        values = values.reshape(len(times), 3, -1)
+    return AnimationChannel(target.node, target.path, interpolation, times, values)
 
 
 # ---------------------------------------------------------------------------
