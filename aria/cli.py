@@ -29,6 +29,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "aria.commands.sing",
     "aria.commands.perform",
     "aria.commands.kiosk",
+    "aria.commands.export",
+    "aria.commands.import_vrm",
 )
 
 

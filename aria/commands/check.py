@@ -77,8 +77,17 @@ def check_model_file(path: Path, actor: str | None) -> None:
     clips_from_gltf(load_gltf(path))      # its animations become clips at run time
 
 
+def check_vrm_file(path: Path, actor: str | None) -> None:
+    from aria.stage.vrm import vrm_problems
+    problems = vrm_problems(path)
+    if problems:
+        raise FileError(problems)
+
+
 def checker_for(path: Path) -> Callable[[Path, str | None], None]:
     """Pick the checker by file name, then by content for other TOML files."""
+    if path.suffix.lower() == ".vrm":
+        return check_vrm_file
     if path.suffix in (".glb", ".gltf"):
         return check_model_file
     if path.name == "clips.toml":

@@ -265,7 +265,7 @@ def load_actor_clips(actor: ActorDefinition) -> dict[str, Clip]:
     animations, then its clips file (``clips = "…"`` in actor.toml, default
     ``clips.toml`` when present), which wins on equal names."""
     from aria.stage.assets import load_model
-    clips: dict[str, Clip] = {}
+    clips: dict[str, Clip] = retargeted_clips(actor) if actor.data.get("clips_from") else {}
     if actor.model_path is not None and actor.model_path.exists():
         clips.update(clips_from_gltf(load_model(actor.model_path), actor.rig))
     named = actor.data.get("clips")
@@ -278,6 +278,21 @@ def load_actor_clips(actor: ActorDefinition) -> dict[str, Clip]:
         warnings.warn(f"{actor.folder / 'actor.toml'}: clips file {named!r} does not exist; "
                       f"only the model's clips are available", stacklevel=2)
     return clips
+
+
+def retargeted_clips(actor: ActorDefinition) -> dict[str, Clip]:
+    """``clips_from = "ACTOR"`` with a ``[humanoid]`` table: that actor's clips
+    on this one's humanoid bones (aria.stage.retarget)."""
+    from aria.actor import load_actor
+    from aria.stage.retarget import Retargeter
+    from aria.stage.vrm import SHIPPED_BONES
+    source = load_actor(str(actor.data["clips_from"]))
+    bones = source.data.get("humanoid") or {bone: node for node, bone in SHIPPED_BONES.items()}
+    target_bones = actor.data.get("humanoid")
+    if not isinstance(target_bones, dict):
+        raise FileError.single(actor.folder / "actor.toml", 0, "clips_from needs a [humanoid] table (bone = node)")
+    retarget = Retargeter(source.rig, bones, actor.rig, target_bones)
+    return {name: retarget.clip(clip) for name, clip in load_actor_clips(source).items()}
 
 
 # ---------------------------------------------------------------------------

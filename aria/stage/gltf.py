@@ -592,17 +592,20 @@ class GlbWriter:
         return b"".join(self._gltf.save_to_bytes())
 
     def save(self, path: str | Path) -> None:
-        """Write atomically: a crash never leaves a half-written asset."""
-        path = Path(path)
-        data = self.to_bytes()
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as out:
-                out.write(data)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        write_bytes_atomically(path, self.to_bytes())
+
+
+def write_bytes_atomically(path: str | Path, data: bytes) -> None:
+    """Write atomically: a crash never leaves a half-written asset."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def gltf_json(path: str | Path) -> dict[str, Any]:

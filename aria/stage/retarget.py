@@ -1,0 +1,136 @@
+"""Body clips from one humanoid to another, by VRM bone name and rest pose.
+
+Each clip is sampled on the source rig; for every humanoid bone the source
+bone's change of world rotation from its rest is applied to the target bone,
+after turning the target's rest bone direction onto the source's (so a clip
+keyed on hanging arms poses a T-posed avatar's arms the same way). Local
+rotations follow from the target's own chain; the hips' move is scaled by
+the ratio of hip heights. The result is ordinary LINEAR tracks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aria.expressions.rig import Rig
+from aria.expressions.transforms import quaternion_matrix
+from aria.stage.clips import Clip, Track, matrix_quaternion
+
+SAMPLE_RATE = 30.0      # keys per second of a retargeted clip
+# the bone whose direction (from this bone to it) aligns each bone's rest pose
+CHILD = {"hips": "spine", "spine": "neck", "chest": "neck", "upperChest": "neck", "neck": "head",
+         "leftUpperArm": "leftLowerArm", "leftLowerArm": "leftHand", "rightUpperArm": "rightLowerArm",
+         "rightLowerArm": "rightHand", "leftUpperLeg": "leftLowerLeg", "leftLowerLeg": "leftFoot",
+         "rightUpperLeg": "rightLowerLeg", "rightLowerLeg": "rightFoot"}
+PARENT = {"leftHand": "leftLowerArm", "rightHand": "rightLowerArm", "leftFoot": "leftLowerLeg",
+          "rightFoot": "rightLowerLeg", "head": "neck"}
+
+
+def align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation (3×3) that turns direction ``a`` onto ``b``."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    axis, cos = np.cross(a, b), float(a @ b)
+    sin = float(np.linalg.norm(axis))
+    if sin < 1e-9:
+        if cos > 0:
+            return np.eye(3)
+        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        sin, cos = 0.0, -1.0
+        axis = axis / np.linalg.norm(axis)
+    else:
+        axis = axis / sin
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + sin * k + (1 - cos) * k @ k
+
+
+class Retargeter:
+    """Maps clips of ``source`` (bones: VRM bone → node) onto ``target``."""
+
+    def __init__(self, source: Rig, source_bones: dict[str, str], target: Rig, target_bones: dict[str, str]):
+        self.source, self.target = source, target
+        self.bones = [b for b in source_bones if b in target_bones
+                      and source_bones[b] in source.node_names and target_bones[b] in target.node_names]
+        self.s_index = {b: source.node_names.index(source_bones[b]) for b in self.bones}
+        self.t_index = {b: target.node_names.index(target_bones[b]) for b in self.bones}
+        source_rest, target_rest = source.pose(np.zeros(len(source.channels))), target.pose(np.zeros(len(target.channels)))
+        self.s_rest, self.s_rest_local = source_rest.world, source_rest.local
+        self.t_rest, self.t_rest_local = target_rest.world, target_rest.local
+        self.s_node = {n: i for i, n in enumerate(source.node_names)}
+        self.correction = {b: self._correction(b) for b in self.bones}
+        for bone, parent in PARENT.items():
+            if bone in self.correction and parent in self.correction:
+                self.correction[bone] = self.correction[parent]
+        hips = "hips" if "hips" in self.bones else None
+        self.scale = (float(self.t_rest[self.t_index[hips], 1, 3] / self.s_rest[self.s_index[hips], 1, 3])
+                      if hips and abs(self.s_rest[self.s_index[hips], 1, 3]) > 1e-6 else 1.0)
+
+    def _correction(self, bone: str) -> np.ndarray:
+        child = CHILD.get(bone)
+        if child not in self.s_index:
+            return np.eye(3)
+        ds = self.s_rest[self.s_index[child], :3, 3] - self.s_rest[self.s_index[bone], :3, 3]
+        dt = self.t_rest[self.t_index[child], :3, 3] - self.t_rest[self.t_index[bone], :3, 3]
+        if np.linalg.norm(ds) < 1e-9 or np.linalg.norm(dt) < 1e-9:
+            return np.eye(3)
+        return align(dt, ds)
+
+    def _source_world(self, clip: Clip, t: float) -> np.ndarray:
+        local = self.s_rest_local.copy()
+        for track in clip.tracks:
+            i = self.s_node.get(track.node)
+            if i is None:
+                continue
+            value = track.sample(t)
+            if track.path == "rotation":
+                scale = np.linalg.norm(local[i, :3, :3], axis=0)
+                local[i, :3, :3] = quaternion_matrix(value) * scale[None, :]
+            elif track.path == "translation":
+                local[i, :3, 3] = value
+        world = np.empty_like(local)
+        for i, parent in enumerate(self.source.parents):
+            world[i] = local[i] if parent < 0 else world[parent] @ local[i]
+        return world
+
+    def clip(self, clip: Clip) -> Clip:
+        count = max(2, int(np.ceil(clip.duration * SAMPLE_RATE)) + 1)
+        times = np.linspace(0.0, max(clip.duration, 1e-3), count)
+        by_target = {self.t_index[b]: b for b in self.bones}
+        rotations = {b: [] for b in self.bones}
+        hips = []
+        for t in times:
+            source = self._source_world(clip, float(t))
+            world = np.empty_like(self.t_rest)
+            for i, parent in enumerate(self.target.parents):
+                parent_world = np.eye(4) if parent < 0 else world[parent]
+                bone = by_target.get(i)
+                if bone is None:
+                    world[i] = parent_world @ self.t_rest_local[i]
+                    continue
+                s = self.s_index[bone]
+                delta = source[s, :3, :3] @ np.linalg.inv(self.s_rest[s, :3, :3])
+                rotation = delta @ self.correction[bone] @ self._rotation(self.t_rest[i])
+                local = np.linalg.inv(parent_world[:3, :3] / self._scale(parent_world)) @ rotation
+                rotations[bone].append(matrix_quaternion(local))
+                world[i] = parent_world @ self.t_rest_local[i]
+                world[i][:3, :3] = rotation * self._scale(self.t_rest[i])[None, :]
+                if bone == "hips":
+                    move = (source[s, :3, 3] - self.s_rest[s, :3, 3]) * self.scale
+                    hips.append(self.t_rest_local[i][:3, 3] + np.linalg.inv(parent_world[:3, :3]) @ move)
+        tracks = []
+        for bone, quats in rotations.items():
+            q = np.array(quats)
+            for k in range(1, len(q)):
+                if q[k] @ q[k - 1] < 0:
+                    q[k] = -q[k]
+            tracks.append(Track(self.target.node_names[self.t_index[bone]], "rotation", "LINEAR", times, q))
+        if hips and any(t.path == "translation" for t in clip.tracks):
+            tracks.append(Track(self.target.node_names[self.t_index["hips"]], "translation", "LINEAR", times,
+                                np.array(hips)))
+        return Clip(clip.name, tuple(tracks), clip.loop, clip.fade, clip.duration)
+
+    @staticmethod
+    def _scale(m: np.ndarray) -> np.ndarray:
+        scale = np.linalg.norm(m[:3, :3], axis=0)
+        return np.where(scale > 0, scale, 1.0)
+
+    def _rotation(self, m: np.ndarray) -> np.ndarray:
+        return m[:3, :3] / self._scale(m)[None, :]
