@@ -107,11 +107,16 @@ class Show:
         self.timings: dict[str, float] = {}
         self._frame_index = 0
         self._before_frame: list[Callable[[float], None]] = []
+        self._after_frame: list[Callable[[Frame], None]] = []
 
     def before_frame(self, hook: Callable[[float], None]) -> None:
         """Run ``hook(t)`` at the start of every step, before compositing (the
         score player and device adapters queue their commands there)."""
         self._before_frame.append(hook)
+
+    def after_frame(self, hook: Callable[[Frame], None]) -> None:
+        """Run ``hook(frame)`` at the end of every step (a VMC sender streams the frame)."""
+        self._after_frame.append(hook)
 
     def actor(self, name: str) -> ActorDefinition:
         for actor in self.actors:
@@ -139,6 +144,8 @@ class Show:
         self.timings = {"compositing": (t1 - t0) * 1e3, "rig": (time.perf_counter() - t1) * 1e3}
         frame = Frame(self._frame_index, t, tuple(a.name for a in self.actors), vectors, poses)
         self._frame_index += 1
+        for hook in self._after_frame:
+            hook(frame)
         return frame
 
 

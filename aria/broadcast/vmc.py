@@ -1,19 +1,29 @@
 """VMC out: every frame, an actor's basic-library channels as VMC blendshapes
-(``/VMC/Ext/Blend/Val`` name value … ``/VMC/Ext/Blend/Apply``) with ARKit and
-VRM 1.0 names, and the head as a bone — a few hundred bytes a frame, the
-thesis' low-bandwidth idea (1.3.3) with today's protocol.
+(``/VMC/Ext/Blend/Val`` name value … ``/VMC/Ext/Blend/Apply``) with ARKit,
+VRM 1.0 and VRM 0.x names, the root (``/VMC/Ext/Root/Pos``) and every
+humanoid bone the actor has (``/VMC/Ext/Bone/Pos`` with Unity's
+HumanBodyBones names: the body clips and the head) — a couple of kB a frame,
+the thesis' low-bandwidth idea (1.3.3) with today's protocol.
+
+Bones are sent as a normalised T-pose avatar moves them (what receivers such
+as VSeeFace apply to their own avatar): each bone's change of world rotation
+from the T-pose, relative to its humanoid parent's; a shipped actor, which
+rests with hanging arms, is first turned from the T-pose to its rest.
 
 VMC speaks Unity's left-handed space (x right, y up, z forward); ours is
 right-handed with the actor facing +Z, so x is mirrored: a quaternion
 (x, y, z, w) becomes (x, −y, −z, w). Values are clamped to [0, 1] as ARKit
-and VRM expect. Bundles are split into datagrams of at most 1200 bytes; the
-Apply message closes the last one. Sending never raises: errors are counted."""
+and VRM expect. A receiver profile picks the packing: ``bundled`` (OSC
+bundles of at most 1200 bytes, the Apply message closing the last one) or
+``messages`` (one datagram per message, for receivers that read no
+bundles). Sending never raises: errors are counted."""
 
 from __future__ import annotations
 
 import socket
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pythonosc.osc_message_builder import OscMessageBuilder
@@ -68,6 +78,7 @@ ARKIT: dict[str, Callable[[Channels], float]] = {
 }
 
 VRM: dict[str, Callable[[Channels], float]] = {
+    "relaxed": lambda c: (_pos(c["lid_left"]) + _pos(c["lid_right"])) / 2,
     "aa": lambda c: _pos(c["ahh"]) * (1.0 - min(1.0, _pos(c["ohh"]))),
     "oh": lambda c: min(_pos(c["ahh"]), _pos(c["ohh"])),
     "ou": lambda c: _pos(c["ohh"]) * (1.0 - min(1.0, _pos(c["ahh"]))),
@@ -87,10 +98,21 @@ VRM: dict[str, Callable[[Channels], float]] = {
 }
 
 
+# VRM 0.x blend shape names (many receivers still read only these), as their VRM 1.0 twins
+VRM0: dict[str, Callable[[Channels], float]] = {
+    old: VRM[new] for old, new in (("A", "aa"), ("I", "ih"), ("U", "ou"), ("E", "ee"), ("O", "oh"),
+                                   ("Blink", "blink"), ("Blink_L", "blinkLeft"), ("Blink_R", "blinkRight"),
+                                   ("Joy", "happy"), ("Angry", "angry"), ("Sorrow", "sad"), ("Fun", "relaxed"),
+                                   ("LookUp", "lookUp"), ("LookDown", "lookDown"), ("LookLeft", "lookLeft"),
+                                   ("LookRight", "lookRight"))}
+NAME_TABLES = {"arkit": (ARKIT,), "vrm": (VRM,), "vrm0": (VRM0,), "both": (ARKIT, VRM, VRM0)}
+PROFILES = ("bundled", "messages")
+
+
 def blendshapes(channels: ChannelSet, vector: np.ndarray, names: str = "both") -> dict[str, float]:
-    """ARKit and/or VRM blendshape values in [0, 1] for one channel vector."""
+    """ARKit, VRM 1.0 and/or VRM 0.x blendshape values in [0, 1] for one channel vector."""
     values = {name: float(vector[i]) for i, name in enumerate(channels)}
-    tables = {"arkit": (ARKIT,), "vrm": (VRM,), "both": (ARKIT, VRM)}[names]
+    tables = NAME_TABLES[names]
     return {shape: min(1.0, max(0.0, fn(values))) for table in tables for shape, fn in table.items()}
 
 
@@ -120,14 +142,21 @@ def _bundle(messages: list[bytes]) -> bytes:
     return b"#bundle\0" + (1).to_bytes(8, "big") + body
 
 
-def frame_datagrams(shapes: Mapping[str, float], head: tuple[float, float, float, float] | None,
-                    time: float, head_bone: str = "Head") -> list[bytes]:
-    """The datagrams for one frame, each at most MAX_DATAGRAM bytes."""
+Bone = tuple[str, tuple[float, float, float], tuple[float, float, float, float]]   # name, position, rotation
+
+
+def frame_datagrams(shapes: Mapping[str, float], bones: list[Bone], time: float,
+                    profile: str = "bundled", root: Bone | None = None) -> list[bytes]:
+    """The datagrams for one frame: bundles of at most MAX_DATAGRAM bytes, or
+    (profile ``messages``) one datagram per message."""
     messages = [_message("/VMC/Ext/OK", 1), _message("/VMC/Ext/T", float(time))]
-    if head is not None:
-        messages.append(_message("/VMC/Ext/Bone/Pos", head_bone, 0.0, 0.0, 0.0, *head))
+    if root is not None:
+        messages.append(_message("/VMC/Ext/Root/Pos", root[0], *root[1], *root[2]))
+    messages += [_message("/VMC/Ext/Bone/Pos", name, *position, *rotation) for name, position, rotation in bones]
     messages += [_message("/VMC/Ext/Blend/Val", name, float(value)) for name, value in shapes.items()]
     messages.append(_message("/VMC/Ext/Blend/Apply"))
+    if profile == "messages":
+        return messages
     datagrams, current, size = [], [], 16
     for m in messages:
         if current and size + 4 + len(m) > MAX_DATAGRAM:
@@ -141,7 +170,9 @@ def frame_datagrams(shapes: Mapping[str, float], head: tuple[float, float, float
 
 @dataclass
 class VmcSender:
-    """Sends one actor's frames to a VMC receiver (default port 39539)."""
+    """Sends one actor's frames to a VMC receiver (default port 39539).
+    ``bones``: VRM humanoid bone → rig node (an actor's ``[humanoid]`` table,
+    or the shipped tree's); without it only the head is sent."""
 
     host: str
     port: int
@@ -149,12 +180,24 @@ class VmcSender:
     names: str = "both"
     head_node: str = "head"
     neck_node: str = "neck"
+    bones: Mapping[str, str] | None = None
+    rig: Any = None                 # the actor's Rig: its rest pose and tree, for the bones
+    profile: str = "bundled"
     sent: int = 0
     errors: int = 0
 
     def __post_init__(self) -> None:
+        if self.profile not in PROFILES:
+            raise ValueError(f"VMC profile must be one of {', '.join(PROFILES)}, not {self.profile!r}")
         self._socket = socket.socket(socket.AF_INET6 if ":" in self.host else socket.AF_INET, socket.SOCK_DGRAM)
         self._socket.setblocking(False)
+        self._skeleton = None
+
+    @classmethod
+    def for_actor(cls, actor, host: str, port: int, profile: str = "bundled") -> "VmcSender":
+        """A sender with the actor's humanoid bones (aria.actor.ActorDefinition)."""
+        from aria.broadcast.bones import humanoid_of
+        return cls(host, port, actor.channels, bones=humanoid_of(actor), rig=actor.rig, profile=profile)
 
     def head_rotation(self, pose) -> tuple[float, float, float, float] | None:
         """The head's rotation relative to the neck, from a RigPose."""
@@ -166,11 +209,21 @@ class VmcSender:
         relative = np.linalg.inv(neck[:3, :3]) @ head[:3, :3]
         return vmc_quaternion(relative)
 
+    def frame_bones(self, pose) -> tuple[list[Bone], Bone | None]:
+        if self.bones is None or self.rig is None:
+            head = self.head_rotation(pose)
+            return ([("Head", (0.0, 0.0, 0.0), head)] if head is not None else []), None
+        if self._skeleton is None:
+            from aria.broadcast.bones import Skeleton
+            self._skeleton = Skeleton(self.rig, self.bones)
+        return self._skeleton.bones(pose), self._skeleton.root(pose)
+
     def send(self, vector: np.ndarray, pose=None, time: float = 0.0) -> int:
         """Send one frame; returns the bytes sent. Never raises."""
-        head = self.head_rotation(pose) if pose is not None else None
+        bones, root = self.frame_bones(pose) if pose is not None else ([], None)
         total = 0
-        for datagram in frame_datagrams(blendshapes(self.channels, vector, self.names), head, time):
+        for datagram in frame_datagrams(blendshapes(self.channels, vector, self.names), bones, time,
+                                        self.profile, root):
             try:
                 total += self._socket.sendto(datagram, (self.host, self.port))
             except OSError:
@@ -180,6 +233,20 @@ class VmcSender:
 
     def close(self) -> None:
         self._socket.close()
+
+
+def stream_show(show, target: tuple[str, int], profile: str = "bundled") -> list[VmcSender]:
+    """Send every frame of ``show`` (aria.show.Show) to VMC receivers: its
+    n-th actor to port + n. Returns the senders (close them at the end)."""
+    host, port = target
+    senders = [VmcSender.for_actor(actor, host, port + i, profile) for i, actor in enumerate(show.actors)]
+
+    def send(frame) -> None:
+        for sender, vector, pose in zip(senders, frame.vectors, frame.poses):
+            sender.send(vector, pose, frame.time)
+
+    show.after_frame(send)
+    return senders
 
 
 def parse_target(text: str) -> tuple[str, int]:

@@ -76,6 +76,24 @@ SAMPLES = bounded(int, 0, 16)
 BAR = bounded(int, 0, 100_000)
 
 
+def vmc_target(text: str) -> tuple[str, int]:
+    """An argparse type for ``--vmc-out HOST:PORT``."""
+    from aria.broadcast.vmc import parse_target
+    try:
+        return parse_target(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_vmc_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--vmc-out`` and ``--vmc-profile``, the same for every command that streams VMC."""
+    parser.add_argument("--vmc-out", type=vmc_target, metavar="HOST:PORT",
+                        help="send every actor as VMC each frame: blendshapes (ARKit, VRM 1.0, VRM 0.x), root "
+                             "and humanoid bones (actor i to PORT + i)")
+    parser.add_argument("--vmc-profile", choices=("bundled", "messages"), default="bundled",
+                        help="VMC packing: OSC bundles (default) or one datagram per message")
+
+
 def writable_file(text: str) -> str:
     """An argparse type for an output file: refused at once (before any work)
     when it cannot be written: a folder, a file in the way of its folder,

@@ -9,7 +9,8 @@ import signal
 import sys
 from pathlib import Path
 
-from aria.commands.arguments import BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, parse_size, writable_path
+from aria.commands.arguments import (BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, add_vmc_arguments, parse_size,
+                                     writable_path)
 
 NAME = "perform"
 HELP = "perform a score live in a window, following a conductor (baton, MIDI, OSC, mouse, taps or a log)"
@@ -31,8 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", type=PORT, default=2571, help="IFP port (default 2571; 0 picks a free one)")
     parser.add_argument("--bind", default="127.0.0.1", metavar="HOST", help="IFP address (default 127.0.0.1)")
     parser.add_argument("--users", type=Path, metavar="FILE", help="IFP users file (aria passwd): authentication on")
-    parser.add_argument("--vmc-out", metavar="HOST:PORT",
-                        help="send every actor's face as VMC blendshapes each frame (actor i to PORT + i)")
+    add_vmc_arguments(parser)
     parser.add_argument("--midi-out", metavar="PORT", help="send the accompaniment to this MIDI output port")
     parser.add_argument("--no-audio", action="store_true", help="no live FluidSynth sound")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
@@ -88,14 +88,7 @@ def run(args: argparse.Namespace) -> int:
     if args.attract is not None and not args.attract.is_file():
         print(f"{args.attract}:0: no such log file", file=sys.stderr)
         return 1
-    vmc = None
-    if args.vmc_out:
-        from aria.broadcast.vmc import parse_target
-        try:
-            vmc = parse_target(args.vmc_out)
-        except ValueError as exc:
-            print(f"aria perform: --vmc-out {exc}", file=sys.stderr)
-            return 2
+    vmc = args.vmc_out
     if args.ifp:
         from aria.ifp.server import is_loopback
         if args.users is None and not is_loopback(args.bind):
@@ -115,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     options = LiveOptions(size=args.size, fullscreen=args.fullscreen or (args.kiosk and not args.windowed),
                           frames=args.frames, seconds=args.seconds, seed=args.seed, start_bar=args.start_bar,
                           camera=args.camera, record=args.record, ifp=args.ifp, ifp_port=args.port,
-                          ifp_bind=args.bind, users=args.users, vmc_out=vmc, midi_out=args.midi_out,
+                          ifp_bind=args.bind, users=args.users, vmc_out=vmc, vmc_profile=args.vmc_profile, midi_out=args.midi_out,
                           audio=not args.no_audio, soundfont=args.soundfont, console=not args.no_console,
                           hud=not args.no_hud, vsync=not args.no_vsync, kiosk=args.kiosk, idle=args.idle,
                           attract=args.attract, unlock=args.unlock, kiosk_profile=kiosk_profile)

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from aria.commands.arguments import BAR, FPS, SAMPLES, SECONDS, SEED, bounded, parse_size, writable_file
+from aria.commands.arguments import (BAR, FPS, SAMPLES, SECONDS, SEED, add_vmc_arguments, bounded, parse_size,
+                                     writable_file)
 from aria.performing.production import DEFAULT_LOG
 
 NAME = "render"
@@ -41,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(from the video's first frame)")
     parser.add_argument("--preset", default="superfast",
                         help="libx264 preset (ultrafast … veryslow; default superfast)")
+    add_vmc_arguments(parser)
     parser.add_argument("--crf", type=bounded(int, 0, 51), default=23, help="libx264 quality, lower is better (default 23)")
 
 
@@ -61,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     options = RenderOptions(size=args.size, fps=args.fps, seconds=args.seconds, seed=args.seed, baton=args.baton,
                             start_bar=args.start_bar, camera=args.camera, samples=args.samples,
                             melody=args.melody, soundfont=args.soundfont, audio=not args.no_audio,
-                            preset=args.preset, crf=args.crf, voices=not args.no_voices, stems=args.stems)
+                            preset=args.preset, crf=args.crf, voices=not args.no_voices, stems=args.stems,
+                            vmc_out=args.vmc_out, vmc_profile=args.vmc_profile)
     try:
         result = render(args.score, args.output, options)
     except SourceError as exc:

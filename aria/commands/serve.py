@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from aria.actor import ActorDefinition, find_actor_folder, load_actor
-from aria.commands.arguments import FINITE, INTEGER, SECONDS, SEED, same_file
+from aria.commands.arguments import FINITE, INTEGER, SECONDS, SEED, add_vmc_arguments, same_file
 from aria.errors import FileError
 from aria.ifp.auth import Users
 from aria.ifp.protocol import DEFAULT_PORT
@@ -55,6 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write every command that changes the show, time-stamped, to FILE (JSON lines)")
     parser.add_argument("--replay", type=Path, metavar="FILE",
                         help="replay a recorded session at its times (same actors and --seed: same show)")
+    add_vmc_arguments(parser)
     parser.add_argument("--max-clients", type=INTEGER, default=Limits.max_clients, help="connections at once")
     parser.add_argument("--idle-timeout", type=FINITE, default=Limits.idle_timeout,
                         help="close a connection after this many seconds without a request")
@@ -147,6 +148,10 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     show = Show(actors, seed=args.seed)
+    vmc = []
+    if args.vmc_out is not None:
+        from aria.broadcast.vmc import stream_show
+        vmc = stream_show(show, args.vmc_out, args.vmc_profile)
     notes: list[str] = []          # printed after the "listening" line, which scripts read first
     if args.replay is not None:
         session = read_session(args.replay)          # FileError → path:line: message
@@ -209,6 +214,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         signal.signal(signal.SIGTERM, previous)
         server.stop()
+        for sender in vmc:
+            sender.close()
         if recorder is not None:
             recorder.close()
             print(f"aria serve: recorded {recorder.count} commands to {args.record}", file=sys.stderr)

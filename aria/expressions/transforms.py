@@ -78,3 +78,17 @@ def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) ->
     out[..., :3, 3] = t
     out[..., 3, 3] = 1.0
     return out
+
+
+def align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation (3×3) that turns direction ``a`` onto ``b``."""
+    a = np.asarray(a, float) / np.linalg.norm(a)
+    b = np.asarray(b, float) / np.linalg.norm(b)
+    axis = np.cross(a, b)
+    sin, cos = float(np.linalg.norm(axis)), float(a @ b)
+    if sin < 1e-9:
+        if cos > 0:
+            return np.eye(3)
+        normal = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])   # opposite: any normal
+        return rotation_vector(normal / np.linalg.norm(normal) * np.pi)
+    return rotation_vector(axis / sin * np.arctan2(sin, cos))

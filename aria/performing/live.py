@@ -56,6 +56,7 @@ class LiveOptions:
     ifp_bind: str = "127.0.0.1"
     users: Path | None = None
     vmc_out: tuple[str, int] | None = None
+    vmc_profile: str = "bundled"
     midi_out: str | None = None
     audio: bool = True                 # FluidSynth live audio when there is no --midi-out
     voices: bool = True                # the singers' voices through their own audio player
@@ -387,7 +388,8 @@ class LiveShow:
         if o.vmc_out is not None:
             from aria.broadcast.vmc import VmcSender
             host, port = o.vmc_out
-            self.vmc = [VmcSender(host, port + i, actor.channels) for i, actor in enumerate(self.production.actors)]
+            self.vmc = [VmcSender.for_actor(actor, host, port + i, o.vmc_profile)
+                        for i, actor in enumerate(self.production.actors)]
             self.say("VMC out: " + ", ".join(f"{a.name} → {host}:{port + i}"
                                              for i, a in enumerate(self.production.actors)))
         self.play(self.production)

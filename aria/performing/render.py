@@ -46,6 +46,8 @@ class RenderOptions:
     crf: int = 23
     voices: bool = True                   # the cast's singing voices in the mix
     stems: str | None = None              # a folder for each singer's voice and the accompaniment as WAVs
+    vmc_out: tuple[str, int] | None = None  # stream every frame as VMC too (aria.broadcast.vmc)
+    vmc_profile: str = "bundled"
 
 
 @dataclass
@@ -199,6 +201,9 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     feeder = EventFeeder(events, production.conductor.handle)
     production.add_feeder(feeder)
     layout = production.layout()
+    if options.vmc_out is not None:
+        from aria.broadcast.vmc import stream_show
+        stream_show(production.show, options.vmc_out, options.vmc_profile)
     names = [c.name for c in layout.cameras]
     if options.camera is not None and options.camera not in names:
         raise KeyError(f"no camera {options.camera!r} (cameras: {', '.join(names)})")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from aria.expressions.rig import Rig
-from aria.expressions.transforms import quaternion_matrix
+from aria.expressions.transforms import align, quaternion_matrix
 from aria.stage.clips import Clip, Track, matrix_quaternion
 
 SAMPLE_RATE = 30.0      # keys per second of a retargeted clip
@@ -23,23 +23,6 @@ CHILD = {"hips": "spine", "spine": "neck", "chest": "neck", "upperChest": "neck"
          "rightUpperLeg": "rightLowerLeg", "rightLowerLeg": "rightFoot"}
 PARENT = {"leftHand": "leftLowerArm", "rightHand": "rightLowerArm", "leftFoot": "leftLowerLeg",
           "rightFoot": "rightLowerLeg", "head": "neck"}
-
-
-def align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation (3×3) that turns direction ``a`` onto ``b``."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    axis, cos = np.cross(a, b), float(a @ b)
-    sin = float(np.linalg.norm(axis))
-    if sin < 1e-9:
-        if cos > 0:
-            return np.eye(3)
-        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-        sin, cos = 0.0, -1.0
-        axis = axis / np.linalg.norm(axis)
-    else:
-        axis = axis / sin
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + sin * k + (1 - cos) * k @ k
 
 
 class Retargeter:
