@@ -146,7 +146,7 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
                 target_weight=_number(entry.get("weight", 1.0), "weight")))
         except ValueError as exc:
             problem(line, str(exc))
-    layer, vrm_problems = parse_vrm_table(doc, channels)
+    layer, vrm_problems = parse_vrm_table(doc, channels, frozenset(names))
     problems += vrm_problems
     if problems:
         raise FileError(problems)

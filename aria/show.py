@@ -78,6 +78,7 @@ def clip_player_for(actors: Iterable[ActorDefinition], start_default: bool = Tru
     show stays free of OpenGL. ``loaded``: clips already read, by actor name
     (clips are immutable; the ones read here are added to it)."""
     from aria.stage.clips import ClipPlayer, load_actor_clips
+    from aria.stage.springs import chains_from
     player = ClipPlayer()
     found = False
     for actor in actors:
@@ -87,7 +88,8 @@ def clip_player_for(actors: Iterable[ActorDefinition], start_default: bool = Tru
             if loaded is not None:
                 loaded[actor.name] = clips
         found = found or bool(clips)
-        player.add_actor(actor.name, actor.rig, clips, actor.animation_default if start_default else None)
+        player.add_actor(actor.name, actor.rig, clips, actor.animation_default if start_default else None,
+                         chains_from(actor.data.get("vrm")))
     return player if found else NoBodyAnimations()
 
 

@@ -139,9 +139,26 @@ def _drive(entry: dict) -> Drive:
                  str(entry.get("side", "positive")))
 
 
-def parse_vrm_table(doc, channels: ChannelSet) -> tuple[ExpressionLayer | None, list]:
+def _spring(entry: dict, nodes: frozenset[str]) -> None:
+    from aria.tomlfile import reject_unknown_keys
+    reject_unknown_keys(entry, {"joints", "stiffness", "gravity", "drag"}, "vrm spring")
+    joints = entry.get("joints")
+    if not isinstance(joints, list) or len(joints) < 2 or not all(isinstance(j, str) for j in joints):
+        raise ValueError("a vrm spring needs joints = [node, …], two or more, root first")
+    unknown = [j for j in joints if j not in nodes]
+    if unknown:
+        raise ValueError(f"vrm spring: unknown node {unknown[0]!r}")
+    for key, high in (("stiffness", 100.0), ("gravity", 100.0), ("drag", 1.0)):
+        value = entry.get(key, 0.0)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= high:
+            raise ValueError(f"vrm spring {key} must be a number from 0 to {high:g}")
+
+
+def parse_vrm_table(doc, channels: ChannelSet, nodes: frozenset[str] = frozenset()
+                    ) -> tuple[ExpressionLayer | None, list]:
     """The ``[vrm]`` table of an actor.toml (a TomlDocument): its layer, and
-    the problems found (``aria.errors.Problem``), all at once."""
+    the problems found (``aria.errors.Problem``), all at once (``nodes``: the
+    rig's node names, which the spring chains must use)."""
     from aria.errors import Problem
     table = doc.data.get("vrm")
     if table is None:
@@ -158,6 +175,11 @@ def parse_vrm_table(doc, channels: ChannelSet) -> tuple[ExpressionLayer | None, 
             except ValueError as exc:
                 problems.append(Problem(doc.path, doc.line_of("name" if kind == "expression" else "channel",
                                                               f"vrm.{kind}", i), str(exc)))
+    for i, entry in enumerate(table.get("spring", [])):
+        try:
+            _spring(entry, nodes)
+        except ValueError as exc:
+            problems.append(Problem(doc.path, doc.line_of("joints", "vrm.spring", i), str(exc)))
     if problems:
         return None, problems
     try:

@@ -406,15 +406,21 @@ class ClipPlayer:
 
     def __init__(self) -> None:
         self._actors: dict[str, _ActorClips] = {}
+        self._springs: dict = {}       # actor → aria.stage.springs.SpringPass (runtime state)
         self._pending: list[tuple[float | None, str, str, float]] = []
         self._lock = threading.Lock()
         self._time = -math.inf
 
-    def add_actor(self, name: str, rig: Rig, clips: dict[str, Clip], default: str | None = None) -> None:
+    def add_actor(self, name: str, rig: Rig, clips: dict[str, Clip], default: str | None = None,
+                  springs: tuple = ()) -> None:
         """Register an actor's clips; its ``default`` clip (actor.toml
         ``animation_default``) starts at the next frame and returns after
-        every clip that plays once."""
+        every clip that plays once. ``springs``: spring-bone chains
+        (aria.stage.springs.Chain) that follow the clips."""
         state = _ActorClips(rig, dict(clips), default)
+        if springs:
+            from aria.stage.springs import SpringPass
+            self._springs[name] = SpringPass(rig, tuple(springs))
         with self._lock:
             self._actors[name] = state
             if state.default is not None:
@@ -478,7 +484,13 @@ class ClipPlayer:
         self._time = t
 
     def pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
-        """The rig pose with the actor's clips applied (see the module docs)."""
+        """The rig pose with the actor's clips applied (see the module docs),
+        then its spring bones."""
+        posed = self._clip_pose(actor, t, pose)
+        springs = self._springs.get(actor)
+        return springs.apply(posed, t) if springs is not None else posed
+
+    def _clip_pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
         state = self._actors.get(actor)
         if state is None:
             return pose

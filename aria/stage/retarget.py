@@ -56,58 +56,54 @@ class Retargeter:
             return np.eye(3)
         return align(dt, ds)
 
-    def _source_world(self, clip: Clip, t: float) -> np.ndarray:
-        local = self.s_rest_local.copy()
+    def _source_world(self, clip: Clip, times: np.ndarray) -> np.ndarray:
+        """(times, nodes, 4, 4) world matrices of the source rig playing ``clip``."""
+        local = np.broadcast_to(self.s_rest_local, (len(times),) + self.s_rest_local.shape).copy()
         for track in clip.tracks:
             i = self.s_node.get(track.node)
             if i is None:
                 continue
-            value = track.sample(t)
+            values = np.array([track.sample(float(t)) for t in times])
             if track.path == "rotation":
-                scale = np.linalg.norm(local[i, :3, :3], axis=0)
-                local[i, :3, :3] = quaternion_matrix(value) * scale[None, :]
+                scale = np.linalg.norm(self.s_rest_local[i, :3, :3], axis=0)
+                local[:, i, :3, :3] = quaternion_matrix(values) * scale[None, None, :]
             elif track.path == "translation":
-                local[i, :3, 3] = value
+                local[:, i, :3, 3] = values
         world = np.empty_like(local)
         for i, parent in enumerate(self.source.parents):
-            world[i] = local[i] if parent < 0 else world[parent] @ local[i]
+            world[:, i] = local[:, i] if parent < 0 else world[:, parent] @ local[:, i]
         return world
 
     def clip(self, clip: Clip) -> Clip:
         count = max(2, int(np.ceil(clip.duration * SAMPLE_RATE)) + 1)
         times = np.linspace(0.0, max(clip.duration, 1e-3), count)
         by_target = {self.t_index[b]: b for b in self.bones}
-        rotations = {b: [] for b in self.bones}
-        hips = []
-        for t in times:
-            source = self._source_world(clip, float(t))
-            world = np.empty_like(self.t_rest)
-            for i, parent in enumerate(self.target.parents):
-                parent_world = np.eye(4) if parent < 0 else world[parent]
-                bone = by_target.get(i)
-                if bone is None:
-                    world[i] = parent_world @ self.t_rest_local[i]
-                    continue
-                s = self.s_index[bone]
-                delta = source[s, :3, :3] @ np.linalg.inv(self.s_rest[s, :3, :3])
-                rotation = delta @ self.correction[bone] @ self._rotation(self.t_rest[i])
-                local = np.linalg.inv(parent_world[:3, :3] / self._scale(parent_world)) @ rotation
-                rotations[bone].append(matrix_quaternion(local))
-                world[i] = parent_world @ self.t_rest_local[i]
-                world[i][:3, :3] = rotation * self._scale(self.t_rest[i])[None, :]
-                if bone == "hips":
-                    move = (source[s, :3, 3] - self.s_rest[s, :3, 3]) * self.scale
-                    hips.append(self.t_rest_local[i][:3, 3] + np.linalg.inv(parent_world[:3, :3]) @ move)
+        source = self._source_world(clip, times)
+        world = np.empty((count,) + self.t_rest.shape)
         tracks = []
-        for bone, quats in rotations.items():
-            q = np.array(quats)
-            for k in range(1, len(q)):
-                if q[k] @ q[k - 1] < 0:
-                    q[k] = -q[k]
-            tracks.append(Track(self.target.node_names[self.t_index[bone]], "rotation", "LINEAR", times, q))
-        if hips and any(t.path == "translation" for t in clip.tracks):
-            tracks.append(Track(self.target.node_names[self.t_index["hips"]], "translation", "LINEAR", times,
-                                np.array(hips)))
+        for i, parent in enumerate(self.target.parents):
+            parent_world = np.broadcast_to(np.eye(4), (count, 4, 4)) if parent < 0 else world[:, parent]
+            world[:, i] = parent_world @ self.t_rest_local[i]
+            bone = by_target.get(i)
+            if bone is None:
+                continue
+            s = self.s_index[bone]
+            delta = source[:, s, :3, :3] @ np.linalg.inv(self.s_rest[s, :3, :3])
+            rotation = delta @ self.correction[bone] @ self._rotation(self.t_rest[i])
+            parent_rotation = parent_world[:, :3, :3] / _scales(parent_world)[:, None, :]
+            local = np.swapaxes(parent_rotation, 1, 2) @ rotation
+            world[:, i, :3, :3] = rotation * self._scale(self.t_rest[i])[None, None, :]
+            quats = np.array([matrix_quaternion(m) for m in local])
+            for k in range(1, len(quats)):
+                if quats[k] @ quats[k - 1] < 0:
+                    quats[k] = -quats[k]
+            node = self.target.node_names[i]
+            tracks.append(Track(node, "rotation", "LINEAR", times, quats))
+            if bone == "hips" and any(t.path == "translation" for t in clip.tracks):
+                move = (source[:, s, :3, 3] - self.s_rest[s, :3, 3]) * self.scale
+                moved = self.t_rest_local[i][:3, 3] + np.einsum("tij,tj->ti", np.swapaxes(parent_rotation, 1, 2),
+                                                                 move / _scales(parent_world))
+                tracks.append(Track(node, "translation", "LINEAR", times, moved))
         return Clip(clip.name, tuple(tracks), clip.loop, clip.fade, clip.duration)
 
     @staticmethod
@@ -117,3 +113,8 @@ class Retargeter:
 
     def _rotation(self, m: np.ndarray) -> np.ndarray:
         return m[:3, :3] / self._scale(m)[None, :]
+
+
+def _scales(m: np.ndarray) -> np.ndarray:
+    scale = np.linalg.norm(m[..., :3, :3], axis=-2)
+    return np.where(scale > 0, scale, 1.0)

@@ -18,7 +18,7 @@ from typing import Any
 
 from aria.errors import FileError, Problem
 from aria.expressions.vrm import BLINKS, LOOKS, MOUTHS, Expression
-from aria.stage.gltf import GltfError, gltf_json, load_gltf
+from aria.stage.gltf import GltfError, gltf_json
 
 HUMAN_BONES: tuple[str, ...] = (
     "hips", "spine", "chest", "upperChest", "neck", "head", "leftEye", "rightEye", "jaw",
@@ -81,8 +81,9 @@ def _fail(path: Path, message: str) -> GltfError:
 
 def read_vrm(path: str | Path) -> VrmAvatar:
     """Read a VRM 1.0 or 0.x file; :class:`GltfError` names the file when it is not one."""
+    from aria.stage.assets import load_model
     path = Path(path)
-    model = load_gltf(path)
+    model = load_model(path)
     try:
         doc = gltf_json(path)
     except (ValueError, OSError) as exc:

@@ -22,7 +22,8 @@ from aria.errors import FileError
 from aria.expressions.transforms import quaternion_matrix
 from aria.paths import PROJECT_ROOT
 from aria.stage.clips import matrix_quaternion
-from aria.stage.gltf import GltfModel, load_gltf
+from aria.stage.assets import load_model
+from aria.stage.gltf import GltfModel
 from aria.stage.vrm import VrmAvatar, read_vrm
 from aria.tomlfile import dumps, write_atomically
 
@@ -108,6 +109,27 @@ def drives(avatar: VrmAvatar) -> list[dict]:
     return [{"channel": c, "expression": e, "weight": w, "side": s} for c, e, w, s in table if e in have]
 
 
+def spring_tables(avatar: VrmAvatar, model: GltfModel) -> list[dict]:
+    """``[[vrm.spring]]`` chains; a VRM 0.x bone group names only each chain's
+    root: the chain runs down its first children to a leaf."""
+    children: dict[str, list[str]] = {}
+    for node in model.nodes:
+        if node.parent >= 0:
+            children.setdefault(model.nodes[node.parent].name, []).append(node.name)
+    out = []
+    for chain in avatar.springs:
+        joints = list(chain.joints)
+        while len(joints) == 1 or (avatar.version == "0.x" and children.get(joints[-1])):
+            below = children.get(joints[-1])
+            if not below:
+                break
+            joints.append(below[0])
+        if len(joints) >= 2:
+            out.append({"joints": joints, "stiffness": min(100.0, max(0.0, chain.stiffness)),
+                        "gravity": min(100.0, max(0.0, chain.gravity)), "drag": min(1.0, max(0.0, chain.drag))})
+    return out
+
+
 def actor_table(avatar: VrmAvatar, model: GltfModel, name: str, model_file: str) -> dict:
     nodes = rig_nodes(model, avatar.faces_minus_z)
     world = _rest_world(nodes)
@@ -116,11 +138,15 @@ def actor_table(avatar: VrmAvatar, model: GltfModel, name: str, model_file: str)
                     "binary": e.binary, "override_blink": e.override_blink, "override_look_at": e.override_look_at,
                     "override_mouth": e.override_mouth}
                    for e in avatar.expressions.values() if e.name in used]
+    vrm = {"version": avatar.version, "look_at": avatar.look_at.kind, "expression": expressions,
+           "drive": drives(avatar)}
+    springs = spring_tables(avatar, model)
+    if springs:
+        vrm["spring"] = springs
     return {"name": name, "voice": "tenor", "expressions": "expressions.toml", "actions": "actions.txt",
             "model": model_file, "animation_default": "idle", "clips_from": TEMPLATE, "extra_channels": [],
             "humanoid": dict(avatar.bones),
-            "vrm": {"version": avatar.version, "look_at": avatar.look_at.kind, "expression": expressions,
-                    "drive": drives(avatar)},
+            "vrm": vrm,
             "node": nodes, "micro": micro_expressions(avatar, world)}
 
 
@@ -133,7 +159,7 @@ def import_vrm(path: str | Path, name: str, actors: str | Path = "actors") -> Pa
     avatar = read_vrm(path)
     if "head" not in avatar.bones:
         raise FileError.single(path, 0, "not a humanoid: no head bone (the face and the clips need one)")
-    model = load_gltf(path)
+    model = load_model(path)
     model_file = f"{name}.glb"
     text = f"# {name}: imported from {path.name} (VRM {avatar.version}) by aria import\n" + dumps(
         actor_table(avatar, model, name, model_file))

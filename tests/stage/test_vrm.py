@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pygltflib
 import pytest
 
 from aria.actor import load_actor
@@ -20,6 +19,7 @@ from aria.stage.clips import ClipPlayer, load_actor_clips
 from aria.stage.gltf import gltf_json
 from aria.stage.vrm import PRESETS_0X, REQUIRED_BONES, read_vrm, vrm_problems
 from aria.stage.vrm_import import import_vrm
+from vrm_helpers import rewrite_glb
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -30,11 +30,8 @@ def aria(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def exported(tmp_path_factory) -> Path:
-    folder = tmp_path_factory.mktemp("vrm")
-    result = aria("export", "giggio", "-o", str(folder / "giggio.vrm"), cwd=folder)
-    assert result.returncode == 0, result.stderr
-    return folder / "giggio.vrm"
+def exported(exported_giggio) -> Path:
+    return exported_giggio
 
 
 @pytest.fixture(scope="module")
@@ -48,27 +45,25 @@ def imported(exported: Path) -> Path:
 def vrm0_from(path: Path, out: Path, drop: tuple[str, ...] = ()) -> Path:
     """The exported VRM 1.0 rewritten with the VRM 0.x extension: model turned
     to face −Z, binds on meshes with weights 0–100, presetName groups."""
-    gltf = pygltflib.GLTF2.load_binary(str(path))
-    vrm = gltf.extensions.pop("VRMC_vrm")
-    root = gltf.scenes[0].nodes[0]
-    gltf.nodes[root].rotation = [0.0, 1.0, 0.0, 0.0]
     presets = {v: k for k, v in PRESETS_0X.items()}
-    groups = []
-    for name, entry in vrm["expressions"]["preset"].items():
-        if name in presets and name not in drop:
-            groups.append({"name": name.capitalize(), "presetName": presets[name], "isBinary": False,
-                           "binds": [{"mesh": gltf.nodes[b["node"]].mesh, "index": b["index"], "weight": 100.0}
-                                     for b in entry["morphTargetBinds"]], "materialValues": []})
-    gltf.extensions = {"VRM": {
-        "specVersion": "0.0", "meta": {"title": "giggio", "licenseName": "Other"},
-        "humanoid": {"humanBones": [{"bone": b, "node": v["node"], "useDefaultValues": True}
-                                    for b, v in vrm["humanoid"]["humanBones"].items() if b not in drop]},
-        "blendShapeMaster": {"blendShapeGroups": groups},
-        "firstPerson": {"lookAtTypeName": "Bone", "lookAtVerticalUp": {"xRange": 90, "yRange": 20},
-                        "lookAtHorizontalOuter": {"xRange": 90, "yRange": 28}}}}
-    gltf.extensionsUsed = ["VRM"]
-    out.write_bytes(b"".join(gltf.save_to_bytes()))
-    return out
+
+    def edit(doc: dict) -> None:
+        vrm = doc["extensions"].pop("VRMC_vrm")
+        doc["nodes"][doc["scenes"][0]["nodes"][0]]["rotation"] = [0.0, 1.0, 0.0, 0.0]
+        groups = [{"name": name.capitalize(), "presetName": presets[name], "isBinary": False, "materialValues": [],
+                   "binds": [{"mesh": doc["nodes"][b["node"]]["mesh"], "index": b["index"], "weight": 100.0}
+                             for b in entry["morphTargetBinds"]]}
+                  for name, entry in vrm["expressions"]["preset"].items() if name in presets and name not in drop]
+        doc["extensions"]["VRM"] = {
+            "specVersion": "0.0", "meta": {"title": "giggio", "licenseName": "Other"},
+            "humanoid": {"humanBones": [{"bone": b, "node": v["node"], "useDefaultValues": True}
+                                        for b, v in vrm["humanoid"]["humanBones"].items() if b not in drop]},
+            "blendShapeMaster": {"blendShapeGroups": groups},
+            "firstPerson": {"lookAtTypeName": "Bone", "lookAtVerticalUp": {"xRange": 90, "yRange": 20},
+                            "lookAtHorizontalOuter": {"xRange": 90, "yRange": 28}}}
+        doc["extensionsUsed"] = ["VRM"]
+
+    return rewrite_glb(path, out, edit)
 
 
 def face_points(actor, vector: np.ndarray, node: str) -> np.ndarray:
