@@ -4,6 +4,7 @@ what a file lacks, and play the shipped clips on the imported humanoid."""
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -210,3 +211,19 @@ def test_expression_layer_binary_and_overrides():
     assert weights(smile_right=0.6)["happy"] == 0.0
     batch = layer.morph_weights(np.zeros((4, 3, len(channels))))
     assert batch.shape == (4, 3, 3)
+
+
+def test_an_imported_actor_sings_a_shipped_score(imported, tmp_path):
+    from aria.performing.production import Production
+    score = tmp_path / "mattinata"
+    shutil.copytree(ROOT / "scores" / "mattinata", score)
+    performance = score / "performance.toml"
+    performance.write_text(performance.read_text().replace('actor = "giggio"', f'actor = "{imported}"')
+                           .replace("face:Giggio", "face:gvrm"))
+    production = Production(performance, conducted=False, start_bar=7)
+    production.start_autonomous(0.0)          # the score plays at its own tempo, no conductor
+    show = production.show
+    singer = [a.name for a in show.actors].index("gvrm")
+    column = show.actors[singer].rig.morph_targets.index(("mouth", "vrm_aa"))
+    opened = [show.step(i / 10).poses[singer].morph_weights[column] for i in range(40)]
+    assert max(opened) > 0.3 and min(opened) < 0.05       # the mouth opens and closes on the words
