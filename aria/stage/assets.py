@@ -35,6 +35,15 @@ class MorphBlock:
 
 
 @dataclass(frozen=True)
+class MaterialBatch:
+    """Triangles of one textured (or toon) material; not in ActorAsset.indices."""
+
+    material: int                  # index into the model's materials
+    double_sided: bool
+    indices: np.ndarray            # (t·3,) uint32 into the actor's vertices
+
+
+@dataclass(frozen=True)
 class ActorAsset:
     """Immutable vertex data of one actor plus how to pose it."""
 
@@ -56,6 +65,8 @@ class ActorAsset:
     skin_entries: tuple[tuple[int, int, np.ndarray], ...]   # (palette entry, model node, inverse bind)
     palette_size: int
     runs: tuple[tuple[int, int, int], ...] = ()   # (start, end, palette entry); entry −1: skinned vertices
+    uvs: np.ndarray | None = None  # (v, 2) float32 TEXCOORD_0 (zeros where a part has none)
+    batches: tuple[MaterialBatch, ...] = ()   # textured or toon triangles, drawn by aria.stage.toon
 
     def vertices(self, pose: RigPose, palette: np.ndarray) -> np.ndarray:
         """(v, 6) float32 stage-space positions and normals for the pose."""
@@ -129,15 +140,19 @@ def _weight(pose: RigPose, node: str, target: str) -> float:
         return 0.0
 
 
-def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
-    """Flatten ``model`` for drawing with ``rig``; rig nodes are matched by name."""
-    rig_index = np.array([rig.node_names.index(n.name) if n.name in rig.node_names else -1 for n in model.nodes])
-    # Micro-expressions that name a morph target must find it on that node's mesh.
+def _check_targets(model: GltfModel, rig: Rig) -> None:
+    """Micro-expressions that name a morph target must find it on that node's mesh."""
     targets = model.morph_target_names()
     for node, target in rig.morph_targets:
         if target not in targets.get(node, ()):
             raise GltfError(model.path, f"the rig drives morph target {target!r} of node {node!r}, "
                                         f"which the model lacks")
+
+
+def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
+    """Flatten ``model`` for drawing with ``rig``; rig nodes are matched by name."""
+    rig_index = np.array([rig.node_names.index(n.name) if n.name in rig.node_names else -1 for n in model.nodes])
+    _check_targets(model, rig)
     displaced = {m.object for m in rig.micro if m.morph}
     parents = np.array([n.parent for n in model.nodes])
     static_local = np.array([n.matrix for n in model.nodes]) if model.nodes else np.zeros((0, 4, 4))
@@ -160,7 +175,8 @@ def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
             morphs = bool(mesh.target_names and np.any(prim.target_positions)) or node.name in displaced
             (morph_parts if morphs else rigid_parts).append((i, node, mesh, prim, morphs))
 
-    arrays: dict[str, list[np.ndarray]] = {k: [] for k in ("p", "n", "c", "m", "j", "w", "i", "i2")}
+    arrays: dict[str, list[np.ndarray]] = {k: [] for k in ("p", "n", "c", "m", "j", "w", "i", "i2", "uv")}
+    batched: dict[tuple[int, bool], list[np.ndarray]] = {}
     blocks: list[MorphBlock] = []
     runs: list[tuple[int, int, int]] = []
     morph_end = sum(len(prim.positions) for _, _, _, prim, _ in morph_parts)
@@ -185,7 +201,11 @@ def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
         arrays["m"].append(np.tile(np.array([[prim.gloss, 0.0, float(prim.double_sided)]], np.float32), (n, 1)))
         arrays["j"].append(joints)
         arrays["w"].append(weights.astype(np.float32))
-        arrays["i2" if prim.double_sided else "i"].append(prim.indices + count)
+        arrays["uv"].append(prim.uvs if prim.uvs is not None else np.zeros((n, 2), np.float32))
+        if prim.material is not None and prim.material < len(model.materials) and model.materials[prim.material].textured:
+            batched.setdefault((prim.material, prim.double_sided), []).append(prim.indices + count)
+        else:
+            arrays["i2" if prim.double_sided else "i"].append(prim.indices + count)
         entry = -1 if prim.joints is not None and node.skin is not None else i
         if (runs and runs[-1][2] == entry >= 0 and runs[-1][1] == count and not morphs
                 and runs[-1][0] >= morph_end):
@@ -199,10 +219,12 @@ def build_asset(name: str, model: GltfModel, rig: Rig) -> ActorAsset:
     cat = {k: np.concatenate(v) if v else np.zeros(0, np.uint32) for k, v in arrays.items()}
     one_sided = len(cat["i"])
     indices = np.concatenate([cat["i"], cat["i2"]]).astype(np.uint32)
+    batches = tuple(MaterialBatch(material, sided, np.concatenate(parts).astype(np.uint32))
+                    for (material, sided), parts in batched.items())
     return ActorAsset(name, model, cat["p"].astype(np.float32), cat["n"].astype(np.float32),
                       cat["c"].astype(np.float32), cat["m"], cat["j"], cat["w"], indices, one_sided,
                       tuple(blocks), morph_vertices, rig_index, static_local, parents, tuple(skin_entries),
-                      palette_size, tuple(runs))
+                      palette_size, tuple(runs), cat["uv"].astype(np.float32), batches)
 
 
 @functools.lru_cache(maxsize=16)

@@ -64,6 +64,37 @@ class Primitive:
     joints: np.ndarray | None = None   # (n, 4) int, skin joint numbers
     weights: np.ndarray | None = None  # (n, 4) float32
     double_sided: bool = False         # the material's doubleSided: draw back faces too
+    uvs: np.ndarray | None = None      # (n, 2) float32 TEXCOORD_0
+    material: int | None = None        # index into GltfModel.materials
+
+
+@dataclass(frozen=True)
+class Toon:
+    """MToon-like shading (VRMC_materials_mtoon, or a VRM 0.x MToon material)."""
+
+    shade_color: tuple[float, float, float] = (0.6, 0.6, 0.7)
+    shading_shift: float = 0.0         # −1 … 1: where the lit side turns to shade
+    shading_toony: float = 0.9         # 0 smooth … 1 a hard edge
+    rim_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rim_power: float = 5.0
+
+
+@dataclass(frozen=True)
+class Material:
+    """What the textured program draws (aria.stage.toon); texture numbers index GltfModel.images."""
+
+    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    base_texture: int | None = None
+    normal_texture: int | None = None
+    normal_scale: float = 1.0
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    emissive_texture: int | None = None
+    toon: Toon | None = None
+
+    @property
+    def textured(self) -> bool:
+        return self.toon is not None or any(t is not None for t in (self.base_texture, self.normal_texture,
+                                                                    self.emissive_texture))
 
 
 @dataclass(frozen=True)
@@ -105,6 +136,8 @@ class GltfModel:
     skins: tuple[GltfSkin, ...]
     animations: tuple[GltfAnimation, ...]
     order: tuple[int, ...] = ()      # node indices, parents before children
+    materials: tuple[Material, ...] = ()
+    images: tuple[np.ndarray, ...] = ()   # (h, w, 4) uint8 RGBA, as stored (sRGB colour, linear normals)
 
     @property
     def node_names(self) -> tuple[str, ...]:
@@ -303,7 +336,10 @@ def _primitive(reader: _Reader, prim: Any, where: str, target_count: int) -> Pri
         if attrs.WEIGHTS_0 is None:
             raise reader.fail(f"{where}: JOINTS_0 without WEIGHTS_0")
         weights = reader.accessor(attrs.WEIGHTS_0).astype(np.float32).reshape(n, 4)
-    return Primitive(positions, normals, colors, gloss, indices, tpos, tnrm, joints, weights, double_sided)
+    uvs = (reader.accessor(attrs.TEXCOORD_0).astype(np.float32).reshape(n, 2) if attrs.TEXCOORD_0 is not None
+           else None)
+    return Primitive(positions, normals, colors, gloss, indices, tpos, tnrm, joints, weights, double_sided, uvs,
+                     prim.material)
 
 
 def load_gltf(path: str | Path) -> GltfModel:
@@ -352,7 +388,8 @@ def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
     meshes = tuple(_mesh(reader, mesh, m) for m, mesh in enumerate(gltf.meshes))
     skins = tuple(_skin(reader, skin, k, len(nodes)) for k, skin in enumerate(gltf.skins))
     animations = tuple(_animation(reader, anim, a, len(nodes)) for a, anim in enumerate(gltf.animations))
-    return GltfModel(path, nodes, meshes, skins, animations, order)
+    from aria.stage.gltf_materials import images, materials
+    return GltfModel(path, nodes, meshes, skins, animations, order, materials(gltf), images(reader))
 
 
 def _tree(gltf: pygltflib.GLTF2, reader: _Reader) -> tuple[list[int], tuple[int, ...]]:

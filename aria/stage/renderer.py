@@ -138,8 +138,11 @@ class _GpuMesh:
     index: moderngl.Buffer
     vao: moderngl.VertexArray
     posed: bool = False               # the vertex buffer holds the actor's current pose
+    textured: object = None           # aria.stage.toon.TexturedParts: textured / MToon triangles
 
     def release(self) -> None:
+        if self.textured is not None:
+            self.textured.release()
         for obj in (self.vao, self.dynamic, self.static, self.index):
             obj.release()
 
@@ -179,6 +182,7 @@ class Renderer:
         self._actors: dict[str, _GpuActor] = {}
         self._scenery: _GpuActor | None = None
         self._backgrounds: dict[tuple, tuple] = {}
+        self._toon_program: moderngl.Program | None = None    # made when a textured material comes
         if scenery:
             half = max([abs(pl.x) for pl in layout.placements.values()] or [0.0])
             self._scenery = self._upload(build_scenery(half), Placement())
@@ -213,12 +217,21 @@ class Renderer:
     def _upload_mesh(self, asset: ActorAsset) -> _GpuMesh:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
-        index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
+        # every triangle may be textured (drawn by aria.stage.toon): GL buffers cannot be empty
+        index = self.ctx.buffer(asset.indices.astype("u4").tobytes() or bytes(12))
         vao = self.ctx.vertex_array(self.program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
         ], index_buffer=index, index_element_size=4)
-        return _GpuMesh(asset, dynamic, static, index, vao)
+        return _GpuMesh(asset, dynamic, static, index, vao, textured=self._textured_parts(asset, dynamic, static))
+
+    def _textured_parts(self, asset: ActorAsset, dynamic: moderngl.Buffer, static: moderngl.Buffer) -> object:
+        if not asset.batches:
+            return None
+        from aria.stage.toon import TexturedParts, textured_program
+        if self._toon_program is None:
+            self._toon_program = textured_program(self.ctx, self.layout.lights, self._set_program_lights)
+        return TexturedParts(self.ctx, self._toon_program, asset, dynamic, static)
 
     def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None) -> _GpuActor:
         names = [n.name for n in asset.model.nodes] if asset.model is not None else []
@@ -291,8 +304,10 @@ class Renderer:
         ctx = self.ctx
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
-        self.program["view_proj"].write(view_proj)
-        self.program["eye"].value = tuple(float(v) for v in camera.eye)
+        for program in (self.program, self._toon_program):
+            if program is not None:
+                program["view_proj"].write(view_proj)
+                program["eye"].value = tuple(float(v) for v in camera.eye)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         if self._scenery is not None:
@@ -365,6 +380,8 @@ class Renderer:
             self.ctx.disable(moderngl.CULL_FACE)
         if total > one:
             mesh.vao.render(moderngl.TRIANGLES, vertices=total - one, first=one)
+        if mesh.textured is not None:
+            mesh.textured.render()
 
     def release(self) -> None:
         for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
@@ -375,5 +392,6 @@ class Renderer:
                 obj.release()
         self._backgrounds.clear()
         self._actors.clear()
-        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program):
-            obj.release()
+        for obj in (self._shadow_vao, self._shadow_vbo, self.shadow_program, self.program, self._toon_program):
+            if obj is not None:
+                obj.release()
