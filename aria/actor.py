@@ -81,9 +81,7 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
     def problem(line: int, message: str) -> None:
         problems.append(Problem(doc.path, line, message))
 
-    for key in data:
-        if key not in _TOP_KEYS:
-            problem(doc.line_of(key), f"unknown field {key!r}")
+    problems += [Problem(doc.path, doc.line_of(key), f"unknown field {key!r}") for key in data if key not in _TOP_KEYS]
     extras = data.get("extra_channels", [])
     if not isinstance(extras, list) or not all(isinstance(e, str) and e for e in extras):
         problem(doc.line_of("extra_channels"), "extra_channels must be a list of names")

@@ -91,14 +91,18 @@ def read_vrm(path: str | Path) -> VrmAvatar:
     extensions = doc.get("extensions") or {}
     names = [n.name for n in model.nodes]
     targets = {i: model.meshes[n.mesh].target_names for i, n in enumerate(model.nodes) if n.mesh is not None}
-    if "VRMC_vrm" in extensions:
-        return _read_1(path, extensions, names, targets)
-    if "VRM" in extensions:
-        mesh_nodes = {}
-        for i, node in enumerate(model.nodes):
-            if node.mesh is not None:
-                mesh_nodes.setdefault(node.mesh, []).append(i)
-        return _read_0(path, extensions["VRM"], names, targets, mesh_nodes)
+    try:
+        if isinstance(extensions.get("VRMC_vrm"), dict):
+            return _read_1(path, extensions, names, targets)
+        if isinstance(extensions.get("VRM"), dict):
+            mesh_nodes: dict[int, list[int]] = {}
+            for i, node in enumerate(model.nodes):
+                if node.mesh is not None:
+                    mesh_nodes.setdefault(node.mesh, []).append(i)
+            return _read_0(path, extensions["VRM"], names, targets, mesh_nodes)
+    except (TypeError, AttributeError, ValueError, KeyError) as exc:
+        # a field of the wrong kind (a list for a table, a string for a number): the file is malformed
+        raise _fail(path, f"malformed VRM extension ({type(exc).__name__}: {exc})".splitlines()[0]) from None
     raise _fail(path, "not a VRM file (no VRMC_vrm or VRM extension)")
 
 

@@ -156,6 +156,9 @@ def import_vrm(path: str | Path, name: str, actors: str | Path = "actors") -> Pa
     path = Path(path)
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}", name):
         raise ValueError(f"{name!r}: an actor name is letters, digits, - and _ (up to 64)")
+    folder = Path(actors) / name
+    if (folder / "actor.toml").exists():
+        raise FileError.single(folder / "actor.toml", 0, "an actor of that name exists: choose another --name")
     avatar = read_vrm(path)
     if "head" not in avatar.bones:
         raise FileError.single(path, 0, "not a humanoid: no head bone (the face and the clips need one)")
@@ -163,7 +166,6 @@ def import_vrm(path: str | Path, name: str, actors: str | Path = "actors") -> Pa
     model_file = f"{name}.glb"
     text = f"# {name}: imported from {path.name} (VRM {avatar.version}) by aria import\n" + dumps(
         actor_table(avatar, model, name, model_file))
-    folder = Path(actors) / name
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(path, folder / model_file)
     template = PROJECT_ROOT / "actors" / TEMPLATE

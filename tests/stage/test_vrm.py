@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from aria.actor import load_actor
+from aria.errors import FileError
 from aria.expressions.library import ChannelSet
 from aria.expressions.vrm import Drive, Expression, ExpressionLayer
 from aria.stage.assets import build_asset, load_model
@@ -227,3 +228,24 @@ def test_an_imported_actor_sings_a_shipped_score(imported, tmp_path):
     column = show.actors[singer].rig.morph_targets.index(("mouth", "vrm_aa"))
     opened = [show.step(i / 10).poses[singer].morph_weights[column] for i in range(40)]
     assert max(opened) > 0.3 and min(opened) < 0.05       # the mouth opens and closes on the words
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda vrm: vrm["humanoid"].update(humanBones=[1, 2]), "malformed VRM extension"),
+    (lambda vrm: vrm["expressions"]["preset"]["aa"]["morphTargetBinds"][0].update(index=500),
+     "expression aa: morph target 500 does not exist"),
+])
+def test_a_malformed_vrm_is_one_line_and_imports_nothing(exported, tmp_path, change, message):
+    bad = rewrite_glb(exported, tmp_path / "bad.vrm", lambda doc: change(doc["extensions"]["VRMC_vrm"]))
+    problems = vrm_problems(bad)
+    assert len(problems) == 1 and message in problems[0].message and problems[0].line == 0
+    with pytest.raises(FileError) as caught:
+        import_vrm(bad, "bad", tmp_path / "actors")
+    assert str(caught.value.problems[0]).startswith(f"{bad}:0: ")
+    assert not (tmp_path / "actors" / "bad").exists()
+
+
+def test_import_refuses_to_overwrite_an_actor(exported, imported):
+    result = aria("import", str(exported), "--name", "gvrm", "--actors", str(imported.parent), cwd=imported.parent)
+    assert result.returncode == 1 and "an actor of that name exists" in result.stderr
+    assert load_actor(imported).name == "gvrm"
