@@ -18,6 +18,7 @@ MAX_CURVE_NUMBER = 1e6          # |any curve parameter| in an action file
 # -- files ---------------------------------------------------------------------
 MAX_TEXT_FILE_BYTES = 16 << 20   # actor, expression, action, performance, profile, clips files
 MAX_TOML_DEPTH = 32             # nested tables/arrays in a TOML file
+MAX_TEXTURE_SIDE = 2048         # pixels: a glTF image's longer side; larger ones are scaled down on loading
 MAX_MXL_UNCOMPRESSED = 32 << 20  # bytes a .mxl expands to, all members together (real scores: < 1 MiB)
 MAX_MUSICXML_BYTES = 32 << 20    # an uncompressed .musicxml/.xml file
 MUSICXML_PARSE_SECONDS = 20.0    # music21's parse of one score (real ones take under 1 s)

@@ -11,9 +11,8 @@ from typing import Any
 import numpy as np
 import pygltflib
 
+from aria.limits import MAX_TEXTURE_SIDE
 from aria.stage.gltf import Material, Toon
-
-MAX_TEXTURE = 2048      # larger images are scaled down: memory, and a CPU rasteriser's texture cache
 
 
 def _texture_image(gltf: pygltflib.GLTF2, info: Any) -> int | None:
@@ -81,10 +80,12 @@ def images(reader) -> tuple[np.ndarray, ...]:
                 data = base64.b64decode(image.uri.split(",", 1)[1])
             else:
                 data = (reader.path.parent / (image.uri or "")).read_bytes()
-            picture = Image.open(io.BytesIO(data)).convert("RGBA")
-        except (OSError, ValueError, IndexError, TypeError) as exc:
+            picture = Image.open(io.BytesIO(data))
+            picture.draft("RGB", (MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE))     # JPEG: decode at a smaller scale
+            if max(picture.size) > MAX_TEXTURE_SIDE:      # memory, and a CPU rasteriser's texture cache
+                picture.thumbnail((MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE))
+            picture = picture.convert("RGBA")
+        except Exception as exc:   # Pillow raises what its decoders raise (a decompression bomb too)
             raise reader.fail(f"image {i}: cannot read it ({type(exc).__name__})") from None
-        if max(picture.size) > MAX_TEXTURE:
-            picture.thumbnail((MAX_TEXTURE, MAX_TEXTURE))
         out.append(np.asarray(picture, dtype=np.uint8))
     return tuple(out)

@@ -107,3 +107,25 @@ def test_mtoon_shades_with_its_shade_colour(exported_giggio, tmp_path, plain_fac
     # toon: a hard terminator — few pixels halfway between lit skin and green shade
     lit = (image[..., 0] > 150) & (image[..., 1] > 120)
     assert lit.sum() > 0.1 * total
+
+
+def test_big_and_broken_images(exported_giggio, tmp_path):
+    from aria.limits import MAX_TEXTURE_SIDE
+    from aria.stage.gltf import GltfError
+
+    def wide(doc: dict, blob: bytearray) -> None:
+        out = io.BytesIO()
+        Image.new("RGB", (MAX_TEXTURE_SIDE * 2, 8), (200, 10, 10)).save(out, format="PNG")
+        doc["images"] = [{"bufferView": _view(doc, blob, out.getvalue()), "mimeType": "image/png"},
+                         {"bufferView": _view(doc, blob, b"not a picture"), "mimeType": "image/png"}]
+
+    big = rewrite_glb(exported_giggio, tmp_path / "big.vrm", wide)
+    with pytest.raises(GltfError, match=r"big\.vrm:0: image 1: cannot read it"):
+        load_model(big)
+
+    def only_wide(doc: dict, blob: bytearray) -> None:
+        wide(doc, blob)
+        doc["images"].pop()
+
+    image = load_model(rewrite_glb(exported_giggio, tmp_path / "wide.vrm", only_wide)).images[0]
+    assert image.shape == (4, MAX_TEXTURE_SIDE, 4) and tuple(image[2, 100]) == (200, 10, 10, 255)

@@ -249,3 +249,31 @@ def test_import_refuses_to_overwrite_an_actor(exported, imported):
     result = aria("import", str(exported), "--name", "gvrm", "--actors", str(imported.parent), cwd=imported.parent)
     assert result.returncode == 1 and "an actor of that name exists" in result.stderr
     assert load_actor(imported).name == "gvrm"
+
+
+def test_look_at_of_expression_type_drives_the_look_expressions(imported):
+    from dataclasses import replace as changed
+
+    from aria.stage.vrm import LookAt
+    from aria.stage.vrm_import import drives
+    avatar = read_vrm(imported / "gvrm.glb")
+    looks = {name: Expression(name, ()) for name in ("lookUp", "lookDown", "lookLeft", "lookRight")}
+    by_expression = changed(avatar, look_at=LookAt("expression", (0.0, 0.06, 0.0), avatar.look_at.degrees),
+                            expressions={**avatar.expressions, **looks})
+    table = {(d["channel"], d["side"]): d["expression"] for d in drives(by_expression)}
+    assert table[("eyes_vertical", "positive")] == "lookUp" and table[("eyes_vertical", "negative")] == "lookDown"
+    assert table[("eyes_horizontal", "positive")] == "lookLeft"
+    assert table[("eyes_horizontal", "negative")] == "lookRight"
+    assert not any(d["channel"].startswith("eyes_") for d in drives(avatar))     # bone type: the eye bones turn
+
+
+def test_vmc_sends_the_imported_humanoid_from_its_t_pose(imported):
+    from aria.broadcast.vmc import VmcSender
+    actor = load_actor(imported)
+    sender = VmcSender.for_actor(actor, "127.0.0.1", 9)
+    bones, root = sender.frame_bones(actor.rig.pose(np.zeros(len(actor.channels))))
+    rotations = {name: rotation for name, _, rotation in bones}
+    assert len(rotations) == 18 and root[0] == "root"
+    # the avatar rests in the T-pose: every bone sent as the identity
+    assert all(r == pytest.approx((0.0, 0.0, 0.0, 1.0), abs=1e-6) for r in rotations.values())
+    sender.close()
