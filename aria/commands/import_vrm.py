@@ -13,13 +13,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE.vrm")
     parser.add_argument("--name", required=True, help="the actor's name (its folder under --actors)")
     parser.add_argument("--actors", default="actors", metavar="DIR", help="where actor folders live (default actors/)")
+    parser.add_argument("--voice", default="tenor", choices=("tenor", "soprano", "baritone", "mezzo", "alto", "bass"),
+                        help="the singing voice's preset (default tenor; docs/voice.md)")
 
 
 def run(args: argparse.Namespace) -> int:
     from aria.stage.vrm import vrm_problems
     from aria.stage.vrm_import import import_vrm
     try:
-        folder = import_vrm(args.file, args.name, args.actors)
+        folder = import_vrm(args.file, args.name, args.actors, args.voice)
     except ValueError as exc:
         if hasattr(exc, "problems"):
             raise

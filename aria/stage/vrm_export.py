@@ -39,8 +39,7 @@ PRESET_VECTORS: dict[str, dict[str, float]] = {
     "relaxed": {"lid_left": 0.6, "lid_right": 0.6, "smile_left": 0.4, "smile_right": 0.4},
     "surprised": {"brow_left": 1.0, "brow_right": 1.0, "ahh": 0.4, "blink_left": -0.3, "blink_right": -0.3},
 }
-OVERRIDES = {"blink": {"overrideMouth": "none"}, "surprised": {"overrideBlink": "block"},
-             "happy": {"overrideBlink": "blend"}}
+OVERRIDES = {"surprised": {"overrideBlink": "block"}, "happy": {"overrideBlink": "blend"}}
 LICENCE_URL = "https://opensource.org/license/mit"
 
 

@@ -130,7 +130,7 @@ def spring_tables(avatar: VrmAvatar, model: GltfModel) -> list[dict]:
     return out
 
 
-def actor_table(avatar: VrmAvatar, model: GltfModel, name: str, model_file: str) -> dict:
+def actor_table(avatar: VrmAvatar, model: GltfModel, name: str, model_file: str, voice: str = "tenor") -> dict:
     nodes = rig_nodes(model, avatar.faces_minus_z)
     world = _rest_world(nodes)
     used = {d["expression"] for d in drives(avatar)}
@@ -143,14 +143,14 @@ def actor_table(avatar: VrmAvatar, model: GltfModel, name: str, model_file: str)
     springs = spring_tables(avatar, model)
     if springs:
         vrm["spring"] = springs
-    return {"name": name, "voice": "tenor", "expressions": "expressions.toml", "actions": "actions.txt",
+    return {"name": name, "voice": voice, "expressions": "expressions.toml", "actions": "actions.txt",
             "model": model_file, "animation_default": "idle", "clips_from": TEMPLATE, "extra_channels": [],
             "humanoid": dict(avatar.bones),
             "vrm": vrm,
             "node": nodes, "micro": micro_expressions(avatar, world)}
 
 
-def import_vrm(path: str | Path, name: str, actors: str | Path = "actors") -> Path:
+def import_vrm(path: str | Path, name: str, actors: str | Path = "actors", voice: str = "tenor") -> Path:
     """Make ``actors/NAME/`` from a VRM file; returns the folder. Nothing is
     written when the file cannot be used."""
     path = Path(path)
@@ -165,7 +165,7 @@ def import_vrm(path: str | Path, name: str, actors: str | Path = "actors") -> Pa
     model = load_model(path)
     model_file = f"{name}.glb"
     text = f"# {name}: imported from {path.name} (VRM {avatar.version}) by aria import\n" + dumps(
-        actor_table(avatar, model, name, model_file))
+        actor_table(avatar, model, name, model_file, voice))
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(path, folder / model_file)
     template = PROJECT_ROOT / "actors" / TEMPLATE

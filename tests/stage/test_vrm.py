@@ -39,7 +39,7 @@ def exported(exported_giggio) -> Path:
 @pytest.fixture(scope="module")
 def imported(exported: Path) -> Path:
     result = aria("import", str(exported), "--name", "gvrm", "--actors", str(exported.parent / "actors"),
-                  cwd=exported.parent)
+                  "--voice", "baritone", cwd=exported.parent)
     assert result.returncode == 0, result.stderr
     return exported.parent / "actors" / "gvrm"
 
@@ -122,7 +122,7 @@ def test_round_trip_shows_the_same_face(imported):
 def test_import_writes_a_living_actor(imported):
     actor = load_actor(imported)
     toml = (imported / "actor.toml").read_text()
-    assert 'clips_from = "giggio"' in toml and "[humanoid]" in toml
+    assert 'clips_from = "giggio"' in toml and "[humanoid]" in toml and actor.voice == "baritone"
     drives = {(d["channel"], d["expression"], d["side"]) for d in actor.data["vrm"]["drive"]}
     assert {("ahh", "aa", "positive"), ("smile_left", "sad", "negative"), ("blink_left", "blinkLeft", "positive"),
             ("brow_right", "angry", "negative"), ("lid_left", "relaxed", "positive")} <= drives
