@@ -14,13 +14,14 @@ from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
 from aria.expressions.rig import LIMIT_FIELDS, Limit, MicroExpression, Node, Rig
+from aria.expressions.vrm import parse_vrm_table
 from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument, reject_unknown_keys
 
 ACTOR_FILE = "actor.toml"
 
 _TOP_KEYS = {"name", "voice", "expressions", "actions", "model", "animation_default", "extra_channels",
-             "node", "micro", "limit", "clips", "singing"}
+             "node", "micro", "limit", "clips", "singing", "vrm", "humanoid", "clips_from"}
 _NODE_KEYS = {"name", "parent", "translation", "rotation", "scale"}
 _MICRO_KEYS = {"expression", "object", "translation", "rotation_x", "rotation_y", "rotation_z", "rotation",
                "scale", "morph", "index", "morph_target", "weight"}
@@ -81,9 +82,7 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
     def problem(line: int, message: str) -> None:
         problems.append(Problem(doc.path, line, message))
 
-    for key in data:
-        if key not in _TOP_KEYS:
-            problem(doc.line_of(key), f"unknown field {key!r}")
+    problems += [Problem(doc.path, doc.line_of(key), f"unknown field {key!r}") for key in data if key not in _TOP_KEYS]
     extras = data.get("extra_channels", [])
     if not isinstance(extras, list) or not all(isinstance(e, str) and e for e in extras):
         problem(doc.line_of("extra_channels"), "extra_channels must be a list of names")
@@ -147,10 +146,12 @@ def parse_rig(doc: TomlDocument) -> tuple[ChannelSet, Rig]:
         except ValueError as exc:
             problem(line, str(exc))
     limits = _parse_limits(doc, names, problem)
+    layer, vrm_problems = parse_vrm_table(doc, channels, frozenset(names))
+    problems += vrm_problems
     if problems:
         raise FileError(problems)
     try:
-        return channels, Rig(channels, tuple(nodes), tuple(micro), limits)
+        return channels, Rig(channels, tuple(nodes), tuple(micro), limits, layer)
     except ValueError as exc:
         raise FileError.single(doc.path, 1, str(exc)) from None
 

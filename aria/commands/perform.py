@@ -10,7 +10,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from aria.commands.arguments import BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, parse_size, writable_path
+from aria.commands.arguments import (BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, add_vmc_arguments, parse_size,
+                                     writable_path)
 
 if TYPE_CHECKING:
     from aria.performing.live import LiveOptions, LiveShow
@@ -35,8 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", type=PORT, default=2571, help="IFP port (default 2571; 0 picks a free one)")
     parser.add_argument("--bind", default="127.0.0.1", metavar="HOST", help="IFP address (default 127.0.0.1)")
     parser.add_argument("--users", type=Path, metavar="FILE", help="IFP users file (aria passwd): authentication on")
-    parser.add_argument("--vmc-out", metavar="HOST:PORT",
-                        help="send every actor's face as VMC blendshapes each frame (actor i to PORT + i)")
+    add_vmc_arguments(parser)
     parser.add_argument("--midi-out", metavar="PORT", help="send the accompaniment to this MIDI output port")
     parser.add_argument("--no-audio", action="store_true", help="no live FluidSynth sound")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
@@ -91,14 +91,7 @@ def _options(args: argparse.Namespace) -> "tuple[LiveOptions | None, int]":
     if args.attract is not None and not args.attract.is_file():
         print(f"{args.attract}:0: no such log file", file=sys.stderr)
         return None, 1
-    vmc = None
-    if args.vmc_out:
-        from aria.broadcast.vmc import parse_target
-        try:
-            vmc = parse_target(args.vmc_out)
-        except ValueError as exc:
-            print(f"aria perform: --vmc-out {exc}", file=sys.stderr)
-            return None, 2
+    vmc = args.vmc_out
     if args.ifp:
         from aria.ifp.server import check_bind
         try:

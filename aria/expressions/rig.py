@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aria.expressions.library import ChannelSet
+from aria.expressions.vrm import ExpressionLayer
 from aria.expressions.transforms import (compose, quaternion_matrix, rotation_vector,
                                          rotation_x, rotation_y, rotation_z)
 
@@ -98,8 +99,10 @@ class Rig:
     """A compiled rig: the node tree plus the micro-expressions of every channel."""
 
     def __init__(self, channels: ChannelSet, nodes: tuple[Node, ...], micro: tuple[MicroExpression, ...],
-                 limits: tuple[Limit, ...] = ()):
+                 limits: tuple[Limit, ...] = (), expression_layer: ExpressionLayer | None = None):
         self.channels = channels
+        # a VRM avatar's expressions (aria.expressions.vrm): morph weights after the micro-expressions' own
+        self.expression_layer = expression_layer
         self.nodes = _topological(nodes)
         self.node_names = tuple(n.name for n in self.nodes)
         index = {n: i for i, n in enumerate(self.node_names)}
@@ -147,7 +150,7 @@ class Rig:
                                      f"for {len(idx)} indices")
                 morphs.setdefault(m.object, []).append((c, disp, idx))
         self._linear = linear.reshape(len(channels), count * _FIELDS)
-        self.morph_targets = tuple(targets)
+        self.morph_targets = tuple(targets) + (expression_layer.morph_targets if expression_layer else ())
         self._targets = np.array(target_matrix).T if targets else np.zeros((len(channels), 0))
         self._morphs = morphs
         self.limits = tuple(limits)
@@ -210,6 +213,8 @@ class Rig:
         weights = v @ self._targets
         for column, low, high in self._weight_limits:
             weights[..., column] = np.clip(weights[..., column], low, high)
+        if self.expression_layer is not None:
+            weights = np.concatenate([weights, self.expression_layer.morph_weights(v)], axis=-1)
         return RigPose(self.node_names, local, world, self.morph_targets, weights, displacements)
 
 

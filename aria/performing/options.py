@@ -27,6 +27,7 @@ class LiveOptions:
     ifp_bind: str = "127.0.0.1"
     users: Path | None = None
     vmc_out: tuple[str, int] | None = None
+    vmc_profile: str = "bundled"       # VMC packing: OSC bundles or one datagram per message
     midi_out: str | None = None
     audio: bool = True                 # FluidSynth live audio when there is no --midi-out
     voices: bool = True                # the singers' voices through their own audio player
@@ -48,7 +49,8 @@ class LiveOptions:
         return cls(size=args.size, fullscreen=args.fullscreen or (args.kiosk and not args.windowed),
                    frames=args.frames, seconds=args.seconds, seed=args.seed, start_bar=args.start_bar,
                    camera=args.camera, record=args.record, ifp=args.ifp, ifp_port=args.port,
-                   ifp_bind=args.bind, users=args.users, vmc_out=vmc_out, midi_out=args.midi_out,
+                   ifp_bind=args.bind, users=args.users, vmc_out=vmc_out,
+                   vmc_profile=getattr(args, "vmc_profile", "bundled"), midi_out=args.midi_out,
                    audio=not args.no_audio, soundfont=args.soundfont, console=not args.no_console,
                    hud=not args.no_hud, vsync=not args.no_vsync, kiosk=args.kiosk, idle=args.idle,
                    attract=args.attract, unlock=args.unlock, kiosk_profile=kiosk_profile)

@@ -167,14 +167,15 @@ class IfpService:
 class VmcOut:
     """Each actor's frames to a VMC receiver, one port per actor from ``port``."""
 
-    def __init__(self, host: str, port: int):
-        self.host, self.port = host, port
+    def __init__(self, host: str, port: int, profile: str = "bundled"):
+        self.host, self.port, self.profile = host, port, profile
         self.senders: "list[VmcSender]" = []
 
     def start(self, live: LiveShow) -> None:
         from aria.broadcast.vmc import VmcSender
         actors = live.production.actors
-        self.senders = [VmcSender(self.host, self.port + i, actor.channels) for i, actor in enumerate(actors)]
+        self.senders = [VmcSender.for_actor(actor, self.host, self.port + i, self.profile)
+                        for i, actor in enumerate(actors)]
         live.say("VMC out: " + ", ".join(f"{a.name} → {self.host}:{self.port + i}" for i, a in enumerate(actors)))
         live.frame_outputs.append(self.send)
 
@@ -202,7 +203,7 @@ def parts_for(options: LiveOptions, live: LiveShow) -> list[LivePart]:
     if options.ifp:
         parts.append(IfpService(options.ifp_bind, options.ifp_port, options.users))
     if options.vmc_out is not None:
-        parts.append(VmcOut(*options.vmc_out))
+        parts.append(VmcOut(*options.vmc_out, options.vmc_profile))
     return parts
 
 

@@ -265,7 +265,7 @@ def load_actor_clips(actor: ActorDefinition) -> dict[str, Clip]:
     animations, then its clips file (``clips = "…"`` in actor.toml, default
     ``clips.toml`` when present), which wins on equal names."""
     from aria.stage.assets import load_model
-    clips: dict[str, Clip] = {}
+    clips: dict[str, Clip] = retargeted_clips(actor) if actor.data.get("clips_from") else {}
     if actor.model_path is not None and actor.model_path.exists():
         clips.update(clips_from_gltf(load_model(actor.model_path), actor.rig))
     named = actor.data.get("clips")
@@ -278,6 +278,21 @@ def load_actor_clips(actor: ActorDefinition) -> dict[str, Clip]:
         warnings.warn(f"{actor.folder / 'actor.toml'}: clips file {named!r} does not exist; "
                       f"only the model's clips are available", stacklevel=2)
     return clips
+
+
+def retargeted_clips(actor: ActorDefinition) -> dict[str, Clip]:
+    """``clips_from = "ACTOR"`` with a ``[humanoid]`` table: that actor's clips
+    on this one's humanoid bones (aria.stage.retarget)."""
+    from aria.actor import load_actor
+    from aria.stage.retarget import Retargeter
+    from aria.stage.vrm import SHIPPED_BONES
+    source = load_actor(str(actor.data["clips_from"]))
+    bones = source.data.get("humanoid") or {bone: node for node, bone in SHIPPED_BONES.items()}
+    target_bones = actor.data.get("humanoid")
+    if not isinstance(target_bones, dict):
+        raise FileError.single(actor.folder / "actor.toml", 0, "clips_from needs a [humanoid] table (bone = node)")
+    retarget = Retargeter(source.rig, bones, actor.rig, target_bones)
+    return {name: retarget.clip(clip) for name, clip in load_actor_clips(source).items()}
 
 
 # ---------------------------------------------------------------------------
@@ -391,15 +406,21 @@ class ClipPlayer:
 
     def __init__(self) -> None:
         self._actors: dict[str, _ActorClips] = {}
+        self._springs: dict = {}       # actor → aria.stage.springs.SpringPass (runtime state)
         self._pending: list[tuple[float | None, str, str, float]] = []
         self._lock = threading.Lock()
         self._time = -math.inf
 
-    def add_actor(self, name: str, rig: Rig, clips: dict[str, Clip], default: str | None = None) -> None:
+    def add_actor(self, name: str, rig: Rig, clips: dict[str, Clip], default: str | None = None,
+                  springs: tuple = ()) -> None:
         """Register an actor's clips; its ``default`` clip (actor.toml
         ``animation_default``) starts at the next frame and returns after
-        every clip that plays once."""
+        every clip that plays once. ``springs``: spring-bone chains
+        (aria.stage.springs.Chain) that follow the clips."""
         state = _ActorClips(rig, dict(clips), default)
+        if springs:
+            from aria.stage.springs import SpringPass
+            self._springs[name] = SpringPass(rig, tuple(springs))
         with self._lock:
             self._actors[name] = state
             if state.default is not None:
@@ -463,7 +484,13 @@ class ClipPlayer:
         self._time = t
 
     def pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
-        """The rig pose with the actor's clips applied (see the module docs)."""
+        """The rig pose with the actor's clips applied (see the module docs),
+        then its spring bones."""
+        posed = self._clip_pose(actor, t, pose)
+        springs = self._springs.get(actor)
+        return springs.apply(posed, t) if springs is not None else posed
+
+    def _clip_pose(self, actor: str, t: float, pose: RigPose) -> RigPose:
         state = self._actors.get(actor)
         if state is None:
             return pose

@@ -40,8 +40,11 @@ class _GpuMesh:
     outline_vao: moderngl.VertexArray | None = None
     vertices: np.ndarray | None = None       # what the vertex buffer holds (stage space)
     posed: bool = False               # the vertex buffer holds the actor's current pose
+    textured: object = None           # aria.stage.toon.TexturedParts: textured / MToon triangles
 
     def release(self) -> None:
+        if self.textured is not None:
+            self.textured.release()
         for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic, self.static, self.index):
             if obj is not None:
                 obj.release()
@@ -81,6 +84,7 @@ class Renderer:
         self._actors: dict[str, _GpuActor] = {}
         self._scenery: _GpuActor | None = None
         self._backgrounds: dict[tuple, tuple] = {}
+        self._toon_program: moderngl.Program | None = None    # made when a textured material comes
         if scenery:
             half = max([abs(pl.x) for pl in layout.placements.values()] or [0.0])
             self._open_floor = open_floor(half)
@@ -126,12 +130,13 @@ class Renderer:
     def _upload_mesh(self, asset: ActorAsset, outline: bool = True) -> _GpuMesh:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
         static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
-        index = self.ctx.buffer(asset.indices.astype("u4").tobytes())
+        # every triangle may be textured (drawn by aria.stage.toon): GL buffers cannot be empty
+        index = self.ctx.buffer(asset.indices.astype("u4").tobytes() or bytes(12))
         vaos = {name: self.ctx.vertex_array(program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
         ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()}
-        mesh = _GpuMesh(asset, dynamic, static, index, vaos)
+        mesh = _GpuMesh(asset, dynamic, static, index, vaos, textured=self._textured_parts(asset, dynamic, static))
         if outline:
             mesh.edges = edge_table(asset.indices)
             mesh.outline = self.ctx.buffer(reserve=max(8, mesh.edges.vertices.nbytes), dynamic=True)
@@ -140,6 +145,14 @@ class Renderer:
                 (static, "3f 3f", "in_color", "in_material"),
             ], index_buffer=mesh.outline, index_element_size=4)
         return mesh
+
+    def _textured_parts(self, asset: ActorAsset, dynamic: moderngl.Buffer, static: moderngl.Buffer) -> object:
+        if not asset.batches:
+            return None
+        from aria.stage.toon import TexturedParts, textured_program
+        if self._toon_program is None:
+            self._toon_program = textured_program(self.ctx, self.layout.lights, self._set_program_lights)
+        return TexturedParts(self.ctx, self._toon_program, asset, dynamic, static)
 
     def _upload(self, asset: ActorAsset, placement: Placement, far: ActorAsset | None = None,
                 outline: bool = True) -> _GpuActor:
@@ -217,7 +230,9 @@ class Renderer:
         size = fbo.size
         view_proj = camera.view_projection(size[0] / size[1]).T.astype("f4").tobytes()
         eye = tuple(float(v) for v in camera.eye)
-        for program in self.programs.values():
+        for program in (*self.programs.values(), self._toon_program):
+            if program is None:
+                continue
             program["view_proj"].write(view_proj)
             if "eye" in program:
                 program["eye"].value = eye
@@ -325,6 +340,8 @@ class Renderer:
             self.ctx.disable(moderngl.CULL_FACE)
         if total > one:
             mesh.vaos[two_program].render(moderngl.TRIANGLES, vertices=total - one, first=one)
+        if mesh.textured is not None:
+            mesh.textured.render()
 
     def release(self) -> None:
         for gpu in list(self._actors.values()) + ([self._scenery] if self._scenery else []):
@@ -336,6 +353,6 @@ class Renderer:
         self._backgrounds.clear()
         self._actors.clear()
         self.shadows.release()
-        for program in self.programs.values():
-            program.release()
-
+        for program in (*self.programs.values(), self._toon_program):
+            if program is not None:
+                program.release()
