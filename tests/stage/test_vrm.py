@@ -227,7 +227,11 @@ def test_an_imported_actor_sings_a_shipped_score(imported, tmp_path):
     singer = [a.name for a in show.actors].index("gvrm")
     column = show.actors[singer].rig.morph_targets.index(("mouth", "vrm_aa"))
     opened = [show.step(i / 10).poses[singer].morph_weights[column] for i in range(40)]
-    assert max(opened) > 0.3 and min(opened) < 0.05       # the mouth opens and closes on the words
+    # the mouth opens on the words and falls back between them at least to the
+    # happy face's own opening (the score cues feliz at 0.9 from bar 6: an open smile)
+    actor = show.actors[singer]
+    smile_opening = actor.expressions["feliz"].vector(actor.channels)[actor.channels.index("ahh")] * 0.9
+    assert max(opened) > 0.3 and min(opened) <= smile_opening + 0.01 and max(opened) - min(opened) > 0.3, opened
 
 
 @pytest.mark.parametrize("change, message", [
