@@ -188,7 +188,7 @@ MAX_FUNCTION_LINES = 80
 ARGUMENT_TABLES = {"add_arguments"}
 # Other helpers' branches bring these under the limit; the lead removes each
 # entry when that branch is merged (wt17v: stage/gltf.py, wt14: conductor/simulate.py).
-KNOWN_LONG = {("aria/stage/gltf.py", "_model"), ("aria/intelligence/conductor/simulate.py", "camera_take")}
+KNOWN_LONG = {("aria/intelligence/conductor/simulate.py", "camera_take")}
 
 
 def long_functions(root: Path = PACKAGE) -> list[tuple[str, str, int]]:

@@ -37,9 +37,17 @@ def humanoid_of(actor) -> dict[str, str]:
     return {bone: node for bone, node in bones.items() if node in actor.rig.node_names}
 
 
-def _mirror_quaternion(m: np.ndarray) -> tuple[float, float, float, float]:
-    from aria.broadcast.vmc import vmc_quaternion
-    return vmc_quaternion(m)
+def vmc_quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    """A rotation matrix in our space to a VMC (Unity) quaternion x, y, z, w."""
+    m = rotation
+    w = np.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
+    x = np.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2.0
+    y = np.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2.0
+    z = np.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2.0
+    x = np.copysign(x, m[2, 1] - m[1, 2])
+    y = np.copysign(y, m[0, 2] - m[2, 0])
+    z = np.copysign(z, m[1, 0] - m[0, 1])
+    return float(x), float(-y), float(-z), float(w)
 
 
 class Skeleton:
@@ -87,13 +95,13 @@ class Skeleton:
                 inverse = rotations[parent].T
                 local, offset = inverse @ rotations[bone], inverse @ (here - pose.world[self.index[parent]][:3, 3])
             out.append((unity_name(bone), (-float(offset[0]), float(offset[1]), float(offset[2])),
-                        _mirror_quaternion(local)))
+                        vmc_quaternion(local)))
         return out
 
     def root(self, pose) -> tuple[str, tuple[float, float, float], tuple[float, float, float, float]]:
         world = pose.world[self.root_node]
         return ("root", (-float(world[0, 3]), float(world[1, 3]), float(world[2, 3])),
-                _mirror_quaternion(_rotation(world)))
+                vmc_quaternion(_rotation(world)))
 
 
 def _rotation(m: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from pythonosc.osc_message_builder import OscMessageBuilder
 
+from aria.broadcast.bones import humanoid_of, vmc_quaternion
 from aria.expressions.library import ChannelSet
 
 MAX_DATAGRAM = 1200
@@ -116,19 +117,6 @@ def blendshapes(channels: ChannelSet, vector: np.ndarray, names: str = "both") -
     return {shape: min(1.0, max(0.0, fn(values))) for table in tables for shape, fn in table.items()}
 
 
-def vmc_quaternion(rotation: np.ndarray) -> tuple[float, float, float, float]:
-    """A rotation matrix in our space to a VMC (Unity) quaternion x, y, z, w."""
-    m = rotation
-    w = np.sqrt(max(0.0, 1.0 + m[0, 0] + m[1, 1] + m[2, 2])) / 2.0
-    x = np.sqrt(max(0.0, 1.0 + m[0, 0] - m[1, 1] - m[2, 2])) / 2.0
-    y = np.sqrt(max(0.0, 1.0 - m[0, 0] + m[1, 1] - m[2, 2])) / 2.0
-    z = np.sqrt(max(0.0, 1.0 - m[0, 0] - m[1, 1] + m[2, 2])) / 2.0
-    x = np.copysign(x, m[2, 1] - m[1, 2])
-    y = np.copysign(y, m[0, 2] - m[2, 0])
-    z = np.copysign(z, m[1, 0] - m[0, 1])
-    return float(x), float(-y), float(-z), float(w)
-
-
 def _message(address: str, *args: object) -> bytes:
     builder = OscMessageBuilder(address=address)
     for arg in args:
@@ -196,7 +184,6 @@ class VmcSender:
     @classmethod
     def for_actor(cls, actor, host: str, port: int, profile: str = "bundled") -> "VmcSender":
         """A sender with the actor's humanoid bones (aria.actor.ActorDefinition)."""
-        from aria.broadcast.bones import humanoid_of
         return cls(host, port, actor.channels, bones=humanoid_of(actor), rig=actor.rig, profile=profile)
 
     def head_rotation(self, pose) -> tuple[float, float, float, float] | None:

@@ -23,6 +23,7 @@ import numpy as np
 import pygltflib
 
 from aria.errors import FileError
+from aria.stage.gltf_materials import Material, images, materials
 
 _COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 _SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
@@ -66,35 +67,6 @@ class Primitive:
     double_sided: bool = False         # the material's doubleSided: draw back faces too
     uvs: np.ndarray | None = None      # (n, 2) float32 TEXCOORD_0
     material: int | None = None        # index into GltfModel.materials
-
-
-@dataclass(frozen=True)
-class Toon:
-    """MToon-like shading (VRMC_materials_mtoon, or a VRM 0.x MToon material)."""
-
-    shade_color: tuple[float, float, float] = (0.6, 0.6, 0.7)
-    shading_shift: float = 0.0         # −1 … 1: where the lit side turns to shade
-    shading_toony: float = 0.9         # 0 smooth … 1 a hard edge
-    rim_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    rim_power: float = 5.0
-
-
-@dataclass(frozen=True)
-class Material:
-    """What the textured program draws (aria.stage.toon); texture numbers index GltfModel.images."""
-
-    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    base_texture: int | None = None
-    normal_texture: int | None = None
-    normal_scale: float = 1.0
-    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    emissive_texture: int | None = None
-    toon: Toon | None = None
-
-    @property
-    def textured(self) -> bool:
-        return self.toon is not None or any(t is not None for t in (self.base_texture, self.normal_texture,
-                                                                    self.emissive_texture))
 
 
 @dataclass(frozen=True)
@@ -388,7 +360,6 @@ def _model(path: Path, gltf: pygltflib.GLTF2, reader: _Reader) -> GltfModel:
     meshes = tuple(_mesh(reader, mesh, m) for m, mesh in enumerate(gltf.meshes))
     skins = tuple(_skin(reader, skin, k, len(nodes)) for k, skin in enumerate(gltf.skins))
     animations = tuple(_animation(reader, anim, a, len(nodes)) for a, anim in enumerate(gltf.animations))
-    from aria.stage.gltf_materials import images, materials
     return GltfModel(path, nodes, meshes, skins, animations, order, materials(gltf), images(reader))
 
 

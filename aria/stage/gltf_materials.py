@@ -6,13 +6,42 @@ from __future__ import annotations
 
 import base64
 import io
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pygltflib
 
 from aria.limits import MAX_TEXTURE_SIDE
-from aria.stage.gltf import Material, Toon
+
+
+@dataclass(frozen=True)
+class Toon:
+    """MToon-like shading (VRMC_materials_mtoon, or a VRM 0.x MToon material)."""
+
+    shade_color: tuple[float, float, float] = (0.6, 0.6, 0.7)
+    shading_shift: float = 0.0         # −1 … 1: where the lit side turns to shade
+    shading_toony: float = 0.9         # 0 smooth … 1 a hard edge
+    rim_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rim_power: float = 5.0
+
+
+@dataclass(frozen=True)
+class Material:
+    """What the textured program draws (aria.stage.toon); texture numbers index GltfModel.images."""
+
+    base_color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    base_texture: int | None = None
+    normal_texture: int | None = None
+    normal_scale: float = 1.0
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    emissive_texture: int | None = None
+    toon: Toon | None = None
+
+    @property
+    def textured(self) -> bool:
+        return self.toon is not None or any(t is not None for t in (self.base_texture, self.normal_texture,
+                                                                    self.emissive_texture))
 
 
 def _texture_image(gltf: pygltflib.GLTF2, info: Any) -> int | None:

@@ -13,7 +13,7 @@ import numpy as np
 
 from aria.expressions.rig import Rig
 from aria.expressions.transforms import align, quaternion_matrix
-from aria.stage.clips import Clip, Track, matrix_quaternion
+from aria.stage.tracks import Clip, Track, matrix_quaternion
 
 SAMPLE_RATE = 30.0      # keys per second of a retargeted clip
 # the bone whose direction (from this bone to it) aligns each bone's rest pose

@@ -21,7 +21,7 @@ import numpy as np
 from aria.errors import FileError
 from aria.expressions.transforms import quaternion_matrix
 from aria.paths import PROJECT_ROOT
-from aria.stage.clips import matrix_quaternion
+from aria.stage.tracks import matrix_quaternion
 from aria.stage.assets import load_model
 from aria.stage.gltf import GltfModel
 from aria.stage.vrm import VrmAvatar, read_vrm
