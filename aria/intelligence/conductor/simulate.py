@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aria.intelligence.conductor.pattern import meter_beats, stroke_shape
+
 # Horizontal position (fraction of the width) of each beat's ictus in a bar.
 PATTERNS: dict[str, tuple[float, ...]] = {
     "2/4": (0.0, 0.35),
@@ -136,15 +138,6 @@ def simulate(c: Conducting) -> Performance:
 
 
 # -- camera-like human conducting ---------------------------------------------
-# How high the stroke into each beat of a bar starts, as a fraction of the
-# bar's largest (the downbeat falls from the top of the pattern, the beats
-# inside the bar from a smaller rebound), per number of beats shown.
-APEX_SHAPES: dict[int, tuple[float, ...]] = {
-    2: (1.0, 0.6),
-    3: (1.0, 0.55, 0.65),
-    4: (1.0, 0.5, 0.55, 0.7),
-    6: (1.0, 0.45, 0.45, 0.6, 0.45, 0.55),
-}
 
 
 @dataclass
@@ -164,6 +157,7 @@ class HumanConducting:
     noise: float = 0.003           # tracker jitter, frame fractions
     dropout: float = 0.03          # frames lost one by one
     burst: float = 0.4             # longest run of lost frames (the tracker lost the hand), seconds
+    shape: tuple[float, ...] | None = None   # the falls of a bar's beats (None: STROKE_SHAPES)
     normalise: str = "frame"       # frame (0..1, y down) | bbox (a box that grows, as a recorder does) | pixels
     seed: int = 0
 
@@ -187,81 +181,104 @@ def camera_take(h: HumanConducting):
     in frame fractions, pixels or a growing bounding box.
 
     What makes it human: stroke sizes that wander over ``amplitude`` (2–3×
-    within a take) and follow the bar's shape (:data:`APEX_SHAPES`), a
+    within a take) and follow the bar's shape (:data:`~aria.intelligence.conductor.pattern.STROKE_SHAPES`), a
     sharp rebound off each ictus that sometimes dips again before the next
     stroke (``rebound``), ictus timing jitter and rubato, a hand that drifts
     across the frame, and frames lost singly or in bursts. SIMULATED: never
     a substitute for the real takes."""
-    from aria.intelligence.conductor.takes import Take, meter_beats
+    from aria.intelligence.conductor.takes import Take
     rng = np.random.default_rng(h.seed)
     per_bar = meter_beats(h.meter)
-    shape = APEX_SHAPES.get(per_bar, APEX_SHAPES[4])
     n = h.bars * per_bar
-    base = 60.0 / h.bpm
-    periods = base * (1.0 + h.rubato * _smooth_walk(rng, n, 16.0))
+    periods = 60.0 / h.bpm * (1.0 + h.rubato * _smooth_walk(rng, n, 16.0))
     ictus = 1.2 + np.concatenate(([0.0], np.cumsum(periods[:-1]))) + rng.normal(0.0, h.jitter, n)
     ictus = np.maximum.accumulate(ictus + np.arange(n) * 1e-6)
+    strokes = _strokes(h, rng, n)
+    end = ictus[-1] + 0.6
+    count = int(math.ceil(end * h.fps))
+    t = np.arange(0.0, end, 1.0 / h.fps) + rng.normal(0.0, 0.002, count)[:count]
+    t = np.sort(t[t >= 0.0])
+    x, y = _hand_path(h, t, ictus, periods, strokes)
+    t, xy = _camera_view(h, rng, t, x, y, ictus[0], end)
+    return Take(name=f"sim {h.meter} {h.bpm:g} BPM {h.normalise}", t=t, xy=xy, beats=tuple(float(b) for b in ictus),
+                meter=h.meter, source="SIMULATED by aria.intelligence.conductor.simulate.camera_take",
+                notes=h.as_dict())
+
+
+def _strokes(h: HumanConducting, rng: np.random.Generator, n: int) -> dict[str, np.ndarray]:
+    """Each beat's stroke: how far it falls (the take's wandering size
+    times the bar's shape, :data:`~aria.intelligence.conductor.pattern.STROKE_SHAPES`), where its bottom is,
+    where in the beat the rebound turns into the fall, how deep the rebound
+    dips again."""
+    per_bar = meter_beats(h.meter)
+    shape = h.shape or stroke_shape(per_bar)
     size = h.stroke * np.exp(0.5 * math.log(max(h.amplitude, 1.0)) * _smooth_walk(rng, n, 12.0))
     fall = np.array([size[k] * shape[k % per_bar] * rng.uniform(0.85, 1.15) for k in range(n)])
     bottom = rng.normal(0.0, 0.02, n) * size      # the bottoms wander a little too
-    apex = bottom + fall                          # the stroke into beat k starts at apex[k]
-    apex_at = rng.uniform(0.35, 0.5, n)           # where in the beat the rebound turns into the fall
+    apex_at = rng.uniform(0.35, 0.5, n)
     dips = rng.uniform(0.0, h.rebound, n) * (rng.uniform(0, 1, n) < 0.5)
-    xs = np.array([PATTERNS.get(h.meter, PATTERNS["4/4"])[k % len(PATTERNS.get(h.meter, PATTERNS["4/4"]))]
-                   for k in range(n)]) * 0.35
-    end = ictus[-1] + 0.6
-    t = np.arange(0.0, end, 1.0 / h.fps) + rng.normal(0.0, 0.002, int(math.ceil(end * h.fps)))[: int(math.ceil(end * h.fps))]
-    t = np.sort(t[t >= 0.0])
+    return {"fall": fall, "bottom": bottom, "apex": bottom + fall, "apex_at": apex_at, "dips": dips}
+
+
+def _hand_path(h: HumanConducting, t: np.ndarray, ictus: np.ndarray, periods: np.ndarray,
+               strokes: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The hand in metres (x right, y up) at the times ``t``: at rest, a
+    preparation falling into the first ictus, then one stroke per beat, a
+    quick rebound (sometimes dipping again) and a fall into the next ictus
+    (the stroke into beat k starts at ``apex[k]``)."""
+    fall, bottom, apex, apex_at, dips = (strokes[k] for k in ("fall", "bottom", "apex", "apex_at", "dips"))
+    n = ictus.size
+    pattern = PATTERNS.get(h.meter, PATTERNS["4/4"])
+    xs = np.array([pattern[k % len(pattern)] for k in range(n)]) * 0.35
     y = np.full_like(t, float(apex[0]))
     x = np.zeros_like(t)
     # before the first ictus: at rest at the top, then the preparation falls into it
     start = ictus[0] - periods[0]
     prep = (t >= start) & (t < ictus[0])
-    u = (t[prep] - start) / periods[0]
-    y[t < start] = apex[0]
-    y[prep] = apex[0] - (apex[0] - bottom[0]) * u ** 1.6
+    y[prep] = apex[0] - (apex[0] - bottom[0]) * ((t[prep] - start) / periods[0]) ** 1.6
     for k in range(1, n):
-        a, b = ictus[k - 1], ictus[k]
-        sel = (t >= a) & (t < b)
-        phase = (t[sel] - a) / (b - a)
-        turn = apex_at[k]
-        up = phase < turn
-        ru = phase[up] / turn
+        sel = (t >= ictus[k - 1]) & (t < ictus[k])
+        phase = (t[sel] - ictus[k - 1]) / (ictus[k] - ictus[k - 1])
+        up = phase < apex_at[k]
+        ru = phase[up] / apex_at[k]
         rise = bottom[k - 1] + (apex[k] - bottom[k - 1]) * np.sin(0.5 * math.pi * ru) ** 0.8
         rise -= dips[k] * fall[k] * np.sin(math.pi * ru) ** 2 * (ru > 0.3)   # the dip after the rebound
-        fu = (phase[~up] - turn) / (1.0 - turn)
-        descent = apex[k] - (apex[k] - bottom[k]) * fu ** 1.6
+        descent = apex[k] - (apex[k] - bottom[k]) * ((phase[~up] - apex_at[k]) / (1.0 - apex_at[k])) ** 1.6
         y[sel] = np.concatenate((rise, descent))
         x[sel] = xs[k - 1] + (xs[k] - xs[k - 1]) * 0.5 * (1 - np.cos(math.pi * phase))
     last = t >= ictus[-1]
     y[last] = bottom[-1] + 0.3 * fall[-1] * np.minimum(1.0, (t[last] - ictus[-1]) / 0.3)
     x[last] = xs[-1]
-    # the body: the hand's centre drifts across the frame and leans in and out
+    return x, y
+
+
+def _camera_view(h: HumanConducting, rng: np.random.Generator, t: np.ndarray, x: np.ndarray, y: np.ndarray,
+                 first: float, end: float) -> tuple[np.ndarray, np.ndarray]:
+    """What the tracker reports of the hand (x, y in metres): the body
+    drifting and leaning, a pinhole camera, jitter, frames lost singly and
+    in bursts (from the ``first`` ictus to the ``end``), in the take's
+    units. Returns the times kept and (n, 2) image positions, y down."""
     seconds = t / 8.0
     p = rng.uniform(0, 2 * math.pi, 3)
     cx = h.drift * np.sin(2 * math.pi * seconds / 1.7 + p[0])
     cy = 0.5 * h.drift * np.sin(2 * math.pi * seconds / 2.3 + p[1])
     depth = 2.5 + 0.15 * np.sin(2 * math.pi * seconds / 1.3 + p[2])
     focal = 1.2                                # frame widths per metre at 1 m (a 45° webcam)
-    u_img = 0.5 + cx + focal * x / depth
-    v_img = 0.45 + cy - focal * (y - 0.5 * h.stroke) / depth * (4.0 / 3.0)   # 4:3 frame, y down
-    u_img += rng.normal(0.0, h.noise, t.size)
-    v_img += rng.normal(0.0, h.noise, t.size)
+    u_img = 0.5 + cx + focal * x / depth + rng.normal(0.0, h.noise, t.size)
+    v_img = (0.45 + cy - focal * (y - 0.5 * h.stroke) / depth * (4.0 / 3.0)   # 4:3 frame, y down
+             + rng.normal(0.0, h.noise, t.size))
     keep = rng.uniform(0, 1, t.size) >= h.dropout
     if h.burst > 0:
-        for s in rng.uniform(ictus[0], end, max(1, int(end // 10))):
+        for s in rng.uniform(first, end, max(1, int(end // 10))):
             keep &= ~((t >= s) & (t < s + rng.uniform(0.3, 1.0) * h.burst))
-    t, u_img, v_img = t[keep], u_img[keep], v_img[keep]
-    xy = np.stack([u_img, v_img], axis=1)
+    xy = np.stack([u_img[keep], v_img[keep]], axis=1)
     if h.normalise == "pixels":
         xy = xy * np.array([640.0, 640.0 * 3.0 / 4.0])
     elif h.normalise == "bbox":
         xy = growing_box(xy)
     elif h.normalise != "frame":
         raise ValueError(f"normalise must be frame, bbox or pixels, got {h.normalise!r}")
-    return Take(name=f"sim {h.meter} {h.bpm:g} BPM {h.normalise}", t=t, xy=xy, beats=tuple(float(b) for b in ictus),
-                meter=h.meter, source="SIMULATED by aria.intelligence.conductor.simulate.camera_take",
-                notes=h.as_dict())
+    return t[keep], xy
 
 
 def growing_box(xy: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ import numpy as np
 
 from aria.errors import FileError
 from aria.intelligence.conductor.fmeasure import match_beats
+from aria.intelligence.conductor.pattern import meter_beats
 
 
 @dataclass(frozen=True)
@@ -51,17 +52,6 @@ class Take:
     @property
     def beats_per_bar(self) -> int:
         return meter_beats(self.meter)
-
-
-def meter_beats(meter: str) -> int:
-    """Beats a conductor shows per bar: 2/4 → 2, 3/4 → 3, 6/8 → 6."""
-    try:
-        top = int(str(meter).split("/")[0])
-    except ValueError:
-        raise ValueError(f"meter must look like 3/4, got {meter!r}") from None
-    if top < 1:
-        raise ValueError(f"meter must look like 3/4, got {meter!r}")
-    return top
 
 
 def read_tutor_csv(path: str | Path, fps: float = 30.0) -> Take:
