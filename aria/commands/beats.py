@@ -10,6 +10,7 @@ import time
 
 from aria.commands.arguments import FINITE, SECONDS, bounded, same_file, writable_file
 from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
+from aria.intelligence.conductor.pattern import meter_beats
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.log import LogWriter, replay
@@ -27,6 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--profile", metavar="FILE", help="device profile (devices/*.toml)")
     parser.add_argument("--anticipation", type=bounded(float, *ANTICIPATION_RANGE), metavar="S",
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
+    parser.add_argument("--meter", type=_meter, metavar="N/D",
+                        help="the score's meter (2/4, 3/4, 4/4, 6/8 …): each place in the bar is judged by its own "
+                             "strokes, against half tempo (overrides the profile)")
+    parser.add_argument("--tempo", type=bounded(float, 1.0, 1000.0), metavar="BPM",
+                        help="the score's tempo: a prior against half and double tempo (overrides the profile)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
     parser.add_argument("--seconds", type=SECONDS, metavar="S", help="live sources: stop after S seconds")
     parser.add_argument("--speed", type=FINITE, metavar="X",
@@ -39,6 +45,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="… or played live while following (FluidSynth, else the built-in synth, on the audio "
                              "device; a log or CSV is then replayed at live speed)")
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
+
+
+def _meter(text: str) -> int:
+    """``--meter``: beats per bar from ``3/4`` (or ``3``)."""
+    try:
+        return meter_beats(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
     settings = profile.conductor if profile is not None else FollowerSettings()
     if args.anticipation is not None:
         settings = dataclasses.replace(settings, anticipation=args.anticipation)
+    if args.meter is not None:
+        settings = dataclasses.replace(settings, meter=args.meter)
+    if args.tempo is not None:
+        settings = dataclasses.replace(settings, expected_bpm=args.tempo)
     try:
         source = open_source(args.baton, profile)
     except SourceError as exc:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from aria.clock import MusicalClock
 from aria.intelligence.conductor.gesture import StrokeGate
 from aria.intelligence.conductor.ictus import IctusDetector, Preparation
+from aria.intelligence.conductor.pattern import MOST_BEATS, BarShape, subdivision
 from aria.intelligence.conductor.tempo import TempoEstimator, fold_period
 
 
@@ -64,6 +65,8 @@ class FollowerSettings:
     on_stop: str = "hold"          # or "continue"
     hold_beats: float = 1.0
     dynamics_scale: float | None = None   # stroke height that is full dynamics (None: the conductor's largest)
+    meter: int | None = None       # beats per bar (the score's meter): each place in the bar has its own stroke
+    expected_bpm: float | None = None   # the score's tempo: a prior against half and double tempo
 
     def __post_init__(self) -> None:
         if self.on_stop not in ("hold", "continue"):
@@ -76,6 +79,13 @@ class FollowerSettings:
             if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
                                       or not 0 < value < math.inf):
                 raise ValueError(f"{name} must be a positive number (or left out to learn it), got {value!r}")
+        if self.meter is not None and (isinstance(self.meter, bool) or not isinstance(self.meter, int)
+                                       or not 1 <= self.meter <= MOST_BEATS):
+            raise ValueError(f"meter must be a number of beats per bar from 1 to {MOST_BEATS}, got {self.meter!r}")
+        if self.expected_bpm is not None and (isinstance(self.expected_bpm, bool)
+                                              or not isinstance(self.expected_bpm, (int, float))
+                                              or not 1.0 <= self.expected_bpm <= 1000.0):
+            raise ValueError(f"expected_bpm must be a number from 1 to 1000, got {self.expected_bpm!r}")
         for name in ("catch_up", "catch_up_after_change"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
@@ -88,6 +98,19 @@ class FollowerSettings:
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
                    for v in self.bpm_range):
             raise ValueError("bpm_range must be two increasing positive numbers")
+
+
+def prior_range(bpm_range: tuple[float, float], expected_bpm: float | None,
+                factor: float = 1.8) -> tuple[float, float]:
+    """The tempi a follower may settle on: ``bpm_range``, narrowed to within
+    ``factor`` of the score's tempo when it is known (a conductor takes a
+    piece faster or slower, not at double or half its tempo: that is a
+    rebound counted as a beat, or every other beat missed)."""
+    lo, hi = bpm_range
+    if expected_bpm is None:
+        return lo, hi
+    near = (max(lo, expected_bpm / factor), min(hi, expected_bpm * factor))
+    return near if near[0] < near[1] else (lo, hi)
 
 
 # (min_rise, prep_travel and dynamics_scale are in the tracker's own units, pixels
@@ -111,7 +134,16 @@ class BeatFollower:
         self.detector = IctusDetector(min_rise=s.min_rise or 1e-9, refractory=s.refractory,
                                       fit_window=s.fit_window, prep_travel=s.prep_travel or math.inf,
                                       prep_bpm=(max(40.0, s.bpm_range[0]), min(200.0, s.bpm_range[1])))
-        self.tempo = TempoEstimator(bpm_range=s.bpm_range, max_change=s.max_change, trend=s.tempo_trend)
+        self.tempo = TempoEstimator(bpm_range=prior_range(s.bpm_range, s.expected_bpm), max_change=s.max_change,
+                                    trend=s.tempo_trend)
+        if s.expected_bpm is not None:
+            # the score's tempo before any beat: the second bottom of a cold
+            # start is judged against it (a rebound is no beat) and the gate
+            # knows from the first beat how early is early
+            self.tempo.prime(60.0 / s.expected_bpm)
+            self.gate.prior = True
+        self.bar = BarShape(s.meter) if s.meter is not None else None
+        self._set_aside: list[float] = []   # bottoms the gate rejected since the last beat
         self.beats: list[Beat] = []
         self.preparations: list[Preparation] = []
         self._index = -1
@@ -149,16 +181,24 @@ class BeatFollower:
             fall = found.size
             if self.learning:
                 fall = self.gate.fall_into(found.time, found.level) if math.isfinite(found.level) else found.size
-                if not self.gate.accept(found.time, fall, t, self.tempo.period):
+                expected = self.bar.expected(self._index + 1) if self.bar is not None and self._started else None
+                if not self.gate.accept(found.time, fall, t, self.tempo.period, expected):
                     self.rejected += 1
+                    self._set_aside.append(found.time)
                     self.detector.release()
                     continue
+                self._subdivide(found.time, self._set_aside)
             self.gate.accepted(found.time, fall)
             self._dynamics = (min(1.0, fall / s.dynamics_scale) if s.dynamics_scale is not None
                               else self.gate.dynamics(fall))
             beat = self._beat(found.time + s.anticipation, found.time, t, self._dynamics)
-            if beat is not None:
-                out.append(beat)
+            if beat is None:
+                self._set_aside.append(found.time)   # too soon after the last beat for the tempo
+                continue
+            self._set_aside = []
+            if self.bar is not None:
+                self.bar.record(beat.index, fall)
+            out.append(beat)
         return out
 
     def state(self, now: float) -> str:
@@ -200,6 +240,20 @@ class BeatFollower:
         self._dynamics = min(1.0, max(0.0, float(value)))
 
     # -- the logic -------------------------------------------------------------
+    def _subdivide(self, ictus: float, set_aside: list[float]) -> None:
+        """With the meter known: the bottoms set aside since the last beat
+        that divide the interval to this one evenly were beats too (small
+        inner beats of the bar, followed so far only on the downbeats): the
+        tempo is that many times faster, and this beat is that many beats on."""
+        if self.bar is None or not self.beats or not set_aside:
+            return
+        last = self.beats[-1].ictus
+        period = self.tempo.period
+        aside = [b for b in set_aside if b > last]
+        k = subdivision(last, ictus, aside, self.bar.beats, self.tempo.shortest)
+        if k > 1 and (period is None or period > 1.5 * (ictus - last) / k):
+            self.tempo.prime((ictus - last) / k)
+
     def _prepare(self, prep: Preparation) -> None:
         period = fold_period(prep.period, self.tempo.shortest, self.tempo.longest)
         self.tempo.prime(period)

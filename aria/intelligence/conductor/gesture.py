@@ -61,6 +61,8 @@ class GateSettings:
     first_samples: int = 12        # samples seen before a first beat (to know the jitter) …
     first_seconds: float = 0.4     # … and seconds
     memory: int = 6                # accepted strokes the median is taken over
+    place_share: float = 0.45      # with the meter: a bottom after the rebound needs this much of the
+    place_until: float = 0.75      # … strokes at its place in the bar, up to this far into the beat
 
 
 class StrokeGate:
@@ -86,6 +88,7 @@ class StrokeGate:
         self._last_bottom = -math.inf           # the last bottom asked about
         self.samples = 0
         self.beats = 0
+        self.prior = False   # the tempo is known before any beat (the score's): timing judged at once
 
     # -- learning --------------------------------------------------------------
     def sample(self, t: float, y: float) -> None:
@@ -156,7 +159,15 @@ class StrokeGate:
         return top - level
 
     # -- deciding --------------------------------------------------------------
-    def accept(self, bottom_t: float, fall: float, now: float, period: float | None) -> bool:
+    def accept(self, bottom_t: float, fall: float, now: float, period: float | None,
+               expected: float | None = None) -> bool:
+        """Is the bottom at ``bottom_t``, into which the hand fell ``fall``,
+        a beat? ``period`` is the tempo estimate; ``expected`` the stroke
+        the beat at this place in the bar usually has (with the meter known,
+        :class:`~aria.intelligence.conductor.pattern.BarShape`): a dip after
+        the rebound much smaller than that is no beat (a doubling), and a
+        small inner beat is judged against its own place's strokes, not the
+        downbeats' (a halving)."""
         s = self.settings
         if fall < s.jitter_floor * self.jitter(now):
             return False
@@ -168,9 +179,13 @@ class StrokeGate:
         if since < 0.2:                          # 300 BPM: no conductor, a wobble
             return False
         ref = self.reference()
-        if period is None or self.beats < s.trusted:
+        if period is None or (self.beats < s.trusted and not self.prior):
             return fall >= s.unknown * ref
         phase = since / period
+        if expected is not None and phase >= s.early_phase:
+            if phase < s.place_until and fall < s.place_share * expected:
+                return False
+            ref = min(ref, expected)
         need = s.early if phase < s.early_phase else s.on_time if phase < 1.4 else s.overdue
         return fall >= need * ref
 

@@ -77,3 +77,24 @@ class BarShape:
         if self.beats < 2 or any(s is None for s in sizes):
             return None
         return max(range(self.beats), key=lambda k: sizes[k])
+
+
+def subdivision(start: float, end: float, set_aside: list[float], beats: int, shortest: float,
+                tolerance: float = 0.12) -> int:
+    """How many beats the interval from the beat at ``start`` to the one at
+    ``end`` really held, judged from the bottoms set aside in between (too
+    small to be beats on their own): ``k`` when ``k − 1`` of them lie at
+    the ``k`` equal divisions of the interval (each within ``tolerance`` of
+    a division), for ``k`` a divisor of the bar's ``beats`` (a conductor who
+    was followed only on the downbeats, or on 1 and 3 of a 4), the largest
+    such ``k`` whose beat is no shorter than ``shortest`` seconds; else 1.
+    A rebound's dip comes early in the beat, never at its middle, so it
+    does not pass for a subdivision."""
+    span = end - start
+    for k in sorted((d for d in range(2, beats + 1) if beats % d == 0), reverse=True):
+        step = span / k
+        if step < shortest:
+            continue
+        if all(any(abs(b - (start + j * step)) <= tolerance * step for b in set_aside) for j in range(1, k)):
+            return k
+    return 1

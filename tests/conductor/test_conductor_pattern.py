@@ -1,0 +1,151 @@
+"""The meter and the beat pattern against half and double tempo (issue 14):
+each property measured on camera-like simulated conductors whose inner
+beats are small (a halving trap) and whose rebounds dip again (a doubling
+trap), with the follower told nothing, the meter, or the meter and the
+score's tempo."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aria.intelligence.conductor.follower import BeatFollower, FollowerSettings, prior_range
+from aria.intelligence.conductor.pattern import BarShape, meter_beats, stroke_shape, subdivision
+from aria.intelligence.conductor.simulate import HumanConducting, camera_take
+from aria.intelligence.conductor.takes import offset_free_f
+
+# small inner beats: a quarter to a third of the downbeat's stroke
+SMALL_INNER = {2: (1.0, 0.3), 3: (1.0, 0.25, 0.3), 4: (1.0, 0.22, 0.25, 0.3), 6: (1.0, 0.2, 0.2, 0.3, 0.2, 0.25)}
+CASES = [(meter, bpm, seed) for meter, bpm in (("2/4", 100), ("3/4", 90), ("4/4", 120), ("6/8", 140), ("3/4", 150))
+         for seed in range(3)]
+
+
+def hard_take(meter: str, bpm: float, seed: int):
+    return camera_take(HumanConducting(bpm=bpm, meter=meter, bars=8, rebound=0.6, shape=SMALL_INNER[meter_beats(meter)],
+                                       dropout=0.0, burst=0.0, seed=seed))
+
+
+def follow(take, **settings) -> BeatFollower:
+    f = BeatFollower(FollowerSettings(anticipation=0.0, **settings))
+    for t, h in zip(take.t, take.height):
+        f.sample(float(t), float(h))
+    return f
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Per case: (take, plain follower, with the meter, with meter and tempo)."""
+    out = []
+    for meter, bpm, seed in CASES:
+        take = hard_take(meter, bpm, seed)
+        beats = meter_beats(meter)
+        out.append((take, bpm, follow(take), follow(take, meter=beats),
+                    follow(take, meter=beats, expected_bpm=float(bpm))))
+    return out
+
+
+def score(take, follower: BeatFollower) -> float:
+    return offset_free_f(take.beats, [b.ictus for b in follower.beats])[0]
+
+
+def test_pure_pieces():
+    assert [meter_beats(m) for m in ("2/4", "3/4", "4/4", "6/8", 5)] == [2, 3, 4, 6, 5]
+    for bad in ("x/4", "0/4", "13/8", True):
+        with pytest.raises(ValueError):
+            meter_beats(bad)
+    assert stroke_shape(4)[0] == 1.0 and max(stroke_shape(4)[1:]) < 1.0 and stroke_shape(5) == (1.0,) + (0.6,) * 4
+    # two bottoms set aside at the thirds of an interval: three beats of 3/4
+    assert subdivision(0.0, 1.5, [0.52, 0.98], 3, shortest=0.3) == 3
+    assert subdivision(0.0, 1.0, [0.51], 4, shortest=0.3) == 2            # 1 and 3 of a 4 were followed
+    assert subdivision(0.0, 1.0, [0.3], 2, shortest=0.3) == 1             # a rebound's dip: early, no subdivision
+    assert subdivision(0.0, 0.5, [0.25], 2, shortest=0.3) == 1            # beats faster than the fastest tempo
+    bar = BarShape(3)
+    for index, fall in enumerate([1.0, 0.3, 0.4, 0.9, 0.25, 0.45, 1.1]):
+        bar.record(index, fall)
+    assert bar.expected(7) == pytest.approx(0.275) and bar.expected(9) == pytest.approx(1.0)
+    assert bar.downbeat() == 0 and BarShape(2).downbeat() is None
+    assert prior_range((30.0, 200.0), 120.0) == pytest.approx((120 / 1.8, 200.0))
+    assert prior_range((30.0, 200.0), None) == (30.0, 200.0)
+    for bad in ({"meter": 0}, {"meter": 2.5}, {"expected_bpm": 0.0}, {"expected_bpm": float("nan")}):
+        with pytest.raises(ValueError):
+            FollowerSettings(**bad)
+
+
+def test_the_meter_keeps_small_inner_beats_from_halving_the_tempo(runs):
+    """Followed on the downbeats only, a small inner beat is set aside as a
+    wobble; the meter says a bar of 3 (or 4) has beats at the divisions of
+    the interval between two downbeats, and they are taken."""
+    by_case = {(take.meter, bpm, i % 3): (plain, meter) for i, (take, bpm, plain, meter, _) in enumerate(runs)}
+    for case in (("4/4", 120, 2), ("3/4", 150, 2)):
+        plain, meter = by_case[case]
+        take = hard_take(*case)
+        assert score(take, plain) < 0.8, case             # without the meter: whole beats lost
+        assert score(take, meter) >= 0.85, case
+    gains = [score(take, meter) - score(take, plain) for take, _, plain, meter, _ in runs]
+    assert min(gains) >= -0.03 and np.mean(gains) > 0.02
+
+
+def test_the_scores_tempo_stops_half_and_double_tempo(runs):
+    """With the meter and the score's tempo as a prior: every take followed
+    at its own tempo (no 2x, no 1/2x), and better than without."""
+    plain = [score(take, p) for take, _, p, _, _ in runs]
+    prior = [score(take, f) for take, _, _, _, f in runs]
+    assert np.mean(prior) >= 0.96 and min(prior) >= 0.9
+    assert np.mean(prior) >= np.mean(plain) + 0.04
+    for take, bpm, _, _, f in runs:
+        assert np.median([b.bpm for b in f.beats[3:]]) == pytest.approx(bpm, rel=0.05), take.name
+
+
+def test_never_silent_for_more_than_a_beat_while_the_hand_beats(runs):
+    """Between two beats found, after the first bar: one beat period more
+    than the conductor's own interval at most, in 14 of the 15 takes (the
+    other, 6/8 at 140 BPM, misses two small beats in a row once)."""
+    long_gaps = 0
+    for take, bpm, _, _, f in runs:
+        found = np.array([b.ictus for b in f.beats])
+        gaps = np.diff(found[found > take.beats[take.beats_per_bar]]) / (60.0 / bpm)
+        long_gaps += int(gaps.max() > 2.2)
+        assert gaps.max() <= 3.1, take.name
+    assert long_gaps <= 1
+
+
+def test_the_first_beat_within_two_gestures_of_a_cold_start(runs):
+    for take, _, _, meter, prior in runs:
+        for f in (meter, prior):
+            assert f.beats and f.beats[0].ictus <= take.beats[1] + 0.07, take.name
+
+
+def test_stopped_and_lost_with_the_meter():
+    take = hard_take("3/4", 90, 0)
+    f = follow(take, meter=3, expected_bpm=90.0)
+    end = float(take.t[-1])
+    rng = np.random.default_rng(0)
+    still = end + np.arange(1, 61) / 30
+    for t in still:                                   # the hand held still, the tracker still sees it
+        f.sample(float(t), float(take.height[-1] + rng.normal(0, 0.001)))
+    assert f.state(float(still[-1])) == "stopped"
+    assert f.state(float(still[-1]) + 1.0) == "lost"  # then nothing arrives
+
+
+def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
+    """The command line, as a user runs it on a recorded baton file: the
+    score's meter and tempo turn a take followed at a third of its beats
+    into one followed whole; a bad meter is a usage error."""
+    import json
+    import subprocess
+    import sys
+    take = hard_take("3/4", 150, 2)
+    path = tmp_path / "baton.csv"
+    path.write_text("t,x,y,z\n" + "".join(f"{t:.5f},{x:.5f},{h:.5f},0\n"
+                                          for t, x, h in zip(take.t, take.xy[:, 0], take.height)))
+
+    def beats(*flags: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "aria", "beats", "--baton", f"csv:{path}", "--json", *flags],
+                              capture_output=True, text=True, timeout=120)
+    plain, told = beats(), beats("--meter", "3/4", "--tempo", "150")
+    assert plain.returncode == told.returncode == 0
+    f_plain = offset_free_f(take.beats, json.loads(plain.stdout)["beats"])[0]
+    f_told = offset_free_f(take.beats, json.loads(told.stdout)["beats"])[0]
+    assert f_plain < 0.8 and f_told >= 0.95
+    bad = beats("--meter", "three")
+    assert bad.returncode == 2 and "--meter: meter must look like 3/4" in bad.stderr
