@@ -82,36 +82,75 @@ def condition(bpm: float, meter: str, rate: float, style: str,
 REAL = Path(__file__).resolve().parent.parent / "devices" / "logs" / "real" / "conducting-tutor"
 
 
-def follow_take(take: Take) -> tuple[float, float, list[float]]:
-    """Follower F and naive F on one take (offset removed), and the
-    follower's delays from its ictus to the sample that confirmed it."""
-    f = BeatFollower(FollowerSettings(anticipation=0.0))
+def follower_on(take: Take, **settings) -> BeatFollower:
+    f = BeatFollower(FollowerSettings(anticipation=0.0, **settings))
     for t, h in zip(take.t, take.height):
         f.sample(float(t), float(h))
-    score = offset_free_f(take.beats, [b.ictus for b in f.beats])[0]
-    naive = offset_free_f(take.beats, naive_lowest_points(take.t, take.height))[0]
+    return f
+
+
+def follow_take(take: Take, window: float = 0.07, **settings) -> tuple[float, float, list[float]]:
+    """Follower F and naive F on one take (offset removed), and the
+    follower's delays from its ictus to the sample that confirmed it."""
+    f = follower_on(take, **settings)
+    score = offset_free_f(take.beats, [b.ictus for b in f.beats], window)[0]
+    naive = offset_free_f(take.beats, naive_lowest_points(take.t, take.height), window)[0]
     return score, naive, [b.detected_at - b.ictus for b in f.beats]
 
 
-def oracle_f(take: Take) -> float:
+def oracle_f(take: Take, window: float = 0.07) -> float:
     """F of the lowest points nearest to each reference beat (and no others)."""
     lows = np.array(naive_lowest_points(take.t, take.height))
     if lows.size == 0:
         return 0.0
     chosen = sorted({float(lows[np.argmin(np.abs(lows - b))]) for b in take.beats})
-    return offset_free_f(take.beats, chosen)[0]
+    return offset_free_f(take.beats, chosen, window)[0]
 
 
 def true_delays(take: Take) -> list[float]:
     """Simulated takes know the true ictus: from it to the beat event (the
     sample that confirmed it; the wait for the camera's next frame is in
     it)."""
-    f = BeatFollower(FollowerSettings(anticipation=0.0))
-    for t, h in zip(take.t, take.height):
-        f.sample(float(t), float(h))
+    f = follower_on(take)
     ictus = np.array(take.beats)
     return [b.detected_at - ictus[np.argmin(np.abs(ictus - b.ictus))] for b in f.beats
             if np.min(np.abs(ictus - b.ictus)) < 0.07]
+
+
+def press_spread(take: Take) -> tuple[float, float]:
+    """How the key presses sit on the hand's lowest points: the median and
+    the standard deviation (ms) of press − nearest lowest point, over the
+    presses with a lowest point within 250 ms."""
+    lows = np.array(naive_lowest_points(take.t, take.height))
+    diffs = np.array([b - lows[np.argmin(np.abs(lows - b))] for b in take.beats]) if lows.size else np.array([])
+    diffs = diffs[np.abs(diffs) < 0.25]
+    return (1000 * float(np.median(diffs)), 1000 * float(np.std(diffs))) if diffs.size else (math.nan, math.nan)
+
+
+def tempo_ratio(take: Take, f: BeatFollower) -> float:
+    """The follower's median beat interval over the presses' (1: the tempo
+    the conductor beat; 2: half tempo; 0.5: double)."""
+    ours = np.diff([b.ictus for b in f.beats])
+    return float(np.median(ours) / np.median(np.diff(take.beats))) if ours.size else math.nan
+
+
+REAL_COLUMNS = ("F", "F+meter", "naive", "oracle", "F@150", "naive@150", "oracle@150")
+
+
+def real_row(take: Take) -> dict[str, float]:
+    """One take's figures: F at ±70 ms without and with the take's meter,
+    the naive detector's and the oracle's; the same at ±150 ms; the tempo
+    ratio; the presses' lag and spread."""
+    meter = take.beats_per_bar
+    f = follower_on(take, meter=meter)
+    row = {"F": follow_take(take)[0], "F+meter": offset_free_f(take.beats, [b.ictus for b in f.beats])[0],
+           "naive": follow_take(take)[1], "oracle": oracle_f(take),
+           "F@150": offset_free_f(take.beats, [b.ictus for b in f.beats], 0.15)[0],
+           "naive@150": follow_take(take, 0.15)[1], "oracle@150": oracle_f(take, 0.15),
+           "tempo": tempo_ratio(take, f)}
+    row["lag"], row["spread"] = press_spread(take)
+    row["delays"] = [b.detected_at - b.ictus for b in f.beats]
+    return row
 
 
 def real_section(folder: Path) -> tuple[float, float] | None:
@@ -121,23 +160,62 @@ def real_section(folder: Path) -> tuple[float, float] | None:
         return None
     print(f"REAL human conducting: {len(takes)} takes from {folder.relative_to(folder.parents[3]) if len(folder.parents) > 3 else folder}"
           " (webcam pose tracker, wrist, 30 frames/s, growing bounding box; beats = key presses)")
-    print(f"  {'take':<36} {'frames':>6} {'beats':>5} {'F':>6} {'naive':>6} {'oracle':>6}")
-    scores, naives, oracles, delays = [], [], [], []
+    print(f"  {'take':<34} {'beats':>5} " + " ".join(f"{c:>10}" for c in REAL_COLUMNS)
+          + f" {'tempo':>6} {'press lag':>9} {'spread':>6}")
+    rows = []
     for take in takes:
-        score, naive, delay = follow_take(take)
-        bound = oracle_f(take)
-        scores.append(score)
-        naives.append(naive)
-        oracles.append(bound)
-        delays += delay
-        print(f"  {take.name:<36} {take.t.size:>6} {len(take.beats):>5} {score:>6.3f} {naive:>6.3f} {bound:>6.3f}")
-    mean, nmean = float(np.mean(scores)), float(np.mean(naives))
-    print(f"  oracle: for each key press the lowest point nearest to it, nothing else: mean F {np.mean(oracles):.3f} "
-          "(how well the key presses agree with the hand's lowest points at all; sub-frame timing can beat it)")
-    print(f"  mean F {mean:.3f} (naive {nmean:.3f}, +{mean - nmean:.3f}); worst take {min(scores):.3f}; "
+        row = real_row(take)
+        rows.append((take, row))
+        print(f"  {take.name:<34} {len(take.beats):>5} " + " ".join(f"{row[c]:>10.3f}" for c in REAL_COLUMNS)
+              + f" {row['tempo']:>6.2f} {row['lag']:>6.0f} ms {row['spread']:>3.0f} ms")
+    for meter in sorted({t.meter for t in takes}) + ["all"]:
+        chosen = [r for t, r in rows if meter in ("all", t.meter)]
+        print(f"  mean, {meter:<28} {len(chosen):>5} " + " ".join(f"{np.mean([r[c] for r in chosen]):>10.3f}"
+                                                             for c in REAL_COLUMNS))
+    scores = [r["F+meter"] for _, r in rows]
+    mean, nmean = float(np.mean(scores)), float(np.mean([r["naive"] for _, r in rows]))
+    delays = [d for _, r in rows for d in r["delays"]]
+    at_tempo = sum(1 for _, r in rows if abs(r["tempo"] - 1.0) <= 0.1)
+    print("  F: the follower (F+meter: told the take's meter); naive: every lowest point; oracle: for each key press the")
+    print("  lowest point nearest to it, nothing else (how far the presses agree with the hand's lowest points at all);")
+    print("  @150: within ±150 ms instead of ±70. tempo: the follower's median beat interval over the presses' (2 = half")
+    print("  tempo, 0.5 = double); press lag and spread: press − nearest lowest point, median and standard deviation.")
+    print(f"  mean F {mean:.3f} (naive {nmean:.3f}, {mean - nmean:+.3f}; oracle {np.mean([r['oracle'] for _, r in rows]):.3f}); "
+          f"worst take {min(scores):.3f}; at the presses' tempo (±10 %) in {at_tempo} of {len(rows)} takes; "
           f"delay ictus→event median {1000 * np.median(delays):.0f} ms, p95 {1000 * np.percentile(delays, 95):.0f} ms "
           f"(from the follower's own ictus: the true one is not known)")
     return mean, nmean
+
+
+HARD = {2: (1.0, 0.3), 3: (1.0, 0.25, 0.3), 4: (1.0, 0.22, 0.25, 0.3), 6: (1.0, 0.2, 0.2, 0.3, 0.2, 0.25)}
+
+
+def pattern_section(quick: bool) -> None:
+    """SIMULATED takes made to trap a follower into half or double tempo:
+    inner beats a quarter of the downbeat's stroke, rebounds that dip again
+    by up to 0.6 of the next stroke; the follower told nothing, the meter,
+    or the meter and the score's tempo."""
+    tempi = (70, 110, 150) if quick else (60, 80, 100, 120, 140, 160)
+    print("SIMULATED half/double-tempo traps (camera_take: inner beats 0.2-0.3 of the downbeat, rebound dips up to 0.6),")
+    print("F after offset removal, and takes followed at their own tempo (±10 %):")
+    print(f"  {'meter':<6} {'runs':>4} {'F':>6} {'+meter':>7} {'+tempo':>7} {'naive':>6}   at tempo: plain / +meter / +tempo")
+    seed = 900
+    for meter in ("2/4", "3/4", "4/4", "6/8"):
+        beats = int(meter[0])
+        scores: dict[str, list[float]] = {"plain": [], "meter": [], "tempo": [], "naive": []}
+        right: dict[str, int] = {"plain": 0, "meter": 0, "tempo": 0}
+        for bpm in tempi:
+            seed += 1
+            take = camera_take(HumanConducting(bpm=bpm, meter=meter, bars=10, rebound=0.6, shape=HARD[beats], seed=seed))
+            for name, settings in (("plain", {}), ("meter", {"meter": beats}),
+                                   ("tempo", {"meter": beats, "expected_bpm": float(bpm)})):
+                f = follower_on(take, **settings)
+                scores[name].append(offset_free_f(take.beats, [b.ictus for b in f.beats])[0])
+                right[name] += int(abs(tempo_ratio(take, f) - 1.0) <= 0.1)
+            scores["naive"].append(offset_free_f(take.beats, naive_lowest_points(take.t, take.height))[0])
+        print(f"  {meter:<6} {len(tempi):>4} {np.mean(scores['plain']):>6.3f} {np.mean(scores['meter']):>7.3f} "
+              f"{np.mean(scores['tempo']):>7.3f} {np.mean(scores['naive']):>6.3f}   "
+              f"{right['plain']} / {right['meter']} / {right['tempo']} of {len(tempi)}")
 
 
 def camera_section(quick: bool) -> None:
@@ -380,6 +458,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     real = real_section(args.real)
     camera_section(args.quick)
+    pattern_section(args.quick)
     video_section()
     tempi = (40, 90, 140, 180) if args.quick else (40, 60, 90, 120, 150, 180)
     meters = ("2/4", "3/4", "4/4", "6/8")

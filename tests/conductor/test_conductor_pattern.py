@@ -6,6 +6,8 @@ score's tempo."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -34,7 +36,8 @@ def follow(take, **settings) -> BeatFollower:
 
 @pytest.fixture(scope="module")
 def runs():
-    """Per case: (take, plain follower, with the meter, with meter and tempo)."""
+    """Milder takes (frame fractions, no lost frames), per case: (take,
+    tempo, plain follower, with the meter, with meter and tempo)."""
     out = []
     for meter, bpm, seed in CASES:
         take = hard_take(meter, bpm, seed)
@@ -71,29 +74,44 @@ def test_pure_pieces():
             FollowerSettings(**bad)
 
 
-def test_the_meter_keeps_small_inner_beats_from_halving_the_tempo(runs):
+@pytest.fixture(scope="module")
+def fast_runs():
+    """The hardest of the simulated traps: fast (140 and 170 BPM), small
+    inner beats, rebound dips, a growing bounding box, lost frames. Per
+    setting (nothing, the meter, the meter and the score's tempo): the F of
+    each take and how many were followed at the wrong tempo (the median
+    interval more than 10 % off: half or double tempo, or on the way)."""
+    scores: dict[str, list[float]] = {"plain": [], "meter": [], "tempo": []}
+    wrong = dict.fromkeys(scores, 0)
+    for meter, bpm, seed in itertools.product(("2/4", "3/4", "4/4", "6/8"), (140, 170), range(4)):
+        beats = meter_beats(meter)
+        take = camera_take(HumanConducting(bpm=bpm, meter=meter, bars=8, rebound=0.4, normalise="bbox",
+                                           shape=SMALL_INNER[beats], seed=seed))
+        for name, settings in (("plain", {}), ("meter", {"meter": beats}),
+                               ("tempo", {"meter": beats, "expected_bpm": float(bpm)})):
+            f = follow(take, **settings)
+            scores[name].append(score(take, f))
+            wrong[name] += int(abs(np.median(np.diff([b.ictus for b in f.beats])) / (60.0 / bpm) - 1.0) > 0.1)
+    return scores, wrong
+
+
+def test_the_meter_keeps_small_inner_beats_from_halving_the_tempo(fast_runs):
     """Followed on the downbeats only, a small inner beat is set aside as a
-    wobble; the meter says a bar of 3 (or 4) has beats at the divisions of
-    the interval between two downbeats, and they are taken."""
-    by_case = {(take.meter, bpm, i % 3): (plain, meter) for i, (take, bpm, plain, meter, _) in enumerate(runs)}
-    for case in (("4/4", 120, 2), ("3/4", 150, 2)):
-        plain, meter = by_case[case]
-        take = hard_take(*case)
-        assert score(take, plain) < 0.8, case             # without the meter: whole beats lost
-        assert score(take, meter) >= 0.85, case
-    gains = [score(take, meter) - score(take, plain) for take, _, plain, meter, _ in runs]
-    assert min(gains) >= -0.03 and np.mean(gains) > 0.02
+    wobble; the meter says a bar has its beats at the divisions of the
+    interval between two downbeats, and judges each place by its own
+    strokes: fewer takes at half tempo, a better F."""
+    scores, wrong = fast_runs
+    assert wrong["plain"] >= 5 and wrong["meter"] <= wrong["plain"] - 3
+    assert np.mean(scores["meter"]) >= np.mean(scores["plain"]) + 0.015
 
 
-def test_the_scores_tempo_stops_half_and_double_tempo(runs):
-    """With the meter and the score's tempo as a prior: every take followed
-    at its own tempo (no 2x, no 1/2x), and better than without."""
-    plain = [score(take, p) for take, _, p, _, _ in runs]
-    prior = [score(take, f) for take, _, _, _, f in runs]
-    assert np.mean(prior) >= 0.96 and min(prior) >= 0.9
-    assert np.mean(prior) >= np.mean(plain) + 0.04
-    for take, bpm, _, _, f in runs:
-        assert np.median([b.bpm for b in f.beats[3:]]) == pytest.approx(bpm, rel=0.05), take.name
+def test_the_scores_tempo_stops_half_and_double_tempo(fast_runs):
+    """The score's tempo as a prior on top of the meter: at most two of the
+    32 takes off their tempo, and none as badly followed as without."""
+    scores, wrong = fast_runs
+    assert wrong["tempo"] <= 2
+    assert np.mean(scores["tempo"]) >= np.mean(scores["meter"]) + 0.015
+    assert min(scores["plain"]) < 0.55 and min(scores["tempo"]) >= 0.65
 
 
 def test_never_silent_for_more_than_a_beat_while_the_hand_beats(runs):
@@ -129,12 +147,13 @@ def test_stopped_and_lost_with_the_meter():
 
 def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
     """The command line, as a user runs it on a recorded baton file: the
-    score's meter and tempo turn a take followed at a third of its beats
-    into one followed whole; a bad meter is a usage error."""
+    score's meter and tempo turn a take followed at half its tempo into one
+    followed at its own; a bad meter is a usage error."""
     import json
     import subprocess
     import sys
-    take = hard_take("3/4", 150, 2)
+    take = camera_take(HumanConducting(bpm=140, meter="4/4", bars=8, rebound=0.4, normalise="bbox",
+                                       shape=SMALL_INNER[4], seed=1))
     path = tmp_path / "baton.csv"
     path.write_text("t,x,y,z\n" + "".join(f"{t:.5f},{x:.5f},{h:.5f},0\n"
                                           for t, x, h in zip(take.t, take.xy[:, 0], take.height)))
@@ -142,10 +161,10 @@ def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
     def beats(*flags: str) -> subprocess.CompletedProcess:
         return subprocess.run([sys.executable, "-m", "aria", "beats", "--baton", f"csv:{path}", "--json", *flags],
                               capture_output=True, text=True, timeout=120)
-    plain, told = beats(), beats("--meter", "3/4", "--tempo", "150")
+    plain, told = beats(), beats("--meter", "4/4", "--tempo", "140")
     assert plain.returncode == told.returncode == 0
     f_plain = offset_free_f(take.beats, json.loads(plain.stdout)["beats"])[0]
     f_told = offset_free_f(take.beats, json.loads(told.stdout)["beats"])[0]
-    assert f_plain < 0.8 and f_told >= 0.95
+    assert f_plain < 0.6 and f_told >= 0.8
     bad = beats("--meter", "three")
     assert bad.returncode == 2 and "--meter: meter must look like 3/4" in bad.stderr

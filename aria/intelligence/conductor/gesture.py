@@ -52,7 +52,7 @@ class GateSettings:
     early: float = 0.55            # … one early in the beat (a real doubling of the tempo still shows)
     early_phase: float = 0.35      # what "early" is, as a fraction of the beat: a dip off the rebound
     overdue: float = 0.12          # … any bottom once a beat is overdue
-    unknown: float = 0.3           # … any bottom while the tempo is not known yet
+    unknown: float = 0.15          # … any bottom while the tempo is not known yet (inner beats can be a quarter of a downbeat)
     first: float = 0.45            # of the range covered in the last 2 s: the first beat
     range_share: float = 0.35      # the stroke is taken as at least this much of that range
     trusted: int = 3               # beats before the tempo is trusted to judge timing
