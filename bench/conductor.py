@@ -168,10 +168,14 @@ def real_section(folder: Path) -> tuple[float, float] | None:
         rows.append((take, row))
         print(f"  {take.name:<34} {len(take.beats):>5} " + " ".join(f"{row[c]:>10.3f}" for c in REAL_COLUMNS)
               + f" {row['tempo']:>6.2f} {row['lag']:>6.0f} ms {row['spread']:>3.0f} ms")
-    for meter in sorted({t.meter for t in takes}) + ["all"]:
-        chosen = [r for t, r in rows if meter in ("all", t.meter)]
-        print(f"  mean, {meter:<28} {len(chosen):>5} " + " ".join(f"{np.mean([r[c] for r in chosen]):>10.3f}"
-                                                             for c in REAL_COLUMNS))
+    groups = [(f"mean, {m}", [r for t, r in rows if t.meter == m]) for m in sorted({t.meter for t in takes})]
+    groups.append(("mean, all", [r for _, r in rows]))
+    # takes whose key presses the hand's lowest points do not explain even at ±150 ms (the wrist at the
+    # edge of the box, a hand that hardly moves): the follower cannot be judged on them
+    groups.append(("mean, oracle@150 >= 0.6", [r for _, r in rows if r["oracle@150"] >= 0.6]))
+    for label, chosen in groups:
+        print(f"  {label:<34} {len(chosen):>5} " + " ".join(f"{np.mean([r[c] for r in chosen]):>10.3f}"
+                                                           for c in REAL_COLUMNS))
     scores = [r["F+meter"] for _, r in rows]
     mean, nmean = float(np.mean(scores)), float(np.mean([r["naive"] for _, r in rows]))
     delays = [d for _, r in rows for d in r["delays"]]
@@ -280,7 +284,7 @@ due = json.loads(sys.stdin.readline())
 late = []
 for d in due:
     while d - time.perf_counter() > 0.0015:
-        time.sleep(min(0.002, d - time.perf_counter() - 0.0015))
+        time.sleep(max(0.0, min(0.002, d - time.perf_counter() - 0.0015)))   # (the time moved on since the test)
     while time.perf_counter() < d:
         pass
     late.append(time.perf_counter() - d)

@@ -30,9 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
     parser.add_argument("--meter", type=_meter, metavar="N/D",
                         help="the score's meter (2/4, 3/4, 4/4, 6/8 …): each place in the bar is judged by its own "
-                             "strokes, against half tempo (overrides the profile)")
+                             "strokes, against half tempo (default: the --accompany MIDI file's, else the profile's)")
     parser.add_argument("--tempo", type=bounded(float, 1.0, 1000.0), metavar="BPM",
-                        help="the score's tempo: a prior against half and double tempo (overrides the profile)")
+                        help="the score's tempo: a prior against half and double tempo (default: the --accompany "
+                             "MIDI file's, else the profile's)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
     parser.add_argument("--seconds", type=SECONDS, metavar="S", help="live sources: stop after S seconds")
     parser.add_argument("--speed", type=FINITE, metavar="X",
@@ -55,6 +56,33 @@ def _meter(text: str) -> int:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _score_meter(path: str) -> tuple[int | None, float | None]:
+    """The meter (beats per bar) and the tempo (in those beats per minute:
+    a 6/8 is beaten in eighths) that the accompaniment's MIDI file opens
+    with, for the follower; (None, None) where it says nothing or cannot be
+    read (reading it for the music says why)."""
+    import mido
+    try:
+        midi = mido.MidiFile(path)
+    except (OSError, EOFError, ValueError, KeyError, IndexError):
+        return None, None
+    meter = tempo = None
+    unit = 4
+    for message in mido.merge_tracks(midi.tracks):
+        if message.type == "time_signature" and meter is None:
+            try:
+                meter, unit = meter_beats(message.numerator), message.denominator
+            except ValueError:
+                continue
+        elif message.type == "set_tempo" and tempo is None:
+            tempo = mido.tempo2bpm(message.tempo)
+        if meter is not None and tempo is not None:
+            break
+    if tempo is not None:
+        tempo = min(1000.0, max(1.0, tempo * unit / 4.0))
+    return meter, tempo
+
+
 def run(args: argparse.Namespace) -> int:
     if args.speed is not None and args.speed <= 0:
         print("aria beats: --speed must be positive", file=sys.stderr)
@@ -72,10 +100,13 @@ def run(args: argparse.Namespace) -> int:
     settings = profile.conductor if profile is not None else FollowerSettings()
     if args.anticipation is not None:
         settings = dataclasses.replace(settings, anticipation=args.anticipation)
-    if args.meter is not None:
-        settings = dataclasses.replace(settings, meter=args.meter)
-    if args.tempo is not None:
-        settings = dataclasses.replace(settings, expected_bpm=args.tempo)
+    meter, tempo = _score_meter(args.accompany) if args.accompany else (None, None)
+    meter = args.meter if args.meter is not None else meter
+    tempo = args.tempo if args.tempo is not None else tempo
+    if meter is not None:
+        settings = dataclasses.replace(settings, meter=meter)
+    if tempo is not None:
+        settings = dataclasses.replace(settings, expected_bpm=tempo)
     try:
         source = open_source(args.baton, profile)
     except SourceError as exc:

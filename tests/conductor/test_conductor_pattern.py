@@ -168,3 +168,45 @@ def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
     assert f_plain < 0.6 and f_told >= 0.8
     bad = beats("--meter", "three")
     assert bad.returncode == 2 and "--meter: meter must look like 3/4" in bad.stderr
+
+
+def test_the_meter_and_tempo_come_from_the_accompaniments_score(tmp_path, capsys):
+    """``--accompany MIDI``: the file's time signature and tempo are the
+    follower's meter and prior (a 6/8 beaten in eighths: its tempo doubled
+    from quarters), and the command line still wins."""
+    import argparse
+    import json
+
+    import mido
+
+    from aria.commands import beats as beats_command
+    from aria.commands.beats import _score_meter
+
+    def midi(path, numerator: int, denominator: int, bpm: float) -> str:
+        track = mido.MidiTrack([mido.MetaMessage("time_signature", numerator=numerator, denominator=denominator),
+                                mido.MetaMessage("set_tempo", tempo=mido.bpm2tempo(bpm))])
+        for k in range(8):
+            track += [mido.Message("note_on", note=60 + k % 5, velocity=80, time=0 if k == 0 else 240),
+                      mido.Message("note_off", note=60 + k % 5, velocity=0, time=240)]
+        mido.MidiFile(tracks=[track]).save(str(path))
+        return str(path)
+
+    assert _score_meter(midi(tmp_path / "a.mid", 6, 8, 60)) == (6, pytest.approx(120.0))
+    assert _score_meter(str(tmp_path / "missing.mid")) == (None, None)
+    take = camera_take(HumanConducting(bpm=140, meter="4/4", bars=8, rebound=0.4, normalise="bbox",
+                                       shape=SMALL_INNER[4], seed=1))
+    baton = tmp_path / "baton.csv"
+    baton.write_text("t,x,y,z\n" + "".join(f"{t:.5f},{x:.5f},{h:.5f},0\n"
+                                           for t, x, h in zip(take.t, take.xy[:, 0], take.height)))
+    right, wrong = midi(tmp_path / "right.mid", 4, 4, 140), midi(tmp_path / "wrong.mid", 2, 4, 70)
+
+    def beats(score: str, *flags: str) -> float:
+        parser = argparse.ArgumentParser()
+        beats_command.add_arguments(parser)
+        assert beats_command.run(parser.parse_args(["--baton", f"csv:{baton}", "--json", "--accompany", score,
+                                                    "--wav", str(tmp_path / "out.wav"), *flags])) == 0
+        summary, _ = json.JSONDecoder().raw_decode(capsys.readouterr().out)
+        return offset_free_f(take.beats, summary["beats"])[0]
+    told = beats(right)
+    assert told >= 0.8 and beats(wrong) < told - 0.05      # the score's meter and tempo are used
+    assert beats(wrong, "--meter", "4/4", "--tempo", "140") == told   # and the command line wins
