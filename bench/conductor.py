@@ -194,32 +194,33 @@ def real_section(folder: Path) -> tuple[float, float] | None:
 HARD = {2: (1.0, 0.3), 3: (1.0, 0.25, 0.3), 4: (1.0, 0.22, 0.25, 0.3), 6: (1.0, 0.2, 0.2, 0.3, 0.2, 0.25)}
 
 
-def pattern_section(quick: bool) -> None:
+def pattern_section() -> None:
     """SIMULATED takes made to trap a follower into half or double tempo:
-    inner beats a quarter of the downbeat's stroke, rebounds that dip again
-    by up to 0.6 of the next stroke; the follower told nothing, the meter,
-    or the meter and the score's tempo."""
-    tempi = (70, 110, 150) if quick else (60, 80, 100, 120, 140, 160)
-    print("SIMULATED half/double-tempo traps (camera_take: inner beats 0.2-0.3 of the downbeat, rebound dips up to 0.6),")
-    print("F after offset removal, and takes followed at their own tempo (±10 %):")
+    fast (140 and 170 BPM), inner beats a quarter of the downbeat's stroke,
+    rebounds that dip again by up to 0.4 of the next stroke, a growing
+    bounding box and lost frames (tests/conductor/test_conductor_pattern.py
+    asserts on the same 32); the follower told nothing, the meter, or the
+    meter and the score's tempo."""
+    print("SIMULATED half/double-tempo traps (camera_take at 140 and 170 BPM: inner beats 0.2-0.3 of the downbeat,")
+    print("rebound dips, growing box, lost frames), F after offset removal, and takes at their own tempo (±10 %):")
     print(f"  {'meter':<6} {'runs':>4} {'F':>6} {'+meter':>7} {'+tempo':>7} {'naive':>6}   at tempo: plain / +meter / +tempo")
-    seed = 900
     for meter in ("2/4", "3/4", "4/4", "6/8"):
         beats = int(meter[0])
         scores: dict[str, list[float]] = {"plain": [], "meter": [], "tempo": [], "naive": []}
         right: dict[str, int] = {"plain": 0, "meter": 0, "tempo": 0}
-        for bpm in tempi:
-            seed += 1
-            take = camera_take(HumanConducting(bpm=bpm, meter=meter, bars=10, rebound=0.6, shape=HARD[beats], seed=seed))
+        for bpm, seed in itertools.product((140, 170), range(4)):
+            take = camera_take(HumanConducting(bpm=bpm, meter=meter, bars=8, rebound=0.4, normalise="bbox",
+                                               shape=HARD[beats], seed=seed))
             for name, settings in (("plain", {}), ("meter", {"meter": beats}),
                                    ("tempo", {"meter": beats, "expected_bpm": float(bpm)})):
                 f = follower_on(take, **settings)
                 scores[name].append(offset_free_f(take.beats, [b.ictus for b in f.beats])[0])
                 right[name] += int(abs(tempo_ratio(take, f) - 1.0) <= 0.1)
             scores["naive"].append(offset_free_f(take.beats, naive_lowest_points(take.t, take.height))[0])
-        print(f"  {meter:<6} {len(tempi):>4} {np.mean(scores['plain']):>6.3f} {np.mean(scores['meter']):>7.3f} "
+        runs = len(scores["plain"])
+        print(f"  {meter:<6} {runs:>4} {np.mean(scores['plain']):>6.3f} {np.mean(scores['meter']):>7.3f} "
               f"{np.mean(scores['tempo']):>7.3f} {np.mean(scores['naive']):>6.3f}   "
-              f"{right['plain']} / {right['meter']} / {right['tempo']} of {len(tempi)}")
+              f"{right['plain']} / {right['meter']} / {right['tempo']} of {runs}")
 
 
 def camera_section(quick: bool) -> None:
@@ -462,7 +463,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     real = real_section(args.real)
     camera_section(args.quick)
-    pattern_section(args.quick)
+    pattern_section()
     video_section()
     tempi = (40, 90, 140, 180) if args.quick else (40, 60, 90, 120, 150, 180)
     meters = ("2/4", "3/4", "4/4", "6/8")

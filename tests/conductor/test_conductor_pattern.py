@@ -79,10 +79,10 @@ def fast_runs():
     """The hardest of the simulated traps: fast (140 and 170 BPM), small
     inner beats, rebound dips, a growing bounding box, lost frames. Per
     setting (nothing, the meter, the meter and the score's tempo): the F of
-    each take and how many were followed at the wrong tempo (the median
-    interval more than 10 % off: half or double tempo, or on the way)."""
+    each take and its tempo ratio (the median interval between the beats
+    found over the conductor's: 2 is half tempo, 0.5 double)."""
     scores: dict[str, list[float]] = {"plain": [], "meter": [], "tempo": []}
-    wrong = dict.fromkeys(scores, 0)
+    ratios: dict[str, list[float]] = {"plain": [], "meter": [], "tempo": []}
     for meter, bpm, seed in itertools.product(("2/4", "3/4", "4/4", "6/8"), (140, 170), range(4)):
         beats = meter_beats(meter)
         take = camera_take(HumanConducting(bpm=bpm, meter=meter, bars=8, rebound=0.4, normalise="bbox",
@@ -91,27 +91,30 @@ def fast_runs():
                                ("tempo", {"meter": beats, "expected_bpm": float(bpm)})):
             f = follow(take, **settings)
             scores[name].append(score(take, f))
-            wrong[name] += int(abs(np.median(np.diff([b.ictus for b in f.beats])) / (60.0 / bpm) - 1.0) > 0.1)
-    return scores, wrong
+            ratios[name].append(float(np.median(np.diff([b.ictus for b in f.beats])) / (60.0 / bpm)))
+    return scores, ratios
 
 
-def test_the_meter_keeps_small_inner_beats_from_halving_the_tempo(fast_runs):
-    """Followed on the downbeats only, a small inner beat is set aside as a
-    wobble; the meter says a bar has its beats at the divisions of the
-    interval between two downbeats, and judges each place by its own
-    strokes: fewer takes at half tempo, a better F."""
-    scores, wrong = fast_runs
-    assert wrong["plain"] >= 5 and wrong["meter"] <= wrong["plain"] - 3
-    assert np.mean(scores["meter"]) >= np.mean(scores["plain"]) + 0.015
+def test_no_half_or_double_tempo_on_the_traps(fast_runs):
+    """Whatever the follower is told, none of the 32 takes is followed at
+    half or double tempo (or on the way to it: the median interval within
+    0.75-1.5 beats of the conductor's, and within 12 % for most)."""
+    _, ratios = fast_runs
+    for name, found in ratios.items():
+        assert all(0.75 <= r <= 1.5 for r in found), name
+        assert sum(abs(r - 1.0) <= 0.12 for r in found) >= 30, name
 
 
-def test_the_scores_tempo_stops_half_and_double_tempo(fast_runs):
-    """The score's tempo as a prior on top of the meter: at most two of the
-    32 takes off their tempo, and none as badly followed as without."""
-    scores, wrong = fast_runs
-    assert wrong["tempo"] <= 2
-    assert np.mean(scores["tempo"]) >= np.mean(scores["meter"]) + 0.015
-    assert min(scores["plain"]) < 0.55 and min(scores["tempo"]) >= 0.65
+def test_the_meter_and_the_scores_tempo_help_on_the_traps(fast_runs):
+    """Each place of the bar judged by its own strokes (the meter), and the
+    tempo known from the first beat (the score's): a better mean F over the
+    32 takes than without (measured: 0.844 told nothing, 0.851 the meter,
+    0.862 the meter and the tempo)."""
+    scores, _ = fast_runs
+    assert np.mean(scores["plain"]) >= 0.835          # 0.809 while an extra bottom moved the last beat
+    assert np.mean(scores["meter"]) >= np.mean(scores["plain"]) + 0.004
+    assert np.mean(scores["tempo"]) >= np.mean(scores["plain"]) + 0.012
+    assert min(scores["tempo"]) >= 0.65
 
 
 def test_never_silent_for_more_than_a_beat_while_the_hand_beats(runs):
@@ -147,13 +150,13 @@ def test_stopped_and_lost_with_the_meter():
 
 def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
     """The command line, as a user runs it on a recorded baton file: the
-    score's meter and tempo turn a take followed at half its tempo into one
-    followed at its own; a bad meter is a usage error."""
+    score's meter and tempo find the small inner beats a plain follower
+    misses; a bad meter is a usage error."""
     import json
     import subprocess
     import sys
     take = camera_take(HumanConducting(bpm=140, meter="4/4", bars=8, rebound=0.4, normalise="bbox",
-                                       shape=SMALL_INNER[4], seed=1))
+                                       shape=SMALL_INNER[4], seed=3))
     path = tmp_path / "baton.csv"
     path.write_text("t,x,y,z\n" + "".join(f"{t:.5f},{x:.5f},{h:.5f},0\n"
                                           for t, x, h in zip(take.t, take.xy[:, 0], take.height)))
@@ -165,7 +168,7 @@ def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
     assert plain.returncode == told.returncode == 0
     f_plain = offset_free_f(take.beats, json.loads(plain.stdout)["beats"])[0]
     f_told = offset_free_f(take.beats, json.loads(told.stdout)["beats"])[0]
-    assert f_plain < 0.6 and f_told >= 0.8
+    assert f_plain < 0.85 and f_told >= 0.93
     bad = beats("--meter", "three")
     assert bad.returncode == 2 and "--meter: meter must look like 3/4" in bad.stderr
 
@@ -194,11 +197,11 @@ def test_the_meter_and_tempo_come_from_the_accompaniments_score(tmp_path, capsys
     assert _score_meter(midi(tmp_path / "a.mid", 6, 8, 60)) == (6, pytest.approx(120.0))
     assert _score_meter(str(tmp_path / "missing.mid")) == (None, None)
     take = camera_take(HumanConducting(bpm=140, meter="4/4", bars=8, rebound=0.4, normalise="bbox",
-                                       shape=SMALL_INNER[4], seed=1))
+                                       shape=SMALL_INNER[4], seed=3))
     baton = tmp_path / "baton.csv"
     baton.write_text("t,x,y,z\n" + "".join(f"{t:.5f},{x:.5f},{h:.5f},0\n"
                                            for t, x, h in zip(take.t, take.xy[:, 0], take.height)))
-    right, wrong = midi(tmp_path / "right.mid", 4, 4, 140), midi(tmp_path / "wrong.mid", 2, 4, 70)
+    right, wrong = midi(tmp_path / "right.mid", 4, 4, 140), midi(tmp_path / "wrong.mid", 3, 4, 60)
 
     def beats(score: str, *flags: str) -> float:
         parser = argparse.ArgumentParser()
@@ -208,5 +211,22 @@ def test_the_meter_and_tempo_come_from_the_accompaniments_score(tmp_path, capsys
         summary, _ = json.JSONDecoder().raw_decode(capsys.readouterr().out)
         return offset_free_f(take.beats, summary["beats"])[0]
     told = beats(right)
-    assert told >= 0.8 and beats(wrong) < told - 0.05      # the score's meter and tempo are used
+    assert told >= 0.93 and beats(wrong) < told - 0.1      # the score's meter and tempo are used
     assert beats(wrong, "--meter", "4/4", "--tempo", "140") == told   # and the command line wins
+
+
+def test_an_extra_bottom_does_not_move_the_last_beat():
+    """A bottom the gate takes but the tempo sets aside as too soon (an
+    extra) is no beat: the next bottom's timing is judged from the last
+    real beat, not from the extra (it was, and the small inner beat after
+    it was rejected as 'early')."""
+    extras = 0
+    for seed in range(4):
+        take = camera_take(HumanConducting(bpm=140, meter="4/4", bars=8, rebound=0.4, normalise="bbox",
+                                           shape=SMALL_INNER[4], seed=seed))
+        f = BeatFollower(FollowerSettings(anticipation=0.0))
+        for t, h in zip(take.t, take.height):
+            f.sample(float(t), float(h))
+            assert f.gate._last_beat is None or f.gate._last_beat == f.beats[-1].ictus
+        extras += f.extra_beats
+    assert extras > 0                                  # the case did come up

@@ -188,13 +188,17 @@ class BeatFollower:
                     self.detector.release()
                     continue
                 self._subdivide(found.time, self._set_aside)
-            self.gate.accepted(found.time, fall)
-            self._dynamics = (min(1.0, fall / s.dynamics_scale) if s.dynamics_scale is not None
-                              else self.gate.dynamics(fall))
-            beat = self._beat(found.time + s.anticipation, found.time, t, self._dynamics)
+            dynamics = (min(1.0, fall / s.dynamics_scale) if s.dynamics_scale is not None
+                        else self.gate.dynamics_with(fall))
+            beat = self._beat(found.time + s.anticipation, found.time, t, dynamics)
             if beat is None:
-                self._set_aside.append(found.time)   # too soon after the last beat for the tempo
+                # too soon after the last beat for the tempo: an extra bottom, which
+                # must not move the gate's idea of when the last beat was
+                self._set_aside.append(found.time)
+                self.detector.release()
                 continue
+            self.gate.accepted(found.time, fall)
+            self._dynamics = dynamics
             self._set_aside = []
             if self.bar is not None:
                 self.bar.record(beat.index, fall)

@@ -202,6 +202,12 @@ class StrokeGate:
         """0..1: this stroke against the largest this conductor made lately."""
         return min(1.0, fall / self._largest) if self._largest > 0 else 1.0
 
+    def dynamics_with(self, fall: float) -> float:
+        """:meth:`dynamics` of a stroke as it will be once :meth:`accepted`
+        has taken it among the largest."""
+        largest = max(fall, 0.985 * self._largest)
+        return min(1.0, fall / largest) if largest > 0 else 1.0
+
     def state(self, now: float, period: float, lost_after: float = 0.25) -> str:
         """``lost`` (no samples: the tracker lost the hand), ``stopped``
         (samples, but the hand has moved less than a stroke's worth for a
