@@ -83,6 +83,19 @@ def _score_meter(path: str) -> tuple[int | None, float | None]:
     return meter, tempo
 
 
+def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> FollowerSettings:
+    """The follower's meter and tempo prior: ``--meter``/``--tempo``, else
+    the ``--accompany`` MIDI file's, else what the profile said."""
+    meter, tempo = _score_meter(args.accompany) if args.accompany else (None, None)
+    meter = args.meter if args.meter is not None else meter
+    tempo = args.tempo if args.tempo is not None else tempo
+    if meter is not None:
+        settings = dataclasses.replace(settings, meter=meter)
+    if tempo is not None:
+        settings = dataclasses.replace(settings, expected_bpm=tempo)
+    return settings
+
+
 def run(args: argparse.Namespace) -> int:
     if args.speed is not None and args.speed <= 0:
         print("aria beats: --speed must be positive", file=sys.stderr)
@@ -100,13 +113,7 @@ def run(args: argparse.Namespace) -> int:
     settings = profile.conductor if profile is not None else FollowerSettings()
     if args.anticipation is not None:
         settings = dataclasses.replace(settings, anticipation=args.anticipation)
-    meter, tempo = _score_meter(args.accompany) if args.accompany else (None, None)
-    meter = args.meter if args.meter is not None else meter
-    tempo = args.tempo if args.tempo is not None else tempo
-    if meter is not None:
-        settings = dataclasses.replace(settings, meter=meter)
-    if tempo is not None:
-        settings = dataclasses.replace(settings, expected_bpm=tempo)
+    settings = _told_the_score(settings, args)
     try:
         source = open_source(args.baton, profile)
     except SourceError as exc:
