@@ -66,7 +66,7 @@ def test_pure_pieces():
     for index, fall in enumerate([1.0, 0.3, 0.4, 0.9, 0.25, 0.45, 1.1]):
         bar.record(index, fall)
     assert bar.expected(7) == pytest.approx(0.275) and bar.expected(9) == pytest.approx(1.0)
-    assert bar.downbeat() == 0 and BarShape(2).downbeat() is None
+    assert BarShape(2).expected(0) is None              # not before two strokes at that place
     assert prior_range((30.0, 200.0), 120.0) == pytest.approx((120 / 1.8, 200.0))
     assert prior_range((30.0, 200.0), None) == (30.0, 200.0)
     for bad in ({"meter": 0}, {"meter": 2.5}, {"expected_bpm": 0.0}, {"expected_bpm": float("nan")}):

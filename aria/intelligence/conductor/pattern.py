@@ -69,15 +69,6 @@ class BarShape:
         seen = self._falls[index % self.beats]
         return statistics.median(seen) if len(seen) >= 2 else None
 
-    def downbeat(self) -> int | None:
-        """The place in the bar (0 … beats − 1 of the clock's numbering)
-        whose strokes are the largest — where the conductor's downbeat is —
-        once every place has been seen twice; None before."""
-        sizes = [self.expected(k) for k in range(self.beats)]
-        if self.beats < 2 or any(s is None for s in sizes):
-            return None
-        return max(range(self.beats), key=lambda k: sizes[k])
-
 
 def subdivision(start: float, end: float, set_aside: list[float], beats: int, shortest: float,
                 tolerance: float = 0.12) -> int:
