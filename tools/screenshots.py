@@ -27,7 +27,8 @@ def conducted(seconds: float):
     """The default production stepped to ``seconds`` on the bundled log, with
     the baton's trace fed as the window's hub feeds it; (production, trace, frame)."""
     from aria.intelligence.conductor.status import BatonTrace
-    from aria.performing.production import DEFAULT_LOG, EventFeeder, Production
+    from aria.intelligence.devices.log import EventFeeder
+    from aria.performing.production import DEFAULT_LOG, Production
     from aria.performing.render import open_recording
 
     events, header = open_recording(f"log:{DEFAULT_LOG}")

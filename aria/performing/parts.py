@@ -17,6 +17,8 @@ from aria.performing.options import LiveOptions
 from aria.show import Frame
 
 if TYPE_CHECKING:
+    from pathlib import Path
+
     import mido
 
     from aria.broadcast.vmc import VmcSender
@@ -133,7 +135,7 @@ class IfpService:
     """The IFP/1.0 server on its own thread, moved to each production on
     stage and started again by the supervisor if its thread dies."""
 
-    def __init__(self, bind: str, port: int, users) -> None:
+    def __init__(self, bind: str, port: int, users: "Path | None") -> None:
         self.bind, self.port, self.users = bind, port, users
         self.thread: "ServerThread | None" = None
 

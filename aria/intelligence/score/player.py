@@ -35,7 +35,7 @@ from aria.clock import MusicalClock
 from aria.intelligence.score.cues import CueTrack, Scheduled
 from aria.intelligence.score.lipsync import LipTrack, Placed
 from aria.intelligence.score.musicxml import Score
-from aria.intelligence.score.performance import Performance
+from aria.intelligence.score.performance import Cue, Performance
 from aria.intelligence.score.singing import SingerTrack
 from aria.intelligence.score.tempo import TempoPlan
 from aria.music.notes import Note, read_midi_file
@@ -86,7 +86,7 @@ class ScorePlayer:
         self._attached = False
 
     @property
-    def cues(self):
+    def cues(self) -> tuple[Cue, ...]:
         return self.cue_track.cues
 
     @property
