@@ -31,6 +31,7 @@ first hour, descriptors and threads flat, no exceptions, p99 flat within
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import time
@@ -112,15 +113,16 @@ def main() -> int:
         done = len(records) / max(args.hours, 1)
         print(f"stopped early: {len(records)} of {args.days * args.hours:g} simulated hours")
         args.days = done
-    p99 = [r.p99_ms for r in records[1:] if r.p99_ms == r.p99_ms] or [records[0].p99_ms]
-    steps = [abs(b - a) / a * 100 for a, b in zip(p99, p99[1:]) if a > 0]
     print(f"wall time {time.perf_counter() - began:.0f} s for {sum(r.frames for r in records)} frames, "
-          f"{sum(r.visitors for r in records)} visitors; p99 {min(p99):.2f}-{max(p99):.2f} ms, "
-          f"largest hour-to-hour change {max(steps, default=0):.0f} %, "
+          f"{sum(r.visitors for r in records)} visitors; "
           f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
     for what, cpu in (("p99", False), ("cpu p99", True)):
+        hourly = [r.cpu_p99_ms if cpu else r.p99_ms for r in records[1:] or records]
+        hourly = [v for v in hourly if v == v] or [math.nan]
+        steps = [abs(b - a) / a * 100 for a, b in zip(hourly, hourly[1:]) if a > 0]
         by_day = p99_by_day(records, cpu=cpu)
-        print(f"{what} trend (median of each day's hours): first day {by_day[0]:.2f} ms, "
+        print(f"{what}: hourly {min(hourly):.2f}-{max(hourly):.2f} ms, largest hour-to-hour change "
+              f"{max(steps, default=0):.0f} %; trend (median of each day's hours): first day {by_day[0]:.2f} ms, "
               f"last day {by_day[-1]:.2f} ms, ratio {by_day[-1] / by_day[0]:.2f}")
     plot(records, args.plot, f"kiosk soak: {args.days:g} days x {args.hours:g} h (simulated)")
     print(f"plot: {args.plot}")

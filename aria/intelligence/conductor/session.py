@@ -63,52 +63,52 @@ class Conductor:
     def _handle(self, e: Event) -> list[Beat]:
         f = self.follower
         d = e.data
-        k = e.kind
-        if k == "sample":
+        kind = e.kind
+        if kind == "sample":
             return f.sample(e.t, float(d["pos"][1]))
-        if k == "tap":
+        if kind == "tap":
             b = f.tap(e.t)
             return [b] if b else []
-        if k == "beat":
+        if kind == "beat":
             bpm = d.get("bpm")
             period = 60.0 / float(bpm) if bpm else None
             idx = d.get("index")
             b = f.external_beat(e.t, e.t, period, index=None if idx is None else int(idx))
             return [b] if b else []
-        if k == "tempo":
+        if kind == "tempo":
             bpm = float(d["bpm"])
             if not 1.0 <= bpm <= 1000.0:
                 raise ValueError("tempo out of range")
             f.set_tempo(e.t, bpm)
             return []
-        if k == "dynamics":
+        if kind == "dynamics":
             f.set_dynamics(float(d["value"]))
             self.dynamics.append((e.t, f.dynamics))
             return []
-        if k == "start":
+        if kind == "start":
             if e.source.startswith("midi"):
                 self.midi.start(e.t)
             else:
                 f.start(e.t, float(d.get("beat", 0.0)))
             self._transport("start", e.t)
             return []
-        if k == "continue":
+        if kind == "continue":
             self.midi.resume(e.t)
             self._transport("continue", e.t)
             return []
-        if k == "stop":
+        if kind == "stop":
             self.midi.stop(e.t)
             f.stop(e.t)
             self._transport("stop", e.t)
             return []
-        if k == "position":
+        if kind == "position":
             if "sixteenths" in d:
                 self.midi.song_position(int(d["sixteenths"]))
                 self.clock.locate(e.t, self.midi.position_beats)
             else:
                 self.clock.locate(e.t, float(d["beat"]))
             return []
-        if k == "clock":
+        if kind == "clock":
             cb = self.midi.clock(e.t)
             if cb is None:
                 return []
