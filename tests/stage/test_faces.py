@@ -109,12 +109,16 @@ def mouth_faults(ids: np.ndarray, neutral_lips: int) -> dict[str, int]:
     return faults
 
 
-@pytest.fixture(scope="module", params=["giggio", "valquiria"])
-def mouth_faces(request, ctx):
-    actor = request.getfixturevalue(request.param)
-    faces = Faces(ctx, actor, {k: CODES[k] for k in (SKIN, LIPS, INSIDE, MOUSTACHE)})
+def _faces(request, ctx, kinds):
+    """Each actor's ID-pass stage with ``kinds`` coloured, released after the module."""
+    faces = Faces(ctx, request.getfixturevalue(request.param), {k: CODES[k] for k in kinds})
     yield faces
     faces.stage.release()
+
+
+@pytest.fixture(scope="module", params=["giggio", "valquiria"])
+def mouth_faces(request, ctx):
+    yield from _faces(request, ctx, (SKIN, LIPS, INSIDE, MOUSTACHE))
 
 
 def test_the_mouth_stays_whole_under_every_channel_extreme_and_shape(mouth_faces):
@@ -147,10 +151,7 @@ def test_the_id_pass_sees_a_gap_in_the_lips(mouth_faces):
 
 @pytest.fixture(scope="module", params=["giggio", "valquiria"])
 def eye_faces(request, ctx):
-    actor = request.getfixturevalue(request.param)
-    faces = Faces(ctx, actor, {k: CODES[k] for k in (SKIN, WHITE, IRIS, PUPIL)})
-    yield faces
-    faces.stage.release()
+    yield from _faces(request, ctx, (SKIN, WHITE, IRIS, PUPIL))
 
 
 def pupils(ids: np.ndarray) -> list[tuple[int, int]]:
