@@ -29,6 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=SEED, default=0, help="seed for everything random (default 0)")
     parser.add_argument("--from", dest="start_bar", type=BAR, metavar="BAR",
                         help="start the performance at this bar (the conductor's first beat is its downbeat)")
+    parser.add_argument("--cast", dest="recast", type=cast_role, action="append", default=[], metavar="ROLE=ACTOR",
+                        help="put ACTOR (a name under actors/ or a folder, e.g. an imported VRM) in the role the "
+                             "performance casts ROLE in (its [[cast]] actor, e.g. giggio=tenor_vrm); repeatable")
     parser.add_argument("--camera", metavar="NAME",
                         help="one camera throughout (stage, wide, close, face:<actor>) instead of the cues'")
     parser.add_argument("--samples", type=SAMPLES, default=0,
@@ -44,6 +47,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="libx264 preset (ultrafast … veryslow; default superfast)")
     add_vmc_arguments(parser)
     parser.add_argument("--crf", type=bounded(int, 0, 51), default=23, help="libx264 quality, lower is better (default 23)")
+
+
+def cast_role(text: str) -> tuple[str, str]:
+    """``ROLE=ACTOR`` (``giggio=tenor_vrm``, ``valquiria=actors/my_vrm``)."""
+    role, equals, actor = text.partition("=")
+    if not equals or not role.strip() or not actor.strip():
+        raise argparse.ArgumentTypeError(f"--cast takes ROLE=ACTOR (like giggio=tenor_vrm), not {text!r}")
+    return role.strip(), actor.strip()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                             start_bar=args.start_bar, camera=args.camera, samples=args.samples,
                             melody=args.melody, soundfont=args.soundfont, audio=not args.no_audio,
                             preset=args.preset, crf=args.crf, voices=not args.no_voices, stems=args.stems,
-                            vmc_out=args.vmc_out, vmc_profile=args.vmc_profile)
+                            vmc_out=args.vmc_out, vmc_profile=args.vmc_profile, recast=tuple(args.recast))
     try:
         result = render(args.score, args.output, options)
     except SourceError as exc:

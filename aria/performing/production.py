@@ -15,11 +15,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from aria.actor import ActorCache, ActorDefinition
+from aria.actor import ActorCache, ActorDefinition, find_actor_folder, load_actor
+from aria.errors import FileError
 from aria.clock import MusicalClock
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.dispatch import Dispatcher
@@ -52,11 +53,28 @@ class Prepared:
     clips: dict = dataclasses.field(default_factory=dict)
 
     @classmethod
-    def load(cls, score: str | Path | None) -> "Prepared":
+    def load(cls, score: str | Path | None, recast: Mapping[str, str] | None = None) -> "Prepared":
+        """``recast``: role (a cast entry's ``actor`` as the file writes it)
+        → the actor (a name or folder) to put in that role instead; an
+        unknown role or actor is a ``KeyError`` (a usage mistake)."""
         path = find_performance(score)
-        actors = ActorCache()
+        actors = ActorCache({role: _actor_for(role, actor) for role, actor in (recast or {}).items()})
         performance, parsed, tracks = prepare(path, actors)
+        roles = list(performance.actor_names)
+        for role in recast or {}:
+            if role not in roles:
+                raise KeyError(f"--cast {role}=…: {path.name} has no cast member {role!r} (cast: {', '.join(roles)})")
         return cls(path, actors, performance, parsed, tracks)
+
+
+def _actor_for(role: str, actor: str) -> ActorDefinition:
+    """The actor to play ``role``; one that is not there is a KeyError, one
+    that is there but broken a FileError (``path:line: message``)."""
+    try:
+        find_actor_folder(actor)
+    except FileError as exc:
+        raise KeyError(f"--cast {role}={actor}: {exc.problems[0].message}") from None
+    return load_actor(actor)
 
 
 class Production:
@@ -70,11 +88,12 @@ class Production:
 
     def __init__(self, score: str | Path | None = None, seed: int | None = 0, fps: float = 30.0,
                  conducted: bool = True, start_bar: int | None = None, anticipation: float | None = None,
-                 on_camera: Callable[[str, float], object] | None = None, prepared: Prepared | None = None):
+                 on_camera: Callable[[str, float], object] | None = None, prepared: Prepared | None = None,
+                 recast: Mapping[str, str] | None = None):
         """``prepared``: another production's :attr:`prepared` (the same
         score): its actors and parsed score are reused, so a kiosk starts a
-        fresh performance in milliseconds."""
-        self.prepared = prepared if prepared is not None else Prepared.load(score)
+        fresh performance in milliseconds. ``recast``: see :meth:`Prepared.load`."""
+        self.prepared = prepared if prepared is not None else Prepared.load(score, recast)
         self.path, self.performance = self.prepared.path, self.prepared.performance
         self.score, self.tracks, clips = self.prepared.score, self.prepared.tracks, self.prepared.clips
         p = self.performance

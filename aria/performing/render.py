@@ -49,6 +49,7 @@ class RenderOptions:
     stems: str | None = None              # a folder for each singer's voice and the accompaniment as WAVs
     vmc_out: tuple[str, int] | None = None  # stream every frame as VMC too (aria.broadcast.vmc)
     vmc_profile: str = "bundled"
+    recast: tuple[tuple[str, str], ...] = ()   # (role, actor): another actor in a cast member's role
 
 
 @dataclass
@@ -193,7 +194,7 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     cameras: list[tuple[float, str]] = []
     production = Production(score, seed=options.seed, fps=options.fps, conducted=True,
                             start_bar=options.start_bar, anticipation=anticipation,
-                            on_camera=lambda name, t: cameras.append((t, name)))
+                            on_camera=lambda name, t: cameras.append((t, name)), recast=dict(options.recast))
     # the whole recording conducted at once: the same clock history the frames build
     clock = conducted_clock(events, production.settings, production.start_beat)
     seconds = options.seconds if options.seconds is not None else duration(production, clock, events)

@@ -234,6 +234,31 @@ def test_an_imported_actor_sings_a_shipped_score(imported, tmp_path):
     assert max(opened) > 0.3 and min(opened) <= smile_opening + 0.01 and max(opened) - min(opened) > 0.3, opened
 
 
+def test_render_casts_an_imported_actor_in_a_shipped_role(imported, tmp_path):
+    from aria.performing.production import Production
+    production = Production("mattinata", recast={"giggio": str(imported)})
+    assert [a.name for a in production.actors] == ["gvrm", "Valquiria"]
+    # the score's close-ups of Giggio are now the imported actor's
+    cameras = {c.name for c in production.performance.cues if c.kind == "camera"}
+    assert "face:gvrm" in cameras and "face:Giggio" not in cameras
+    video = tmp_path / "sings.mp4"
+    result = aria("render", "mattinata", "--cast", f"giggio={imported}", "-o", str(video), "--from", "10",
+                  "--seconds", "1", "--size", "160x96", "--camera", "face:gvrm", "--no-audio", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "30 frames" in result.stderr
+    import imageio_ffmpeg
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert frames == 30
+    for cast, message in ((f"tenor={imported}", "has no cast member 'tenor' (cast: giggio, valquiria)"),
+                          ("giggio=nobody", "--cast giggio=nobody: no such actor"),
+                          ("giggio", "--cast takes ROLE=ACTOR")):
+        bad = aria("render", "mattinata", "--cast", cast, "-o", str(tmp_path / "bad.mp4"), "--no-audio", cwd=tmp_path)
+        lines = bad.stderr.strip().splitlines()
+        assert bad.returncode == 2 and message in lines[-1], bad.stderr
+        assert cast == "giggio" or len(lines) == 1, bad.stderr
+    assert not (tmp_path / "bad.mp4").exists()
+
+
 @pytest.mark.parametrize("change, message", [
     (lambda vrm: vrm["humanoid"].update(humanBones=[1, 2]), "malformed VRM extension"),
     (lambda vrm: vrm["expressions"]["preset"]["aa"]["morphTargetBinds"][0].update(index=500),

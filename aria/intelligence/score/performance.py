@@ -517,6 +517,8 @@ class _CueReader:
         if not name:
             return None
         cameras = ["stage", "wide", "close"] + [f"face:{n}" for n in sorted(set(self.by_name.values()))]
+        if name.startswith("face:") and name[5:].casefold() in self.by_name:
+            name = f"face:{self.by_name[name[5:].casefold()]}"   # the close-up of whoever plays that role
         if name not in cameras:
             reader.problem("camera", f"no camera {name!r} (cameras: {', '.join(cameras)})")
             return None
