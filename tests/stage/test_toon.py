@@ -15,6 +15,7 @@ from PIL import Image
 from aria.actor import load_actor
 from aria.show import Show
 from aria.stage.assets import load_model
+from aria.stage.scene import Light, Lights
 from aria.stage.vrm_import import import_vrm
 from vrm_helpers import rewrite_glb
 
@@ -64,12 +65,57 @@ def head_material(exported: Path, out: Path, texture: bool, mtoon: dict | None) 
     return rewrite_glb(exported, out, edit)
 
 
-def face(folder: Path) -> np.ndarray:
+def face(folder: Path, lights=None) -> np.ndarray:
+    """The actor's close-up; ``lights`` (a Lights) replaces the stage's, without the scenery."""
+    import dataclasses
+
     from aria.stage.offscreen import OffscreenStage
+    from aria.stage.scene import default_layout
     actor = load_actor(folder)
-    frame = Show([actor]).step(0.5)
-    with OffscreenStage([actor], size=(256, 192), samples=0) as stage:
+    frame = Show([actor], seed=0).step(0.5)
+    layout = default_layout([actor.name])
+    if lights is not None:
+        layout = dataclasses.replace(layout, lights=lights)
+    with OffscreenStage([actor], size=(256, 192), samples=0, layout=layout, scenery=lights is None) as stage:
         return stage.render(frame, f"face:{actor.name}")[..., :3].astype(int)
+
+
+def png(pixels: np.ndarray) -> bytes:
+    out = io.BytesIO()
+    Image.fromarray(pixels.astype(np.uint8)).save(out, format="PNG")
+    return out.getvalue()
+
+
+def head_maps(exported: Path, out: Path, emissive: bytes | None = None, normal: bytes | None = None) -> Path:
+    """The head with planar UVs (u along x, v along y, 4 per metre) and every
+    normal facing forward (+Z: it shades as one flat surface), with an
+    emissive texture (factor 1) and/or a normal map."""
+    def edit(doc: dict, blob: bytearray) -> None:
+        head = next(n for n in doc["nodes"] if n["name"] == "head")
+        doc.setdefault("images", [])
+        doc.setdefault("textures", [])
+        maps = {}
+        for key, data in (("emissiveTexture", emissive), ("normalTexture", normal)):
+            if data is not None:
+                doc["images"].append({"bufferView": _view(doc, blob, data), "mimeType": "image/png"})
+                doc["textures"].append({"source": len(doc["images"]) - 1})
+                maps[key] = {"index": len(doc["textures"]) - 1}
+        for prim in doc["meshes"][head["mesh"]]["primitives"]:
+            accessor = doc["accessors"][prim["attributes"]["POSITION"]]
+            view = doc["bufferViews"][accessor["bufferView"]]
+            start = view["byteOffset"] + accessor.get("byteOffset", 0)
+            p = np.frombuffer(bytes(blob[start:start + accessor["count"] * 12]), np.float32).reshape(-1, 3)
+            for name, values in (("TEXCOORD_0", p[:, :2] * 4 + 0.5),
+                                 ("NORMAL", np.tile(np.float32([0, 0, 1]), (len(p), 1)))):
+                doc["accessors"].append({"bufferView": _view(doc, blob, values.astype(np.float32).tobytes()),
+                                         "componentType": 5126, "count": len(p), "type": f"VEC{values.shape[1]}"})
+                prim["attributes"][name] = len(doc["accessors"]) - 1
+            material = doc["materials"][prim["material"]]
+            material.update(maps)
+            if emissive is not None:
+                material["emissiveFactor"] = [1.0, 1.0, 1.0]
+
+    return rewrite_glb(exported, out, edit)
 
 
 def dominant(image: np.ndarray, channel: int) -> int:
@@ -129,3 +175,51 @@ def test_big_and_broken_images(exported_giggio, tmp_path):
 
     image = load_model(rewrite_glb(exported_giggio, tmp_path / "wide.vrm", only_wide)).images[0]
     assert image.shape == (4, MAX_TEXTURE_SIDE, 4) and tuple(image[2, 100]) == (200, 10, 10, 255)
+
+
+def dark() -> Lights:
+    off = (0.0, 0.0, 0.0)
+    return Lights(key=Light((0.0, 1.0, 0.0), off), fill=Light((1.0, 0.0, 0.0), off), rim=Light((0.0, 0.0, -1.0), off),
+                  sky=off, ground=off)
+
+
+def test_an_emissive_texture_lights_the_head_in_the_dark(exported_giggio, tmp_path):
+    red = np.zeros((16, 16, 3), np.uint8)
+    red[..., 0] = 255
+    glowing = face(import_vrm(head_maps(exported_giggio, tmp_path / "glow.vrm", emissive=png(red)),
+                              "glowvrm", tmp_path / "actors"), dark())
+    unlit = face(import_vrm(head_maps(exported_giggio, tmp_path / "flat.vrm"), "flatvrm", tmp_path / "actors"), dark())
+    total = glowing.shape[0] * glowing.shape[1]
+    bright_red = (glowing[..., 0] > 180) & (glowing[..., 1] < 40) & (glowing[..., 2] < 40)
+    # with every light off the head glows red by its emission alone; without it, it is black
+    assert bright_red.sum() > 0.15 * total, bright_red.sum() / total
+    assert unlit.max() < 40 and (unlit[..., 0] > 180).sum() == 0, unlit.max()
+    # nothing else lights up: what changed is red (the head's antialiased edge at most)
+    changed = np.abs(glowing - unlit).max(axis=2) > 40
+    reddish = (glowing[..., 0] > glowing[..., 1] + 30) & (glowing[..., 0] > glowing[..., 2] + 30)
+    assert (changed & ~reddish).sum() == 0 and (changed & ~bright_red).sum() < 0.02 * total
+
+
+def test_a_normal_map_shades_a_flat_surface_in_stripes(exported_giggio, tmp_path):
+    # 8-texel stripes whose normals lean ±45° along the tangent (u): one side faces the key light
+    x = np.arange(64)
+    lean = np.where((x // 8) % 2 == 0, 0.7, -0.7)
+    pixels = np.zeros((64, 64, 3))
+    pixels[:, :, 0] = lean[None, :]
+    pixels[:, :, 2] = 0.7
+    normal_map = png(np.round((pixels + 1) / 2 * 255))
+    striped = face(import_vrm(head_maps(exported_giggio, tmp_path / "bumpy.vrm", normal=normal_map),
+                              "bumpyvrm", tmp_path / "actors"))
+    flat = face(import_vrm(head_maps(exported_giggio, tmp_path / "flat.vrm"), "flatvrm", tmp_path / "actors"))
+    change = striped.sum(axis=2) - flat.sum(axis=2)
+    # the stripes leaning towards the key light shade about as the flat surface
+    # does, those leaning away go dark: every row across the face crosses
+    # separate dark stripes, where the flat head is even
+    rows = range(int(0.15 * change.shape[0]), int(0.65 * change.shape[0]), 8)
+    stripes = []
+    for row in rows:
+        darker = np.flatnonzero(change[row] < -45)
+        stripes.append(1 + np.count_nonzero(np.diff(darker) > 1) if len(darker) else 0)
+        assert np.median(np.abs(np.diff(flat[row].sum(axis=1)))) <= 2      # the flat head: even along the row
+    assert min(stripes) >= 3, stripes
+    assert 0.04 * change.size < (change < -45).sum() and (change > 45).sum() < 0.005 * change.size
