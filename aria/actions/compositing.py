@@ -13,20 +13,20 @@ OVER, ADD = "over", "add"
 BLEND_MODES = (OVER, ADD)
 
 
-def composite_groups(g: np.ndarray, k: np.ndarray, transparency: np.ndarray,
+def composite_groups(g: np.ndarray, coverage: np.ndarray, transparency: np.ndarray,
                      additive: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
     """Accumulate groups in order.
 
-    ``g`` and ``k`` have shape (..., groups, channels); ``transparency`` and
+    ``g`` and ``coverage`` have shape (..., groups, channels); ``transparency`` and
     ``additive`` (bool) have shape (..., groups). Returns (..., channels)."""
     g = np.asarray(g, dtype=float)
-    k = np.asarray(k, dtype=float)
+    coverage = np.asarray(coverage, dtype=float)
     opacity = (1.0 - np.asarray(transparency, dtype=float))[..., None]
     additive = np.asarray(additive, dtype=bool)[..., None]
     # Each group is v ← keep·v + o·g, keep = 1 − o·k (over) or 1 (add): both factors for
     # every group at once, then two operations a group (the same numbers as the formulas above).
     add_on = opacity * g
-    keep = np.where(additive, 1.0, 1.0 - opacity * k)
+    keep = np.where(additive, 1.0, 1.0 - opacity * coverage)
     if base is None:
         v = np.zeros(g.shape[:-2] + g.shape[-1:])
     else:

@@ -646,14 +646,14 @@ class Compositor:
         if not instances:
             return
         rows = [self._inst.take() for _ in instances]
-        ia = self._inst.arrays
+        instance_columns = self._inst.arrays
         for name, values in (("start", [i.start for i in instances]), ("tin", [i.tin for i in instances]),
                              ("tdur", [i.tdur for i in instances]), ("tout", [i.tout for i in instances]),
                              ("intensity", [i.intensity for i in instances]),
                              ("stop_age", [i.stopped_at - i.start for i in instances]),
                              ("stop_level", [i.stop_level for i in instances]),
                              ("slot", [i.group.slot for i in instances]), ("level", [i.level for i in instances])):
-            ia[name][rows] = values
+            instance_columns[name][rows] = values
         owners, seeds, channels, weights = [], [], [], []
         for instance, row in zip(instances, rows):
             instance.row = row
@@ -666,31 +666,31 @@ class Compositor:
         if not owners:
             self._structure_changed()
             return
-        mrows = [self._micro.take() for _ in owners]
+        micro_rows = [self._micro.take() for _ in owners]
         lengths = np.array([len(c) for c in channels])
         if lengths.max() > self._micro.arrays["channel"].shape[1]:
             self._micro.widen("channel", int(lengths.max()), 0)
             self._micro.widen("weight", int(lengths.max()), 0.0)
-        m = self._micro.arrays
+        micro_columns = self._micro.arrays
         seeds = np.concatenate(seeds)
-        m["inst"][mrows] = owners
-        m["seed"][mrows] = seeds[:, 0]
-        m["trigger_seed"][mrows] = seeds[:, 1]
-        m["trigger_last"][mrows] = np.nan
-        m["trigger_scanned"][mrows] = _NOT_SCANNED
-        m["impulse_scanned"][mrows] = np.nan
-        m["impulse_last"][mrows] = -np.inf
-        m["channel"][mrows] = 0
-        m["weight"][mrows] = 0.0
-        place = np.repeat(np.array(mrows), lengths)
+        micro_columns["inst"][micro_rows] = owners
+        micro_columns["seed"][micro_rows] = seeds[:, 0]
+        micro_columns["trigger_seed"][micro_rows] = seeds[:, 1]
+        micro_columns["trigger_last"][micro_rows] = np.nan
+        micro_columns["trigger_scanned"][micro_rows] = _NOT_SCANNED
+        micro_columns["impulse_scanned"][micro_rows] = np.nan
+        micro_columns["impulse_last"][micro_rows] = -np.inf
+        micro_columns["channel"][micro_rows] = 0
+        micro_columns["weight"][micro_rows] = 0.0
+        place = np.repeat(np.array(micro_rows), lengths)
         column = np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-        m["channel"][place, column] = np.concatenate(channels)
-        m["weight"][place, column] = np.concatenate(weights)
-        it = iter(mrows)
+        micro_columns["channel"][place, column] = np.concatenate(channels)
+        micro_columns["weight"][place, column] = np.concatenate(weights)
+        next_rows = iter(micro_rows)
         for instance in instances:
-            instance.micro_rows = [next(it) for _ in instance.action.micro]
-            for micro, mrow in zip(instance.action.micro, instance.micro_rows):
-                self._by_definition.setdefault(micro, set()).add(mrow)
+            instance.micro_rows = [next(next_rows) for _ in instance.action.micro]
+            for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
+                self._by_definition.setdefault(micro, set()).add(micro_row)
         self._structure_changed()
 
     def _draw_seeds(self, n: int) -> np.ndarray:
@@ -759,12 +759,12 @@ class Compositor:
         group.instances.pop(instance, None)
         del self._instances[instance.id]
         if instance.row >= 0:
-            for mrow in instance.micro_rows:
-                self._micro.give(mrow)
-            for micro, mrow in zip(instance.action.micro, instance.micro_rows):
+            for micro_row in instance.micro_rows:
+                self._micro.give(micro_row)
+            for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
                 rows = self._by_definition.get(micro)
                 if rows is not None:
-                    rows.discard(mrow)
+                    rows.discard(micro_row)
                     if not rows:
                         del self._by_definition[micro]
             self._inst.give(instance.row)
@@ -813,7 +813,7 @@ class Compositor:
     def _plain_rows(self, instance: _Instance) -> _PlainView:
         """The instance's micro-actions for the plain path, their trigger state
         taken from the tables where it has rows there."""
-        ma = self._micro.arrays
+        micro_columns = self._micro.arrays
         rows = []
         touched: dict[int, None] = {}       # global channels in first-use order
         shared = False
@@ -821,8 +821,8 @@ class Compositor:
         for i, micro in enumerate(instance.action.micro):
             channels, weights = self._weights(instance.actor, micro.expression)
             seed, trigger_seed = seeds[i]
-            state = ((float(ma["trigger_last"][instance.micro_rows[i]]),
-                      float(ma["trigger_scanned"][instance.micro_rows[i]]))
+            state = ((float(micro_columns["trigger_last"][instance.micro_rows[i]]),
+                      float(micro_columns["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
             entries = tuple(zip(channels.tolist(), weights.tolist()))
             shared = shared or any(c in touched for c, _ in entries)
@@ -840,20 +840,20 @@ class Compositor:
         """Hand the plain path's levels and trigger states to the tables, giving
         rows there to instances that started while the plain path ran."""
         self._attach(list(self._instances.values()))
-        ma = self._micro.arrays
+        micro_columns = self._micro.arrays
         for instance in self._instances.values():
             self._inst.arrays["level"][instance.row] = instance.level
-            for row, mrow in zip(instance.plain.rows if instance.plain else (), instance.micro_rows):
-                ma["trigger_last"][mrow] = row.trigger_last
-                ma["trigger_scanned"][mrow] = row.trigger_scanned
+            for row, micro_row in zip(instance.plain.rows if instance.plain else (), instance.micro_rows):
+                micro_columns["trigger_last"][micro_row] = row.trigger_last
+                micro_columns["trigger_scanned"][micro_row] = row.trigger_scanned
         self._plain_state = False
 
     def _composite_plain(self, t: float) -> np.ndarray:
         """:meth:`_composite_arrays` in plain Python, actor by actor, group by
-        group: each group's sum (g) and coverage (k) gathered in two lists over
+        group: each group's sum (g) and its coverage gathered in two lists over
         the channels, folded into the actor's vector, and cleared again."""
         nch = len(self.channels)
-        g, k = self._plain_sums(nch)
+        g, coverage = self._plain_sums(nch)
         out = []
         for actor in self._actors:
             v = [0.0] * nch
@@ -864,7 +864,7 @@ class Compositor:
                 touched = None if len(instances) == 1 else {}
                 for instance in instances:
                     view = instance.plain if instance.plain is not None else self._plain_rows(instance)
-                    self._plain_instance(instance, view, t, g, k)
+                    self._plain_instance(instance, view, t, g, coverage)
                     if touched is None:
                         touched = view.channels
                     else:
@@ -873,12 +873,12 @@ class Compositor:
                 if group.mode == ADD:
                     for channel in touched:
                         v[channel] += o * g[channel]
-                        g[channel] = k[channel] = 0.0
+                        g[channel] = coverage[channel] = 0.0
                 else:
                     for channel in touched:
-                        kc = k[channel]
-                        v[channel] = o * g[channel] + (1.0 - o * (kc if kc < 1.0 else 1.0)) * v[channel]
-                        g[channel] = k[channel] = 0.0
+                        covered = coverage[channel]
+                        v[channel] = o * g[channel] + (1.0 - o * (covered if covered < 1.0 else 1.0)) * v[channel]
+                        g[channel] = coverage[channel] = 0.0
             out.append(v)
         return np.array(out).reshape(len(self._actors), nch)
 
@@ -890,8 +890,9 @@ class Compositor:
         return sums
 
     @staticmethod
-    def _plain_instance(instance: _Instance, view: _PlainView, t: float, g: list[float], k: list[float]) -> None:
-        """Add one instance's contribution at ``t`` to ``g`` and its coverage to ``k``."""
+    def _plain_instance(instance: _Instance, view: _PlainView, t: float, g: list[float],
+                        coverage: list[float]) -> None:
+        """Add one instance's contribution at ``t`` to ``g`` and its coverage to ``coverage``."""
         age = t - instance.start
         if instance.holding(age):
             ae = 1.0
@@ -931,17 +932,17 @@ class Compositor:
                         continue
             val = e * row.curve(u) * strength
             if cover is None:
-                ke = e * ae                         # e ≤ 1: the coverage, already clipped
+                row_cover = e * ae                  # e ≤ 1: the coverage, already clipped
                 for channel, weight in row.entries:
                     g[channel] += val * weight
-                    k[channel] += ke
+                    coverage[channel] += row_cover
             else:
                 for channel, weight in row.entries:
                     g[channel] += val * weight
                     cover[channel] = cover.get(channel, 0.0) + e
         if cover:
             for channel, c in cover.items():
-                k[channel] += (c if c < 1.0 else 1.0) * ae
+                coverage[channel] += (c if c < 1.0 else 1.0) * ae
 
     def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
@@ -949,44 +950,46 @@ class Compositor:
         if self._layout is None:
             live = np.fromiter((i.row for i in self._instances.values()), np.int64, len(self._instances))
             self._layout = _Layout.build(self._by_definition, live, self._inst.arrays, self._micro.arrays, nch)
-        lay = self._layout
-        ia, ma = self._inst.arrays, self._micro.arrays
-        inst = lay.instances
-        age = t - ia["start"][inst]
-        ae = action_envelope(age, ia["tin"][inst], ia["tdur"][inst], ia["tout"][inst],
-                             ia["stop_age"][inst], ia["stop_level"][inst])
-        ia["level"][inst] = ae
-        strength = ae * ia["intensity"][inst]
+        layout = self._layout
+        instance_columns, micro_columns = self._inst.arrays, self._micro.arrays
+        inst = layout.instances
+        age = t - instance_columns["start"][inst]
+        ae = action_envelope(age, instance_columns["tin"][inst], instance_columns["tdur"][inst],
+                             instance_columns["tout"][inst], instance_columns["stop_age"][inst],
+                             instance_columns["stop_level"][inst])
+        instance_columns["level"][inst] = ae
+        strength = ae * instance_columns["intensity"][inst]
 
         # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
-        tau = age[lay.row_instance]
-        for trigger, pos, rows in lay.triggers:          # one call for the noises, one per other trigger curve
+        tau = age[layout.row_instance]
+        for trigger, pos, rows in layout.triggers:          # one call for the noises, one per other trigger curve
             age_rows = tau[pos]
-            rise = trigger.latest_rise(ma["trigger_scanned"][rows], age_rows, ma["trigger_seed"][rows])
+            rise = trigger.latest_rise(micro_columns["trigger_scanned"][rows], age_rows,
+                                       micro_columns["trigger_seed"][rows])
             seen = ~np.isnan(rise)
             if seen.any():
-                ma["trigger_last"][rows[seen]] = rise[seen]
-            ma["trigger_scanned"][rows] = age_rows
-            tau[pos] = age_rows - ma["trigger_last"][rows]
+                micro_columns["trigger_last"][rows[seen]] = rise[seen]
+            micro_columns["trigger_scanned"][rows] = age_rows
+            tau[pos] = age_rows - micro_columns["trigger_last"][rows]
         armed = ~np.isnan(tau)                           # no trigger yet: no influence
-        u = np.where(armed, tau, -1.0) - lay.tstart
-        env = envelope(u, lay.tin, lay.tdur, lay.tout) * armed
+        u = np.where(armed, tau, -1.0) - layout.tstart
+        env = envelope(u, layout.tin, layout.tdur, layout.tout) * armed
         # One call per distinct curve; the constants are a gather.
-        val = lay.constants.copy()
-        for curve, pos, rows in lay.curves:
+        val = layout.constants.copy()
+        for curve, pos, rows in layout.curves:
             if isinstance(curve, _Impulses):
-                val[pos] = _impulse_values(curve, u[pos], rows, ma)
+                val[pos] = _impulse_values(curve, u[pos], rows, micro_columns)
             else:
-                val[pos] = curve.value(u[pos], ma["seed"][rows])
+                val[pos] = curve.value(u[pos], micro_columns["seed"][rows])
         val *= env
 
-        # Scatter the (row, channel, weight) entries into groups (g) and coverage (k).
-        g = np.bincount(lay.entry_slot_channel, (val * strength[lay.row_instance])[lay.entry_row] * lay.entry_weight,
+        # Scatter the (row, channel, weight) entries into groups' sums (g) and coverage.
+        g = np.bincount(layout.entry_slot_channel, (val * strength[layout.row_instance])[layout.entry_row] * layout.entry_weight,
                         minlength=(nslots + 1) * nch)[: (nslots + 1) * nch].reshape(nslots + 1, nch)
-        per_pair = np.minimum(np.bincount(lay.entry_pair, env[lay.entry_row], minlength=len(lay.pair_instance)), 1.0)
-        k = np.bincount(lay.pair_slot_channel, per_pair * ae[lay.pair_instance],
+        per_pair = np.minimum(np.bincount(layout.entry_pair, env[layout.entry_row], minlength=len(layout.pair_instance)), 1.0)
+        coverage = np.bincount(layout.pair_slot_channel, per_pair * ae[layout.pair_instance],
                         minlength=(nslots + 1) * nch)[: (nslots + 1) * nch].reshape(nslots + 1, nch)
-        k = np.minimum(k, 1.0)
+        coverage = np.minimum(coverage, 1.0)
 
         if self._order_matrix is None:
             width = max((len(a.order) for a in self._actors), default=0)
@@ -996,15 +999,15 @@ class Compositor:
             self._order_matrix = matrix
         order = self._order_matrix
         made_for = self._busy_columns[0]
-        if made_for is None or made_for[0] is not lay or made_for[1] is not order:
+        if made_for is None or made_for[0] is not layout or made_for[1] is not order:
             # Columns of the order whose groups run nothing in any actor leave v as it is: skipped.
             used = np.zeros(nslots + 1, dtype=bool)
-            used[ia["slot"][inst]] = True
-            self._busy_columns = ((lay, order), order[:, used[order].any(axis=0)])
+            used[instance_columns["slot"][inst]] = True
+            self._busy_columns = ((layout, order), order[:, used[order].any(axis=0)])
         order = self._busy_columns[1]
         transparency = self._slot_transparency[order]
         additive = self._slot_additive[order]
-        return composite_groups(g[order], k[order], transparency, additive)
+        return composite_groups(g[order], coverage[order], transparency, additive)
 
 
 @dataclass(frozen=True)
@@ -1118,21 +1121,21 @@ class _Impulses:
         self.duration = np.repeat(np.array([c.params[3] for c in curves], dtype=float), counts)
 
 
-def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, ma: dict) -> np.ndarray:
+def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_columns: dict) -> np.ndarray:
     """``curve.value(t, seed)`` of each row's impulse curve, looking only at the
     grid samples since each row's last look: an impulse is 1 while its newest
     rise is at most its duration old, and the newest rise only changes where
     new samples rise. Where t went back (a trigger restarted the curve) the
     whole window is looked at again."""
     since = t - impulses.duration
-    scanned = ma["impulse_scanned"][rows]
+    scanned = micro_columns["impulse_scanned"][rows]
     again = ~(t >= scanned)                 # never looked (NaN) or went back
-    newest = np.where(again, -np.inf, ma["impulse_last"][rows])
+    newest = np.where(again, -np.inf, micro_columns["impulse_last"][rows])
     sample, _ = impulses.edges.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t,
-                                                  ma["seed"][rows])
+                                                  micro_columns["seed"][rows])
     newest = np.where(np.isnan(sample), newest, sample)
-    ma["impulse_scanned"][rows] = t
-    ma["impulse_last"][rows] = newest
+    micro_columns["impulse_scanned"][rows] = t
+    micro_columns["impulse_last"][rows] = newest
     return (newest >= np.floor(since / impulses.edges.grid_step()) + 1.0).astype(float)
 
 

@@ -116,20 +116,20 @@ def scan_latest_rise(value: Callable[[np.ndarray, np.ndarray], np.ndarray], t0: 
         rows = np.nonzero(todo)[0]
         top = hi[rows]
         step = h[rows][:, None] if per_row else h
-        # Samples k = top, top-1, …, top-chunk: each column's predecessor is the next one.
-        k = top[:, None] - np.arange(chunk + 1)[None, :]
-        samples = value(k * step, rows)
-        now, before, k = samples[:, :-1], samples[:, 1:], k[:, :-1]
-        valid = k >= k_first[rows][:, None]
+        # Sample indices top, top-1, …, top-chunk: each column's predecessor is the next one.
+        index = top[:, None] - np.arange(chunk + 1)[None, :]
+        samples = value(index * step, rows)
+        now, before, index = samples[:, :-1], samples[:, 1:], index[:, :-1]
+        valid = index >= k_first[rows][:, None]
         rising = valid & (before <= 0.0) & (now > 0.0)
         found = rising.any(axis=1)
         first = np.argmax(rising, axis=1)            # newest rising sample
         pick = np.arange(len(rows))
         v0, v1 = before[pick, first], now[pick, first]
         frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
-        edge = (k[pick, first] - 1.0 + frac) * (step[:, 0] if per_row else h)
+        edge = (index[pick, first] - 1.0 + frac) * (step[:, 0] if per_row else h)
         result[rows[found]] = edge[found]
-        sample[rows[found]] = k[pick, first][found]
+        sample[rows[found]] = index[pick, first][found]
         hi[rows] = top - chunk
         todo[rows] = ~found & (hi[rows] >= k_first[rows])
     return sample, result
@@ -379,18 +379,18 @@ class RiseTable:
         self._hit: tuple[float, float] | None = None
 
     def _block(self, b: int) -> tuple[list[float], list[float]]:
-        """Rising sample indices (k, as floats) and their edges in block ``b``."""
+        """Rising sample indices (as floats) and their edges in block ``b``."""
         found = self._blocks.get(b)
         if found is None:
             h = self._h
-            k = np.arange(b * self.BLOCK - 1, (b + 1) * self.BLOCK, dtype=float)
+            index = np.arange(b * self.BLOCK - 1, (b + 1) * self.BLOCK, dtype=float)
             # as one row of a 2-D array: noise then hashes only the few lattice points it spans
-            samples = self._curve.value((k * h)[None, :], self._seed)[0]
-            before, now, k = samples[:-1], samples[1:], k[1:]
+            samples = self._curve.value((index * h)[None, :], self._seed)[0]
+            before, now, index = samples[:-1], samples[1:], index[1:]
             rising = np.nonzero((before <= 0.0) & (now > 0.0))[0]
             v0, v1 = before[rising], now[rising]
             frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
-            found = (k[rising].tolist(), ((k[rising] - 1.0 + frac) * h).tolist())
+            found = (index[rising].tolist(), ((index[rising] - 1.0 + frac) * h).tolist())
             if len(self._blocks) >= self.KEPT:
                 del self._blocks[min(self._blocks)]
             self._blocks[b] = found
