@@ -95,8 +95,10 @@ def random_commands(rng: np.random.Generator, file, actors: list[str], span: flo
     return sorted(commands, key=lambda c: c[0])
 
 
-def run(text: str, commands: list, actors: list[str], times: np.ndarray, plain_limit: int):
+def run(text: str, commands: list, actors: list[str], times: np.ndarray, plain_limit: int,
+        entry_slack: int = Compositor.ENTRY_SLACK):
     comp = Compositor(seed=5, plain_limit=plain_limit)
+    comp.ENTRY_SLACK = entry_slack
     for name in actors:
         comp.add_actor(name, actions(text), plain_expressions())
     frames, levels, pending = [], [], list(commands)
@@ -119,7 +121,8 @@ def test_plain_and_vectorised_paths_composite_the_same(case):
     times = np.cumsum(rng.uniform(0.004, 0.08, int(span / 0.04)))
     commands = random_commands(rng, file, actors, span)
     plain, plain_levels = run(text, commands, actors, times, plain_limit=10**9)
-    arrays, array_levels = run(text, commands, actors, times, plain_limit=-1)
+    # (its entries made afresh whenever ended instances' make up a fifth of them)
+    arrays, array_levels = run(text, commands, actors, times, plain_limit=-1, entry_slack=0)
     # and one that changes path whenever the number of running instances crosses 3
     mixed, mixed_levels = run(text, commands, actors, times, plain_limit=3)
     assert plain.shape == arrays.shape == mixed.shape

@@ -10,7 +10,10 @@ on when frames happen to be taken.
 Evaluation is vectorised across actors: the micro-actions of all running
 instances live in flat arrays, and each distinct micro-action definition (all
 actors running breathing share one) is evaluated with one call of its curve.
-Instances are touched one by one only when they start, stop or end.
+Instances are touched one by one only when they start, stop or end: their
+rows stay where they are while they run, and the index arrays over them are
+appended to and masked rather than rebuilt (mouth shapes start and end in
+most frames).
 
 With few instances running (a stage's two singers) a numpy call costs more in
 set-up than its work, so up to ``plain_limit`` instances the frame is
@@ -121,6 +124,7 @@ class _Instance:
     seeds: np.ndarray        # (micro-actions, 2): each one's curve seed and trigger seed
     row: int = -1            # -1: no rows in the tables (it started while the plain path ran)
     micro_rows: list[int] = field(default_factory=list)
+    entries: tuple[int, int, int, int] = (0, 0, 0, 0)   # its spans in _Entries: entries, then pairs
     stopped_at: float = math.inf
     stop_level: float = 0.0
     level: float = 0.0   # action envelope at the last frame (the plain path's copy)
@@ -261,6 +265,10 @@ class Compositor:
     path, others the vectorised one (the same numbers either way)."""
 
     PLAIN_LIMIT = 200
+    # Ended instances' entries kept in the trash before the entries are made afresh: this many,
+    # or a quarter of the live ones if more (each frame's work grows with the trash, and making
+    # them afresh costs about what appending them all did).
+    ENTRY_SLACK = 256
 
     def __init__(self, seed: int | None = None, plain_limit: int = PLAIN_LIMIT):
         self.plain_limit = plain_limit
@@ -301,9 +309,15 @@ class Compositor:
             # an impulse curve's value: how far its rises were looked for, and the newest rise's grid sample
             "impulse_scanned": ((), np.float64, np.nan), "impulse_last": ((), np.float64, -np.inf),
             "channel": ((1,), np.int64, 0), "weight": ((1,), np.float64, 0.0),
+            # the definition's times, and a constant curve's value (others are overwritten each frame)
+            "tstart": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
+            "tout": ((), np.float64, 0.0), "constant": ((), np.float64, 0.0),
         })
         self._by_definition: dict[MicroActionDef, set[int]] = {}
-        self._layout: _Layout | None = None       # rebuilt when instances start or end
+        # rebuilt when a micro-action with a trigger or a curve other than a constant starts or ends
+        self._curve_layout: _CurveLayout | None = None
+        self._entries = _Entries(0, 0)
+        self._slot_use: dict[int, int] = {}          # group slot → attached instances running in it
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
         self.compositions = 0
@@ -312,7 +326,7 @@ class Compositor:
         self._plain_state = False
         self._to_attach: list[_Instance] = []      # started in this frame, rows to come
         self._plain_scratch: tuple[list[float], list[float]] = ([], [])
-        self._busy_columns: tuple[object, np.ndarray | None] = (None, None)   # (layout, order): their columns
+        self._busy_columns: tuple[object, np.ndarray | None] = (None, None)   # (order, its busy columns)
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -657,22 +671,28 @@ class Compositor:
         owners, seeds, channels, weights = [], [], [], []
         for instance, row in zip(instances, rows):
             instance.row = row
+            self._count_slot(instance.group.slot, 1)
             for micro in instance.action.micro:
                 c, w = self._weights(instance.actor, micro.expression)
                 owners.append(row)
                 channels.append(c)
                 weights.append(w)
             seeds.append(instance.seeds)
-        if not owners:
-            self._structure_changed()
-            return
+        if owners:
+            self._attach_micro(instances, owners, np.concatenate(seeds), channels, weights)
+        if self._entries.shape == (self._slots, len(self.channels)):    # else the next frame makes them afresh
+            self._entries.append(instances, self._inst.arrays, self._micro.arrays)
+
+    def _attach_micro(self, instances: list[_Instance], owners: list[int], seeds: np.ndarray,
+                      channels: list[np.ndarray], weights: list[np.ndarray]) -> None:
+        """Rows in the micro-action table for the instances' micro-actions (``owners``: each one's instance row)."""
         micro_rows = [self._micro.take() for _ in owners]
         lengths = np.array([len(c) for c in channels])
         if lengths.max() > self._micro.arrays["channel"].shape[1]:
             self._micro.widen("channel", int(lengths.max()), 0)
             self._micro.widen("weight", int(lengths.max()), 0.0)
         micro_columns = self._micro.arrays
-        seeds = np.concatenate(seeds)
+        micros = [micro for instance in instances for micro in instance.action.micro]
         micro_columns["inst"][micro_rows] = owners
         micro_columns["seed"][micro_rows] = seeds[:, 0]
         micro_columns["trigger_seed"][micro_rows] = seeds[:, 1]
@@ -691,7 +711,22 @@ class Compositor:
             instance.micro_rows = [next(next_rows) for _ in instance.action.micro]
             for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
                 self._by_definition.setdefault(micro, set()).add(micro_row)
-        self._structure_changed()
+        for name in ("tstart", "tin", "tdur", "tout"):
+            micro_columns[name][micro_rows] = [getattr(micro, name) for micro in micros]
+        micro_columns["constant"][micro_rows] = [micro.curve.params[0] if isinstance(micro.curve, Constant) else 0.0
+                                                 for micro in micros]
+        if any(map(_moves, micros)):
+            self._curve_layout = None
+
+    def _count_slot(self, slot: int, change: int) -> None:
+        """Count the attached instances in a group slot; the busy columns change when a slot fills or empties."""
+        count = self._slot_use.get(slot, 0) + change
+        if count:
+            self._slot_use[slot] = count
+        else:
+            del self._slot_use[slot]
+        if count == (1 if change > 0 else 0):
+            self._busy_columns = (None, None)
 
     def _draw_seeds(self, n: int) -> np.ndarray:
         """The next ``n`` (curve seed, trigger seed) pairs, drawn a thousand at a
@@ -767,8 +802,11 @@ class Compositor:
                     rows.discard(micro_row)
                     if not rows:
                         del self._by_definition[micro]
+            if any(map(_moves, instance.action.micro)):
+                self._curve_layout = None
+            self._entries.drop(instance)
+            self._count_slot(instance.group.slot, -1)
             self._inst.give(instance.row)
-            self._structure_changed()
         self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
                                        instance.action.name, t))
         if group.orphan:
@@ -789,9 +827,6 @@ class Compositor:
             cached = (np.array([c for c, _ in items], dtype=np.int64), np.array([w for _, w in items]))
             self._weights_cache[key] = cached
         return cached
-
-    def _structure_changed(self) -> None:
-        self._layout = None
 
     # -- evaluation ---------------------------------------------------------
     def _composite(self, t: float) -> np.ndarray:
@@ -947,50 +982,69 @@ class Compositor:
     def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
         nslots = self._slots
-        if self._layout is None:
-            live = np.fromiter((i.row for i in self._instances.values()), np.int64, len(self._instances))
-            self._layout = _Layout.build(self._by_definition, live, self._inst.arrays, self._micro.arrays, nch)
-        layout = self._layout
+        entries = self._current_entries(nslots, nch)
+        if self._curve_layout is None:
+            self._curve_layout = _CurveLayout.build(self._by_definition)
+        curves = self._curve_layout
         instance_columns, micro_columns = self._inst.arrays, self._micro.arrays
-        inst = layout.instances
-        age = t - instance_columns["start"][inst]
-        ae = action_envelope(age, instance_columns["tin"][inst], instance_columns["tdur"][inst],
-                             instance_columns["tout"][inst], instance_columns["stop_age"][inst],
-                             instance_columns["stop_level"][inst])
-        instance_columns["level"][inst] = ae
-        strength = ae * instance_columns["intensity"][inst]
+        # Every row of the tables, free ones too (nothing reads them): cheaper than gathering the live ones.
+        age = t - instance_columns["start"]
+        ae = action_envelope(age, instance_columns["tin"], instance_columns["tdur"], instance_columns["tout"],
+                             instance_columns["stop_age"], instance_columns["stop_level"])
+        instance_columns["level"][:] = ae
+        strength = ae * instance_columns["intensity"]
+        owner = micro_columns["inst"]
 
         # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
-        tau = age[layout.row_instance]
-        for trigger, pos, rows in layout.triggers:          # one call for the noises, one per other trigger curve
-            age_rows = tau[pos]
+        tau = age[owner]
+        for trigger, rows in curves.triggers:          # one call for the noises, one per other trigger curve
+            age_rows = tau[rows]
             rise = trigger.latest_rise(micro_columns["trigger_scanned"][rows], age_rows,
                                        micro_columns["trigger_seed"][rows])
             seen = ~np.isnan(rise)
             if seen.any():
                 micro_columns["trigger_last"][rows[seen]] = rise[seen]
             micro_columns["trigger_scanned"][rows] = age_rows
-            tau[pos] = age_rows - micro_columns["trigger_last"][rows]
+            tau[rows] = age_rows - micro_columns["trigger_last"][rows]
         armed = ~np.isnan(tau)                           # no trigger yet: no influence
-        u = np.where(armed, tau, -1.0) - layout.tstart
-        env = envelope(u, layout.tin, layout.tdur, layout.tout) * armed
-        # One call per distinct curve; the constants are a gather.
-        val = layout.constants.copy()
-        for curve, pos, rows in layout.curves:
+        u = np.where(armed, tau, -1.0) - micro_columns["tstart"]
+        env = envelope(u, micro_columns["tin"], micro_columns["tdur"], micro_columns["tout"]) * armed
+        # One call per distinct curve; the constants are a column.
+        val = micro_columns["constant"].copy()
+        for curve, rows in curves.curves:
             if isinstance(curve, _Impulses):
-                val[pos] = _impulse_values(curve, u[pos], rows, micro_columns)
+                val[rows] = _impulse_values(curve, u[rows], rows, micro_columns)
             else:
-                val[pos] = curve.value(u[pos], micro_columns["seed"][rows])
+                val[rows] = curve.value(u[rows], micro_columns["seed"][rows])
         val *= env
 
-        # Scatter the (row, channel, weight) entries into groups' sums (g) and coverage.
-        g = np.bincount(layout.entry_slot_channel, (val * strength[layout.row_instance])[layout.entry_row] * layout.entry_weight,
-                        minlength=(nslots + 1) * nch)[: (nslots + 1) * nch].reshape(nslots + 1, nch)
-        per_pair = np.minimum(np.bincount(layout.entry_pair, env[layout.entry_row], minlength=len(layout.pair_instance)), 1.0)
-        coverage = np.bincount(layout.pair_slot_channel, per_pair * ae[layout.pair_instance],
-                        minlength=(nslots + 1) * nch)[: (nslots + 1) * nch].reshape(nslots + 1, nch)
+        # Scatter the (row, channel, weight) entries into groups' sums (g) and coverage; the
+        # entries of ended instances go to the bin past the last, which is cut off.
+        size = (nslots + 1) * nch
+        g = np.bincount(entries.slot_channel, (val * strength[owner])[entries.row] * entries.weight,
+                        minlength=size)[:size].reshape(nslots + 1, nch)
+        per_pair = np.minimum(np.bincount(entries.pair, env[entries.row], minlength=len(entries.pair_instance)), 1.0)
+        coverage = np.bincount(entries.pair_slot_channel, per_pair * ae[entries.pair_instance],
+                               minlength=size)[:size].reshape(nslots + 1, nch)
         coverage = np.minimum(coverage, 1.0)
+        order = self._busy_order(nslots)
+        transparency = self._slot_transparency[order]
+        additive = self._slot_additive[order]
+        return composite_groups(g[order], coverage[order], transparency, additive)
 
+    def _current_entries(self, nslots: int, nch: int) -> "_Entries":
+        """The entries, made afresh when the slots or channels changed (their
+        bins moved) or when the trash has grown past :attr:`ENTRY_SLACK`."""
+        entries = self._entries
+        if entries.shape != (nslots, nch) or entries.dead > max(self.ENTRY_SLACK, (len(entries.row) - entries.dead) // 4):
+            entries = self._entries = _Entries(nslots, nch)
+            entries.append([i for i in self._instances.values() if i.row >= 0], self._inst.arrays,
+                           self._micro.arrays)
+        return entries
+
+    def _busy_order(self, nslots: int) -> np.ndarray:
+        """Each actor's group slots in composition order (the empty slot pads), without the
+        columns whose groups run nothing in any actor (they would leave v as it is)."""
         if self._order_matrix is None:
             width = max((len(a.order) for a in self._actors), default=0)
             matrix = np.full((len(self._actors), width), nslots, dtype=np.int64)   # nslots: empty slot
@@ -998,116 +1052,119 @@ class Compositor:
                 matrix[a.index, : len(a.order)] = [grp.slot for grp in a.order]
             self._order_matrix = matrix
         order = self._order_matrix
-        made_for = self._busy_columns[0]
-        if made_for is None or made_for[0] is not layout or made_for[1] is not order:
-            # Columns of the order whose groups run nothing in any actor leave v as it is: skipped.
+        if self._busy_columns[0] is not order:
             used = np.zeros(nslots + 1, dtype=bool)
-            used[instance_columns["slot"][inst]] = True
-            self._busy_columns = ((layout, order), order[:, used[order].any(axis=0)])
-        order = self._busy_columns[1]
-        transparency = self._slot_transparency[order]
-        additive = self._slot_additive[order]
-        return composite_groups(g[order], coverage[order], transparency, additive)
+            used[list(self._slot_use)] = True
+            self._busy_columns = (order, order[:, used[order].any(axis=0)])
+        return self._busy_columns[1]
+
+
+def _moves(micro: MicroActionDef) -> bool:
+    """Whether the micro-action's value needs a curve call (it is not a constant without a trigger)."""
+    return micro.trigger is not None or not isinstance(micro.curve, Constant)
 
 
 @dataclass(frozen=True)
-class _Layout:
-    """Index arrays over the live rows, rebuilt only when instances start or end.
+class _CurveLayout:
+    """The micro-action rows whose values need a call, grouped by curve: each
+    distinct trigger with its rows (all those on noise, impulses' included, as
+    one NoiseEdges), and each distinct curve but constants with its rows (every
+    impulse of some duration as one _Impulses, every noise as one NoiseEdges)."""
 
-    Rows are grouped by definition (``definitions`` holds each one's slice);
-    ``instances`` are the live instance rows and ``row_instance`` maps each
-    micro row to its position there. Entries are the non-zero (row, channel,
-    weight) triples of the rows' expressions; pairs are the distinct
-    (instance, channel) an instance covers."""
-
-    definitions: tuple[tuple[MicroActionDef, slice], ...]
-    rows: np.ndarray
-    tstart: np.ndarray       # each row's definition's times
-    tin: np.ndarray
-    tdur: np.ndarray
-    tout: np.ndarray
-    # distinct trigger: its positions and rows (those on noise, impulses' included, as one NoiseEdges)
-    triggers: tuple[tuple[Curve | NoiseEdges, np.ndarray, np.ndarray], ...]
-    # distinct curve but constants: the same (every impulse of some duration as one _Impulses,
-    # every noise as one NoiseEdges)
-    curves: tuple[tuple[Curve | _Impulses, np.ndarray, np.ndarray], ...]
-    constants: np.ndarray    # a constant curve's value on its rows (others are overwritten each frame)
-    instances: np.ndarray
-    row_instance: np.ndarray
-    entry_row: np.ndarray
-    entry_weight: np.ndarray
-    entry_slot_channel: np.ndarray
-    entry_pair: np.ndarray
-    pair_instance: np.ndarray
-    pair_slot_channel: np.ndarray
+    triggers: tuple[tuple[Curve | NoiseEdges, np.ndarray], ...]
+    curves: tuple[tuple[Curve | _Impulses, np.ndarray], ...]
 
     @classmethod
-    def build(cls, by_definition: dict, live: np.ndarray, inst_arrays: dict, micro_arrays: dict,
-              nch: int) -> "_Layout":
-        """``live``: the rows of every running instance (those without micro-actions too: their level moves)."""
-        definitions, chunks, start = [], [], 0
-        for micro, rows in by_definition.items():
-            chunks.append(np.fromiter(sorted(rows), np.int64, len(rows)))
-            definitions.append((micro, slice(start, start + len(rows))))
-            start += len(rows)
-        rows = np.concatenate(chunks) if chunks else np.zeros(0, np.int64)
-        sizes = [len(c) for c in chunks]
-
-        def per_row(values: list[float]) -> np.ndarray:
-            return np.repeat(np.array(values, dtype=float), sizes)
-
-        micros = [m for m, _ in definitions]
+    def build(cls, by_definition: dict[MicroActionDef, set[int]]) -> "_CurveLayout":
         by_trigger: dict[Curve, list[np.ndarray]] = {}
         by_curve: dict[Curve, list[np.ndarray]] = {}
-        for micro, span in definitions:
-            positions = np.arange(span.start, span.stop)
+        for micro, rows in by_definition.items():
+            if not _moves(micro):
+                continue
+            rows = np.fromiter(sorted(rows), np.int64, len(rows))
             if micro.trigger is not None:
-                by_trigger.setdefault(micro.trigger, []).append(positions)
+                by_trigger.setdefault(micro.trigger, []).append(rows)
             if not isinstance(micro.curve, Constant):
-                by_curve.setdefault(micro.curve, []).append(positions)
+                by_curve.setdefault(micro.curve, []).append(rows)
 
         def groups(by: dict) -> tuple:
-            return tuple((curve, pos, rows[pos]) for curve, parts in by.items()
-                         for pos in [np.concatenate(parts)])
+            return tuple((curve, np.concatenate(parts)) for curve, parts in by.items())
 
         def noises_merged(found: tuple, edged: Callable[[Curve], bool], merge: Callable) -> tuple:
             """The groups whose rising edges are noise's, scanned in one call for all of them."""
-            noisy = [(c, pos, r) for c, pos, r in found if edged(c)]
+            noisy = [(c, rows) for c, rows in found if edged(c)]
             if not noisy:
                 return found
-            merged = merge([c for c, _, _ in noisy], [len(pos) for _, pos, _ in noisy])
+            merged = merge([c for c, _ in noisy], [len(rows) for _, rows in noisy])
             return (tuple(x for x in found if not edged(x[0]))
-                    + ((merged, np.concatenate([pos for _, pos, _ in noisy]),
-                        np.concatenate([r for _, _, r in noisy])),))
+                    + ((merged, np.concatenate([rows for _, rows in noisy])),))
         triggers = noises_merged(groups(by_trigger), lambda c: isinstance(c.edge_curve(), Noise),
                                  lambda cs, counts: NoiseEdges([c.edge_curve() for c in cs], counts))
         curves = noises_merged(groups(by_curve), lambda c: isinstance(c, Impulse) and c.params[3] > 0, _Impulses)
         curves = noises_merged(curves, lambda c: type(c) is Noise, NoiseEdges)
-        constants = per_row([m.curve.params[0] if isinstance(m.curve, Constant) else 0.0 for m in micros])
-        timing = [per_row([getattr(m, name) for m in micros]) for name in ("tstart", "tin", "tdur", "tout")]
-        inst_of_row = micro_arrays["inst"][rows]
-        instances = np.sort(live)
-        place = np.empty(len(inst_arrays["slot"]), np.int64)
-        place[instances] = np.arange(len(instances))
-        row_instance = place[inst_of_row]
-        weight = micro_arrays["weight"][rows]
-        entry_row, column = np.nonzero(weight)
-        channel = micro_arrays["channel"][rows][entry_row, column]
-        entry_weight = weight[entry_row, column]
-        slot = inst_arrays["slot"][instances]
-        entry_inst = row_instance[entry_row]
-        pair_key = entry_inst * nch + channel
-        pairs, entry_pair = _unique_with_inverse(pair_key, len(instances) * nch)
-        pair_instance = pairs // nch
-        return cls(tuple(definitions), rows, *timing, triggers, curves, constants,
-                   instances, row_instance, entry_row, entry_weight,
-                   slot[entry_inst] * nch + channel, entry_pair, pair_instance,
-                   slot[pair_instance] * nch + pairs % nch)
+        return cls(triggers, curves)
+
+
+class _Entries:
+    """The non-zero (micro row, channel, weight) entries of the attached
+    instances, and the distinct (instance, channel) pairs each instance covers,
+    kept from frame to frame: an attached instance's are appended, an ended
+    one's are sent to the bin past the last slot (their rows may be handed out
+    again, so they must add nowhere), and the whole is made afresh by
+    :meth:`Compositor._current_entries` once that trash outgrows the rest.
+    Bins are slot · channels + channel, for ``shape`` = (slots, channels)."""
+
+    def __init__(self, slots: int, channels: int):
+        self.shape = (slots, channels)
+        self.trash = (slots + 1) * channels
+        self.row = np.zeros(0, np.int64)
+        self.weight = np.zeros(0)
+        self.slot_channel = np.zeros(0, np.int64)
+        self.pair = np.zeros(0, np.int64)              # each entry's pair
+        self.pair_instance = np.zeros(0, np.int64)     # each pair's instance row
+        self.pair_slot_channel = np.zeros(0, np.int64)
+        self.dead = 0                                  # entries in the trash
+
+    def append(self, instances: list[_Instance], instance_columns: dict, micro_columns: dict) -> None:
+        if not instances:
+            return
+        nch = self.shape[1]
+        counts = [len(i.micro_rows) for i in instances]
+        rows = np.fromiter(itertools.chain.from_iterable(i.micro_rows for i in instances), np.int64, sum(counts))
+        owner = np.repeat(np.arange(len(instances)), counts)     # each row's place in ``instances``
+        weight = micro_columns["weight"][rows]
+        local, column = np.nonzero(weight)
+        channel = micro_columns["channel"][rows[local], column]
+        entry_owner = owner[local]
+        instance_rows = np.fromiter((i.row for i in instances), np.int64, len(instances))
+        slot = instance_columns["slot"][instance_rows]
+        pairs, entry_pair = _unique_with_inverse(entry_owner * nch + channel, len(instances) * nch)
+        pair_owner = pairs // nch
+        entry_end = (np.cumsum(np.bincount(entry_owner, minlength=len(instances))) + len(self.row)).tolist()
+        pair_end = (np.cumsum(np.bincount(pair_owner, minlength=len(instances)))
+                    + len(self.pair_instance)).tolist()
+        entry_start, pair_start = [len(self.row)] + entry_end[:-1], [len(self.pair_instance)] + pair_end[:-1]
+        for instance, spans in zip(instances, zip(entry_start, entry_end, pair_start, pair_end)):
+            instance.entries = spans
+        self.row = np.concatenate([self.row, rows[local]])
+        self.weight = np.concatenate([self.weight, weight[local, column]])
+        self.slot_channel = np.concatenate([self.slot_channel, slot[entry_owner] * nch + channel])
+        self.pair = np.concatenate([self.pair, entry_pair + len(self.pair_instance)])
+        self.pair_instance = np.concatenate([self.pair_instance, instance_rows[pair_owner]])
+        self.pair_slot_channel = np.concatenate([self.pair_slot_channel, slot[pair_owner] * nch + pairs % nch])
+
+    def drop(self, instance: _Instance) -> None:
+        """The ended instance's entries and pairs go to the trash."""
+        entry_start, entry_end, pair_start, pair_end = instance.entries
+        self.slot_channel[entry_start:entry_end] = self.trash
+        self.pair_slot_channel[pair_start:pair_end] = self.trash
+        self.dead += entry_end - entry_start
+        instance.entries = (0, 0, 0, 0)
 
 
 def _unique_with_inverse(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
     """``np.unique(keys, return_inverse=True)`` for integer keys in [0, bound),
-    by marking instead of sorting (the layout is rebuilt most frames with many actors)."""
+    by marking instead of sorting (entries are appended in most frames with many actors)."""
     present = np.zeros(bound, dtype=bool)
     present[keys] = True
     return np.flatnonzero(present), (np.cumsum(present) - 1)[keys]
