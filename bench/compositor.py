@@ -17,13 +17,21 @@ counted frames (node: ``process.cpuUsage``, its compiler and collector threads
 included), not by wall time: on a loaded machine the time spent waiting for a
 core then counts against neither.
 
-Run: .venv/bin/python bench/compositor.py [--peer] [--quick] [--cpu]
+With ``--against CHECKOUT`` another checkout's compositor module (e.g. main's,
+to see what a change gains) runs the same work in the same process, frame by
+frame alternately with this one, each frame timed by the thread's CPU time, so
+a loaded machine slows both alike; only ``aria/actions/compositor.py`` is
+taken from there (the modules it imports are this checkout's), and the two
+outputs are compared every frame.
+
+Run: .venv/bin/python bench/compositor.py [--peer] [--quick] [--cpu] [--against CHECKOUT]
 The last line is ``compositor us per actor-frame: X`` (1000 actors) or, with
 ``--peer``, ``compositor aria/three.js worst ratio: X`` (goal: ≤ 1.0)."""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import os
@@ -41,7 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
-from aria.actions.compositor import Compositor, Overrides  # noqa: E402
+from aria.actions import compositor as this_compositor  # noqa: E402
 from aria.actor import load_actor  # noqa: E402
 
 SHAPES = ("AI", "E", "O", "U", "etc", "L", "WQ", "MBP", "FV", "rest")
@@ -54,20 +62,37 @@ SECONDS = {1: 4.0, 10: 4.0, 100: 3.0, 1000: 2.0}
 PEERS = Path(__file__).resolve().parent / "peers"
 
 
+class Singers:
+    """The workload on one compositor (``compositor``: a module with Compositor
+    and Overrides): :meth:`frame` sends the mouth shapes due and composites."""
+
+    def __init__(self, actors: int, compositor=None):
+        module = compositor if compositor is not None else this_compositor
+        giggio = load_actor("giggio")
+        self.comp = module.Compositor(seed=1)
+        self.names = [f"giggio{i}" for i in range(actors)]
+        for name in self.names:
+            self.comp.add_actor(name, giggio.actions, giggio.expressions)
+            self.comp.execute(name, "Emocoes", "feliz", module.Overrides(time_dur=1e6), at=0.0)
+        self.mouth = module.Overrides(time_in=CROSSFADE, time_dur=SYLLABLE - CROSSFADE, time_out=0.06)
+        self.next_shape = [STAGGER * i for i in range(actors)]
+        self.shape_index = [i % len(SHAPES) for i in range(actors)]
+
+    def frame(self, t: float) -> np.ndarray:
+        for i, name in enumerate(self.names):
+            while self.next_shape[i] <= t:
+                self.comp.execute(name, "Labial", SHAPES[self.shape_index[i]], self.mouth, at=self.next_shape[i])
+                self.shape_index[i] = (self.shape_index[i] + 1) % len(SHAPES)
+                self.next_shape[i] += SYLLABLE
+        return self.comp.evaluate(t)
+
+
 def measure(actors: int, seconds: float, warmup: float = WARMUP, cpu: bool = False) -> float:
     """Aria's µs per actor-frame for ``actors`` singers over ``seconds``: each
     frame's wall time summed, or with ``cpu`` the process's CPU time over all
     the counted frames (what other processes on a loaded machine cannot add to)."""
-    giggio = load_actor("giggio")
-    comp = Compositor(seed=1)
-    names = [f"giggio{i}" for i in range(actors)]
-    for name in names:
-        comp.add_actor(name, giggio.actions, giggio.expressions)
-        comp.execute(name, "Emocoes", "feliz", Overrides(time_dur=1e6), at=0.0)
+    singers = Singers(actors)
     frames = int(round((warmup + seconds) * FPS))
-    mouth = Overrides(time_in=CROSSFADE, time_dur=SYLLABLE - CROSSFADE, time_out=0.06)
-    next_shape = [STAGGER * i for i in range(actors)]
-    shape_index = [i % len(SHAPES) for i in range(actors)]
     elapsed = 0.0
     counted = 0
     first = int(math.ceil(warmup * FPS - 1e-9))       # the first frame with t >= warmup
@@ -76,18 +101,45 @@ def measure(actors: int, seconds: float, warmup: float = WARMUP, cpu: bool = Fal
         if cpu and k == first:
             cpu_began = time.process_time()
         start = time.perf_counter()
-        for i, name in enumerate(names):
-            while next_shape[i] <= t:
-                comp.execute(name, "Labial", SHAPES[shape_index[i]], mouth, at=next_shape[i])
-                shape_index[i] = (shape_index[i] + 1) % len(SHAPES)
-                next_shape[i] += SYLLABLE
-        comp.evaluate(t)
+        singers.frame(t)
         if t >= warmup:
             elapsed += time.perf_counter() - start
             counted += 1
     if cpu:
         elapsed = time.process_time() - cpu_began
     return elapsed / counted / actors * 1e6
+
+
+def other_compositor(checkout: Path):
+    """``checkout``'s aria/actions/compositor.py as a module of its own (its imports are this checkout's)."""
+    spec = importlib.util.spec_from_file_location("other_compositor", checkout / "aria/actions/compositor.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module              # dataclasses look their module up
+    writes, sys.dont_write_bytecode = sys.dont_write_bytecode, True    # leave the other checkout as it is
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        sys.dont_write_bytecode = writes
+    return module
+
+
+def measure_against(other, actors: int, seconds: float, warmup: float = WARMUP) -> tuple[float, float, float]:
+    """(this, other) µs per actor-frame by thread CPU time, the two run frame by
+    frame alternately in this process, and the largest difference of their outputs."""
+    ours, theirs = Singers(actors), Singers(actors, other)
+    spent = {id(ours): 0.0, id(theirs): 0.0}
+    counted, largest = 0, 0.0
+    for k in range(int(round((warmup + seconds) * FPS))):
+        t = k / FPS
+        values = {}
+        for side in ((ours, theirs) if k % 2 == 0 else (theirs, ours)):
+            start = time.thread_time()
+            values[id(side)] = side.frame(t)
+            if t >= warmup:
+                spent[id(side)] += time.thread_time() - start
+        largest = max(largest, float(np.abs(values[id(ours)] - values[id(theirs)]).max()))
+        counted += t >= warmup
+    return spent[id(ours)] / counted / actors * 1e6, spent[id(theirs)] / counted / actors * 1e6, largest
 
 
 def peer_workload(seconds: dict[int, float]) -> dict:
@@ -172,8 +224,15 @@ def main(argv: list[str] | None = None) -> int:
                         help="time each side by its process's CPU time over the counted frames instead of "
                              "summing each frame's wall time (on a loaded machine, waiting for a core is not "
                              "counted against either side)")
+    parser.add_argument("--against", type=Path, metavar="CHECKOUT",
+                        help="also run CHECKOUT's aria/actions/compositor.py, frame by frame alternately with "
+                             "this one in one process, and print both and their ratio")
     args = parser.parse_args(argv)
     seconds = {n: s / 4 if args.quick else s for n, s in SECONDS.items()}
+    if args.against is not None:
+        if not (args.against / "aria/actions/compositor.py").is_file():
+            parser.error(f"{args.against}: no aria/actions/compositor.py there")
+        return compare(other_compositor(args.against), args.against, seconds)
     with tempfile.TemporaryDirectory(prefix="aria-peer-") as tmp:
         peer = Peer.install(Path(tmp)) if args.peer else None
         print(f"{FPS:g} fps, {WARMUP:g} s warm-up, best of {args.repeat} runs each, "
@@ -197,6 +256,20 @@ def main(argv: list[str] | None = None) -> int:
         print(f"compositor aria/three.js worst ratio: {max(us / th for _, us, th in rows):.2f}")
     else:
         print(f"compositor us per actor-frame: {rows[-1][1]:.2f}")
+    return 0
+
+
+def compare(other, checkout: Path, seconds: dict[int, float]) -> int:
+    print(f"{FPS:g} fps, {WARMUP:g} s warm-up, this checkout and {checkout}'s compositor frame by frame "
+          "alternately, thread CPU time", flush=True)
+    ratios = []
+    with threadpool_limits(1):
+        for actors, span in seconds.items():
+            ours, theirs, largest = measure_against(other, actors, span)
+            ratios.append(ours / theirs)
+            print(f"{actors:>5} actors: this {ours:8.2f} us per actor-frame | {checkout} {theirs:8.2f} | "
+                  f"this/that {ours / theirs:5.2f} | outputs differ by {largest:.1e} at most", flush=True)
+    print(f"compositor this/other worst ratio: {max(ratios):.2f}")
     return 0
 
 
