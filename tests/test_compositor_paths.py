@@ -123,7 +123,8 @@ def test_plain_and_vectorised_paths_composite_the_same(case):
     plain, plain_levels = run(text, commands, actors, times, plain_limit=10**9)
     # (its entries made afresh whenever ended instances' make up a fifth of them)
     arrays, array_levels = run(text, commands, actors, times, plain_limit=-1, entry_slack=0)
-    # and one that changes path whenever the number of running instances crosses 3
+    # and one that changes path whenever the number of running instances crosses 3 (or, back to
+    # the plain path, 2.25)
     mixed, mixed_levels = run(text, commands, actors, times, plain_limit=3)
     assert plain.shape == arrays.shape == mixed.shape
     np.testing.assert_allclose(plain, arrays, rtol=1e-9, atol=1e-12)
@@ -244,3 +245,21 @@ def test_noise_rows_in_one_call_equal_each_curve_alone():
         np.testing.assert_array_equal(got_edge[mine], edge)
         np.testing.assert_array_equal(got_value[mine], curve.value(t1[mine], seeds[mine]))
     assert 0 < np.isnan(got_edge).sum() < len(owner)          # rises found and not found
+
+
+def test_a_count_at_the_plain_limit_does_not_switch_paths_every_frame():
+    # Once on the vectorised path the compositor returns to the plain one only at three quarters of the
+    # limit: around 60 singers (about 200 instances) it switched nearly every frame, and each switch made
+    # every instance's plain view again (bench/compositor.py --against: four times the cost per frame).
+    # Both paths give the same numbers, so the path is read from the compositor's own flag.
+    comp = Compositor(seed=1, plain_limit=4)
+    lengths = (1.0, 2.0, 3.0, 4.0, 5.0)
+    comp.add_actor("A", actions("".join(f"ActionGroup G{i} 0\n  Action x 0 {length} 0\n    feliz 0 0 0 0 constante 1\n"
+                                        for i, length in enumerate(lengths))), plain_expressions())
+    for i in range(len(lengths)):
+        comp.execute("A", f"G{i}", "x", at=0.0)
+    paths = []
+    for t in (0.5, 1.5, 2.5, 3.5):
+        comp.evaluate(t)
+        paths.append((len(comp.running()), "plain" if comp._plain_state else "vectorised"))
+    assert paths == [(5, "vectorised"), (4, "vectorised"), (3, "plain"), (2, "plain")]

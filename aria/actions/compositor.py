@@ -262,9 +262,13 @@ class Compositor:
     ``seed`` makes everything random reproducible: the seeds that noise and
     impulse curves draw per started action, and random action choices.
     Frames with at most ``plain_limit`` running instances take the plain-Python
-    path, others the vectorised one (the same numbers either way)."""
+    path, others the vectorised one (the same numbers either way); once on the
+    vectorised path, frames go back only at :attr:`PLAIN_RETURN` of the limit."""
 
     PLAIN_LIMIT = 200
+    # A count that hovers around the limit would switch paths in most frames, and each
+    # switch to plain makes every instance's plain view (and its trigger tables) again.
+    PLAIN_RETURN = 0.75
     # Ended instances' entries kept in the trash before the entries are made afresh: this many,
     # or a quarter of the live ones if more (each frame's work grows with the trash, and making
     # them afresh costs about what appending them all did).
@@ -830,7 +834,8 @@ class Compositor:
 
     # -- evaluation ---------------------------------------------------------
     def _composite(self, t: float) -> np.ndarray:
-        if len(self._instances) <= self.plain_limit:
+        limit = self.plain_limit if self._plain_state else self.plain_limit * self.PLAIN_RETURN
+        if len(self._instances) <= limit:
             if not self._plain_state:
                 for instance in self._instances.values():
                     self._plain_rows(instance)
