@@ -134,10 +134,16 @@ class Show:
         self._before_frame: list[Callable[[float], None]] = []
         self._after_frame: list[Callable[[Frame], None]] = []
 
-    def before_frame(self, hook: Callable[[float], None]) -> None:
+    def before_frame(self, hook: Callable[[float], None]) -> Callable[[], None]:
         """Run ``hook(t)`` at the start of every step, before compositing (the
-        score player and device adapters queue their commands there)."""
-        self._before_frame.append(hook)
+        score player and device adapters queue their commands there). Returns
+        what removes it again (from any thread: the list is replaced, never
+        changed while a step walks it)."""
+        self._before_frame = [*self._before_frame, hook]
+
+        def remove() -> None:
+            self._before_frame = [h for h in self._before_frame if h is not hook]
+        return remove
 
     def after_frame(self, hook: Callable[[Frame], None]) -> None:
         """Run ``hook(frame)`` at the end of every step (a VMC sender streams the frame)."""

@@ -85,6 +85,12 @@ def vmc_target(text: str) -> tuple[str, int]:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def add_score_argument(parser: argparse.ArgumentParser) -> None:
+    """The optional SCORE of the commands that perform one."""
+    parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
+                        help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
+
+
 def add_vmc_arguments(parser: argparse.ArgumentParser) -> None:
     """``--vmc-out`` and ``--vmc-profile``, the same for every command that streams VMC."""
     parser.add_argument("--vmc-out", type=vmc_target, metavar="HOST:PORT",

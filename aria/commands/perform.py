@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from aria.commands.arguments import (BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, add_vmc_arguments, parse_size,
-                                     writable_path)
+from aria.commands.arguments import (BAR, FRAMES, PORT, SECONDS, SEED, TIMEOUT, add_score_argument,
+                                     add_vmc_arguments, parse_size, writable_path)
 
 if TYPE_CHECKING:
     from aria.performing.live import LiveOptions, LiveShow
@@ -24,8 +24,7 @@ NO_DISPLAY = ("aria perform: no display here ({why}); to see the performance wit
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
-                        help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
+    add_score_argument(parser)
     parser.add_argument("--baton", metavar="SOURCE",
                         help="the conductor: serial:URL, hid:VID:PID, midi:PORT, osc:PORT, camera:N, log:FILE, "
                              "csv:FILE, video:FILE, mouse, tap, or score (no conductor: the score's tempo). Default: the first device "

@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from aria.commands.arguments import (BAR, FPS, SAMPLES, SECONDS, SEED, add_vmc_arguments, bounded, parse_size,
-                                     writable_file)
+from aria.commands.arguments import (BAR, FPS, SAMPLES, SECONDS, SEED, add_score_argument, add_vmc_arguments,
+                                     bounded, parse_size, writable_file)
 from aria.performing.production import DEFAULT_LOG
 
 NAME = "render"
@@ -15,8 +15,7 @@ HELP = "render a performance offscreen to an MP4 video with sound, conducted by 
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
-                        help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
+    add_score_argument(parser)
     parser.add_argument("-o", "--output", required=True, type=writable_file, metavar="FILE.mp4", help="the video to write")
     parser.add_argument("--baton", default=f"log:{DEFAULT_LOG}", metavar="SOURCE",
                         help="the recorded conductor: log:FILE or csv:FILE (default: the bundled "

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from aria.commands.arguments import SEED, bounded, writable_file
+from aria.commands.arguments import SEED, add_score_argument, bounded, writable_file
 from aria.limits import TEMPO_RANGE
 
 NAME = "sing"
@@ -14,8 +14,7 @@ HELP = "sing one vocal part of a score to a WAV file (the synthesized voice alon
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("score", nargs="?", default=None, metavar="SCORE",
-                        help="a score under scores/, a performance.toml or a MusicXML file (default: mattinata)")
+    add_score_argument(parser)
     parser.add_argument("-o", "--output", required=True, type=writable_file, metavar="FILE.wav", help="the WAV file to write")
     parser.add_argument("--part", metavar="P",
                         help="the vocal part: its name, MusicXML id or number (default: the first singer's)")

@@ -121,6 +121,10 @@ class _Connection:
         self.writer.write(data)
 
 
+def _nothing() -> None:
+    pass
+
+
 class IFPServer:
     """IFP/1.0 for the actors of ``show``.
 
@@ -157,25 +161,24 @@ class IFPServer:
         self.recorder = recorder
         self._anchor: tuple[float, float] | None = None     # (show time, perf_counter) of the last frame
         self._connection_numbers = itertools.count(1)
+        self._unhook: Callable[[], None] = _nothing
         self.attach(show)
 
     def attach(self, show: ShowLike) -> None:
         """Drive ``show`` from now on (a kiosk or a live performance moving to
         the next production): commands are stamped on its frames, and the
         instance ids started on the previous show are forgotten."""
+        # The show that leaves the stage may keep stepping (a kiosk's attract
+        # scene, a test's stepper): its frames must stop stamping commands, or
+        # they land at the old show's time in the new one.
+        self._unhook()
         self.show = show
         self.commands.attach(show)
         self._anchor = None
         self._owners.clear()
         hook = getattr(show, "before_frame", None)
-        if hook is not None:
-            # The show that left the stage may keep stepping (a kiosk's attract
-            # scene, a test's stepper): its frames must not stamp commands for
-            # this one, or they land at the old show's time.
-            def frame_started(t: float, attached: ShowLike = show) -> None:
-                if self.show is attached:
-                    self._frame_started(t)
-            hook(frame_started)
+        removal = hook(self._frame_started) if hook is not None else None
+        self._unhook = removal if callable(removal) else _nothing
 
     @property
     def auth_required(self) -> bool:
