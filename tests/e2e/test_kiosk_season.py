@@ -138,8 +138,13 @@ def test_the_attract_minute_costs_the_same_work_after_visitors_and_hours():
             kiosk.visit(dataclasses.replace(v, ifp_clients=i % 3), fps=2.0, away_fps=0.5)
         after = attract_calls()
         gc.collect()
+        # both counts start on the attract loop's first frame, so only work that
+        # grew with uptime (a hook, a history walked per frame) moves the count;
+        # 1 % leaves room for a trigger landing a frame earlier or later
         assert abs(after - before) / before < 0.01, (before, after)
-        assert len(gc.get_objects()) - tracked < 2000, (tracked, len(gc.get_objects()))
+        # a production left alive is tens of thousands of objects; 200 a visitor
+        # is what the bounded histories (state changes, recent lines) may still hold
+        assert len(gc.get_objects()) - tracked < 10 * 200, (tracked, len(gc.get_objects()))
         assert kiosk.exceptions == 0, kiosk.last_exception
     finally:
         kiosk.close()
