@@ -90,7 +90,6 @@ def _options(args: argparse.Namespace) -> "tuple[LiveOptions | None, int]":
     if args.attract is not None and not args.attract.is_file():
         print(f"{args.attract}:0: no such log file", file=sys.stderr)
         return None, 1
-    vmc = args.vmc_out
     if args.ifp:
         from aria.ifp.server import check_bind
         try:
@@ -101,7 +100,7 @@ def _options(args: argparse.Namespace) -> "tuple[LiveOptions | None, int]":
         # the IFP thread shares the interpreter with the frame loop: a switch interval
         # shorter than the default 5 ms lets it answer between numpy calls
         sys.setswitchinterval(0.0005)
-    return LiveOptions.from_args(args, vmc_out=vmc, kiosk_profile=kiosk_profile), 0
+    return LiveOptions.from_args(args, kiosk_profile=kiosk_profile), 0
 
 
 def _open(args: argparse.Namespace, options: "LiveOptions") -> "tuple[LiveShow | None, int]":

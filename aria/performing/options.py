@@ -42,15 +42,14 @@ class LiveOptions:
     kiosk_profile: "KioskProfile | None" = None    # kiosk: captions, language, state folder
 
     @classmethod
-    def from_args(cls, args: argparse.Namespace, vmc_out: tuple[str, int] | None = None,
-                  kiosk_profile: "KioskProfile | None" = None) -> "LiveOptions":
-        """The options ``aria perform``'s arguments ask for (``vmc_out`` and
-        ``kiosk_profile``: those arguments parsed and checked by the command)."""
+    def from_args(cls, args: argparse.Namespace, kiosk_profile: "KioskProfile | None" = None) -> "LiveOptions":
+        """The options ``aria perform``'s arguments ask for (``kiosk_profile``:
+        the profile the command read and checked)."""
         return cls(size=args.size, fullscreen=args.fullscreen or (args.kiosk and not args.windowed),
                    frames=args.frames, seconds=args.seconds, seed=args.seed, start_bar=args.start_bar,
                    camera=args.camera, record=args.record, ifp=args.ifp, ifp_port=args.port,
-                   ifp_bind=args.bind, users=args.users, vmc_out=vmc_out,
-                   vmc_profile=getattr(args, "vmc_profile", "bundled"), midi_out=args.midi_out,
+                   ifp_bind=args.bind, users=args.users, vmc_out=args.vmc_out,
+                   vmc_profile=args.vmc_profile, midi_out=args.midi_out,
                    audio=not args.no_audio, soundfont=args.soundfont, console=not args.no_console,
                    hud=not args.no_hud, vsync=not args.no_vsync, kiosk=args.kiosk, idle=args.idle,
                    attract=args.attract, unlock=args.unlock, kiosk_profile=kiosk_profile)
