@@ -609,10 +609,6 @@ def make_valquiria_body(b: Builder, look: dict) -> None:
         out[(y > 0.06)] = gold
         return out
 
-    def folds(y, f):
-        depth = (0.12 - y) / (0.12 - bottom)
-        return 0.0 * f
-
     skirt = lathe(prof, gown, cols=36, scale_z=0.9, center=h, color_fn=skirt_colors)
     pts = skirt.positions.copy()
     rel = pts - h
