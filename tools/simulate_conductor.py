@@ -32,8 +32,10 @@ def baton_log(path: Path, seed: int) -> None:
     c = Conducting(bpm=92, meter="4/4", bars=26, rate_hz=100, lead=0.12, jitter=0.012, rubato=0.08,
                    noise=0.0015, dropout=0.02, burst=0.08, seed=seed)
     perf = simulate(c)
+    # it beats quarter notes (one ictus a quarter, whatever the score's meter): the
+    # header says so and a show replays it so (Mattinata's 6/8 in 3, at 92 a quarter)
     header = {"simulated": True, "note": SIMULATED, "device": "baton tracker (Fastrak-like, metres, y up)",
-              "conducting": c.as_dict(), "anticipation": c.lead,
+              "conducting": c.as_dict(), "anticipation": c.lead, "beat": "quarter",
               "reference_beats": [round(float(b), 6) for b in perf.sound_beats]}
     with LogWriter(path, header) as w:
         for t, pos in zip(perf.t, perf.pos):

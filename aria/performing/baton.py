@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from aria.intelligence.conductor.meter import BeatRule, recorded_rule
 from aria.intelligence.devices.base import Adapter
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.profile import Profile, load_profile
@@ -36,6 +37,7 @@ class Baton:
     adapter: Adapter | None = None
     profile: Profile | None = None
     note: str = ""                              # how it was chosen, for the start-up line
+    beat_rule: BeatRule | None = None           # a recording's beat (None: the performance's)
 
     @property
     def anticipation(self) -> float | None:
@@ -79,9 +81,23 @@ def open_baton(spec: str | None, profile: Profile | None = None,
         return Baton(spec, "device", adapter=adapter_from_profile(p, clock=clock), profile=p)
     source = open_source(spec, profile, clock=clock) if clock is not None else open_source(spec, profile)
     if isinstance(source, FileSource):
+        rule, note = recording_rule(spec, source.header)
         return Baton(spec, "recording", events=shifted_to_zero(source.events), header=source.header,
-                     profile=profile)
+                     profile=profile, beat_rule=rule, note=note)
     return Baton(spec, "device", adapter=source, profile=profile)
+
+
+def recording_rule(spec: str, header: dict) -> tuple[BeatRule | None, str]:
+    """The beat a recording's conductor beat (its header's ``beat``) and,
+    for a log that does not say, a line saying how it is replayed."""
+    try:
+        rule = recorded_rule(header)
+    except ValueError as exc:
+        raise SourceError(f"{spec}: {exc}") from None
+    if "aria_log" in header and "beat" not in header and "beats_per_bar" not in header:
+        return rule, ("the log's header names no beat: one ictus a quarter note, as logs were "
+                      "followed before the score's meter was")
+    return rule, ""
 
 
 def _serial_present(url: str) -> bool:

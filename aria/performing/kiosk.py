@@ -42,6 +42,7 @@ from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.log import read_log
 from aria.performing.kiosk_profile import KioskProfile
 from aria.intelligence.devices.log import shifted_to_zero
+from aria.performing.baton import recording_rule
 from aria.performing.production import DEFAULT_LOG
 from aria.show import Frame
 
@@ -79,6 +80,9 @@ class Kiosk:
         self.attract_events = shifted_to_zero(attract.events)
         a = attract.header.get("anticipation")
         self.attract_anticipation = float(a) if isinstance(a, (int, float)) else None
+        # the beat the log's conductor beat (its header; "score": the performance's own)
+        rule, _ = recording_rule(str(log_path), attract.header)
+        self.attract_rule = rule if rule is not None else live.production.performance.beat_rule
         self.idle = live.options.idle
         self.state = "waiting"
         self.since = live.clock.now()
@@ -119,7 +123,7 @@ class Kiosk:
         if self.state == "waiting":
             why += f"; the performance had reached beat {live.production.clock.beat_at(t):.1f}"
         production = live.new_production(conducted=True, events=self.attract_events, events_name=self.attract_name,
-                                         anticipation=self.attract_anticipation)
+                                         anticipation=self.attract_anticipation, beat_rule=self.attract_rule)
         live.play(production)
         # live input goes to a watcher meanwhile: its first beat means a visitor
         live.router.switch(Conductor(live.production.settings))

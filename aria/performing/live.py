@@ -24,6 +24,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from aria.intelligence.conductor.meter import BeatRule
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.conductor.status import BatonTrace, ConductingStatus, conducting_status, source_words
 from aria.intelligence.devices.events import Event
@@ -148,7 +149,8 @@ class LiveShow:
         self.production = self.new_production(conducted=baton.kind != "score")
         self.router = Router(self.production.conductor)
         header = {"source": baton.spec, "recorded_by": "aria perform",
-                  "score": str(self.production.path), "anticipation": self.production.settings.anticipation}
+                  "score": str(self.production.path), "anticipation": self.production.settings.anticipation,
+                  **self.production.beat_rule.header()}     # how its ictuses were counted
         self.hub = DeviceHub(self.router, clock=self.clock.now, record=options.record, header=header,
                              on_lost=self._device_lost,
                              on_status=lambda line: self.say(line if line.endswith(": connected") else
@@ -161,13 +163,15 @@ class LiveShow:
         print(f"aria perform: {text}", file=self.stream, flush=True)
 
     def new_production(self, conducted: bool = True, events: list[Event] | None = None, events_name: str = "",
-                       anticipation: float | None = None) -> Production:
-        """A fresh performance from the start (the actors and the parsed score reused)."""
+                       anticipation: float | None = None, beat_rule: BeatRule | None = None) -> Production:
+        """A fresh performance from the start (the actors and the parsed score
+        reused); ``anticipation`` and ``beat_rule`` default to the baton's."""
         if anticipation is None:
             anticipation = self.baton.anticipation
         production = Production(self.score, seed=self.options.seed, fps=60.0, conducted=conducted,
                                 start_bar=self.options.start_bar, anticipation=anticipation,
-                                on_camera=self._camera_cue, prepared=self._prepared)
+                                on_camera=self._camera_cue, prepared=self._prepared,
+                                beat_rule=beat_rule if beat_rule is not None else self.baton.beat_rule)
         self._prepared = production.prepared
         if events is not None:
             offset = self.clock.now() + 0.05

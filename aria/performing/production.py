@@ -22,6 +22,7 @@ from pathlib import Path
 from aria.actor import ActorCache, ActorDefinition, find_actor_folder, load_actor
 from aria.errors import FileError
 from aria.clock import MusicalClock
+from aria.intelligence.conductor.meter import BeatRule
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.dispatch import Dispatcher
 from aria.intelligence.devices.events import Event
@@ -84,12 +85,14 @@ class Production:
     MIDI clock, taps); otherwise the player drives it at the score's tempo.
     ``start_bar`` starts the performance at that bar (a rehearsal, a render
     of one passage). ``anticipation`` overrides the performance file's (a
-    recorded log says how far its conductor leads)."""
+    recorded log says how far its conductor leads), ``beat_rule`` its
+    ``[conductor]`` beat (a recording says what its conductor beat:
+    :func:`aria.intelligence.conductor.meter.recorded_rule`)."""
 
     def __init__(self, score: str | Path | None = None, seed: int | None = 0, fps: float = 30.0,
                  conducted: bool = True, start_bar: int | None = None, anticipation: float | None = None,
                  on_camera: Callable[[str, float], object] | None = None, prepared: Prepared | None = None,
-                 recast: Mapping[str, str] | None = None):
+                 recast: Mapping[str, str] | None = None, beat_rule: BeatRule | None = None):
         """``prepared``: another production's :attr:`prepared` (the same
         score): its actors and parsed score are reused, so a kiosk starts a
         fresh performance in milliseconds. ``recast``: see :meth:`Prepared.load`."""
@@ -103,8 +106,9 @@ class Production:
         self.fps = fps
         self.conducted = conducted
         self.start_bar = start_bar
-        self.settings = (p.follower_settings() if anticipation is None
-                         else p.follower_settings(anticipation=float(anticipation)))
+        timing = {} if anticipation is None else {"anticipation": float(anticipation)}
+        self.beat_rule = p.beat_rule if beat_rule is None else beat_rule
+        self.settings = p.follower_settings(self.score, self.beat_rule, **timing)
         self.show = Show(cast, seed=seed, body=clip_player_for(cast, loaded=clips))
         # device events are at show times: commands start exactly at the event's time
         self.dispatcher = Dispatcher(self.show.compositor, time_map=lambda t: t)

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
+from aria.performing.baton import recording_rule
 from aria.performing.encode import MuxedVideoWriter, mux_audio
 from aria.intelligence.devices.log import EventFeeder, shifted_to_zero
 from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
@@ -191,9 +192,10 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     began = time.perf_counter()
     events, header = open_recording(options.baton)
     anticipation = header.get("anticipation") if isinstance(header.get("anticipation"), (int, float)) else None
+    beat_rule, _ = recording_rule(options.baton, header)     # what the recorded conductor beat
     cameras: list[tuple[float, str]] = []
     production = Production(score, seed=options.seed, fps=options.fps, conducted=True,
-                            start_bar=options.start_bar, anticipation=anticipation,
+                            start_bar=options.start_bar, anticipation=anticipation, beat_rule=beat_rule,
                             on_camera=lambda name, t: cameras.append((t, name)), recast=dict(options.recast))
     # the whole recording conducted at once: the same clock history the frames build
     clock = conducted_clock(events, production.settings, production.start_beat)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from aria.clock import MusicalClock
 from aria.intelligence.conductor.gesture import StrokeGate
 from aria.intelligence.conductor.ictus import IctusDetector, Preparation
+from aria.intelligence.conductor.meter import BeatGrid
 from aria.intelligence.conductor.pattern import MOST_BEATS, BarShape, subdivision
 from aria.intelligence.conductor.tempo import TempoEstimator, fold_period
 
@@ -31,13 +32,14 @@ class Beat:
     time: float          # when it should sound (ictus + anticipation)
     ictus: float         # when the baton (or tap) marked it
     detected_at: float   # when it became known
-    index: int           # beat number on the musical clock
-    bpm: float           # tempo estimate after this beat
+    index: int           # conducted beat number (0 the first of the score's grid)
+    bpm: float           # tempo estimate after this beat, in conducted beats a minute
     dynamics: float      # 0..1 from the stroke size (taps: the last value)
+    position: float | None = None   # where it is on the musical clock (quarter notes)
 
     def as_dict(self) -> dict:
         return {"time": self.time, "ictus": self.ictus, "detected_at": self.detected_at,
-                "index": self.index, "bpm": self.bpm, "dynamics": self.dynamics}
+                "index": self.index, "bpm": self.bpm, "dynamics": self.dynamics, "position": self.position}
 
 
 ANTICIPATION_RANGE = (-1.0, 1.0)     # seconds the sound may lead (or lag) the ictus
@@ -67,6 +69,7 @@ class FollowerSettings:
     dynamics_scale: float | None = None   # stroke height that is full dynamics (None: the conductor's largest)
     meter: int | None = None       # beats per bar (the score's meter): each place in the bar has its own stroke
     expected_bpm: float | None = None   # the score's tempo: a prior against half and double tempo
+    grid: BeatGrid | None = None   # where each conducted beat is on the clock (None: one a quarter note)
 
     def __post_init__(self) -> None:
         if self.on_stop not in ("hold", "continue"):
@@ -86,6 +89,8 @@ class FollowerSettings:
                                               or not isinstance(self.expected_bpm, (int, float))
                                               or not 1.0 <= self.expected_bpm <= 1000.0):
             raise ValueError(f"expected_bpm must be a number from 1 to 1000, got {self.expected_bpm!r}")
+        if self.grid is not None and not isinstance(self.grid, BeatGrid):
+            raise ValueError(f"grid must be a BeatGrid, got {type(self.grid).__name__}")
         for name in ("catch_up", "catch_up_after_change"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
@@ -143,6 +148,10 @@ class BeatFollower:
             self.tempo.prime(60.0 / s.expected_bpm)
             self.gate.prior = True
         self.bar = BarShape(s.meter) if s.meter is not None else None
+        # conducted beats ↔ the clock's quarter notes; a source that keeps its
+        # own time (MIDI clock, OSC beats with an index) counts quarters
+        self.grid = s.grid if s.grid is not None else BeatGrid()
+        self._shapes: dict[int, BarShape] = {}   # the grid's bars, by beats a bar
         self._set_aside: list[float] = []   # bottoms the gate rejected since the last beat
         self.beats: list[Beat] = []
         self.preparations: list[Preparation] = []
@@ -181,7 +190,8 @@ class BeatFollower:
             fall = found.size
             if self.learning:
                 fall = self.gate.fall_into(found.time, found.level) if math.isfinite(found.level) else found.size
-                expected = self.bar.expected(self._index + 1) if self.bar is not None and self._started else None
+                shape = self._shape(self._index + 1) if self._started else None
+                expected = shape[0].expected(shape[1]) if shape is not None else None
                 if not self.gate.accept(found.time, fall, t, self.tempo.period, expected):
                     self.rejected += 1
                     self._set_aside.append(found.time)
@@ -200,8 +210,9 @@ class BeatFollower:
             self.gate.accepted(found.time, fall)
             self._dynamics = dynamics
             self._set_aside = []
-            if self.bar is not None:
-                self.bar.record(beat.index, fall)
+            shape = self._shape(beat.index)
+            if shape is not None:
+                shape[0].record(shape[1], fall)
             out.append(beat)
         return out
 
@@ -217,23 +228,41 @@ class BeatFollower:
 
     def external_beat(self, t: float, now: float, period: float | None = None,
                       index: int | None = None) -> Beat | None:
-        """A beat from a source that knows its tempo (MIDI clock, OSC /aria/beat)."""
+        """A beat from a source that knows its tempo (MIDI clock, OSC
+        /aria/beat): with a tempo or an index it counts quarter notes
+        (MIDI's 24 clocks a quarter), whatever the score's meter; without
+        either it is a tap."""
+        if period is not None or index is not None:
+            self._count_quarters()
         if period is not None and period > 0:
             self.tempo.prime(period)
         return self._beat(t, t, now, self._dynamics, index=index, trusted_period=period is not None)
 
+    def _count_quarters(self) -> None:
+        if not self.grid.positions:
+            return
+        if self._started:
+            self._index = math.floor(self.grid.beat(self._index) + 1e-9)
+        self.grid = BeatGrid()
+
     def set_tempo(self, now: float, bpm: float) -> None:
-        period = fold_period(60.0 / bpm, self.tempo.shortest, self.tempo.longest)
+        """A tempo command (OSC, a MIDI fader), in quarter notes a minute as
+        the score's marks are: the clock runs at ``bpm``, the follower
+        expects the conducted beats that makes."""
+        here = self.grid.count(self.clock.beat_at(now))
+        period = fold_period(60.0 / bpm * self.grid.step(here), self.tempo.shortest, self.tempo.longest)
         self.tempo.prime(period)
         if self.clock.running(now):
-            self.clock.set_tempo(now, period)
+            self.clock.set_tempo(now, self._clock_period(period, here))
 
     def start(self, now: float, beat: float = 0.0) -> None:
-        """A start command: run from ``beat`` at the current tempo estimate."""
+        """A start command: run from ``beat`` (on the clock, quarter notes)
+        at the current tempo estimate."""
         self._started = True
-        self._index = math.ceil(beat) - 1
+        here = self.grid.count(beat)
+        self._index = math.ceil(here - 1e-9) - 1
         self.tempo.reset(self.tempo.period)
-        self.clock.start(now, self.period, beat=beat, at=now)
+        self.clock.start(now, self._clock_period(self.period, here), beat=beat, at=now)
 
     def stop(self, now: float) -> None:
         self.clock.stop(now)
@@ -249,17 +278,35 @@ class BeatFollower:
         self._dynamics = min(1.0, max(0.0, float(value)))
 
     # -- the logic -------------------------------------------------------------
+    def _clock_period(self, period: float, at: float) -> float:
+        """Seconds per quarter note when conducted beat ``at`` lasts ``period`` seconds."""
+        return period / self.grid.step(at)
+
+    def _shape(self, index: int) -> tuple[BarShape, int] | None:
+        """The strokes of the bar beat ``index`` is in, and its place there
+        (the settings' meter, else the grid's bars; None: no meter known)."""
+        if self.bar is not None:
+            return self.bar, index % self.bar.beats
+        placed = self.grid.place(index)
+        if placed is None:
+            return None
+        place, beats = placed
+        if beats not in self._shapes:
+            self._shapes[beats] = BarShape(beats)
+        return self._shapes[beats], place
+
     def _subdivide(self, ictus: float, set_aside: list[float]) -> None:
         """With the meter known: the bottoms set aside since the last beat
         that divide the interval to this one evenly were beats too (small
         inner beats of the bar, followed so far only on the downbeats): the
         tempo is that many times faster, and this beat is that many beats on."""
-        if self.bar is None or not self.beats or not set_aside:
+        shape = self._shape(self._index + 1)
+        if shape is None or not self.beats or not set_aside:
             return
         last = self.beats[-1].ictus
         period = self.tempo.period
         aside = [b for b in set_aside if b > last]
-        k = subdivision(last, ictus, aside, self.bar.beats, self.tempo.shortest)
+        k = subdivision(last, ictus, aside, shape[0].beats, self.tempo.shortest)
         if k > 1 and (period is None or period > 1.5 * (ictus - last) / k):
             self.tempo.prime((ictus - last) / k)
 
@@ -269,15 +316,17 @@ class BeatFollower:
         self._started = True
         first = self._next_whole(prep.detected_at)
         self._index = first - 1
-        self.clock.start(prep.detected_at, period, beat=float(first), at=prep.downbeat + self.settings.anticipation)
+        self.clock.start(prep.detected_at, self._clock_period(period, first), beat=self.grid.beat(first),
+                         at=prep.downbeat + self.settings.anticipation)
         self._cap(first)
 
     def _next_whole(self, now: float) -> int:
-        return math.ceil(self.clock.beat_at(now) - 1e-9)
+        """The next whole conducted beat from where the clock is at ``now``."""
+        return math.ceil(self.grid.count(self.clock.beat_at(now)) - 1e-9)
 
     def _cap(self, index: int) -> None:
         if self.settings.on_stop == "hold":
-            self.clock.hold(self.clock.committed, index + 1 + self.settings.hold_beats)
+            self.clock.hold(self.clock.committed, self.grid.beat(index + 1 + self.settings.hold_beats))
 
     def _beat(self, sound: float, ictus: float, now: float, dynamics: float,
               index: int | None = None, trusted_period: bool = False) -> Beat | None:
@@ -308,18 +357,22 @@ class BeatFollower:
         period = self.period
         changed = restart or (before is not None and abs(period - before) > 0.05 * before)
         catch_up = s.catch_up_after_change if changed else s.catch_up
-        target = self._index + catch_up
-        cap = self._index + 1 + s.hold_beats if s.on_stop == "hold" else None
-        if not clock.started(now) and clock.beat_at(now) <= self._index:
+        grid = self.grid
+        target = grid.even_until(self._index, self._index + catch_up)   # a meter change: aim at its bar
+        catch_up = target - self._index
+        cap = grid.beat(self._index + 1 + s.hold_beats) if s.on_stop == "hold" else None
+        position = grid.beat(self._index)
+        if not clock.started(now) and clock.beat_at(now) <= position:
             # still waiting for the downbeat: set off on it, not at once
-            clock.start(now, period, beat=self._index, at=sound)
+            clock.start(now, self._clock_period(period, self._index), beat=position, at=sound)
             if cap is not None:
                 clock.hold(now, cap)
         else:
-            clock.plan(now, target, sound + catch_up * period, period, cap=cap)
+            clock.plan(now, grid.beat(target), sound + catch_up * period, self._clock_period(period, target),
+                       cap=cap)
         # a hurried beat at a fast tempo may come sooner than the configured refractory time
         self.detector.refractory = min(s.refractory, 0.6 * period)
         beat = Beat(time=sound, ictus=ictus, detected_at=now, index=self._index,
-                    bpm=60.0 / period, dynamics=dynamics)
+                    bpm=60.0 / period, dynamics=dynamics, position=position)
         self.beats.append(beat)
         return beat

@@ -30,6 +30,9 @@ PATTERNS: dict[str, tuple[float, ...]] = {
     "4/4": (0.0, -0.4, 0.45, 0.1),
     "6/8": (0.0, -0.15, -0.3, 0.35, 0.25, 0.1),
 }
+# … by beats a bar, for a meter beaten in fewer beats than it counts (6/8 in 2)
+IN_BEATS: dict[int, tuple[float, ...]] = {1: (0.0,), 2: PATTERNS["2/4"], 3: PATTERNS["3/4"], 4: PATTERNS["4/4"],
+                                          6: PATTERNS["6/8"]}
 
 
 @dataclass
@@ -50,12 +53,19 @@ class Conducting:
     steps: tuple[tuple[int, float], ...] = ()   # (beat index, tempo factor from then on)
     rest: float = 1.0              # still before the preparation, seconds
     seed: int = 0
+    beats: int | None = None       # beats a bar (6/8 in 2: 2, each ``bpm`` a dotted quarter); None: the meter's
 
     def as_dict(self) -> dict:
         d = dict(self.__dict__)
         d["stroke"] = list(self.stroke)
         d["steps"] = [list(s) for s in self.steps]
+        if self.beats is None:
+            del d["beats"]
         return d
+
+    @property
+    def pattern(self) -> tuple[float, ...]:
+        return PATTERNS[self.meter] if self.beats is None else IN_BEATS[self.beats]
 
 
 @dataclass
@@ -85,7 +95,7 @@ def beat_periods(c: Conducting, n: int, rng: np.random.Generator) -> np.ndarray:
 
 def simulate(c: Conducting) -> Performance:
     rng = np.random.default_rng(c.seed)
-    pattern = PATTERNS[c.meter]
+    pattern = c.pattern
     per_bar = len(pattern)
     n = c.bars * per_bar
     periods = beat_periods(c, n, rng)

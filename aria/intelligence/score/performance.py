@@ -20,6 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 from aria.actor import ActorCache
 from aria.errors import FileError, Problem
+from aria.intelligence.conductor.meter import NOTE_VALUES, BeatGrid, BeatRule, beat_grid
+from aria.intelligence.conductor.pattern import MOST_BEATS
 from aria.paths import PROJECT_ROOT
 from aria.tomlfile import TomlDocument
 
@@ -46,6 +48,7 @@ _SECTIONS = {
     "score": {"music", "title", "language", "verse", "midi", "midi_mode", "sources"},
     "timing": {"anticipation", "when_beats_stop", "fermata", "fermata_stretch", "tempo"},
     "breath": {"group", "action", "intensity", "beats", "mouth"},
+    "conductor": {"beat", "beats_per_bar"},
 }
 _CAST_KEYS = {"actor", "part", "x", "z", "facing", "lipsync_group", "lipsync_mode"}
 _CUE_KEYS = {"at", "actor", "action", "group", "intensity", "time_in", "time_dur", "time_out", "beats",
@@ -115,18 +118,42 @@ class Performance:
     # cast actor → loaded name, read-only like the rest of the parsed file
     actor_names: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
     sources: str = ""
+    beat_rule: BeatRule = BeatRule()      # [conductor]: how the beats are conducted (the meter's rule by default)
 
     def singers(self) -> tuple[CastMember, ...]:
         return tuple(c for c in self.cast if c.part is not None)
 
-    def follower_settings(self, **overrides: Any) -> "FollowerSettings":
+    def follower_settings(self, score: "Score | None" = None, rule: BeatRule | None = None,
+                          **overrides: Any) -> "FollowerSettings":
         """The conductor's settings this performance asks for (anticipation,
         what happens when the beats stop), for
-        :class:`aria.intelligence.conductor.session.Conductor`."""
+        :class:`aria.intelligence.conductor.session.Conductor`; with the
+        ``score``, its beats too: each ictus a conducted beat of the score's
+        meter (:mod:`aria.intelligence.conductor.meter`, under ``rule``, by
+        default the file's ``[conductor]``), the score's tempo in those beats
+        the follower's prior."""
         from aria.intelligence.conductor.follower import FollowerSettings
         settings: dict[str, Any] = {"anticipation": self.anticipation, "on_stop": self.when_beats_stop}
+        if score is not None and score.bars:
+            grid = self.beat_grid(score, self.beat_rule if rule is None else rule)
+            first = score.tempos[0][1] * self._tempo_ratio(score) if score.tempos else None
+            settings["grid"] = grid
+            if first is not None:
+                settings["expected_bpm"] = min(1000.0, max(1.0, first / grid.step(0)))
         settings.update(overrides)          # a command line's --anticipation wins over the file
         return FollowerSettings(**settings)
+
+    def _tempo_ratio(self, score: "Score") -> float:
+        """The performance's tempo over the score's first mark (1: as marked)."""
+        return self.tempo / score.tempos[0][1] if self.tempo and score.tempos else 1.0
+
+    def beat_grid(self, score: "Score", rule: BeatRule | None = None) -> BeatGrid:
+        """The score's bars in conducted beats, each bar's meter at the
+        tempo it starts at (the marks, at this performance's tempo)."""
+        ratio = self._tempo_ratio(score)
+        bars = [(b.beat, b.length, b.numerator, b.denominator,
+                 score.bpm_at(b.beat) * ratio if score.tempos else None) for b in score.bars]
+        return beat_grid(bars, self.beat_rule if rule is None else rule)
 
     def layout(self) -> "StageLayout":
         """The stage: each cast member on its mark, the default cameras
@@ -250,6 +277,7 @@ class _Settings:
     fermata_stretch: float
     tempo: float | None
     breath: Breath
+    beat_rule: BeatRule
 
 
 def _sections(doc: TomlDocument, problems: list[Problem]) -> dict[str, _TableReader]:
@@ -260,7 +288,7 @@ def _sections(doc: TomlDocument, problems: list[Problem]) -> dict[str, _TableRea
             if not isinstance(value, dict):
                 top.problem(key, f"{key} must be a table ([{key}])")
         elif key not in ("cast", "cue"):
-            top.problem(key, f"unknown section {key!r} (expected [score], [timing], [breath], [[cast]], [[cue]])")
+            top.problem(key, f"unknown section {key!r} (expected [score], [timing], [breath], [conductor], [[cast]], [[cue]])")
     readers = {None: top}
     for name in _SECTIONS:
         data = doc.data.get(name)
@@ -306,7 +334,17 @@ def _settings(doc: TomlDocument, path: Path, sections: dict[str, _TableReader]) 
         timing.number("fermata_stretch", 1.8, 1.0, 8.0), timing.number("tempo", None, 20.0, 300.0),
         Breath(breath.text("group", "Cabeca"), breath.text("action", "curvar"),
                breath.number("intensity", -0.25, -5, 5), breath.number("beats", 1.0, 0.0, 8.0),
-               breath.flag("mouth", True)))
+               breath.flag("mouth", True)), _beat_rule(sections["conductor"]))
+
+
+def _beat_rule(conductor: _TableReader) -> BeatRule:
+    """[conductor]: ``beat = "eighth"`` or ``beats_per_bar = 6`` (one of them)."""
+    beat = conductor.text("beat", None, tuple(NOTE_VALUES))
+    per_bar = conductor.number("beats_per_bar", None, 1, MOST_BEATS, integer=True)
+    if beat is not None and per_bar is not None:
+        conductor.problem("beats_per_bar", "give beat or beats_per_bar in [conductor], not both")
+        return BeatRule(beat=beat)
+    return BeatRule(beat=beat, beats_per_bar=per_bar)
 
 
 def _language(settings: _Settings) -> str:
@@ -436,7 +474,7 @@ def load_performance(path: str | Path, actors: Mapping | None = None, use_cache:
                        settings.verse, settings.midi, settings.midi_mode, settings.anticipation,
                        settings.when_beats_stop, settings.fermata, settings.fermata_stretch, settings.tempo,
                        settings.breath, tuple(cast.members), cues, MappingProxyType(dict(cast.names)),
-                       settings.sources or "")
+                       settings.sources or "", settings.beat_rule)
 
 
 class _CueReader:
