@@ -26,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 
 def figures(start_bar: int | None = None) -> dict:
+    from aria.intelligence.conductor.meter import recorded_rule
     from aria.intelligence.score.lipsync import Syllable
     from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
     from aria.performing.render import duration, open_recording
@@ -33,7 +34,7 @@ def figures(start_bar: int | None = None) -> dict:
     events, header = open_recording(f"log:{DEFAULT_LOG}")
     conducting = header.get("conducting", {})
     production = Production(None, seed=0, conducted=True, start_bar=start_bar,
-                            anticipation=header.get("anticipation"))
+                            anticipation=header.get("anticipation"), beat_rule=recorded_rule(header))
     clock = conducted_clock(events, production.settings, production.start_beat)
     # a vowel shows at its syllable's onset on the conducted clock (the frames' own clock)
     first_vowel = {}

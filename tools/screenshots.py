@@ -26,13 +26,15 @@ FPS = 30.0
 def conducted(seconds: float):
     """The default production stepped to ``seconds`` on the bundled log, with
     the baton's trace fed as the window's hub feeds it; (production, trace, frame)."""
+    from aria.intelligence.conductor.meter import recorded_rule
     from aria.intelligence.conductor.status import BatonTrace
     from aria.intelligence.devices.log import EventFeeder
     from aria.performing.production import DEFAULT_LOG, Production
     from aria.performing.render import open_recording
 
     events, header = open_recording(f"log:{DEFAULT_LOG}")
-    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"))
+    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"),
+                            beat_rule=recorded_rule(header))
     trace = BatonTrace()
 
     def handle(event):

@@ -95,9 +95,10 @@ def test_the_beat_does_not_move_after_days_of_uptime():
 
     from aria.intelligence.devices.log import read_log
     from aria.intelligence.devices.log import shifted_to_zero
+    from aria.intelligence.conductor.meter import recorded_rule
     from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
     events = [e for e in shifted_to_zero(read_log(DEFAULT_LOG).events) if e.t < 25.0]
-    settings = Production(None).settings
+    settings = Production(None, beat_rule=recorded_rule(read_log(DEFAULT_LOG).header)).settings
     start = conducted_clock(events, settings)
     for uptime in (123_456.7, 302_400.0, 3_888_000.0):      # a day and a half, a week, a season of 12 h days
         later = conducted_clock([dataclasses.replace(e, t=e.t + uptime) for e in events], settings)

@@ -8,6 +8,7 @@ import pytest
 
 from aria.performing.encode import probe, read_frames
 from aria.intelligence.devices.log import EventFeeder
+from aria.intelligence.conductor.meter import recorded_rule
 from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
 from aria.performing.render import open_recording
 
@@ -60,7 +61,8 @@ def test_the_audio_clock_is_the_clock_the_frames_see(e2e_cache):
     """The accompaniment is rendered on the whole log conducted at once; the
     frames build the clock event by event. Both histories are the same."""
     events, header = open_recording(f"log:{DEFAULT_LOG}")
-    production = Production(None, seed=0, fps=FPS, anticipation=header["anticipation"])
+    production = Production(None, seed=0, fps=FPS, anticipation=header["anticipation"],
+                            beat_rule=recorded_rule(header))
     production.add_feeder(EventFeeder(events, production.conductor.handle))
     for i in range(int(12 * FPS)):
         production.show.step(i / FPS)
@@ -79,7 +81,8 @@ def test_the_mouth_moves_on_sung_notes_and_stays_still_on_rests(tmp_path, e2e_ca
     assert len(frames) == SECONDS * FPS
     # the same performance stepped here (no drawing) gives the mouth's place and the lip-sync schedule
     events, header = open_recording(f"log:{DEFAULT_LOG}")
-    production = Production(None, seed=0, fps=FPS, start_bar=6, anticipation=header["anticipation"])
+    production = Production(None, seed=0, fps=FPS, start_bar=6, anticipation=header["anticipation"],
+                            beat_rule=recorded_rule(header))        # as `aria render` reads the log
     production.add_feeder(EventFeeder(events, production.conductor.handle))
     centres = mouth_centres(production, len(frames), FPS, "face:Giggio", "Giggio", SIZE)
     mouth = [s for s in production.player.log if s.actor == "Giggio"

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from aria.intelligence.devices.log import EventFeeder
+from aria.intelligence.conductor.meter import recorded_rule
 from aria.performing.production import DEFAULT_LOG, Production
 from aria.performing.render import open_recording
 
@@ -33,7 +34,8 @@ def head_state(production: Production, frame) -> tuple[float, float, float]:
 
 def test_asleep_through_the_first_verse_of_the_default_render():
     events, header = open_recording(f"log:{DEFAULT_LOG}")
-    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"))
+    production = Production(None, fps=FPS, conducted=True, anticipation=header.get("anticipation"),
+                            beat_rule=recorded_rule(header))       # the log beats quarters, as the render reads it
     production.add_feeder(EventFeeder(events, production.conductor.handle))
     score = production.score
     first_verse = (score.beat_of(6), score.beat_of(23))        # "L'aurora…" to "…a cantar"
