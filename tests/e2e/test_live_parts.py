@@ -122,7 +122,8 @@ def test_kiosk_back_to_the_start_after_a_performance_then_the_attract_loop(e2e_c
     try:
         live.start_parts()
         kiosk = Kiosk(live)
-        sim = simulate(Conducting(bpm=160, meter="4/4", bars=26, rest=0.5, seed=9, jitter=0.005))
+        # 6/8 beaten in 2 (Mattinata's 32 bars, 64 ictuses), fast: 94 dotted quarters, 141 quarters a minute
+        sim = simulate(Conducting(bpm=94, meter="6/8", beats=2, bars=32, rest=0.5, seed=9, jitter=0.005))
         events = [Event(float(t) + 1.0, "baton", "sample", {"pos": [float(v) for v in p]})
                   for t, p in zip(sim.t, sim.pos)]
         performed = None
