@@ -38,6 +38,7 @@ import gc
 import math
 from pathlib import Path
 
+from aria.intelligence.conductor.meter import BeatGrid
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.log import read_log
 from aria.performing.kiosk_profile import KioskProfile
@@ -160,8 +161,12 @@ class Kiosk:
     def caption(self, t: float) -> tuple[str, float]:
         """The caption's text and the curtain (0 open .. 1 closed) at ``t``."""
         p = self.live.production
-        beats_per_bar = max(1, int(round(p.score.bar_at(p.start_beat).length)))
-        return caption_for(self.state, t - self.since, p.clock.beat_at(t) - p.start_beat, beats_per_bar,
+        # the count-in counts the beats the conductor gives (Mattinata's 6/8: 1, 2), not quarter notes
+        grid = p.settings.grid if p.settings.grid is not None else BeatGrid()
+        start = grid.count(p.start_beat)
+        placed = grid.place(math.floor(start + 1e-9))
+        beats_per_bar = placed[1] if placed is not None else max(1, int(round(p.score.bar_at(p.start_beat).length)))
+        return caption_for(self.state, t - self.since, grid.count(p.clock.beat_at(t)) - start, beats_per_bar,
                            self.profile, self.live.baton.spec)
 
     def visitor(self, t: float) -> None:

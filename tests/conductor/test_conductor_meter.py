@@ -217,3 +217,39 @@ def test_midi_clock_counts_quarters_on_a_six_eight_score(mattinata):
     replay(read_log(PROJECT / "devices" / "logs" / "midi-clock.jsonl").events, c.handle)
     assert [b.index for b in c.beats] == list(range(32)) + list(range(32, 40))
     assert c.beats[10].position == 10
+
+
+def test_a_live_show_follows_in_two_and_its_recording_says_so(tmp_path, aria_cache):
+    """``aria perform``'s show: the mouse (a live baton) conducts Mattinata
+    in 2 with the score's tempo as prior; ``--record`` writes the beat in
+    the log's header, and the log replayed (as ``aria render`` reads it)
+    builds the same clock."""
+    import io
+
+    from aria.intelligence.devices.log import read_log
+    from aria.performing.baton import Baton, open_baton
+    from aria.performing.live import LiveOptions, LiveShow
+    from aria.performing.soak import VirtualClock
+    rec = tmp_path / "take.jsonl"
+    clock = VirtualClock()
+    live = LiveShow(None, Baton("mouse", "window"), LiveOptions(audio=False, console=False, ifp=False, record=rec),
+                    stream=io.StringIO(), clock=clock)
+    perf = simulate(Conducting(bpm=56, meter="6/8", beats=2, bars=5, rate_hz=100, lead=0.1, jitter=0.005,
+                               rest=0.5, seed=2))
+    try:
+        settings = live.production.settings
+        assert settings.expected_bpm == pytest.approx(80.0 / 1.5) and settings.grid.step(0) == 1.5
+        for t, p in zip(perf.t, perf.pos):
+            clock.t = float(t)
+            live.hub.handle(Event(float(t), "mouse", "sample", {"pos": [float(v) for v in p]}))
+        played = live.production.clock
+        assert played.beat_at(perf.sound_beats[8]) == pytest.approx(live.production.score.beat_of(5), abs=0.1)
+    finally:
+        live.close()
+    log = read_log(rec)
+    assert log.header["beat"] == "score"
+    baton = open_baton(f"log:{rec}")
+    assert baton.beat_rule is None and baton.note == ""
+    again = conducted_clock([e for e in log.events], Production(None, beat_rule=baton.beat_rule).settings)
+    # the same history up to the show's close (which stops its clock)
+    assert [again.beat_at(t) for t in perf.sound_beats[:10]] == [played.beat_at(t) for t in perf.sound_beats[:10]]
