@@ -217,6 +217,11 @@ def test_midi_clock_counts_quarters_on_a_six_eight_score(mattinata):
     replay(read_log(PROJECT / "devices" / "logs" / "midi-clock.jsonl").events, c.handle)
     assert [b.index for b in c.beats] == list(range(32)) + list(range(32, 40))
     assert c.beats[10].position == 10
+    # … at the sequencer's tempo, not held inside the score's prior for dotted quarters (30–96)
+    plain = Conductor()
+    replay(read_log(PROJECT / "devices" / "logs" / "midi-clock.jsonl").events, plain.handle)
+    assert [b.bpm for b in c.beats] == [b.bpm for b in plain.beats] and c.beats[-1].bpm == pytest.approx(132.0, rel=0.01)
+    assert c.clock.segments() == plain.clock.segments()
 
 
 def test_a_live_show_follows_in_two_and_its_recording_says_so(tmp_path, aria_cache):

@@ -244,6 +244,9 @@ class BeatFollower:
         if self._started:
             self._index = math.floor(self.grid.beat(self._index) + 1e-9)
         self.grid = BeatGrid()
+        # the score's tempo prior was in conducted beats: a machine's quarters go by the plain range
+        s = self.settings
+        self.tempo = TempoEstimator(bpm_range=s.bpm_range, max_change=s.max_change, trend=s.tempo_trend)
 
     def set_tempo(self, now: float, bpm: float) -> None:
         """A tempo command (OSC, a MIDI fader), in quarter notes a minute as
