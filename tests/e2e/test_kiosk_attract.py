@@ -39,14 +39,15 @@ def test_invitation_glances_count_in_bow_and_curtain(tmp_path):
         assert kiosk.kiosk.glances - glances == 2, "a singer glances at the audience every few seconds"
         kiosk.visit(Visitor(0.0, "simulated", 8.0, seed=4), fps=10.0, on_frame=watch)
         kiosk.run_for(0.1, 10.0)
-        bar = int(round(kiosk.live.production.score.bar_at(0.0).length))
+        p = kiosk.live.production           # (the attract loop's again by now: its log beats quarters)
+        bar = p.performance.beat_grid(p.score).place(0)[1]     # beats a conductor gives bar 1: 6/8 in 2
     finally:
         kiosk.close()
     states = [s[0] for s in seen]
     assert states.index("performing") < states.index("bow") < len(states) - states[::-1].index("attract")
     counts = [s[2] for s in seen if s[0] == "performing" and s[2]]
     # the count-in: the first bar's beats, one by one, then the caption goes
-    assert counts[:1] == ["1"] and set(counts) == {str(b + 1) for b in range(bar)}, (bar, counts)
+    assert bar == 2 and counts[:1] == ["1"] and set(counts) == {str(b + 1) for b in range(bar)}, (bar, counts)
     bows = [s for s in seen if s[0] == "bow"]
     assert bows[0][2] == "Bravo! Obrigado"
     curtains = [s[3] for s in bows]
