@@ -38,10 +38,12 @@ import gc
 import math
 from pathlib import Path
 
+from aria.intelligence.conductor.meter import BeatGrid
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.log import read_log
 from aria.performing.kiosk_profile import KioskProfile
 from aria.intelligence.devices.log import shifted_to_zero
+from aria.performing.baton import recording_rule
 from aria.performing.production import DEFAULT_LOG
 from aria.show import Frame
 
@@ -79,6 +81,9 @@ class Kiosk:
         self.attract_events = shifted_to_zero(attract.events)
         a = attract.header.get("anticipation")
         self.attract_anticipation = float(a) if isinstance(a, (int, float)) else None
+        # the beat the log's conductor beat (its header; "score": the performance's own)
+        rule, _ = recording_rule(str(log_path), attract.header)
+        self.attract_rule = rule if rule is not None else live.production.performance.beat_rule
         self.idle = live.options.idle
         self.state = "waiting"
         self.since = live.clock.now()
@@ -119,7 +124,7 @@ class Kiosk:
         if self.state == "waiting":
             why += f"; the performance had reached beat {live.production.clock.beat_at(t):.1f}"
         production = live.new_production(conducted=True, events=self.attract_events, events_name=self.attract_name,
-                                         anticipation=self.attract_anticipation)
+                                         anticipation=self.attract_anticipation, beat_rule=self.attract_rule)
         live.play(production)
         # live input goes to a watcher meanwhile: its first beat means a visitor
         live.router.switch(Conductor(live.production.settings))
@@ -156,8 +161,12 @@ class Kiosk:
     def caption(self, t: float) -> tuple[str, float]:
         """The caption's text and the curtain (0 open .. 1 closed) at ``t``."""
         p = self.live.production
-        beats_per_bar = max(1, int(round(p.score.bar_at(p.start_beat).length)))
-        return caption_for(self.state, t - self.since, p.clock.beat_at(t) - p.start_beat, beats_per_bar,
+        # the count-in counts the beats the conductor gives (Mattinata's 6/8: 1, 2), not quarter notes
+        grid = p.settings.grid if p.settings.grid is not None else BeatGrid()
+        start = grid.count(p.start_beat)
+        placed = grid.place(math.floor(start + 1e-9))
+        beats_per_bar = placed[1] if placed is not None else max(1, int(round(p.score.bar_at(p.start_beat).length)))
+        return caption_for(self.state, t - self.since, grid.count(p.clock.beat_at(t)) - start, beats_per_bar,
                            self.profile, self.live.baton.spec)
 
     def visitor(self, t: float) -> None:
