@@ -263,3 +263,49 @@ def test_a_count_at_the_plain_limit_does_not_switch_paths_every_frame():
         comp.evaluate(t)
         paths.append((len(comp.running()), "plain" if comp._plain_state else "vectorised"))
     assert paths == [(5, "vectorised"), (4, "vectorised"), (3, "plain"), (2, "plain")]
+
+
+def test_windowed_rises_equal_the_scan_frame_after_frame():
+    # The vectorised path looks rising edges up in windows of rises found ahead (curves.RiseWindows):
+    # the same samples as scanning each frame's (t0, t1], so exactly the same edges; also with frames that
+    # go back (a trigger restarting an impulse), stalls longer than a window, and more rises than it keeps.
+    from aria.actions.curves import NoiseEdges, RiseWindows
+    rng = np.random.default_rng(12)
+    curves = [Noise(1, 1, -0.15), Noise(1, 1, -0.25), Noise(0.05, 0.7, 0.1), Impulse(0.9, 1, 0.15, 0.1).edge_curve(),
+              Noise(0.01, 1, 0.0)]
+    counts = [30, 20, 25, 15, 10]
+    rows = NoiseEdges(curves, counts)
+    seeds = rng.integers(0, 2**63, sum(counts), dtype=np.uint64)
+    sine = Sine(0.3, 1, 0.1)
+    windows, sine_windows = RiseWindows.empty(sum(counts)), RiseWindows.empty(sum(counts))
+    t1 = rng.uniform(-0.5, 2.0, sum(counts))
+    found = 0
+    for frame in range(400):
+        t0 = t1
+        t1 = t0 + rng.choice([0.0, 1 / 60, 1 / 60, 1 / 60, 0.004, 5.0 if frame % 97 == 0 else 0.02], len(t0))
+        if frame % 41 == 0:
+            t0 = t0 - rng.uniform(0, 1.0, len(t0)) * (rng.random(len(t0)) < 0.3)
+        for curve, state in ((rows, windows), (sine, sine_windows)):
+            expected = curve.latest_rise_sample(t0, t1, seeds)
+            got = curve.latest_rise_windowed(t0, t1, seeds, state)
+            np.testing.assert_array_equal(got[0], expected[0])
+            np.testing.assert_array_equal(got[1], expected[1])
+        found += np.count_nonzero(~np.isnan(expected[1]))
+    assert found > 100
+
+
+def test_noise_rises_found_by_pieces_equal_every_sample_scanned():
+    # NoiseEdges finds a window's rises sampling only the pieces of a cell where the noise may change sign
+    # (the ends' values and a slope bound rule the others out): exactly the rises of every sample scanned.
+    from aria.actions.curves import NoiseEdges, _rises_between
+    rng = np.random.default_rng(13)
+    for curve in (Noise(1, 1, -0.15), Noise(2.3, 0.35, 0.0), Noise(1, 1, -0.999), Noise(0.6, 1, 0.3),
+                  Noise(0.05, 0.7, 0.1), Noise(4.0, 0.001, 0.0)):
+        rows = NoiseEdges([curve], [200])
+        seeds = rng.integers(0, 2**63, 200, dtype=np.uint64)
+        lo = np.floor(rng.uniform(-2e3, 1e5, 200))
+        hi = lo + rng.integers(1, 4000, 200)
+        expected = _rises_between(rows._sampler(seeds), np.arange(200), lo, hi, rows.h)
+        got = rows._rises_between(seeds, np.arange(200), lo, hi)
+        for a, b in zip(got, expected):
+            np.testing.assert_array_equal(a, b, err_msg=repr(curve))

@@ -34,7 +34,7 @@ import numpy as np
 
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
-from aria.actions.curves import Constant, Curve, Impulse, Noise, NoiseEdges, RiseTable
+from aria.actions.curves import RISE_KEPT, Constant, Curve, Impulse, Noise, NoiseEdges, RiseTable, RiseWindows
 from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at, envelope_length
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
@@ -316,6 +316,10 @@ class Compositor:
             # the definition's times, and a constant curve's value (others are overwritten each frame)
             "tstart": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
             "tout": ((), np.float64, 0.0), "constant": ((), np.float64, 0.0),
+            # the rises found ahead for its trigger and its impulse curve (curves.RiseWindows; empty: none yet)
+            **{f"{use}_{name}": (shape, np.float64, fill) for use in ("trigger", "impulse")
+               for name, shape, fill in (("lo", (), 0.0), ("hi", (), 0.0), ("k", (RISE_KEPT,), np.inf),
+                                         ("edge", (RISE_KEPT,), np.nan))},
         })
         self._by_definition: dict[MicroActionDef, set[int]] = {}
         # rebuilt when a micro-action with a trigger or a curve other than a constant starts or ends
@@ -690,13 +694,15 @@ class Compositor:
     def _attach_micro(self, instances: list[_Instance], owners: list[int], seeds: np.ndarray,
                       channels: list[np.ndarray], weights: list[np.ndarray]) -> None:
         """Rows in the micro-action table for the instances' micro-actions (``owners``: each one's instance row)."""
+        micros = [micro for instance in instances for micro in instance.action.micro]
+        if any(map(_moves, micros)):
+            self._drop_curve_layout()
         micro_rows = [self._micro.take() for _ in owners]
         lengths = np.array([len(c) for c in channels])
         if lengths.max() > self._micro.arrays["channel"].shape[1]:
             self._micro.widen("channel", int(lengths.max()), 0)
             self._micro.widen("weight", int(lengths.max()), 0.0)
         micro_columns = self._micro.arrays
-        micros = [micro for instance in instances for micro in instance.action.micro]
         micro_columns["inst"][micro_rows] = owners
         micro_columns["seed"][micro_rows] = seeds[:, 0]
         micro_columns["trigger_seed"][micro_rows] = seeds[:, 1]
@@ -704,6 +710,8 @@ class Compositor:
         micro_columns["trigger_scanned"][micro_rows] = _NOT_SCANNED
         micro_columns["impulse_scanned"][micro_rows] = np.nan
         micro_columns["impulse_last"][micro_rows] = -np.inf
+        for use in ("trigger", "impulse"):
+            micro_columns[f"{use}_hi"][micro_rows] = 0.0              # an empty window
         micro_columns["channel"][micro_rows] = 0
         micro_columns["weight"][micro_rows] = 0.0
         place = np.repeat(np.array(micro_rows), lengths)
@@ -719,8 +727,6 @@ class Compositor:
             micro_columns[name][micro_rows] = [getattr(micro, name) for micro in micros]
         micro_columns["constant"][micro_rows] = [micro.curve.params[0] if isinstance(micro.curve, Constant) else 0.0
                                                  for micro in micros]
-        if any(map(_moves, micros)):
-            self._curve_layout = None
 
     def _count_slot(self, slot: int, change: int) -> None:
         """Count the attached instances in a group slot; the busy columns change when a slot fills or empties."""
@@ -798,6 +804,8 @@ class Compositor:
         group.instances.pop(instance, None)
         del self._instances[instance.id]
         if instance.row >= 0:
+            if any(map(_moves, instance.action.micro)):
+                self._drop_curve_layout()
             for micro_row in instance.micro_rows:
                 self._micro.give(micro_row)
             for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
@@ -806,8 +814,6 @@ class Compositor:
                     rows.discard(micro_row)
                     if not rows:
                         del self._by_definition[micro]
-            if any(map(_moves, instance.action.micro)):
-                self._curve_layout = None
             self._entries.drop(instance)
             self._count_slot(instance.group.slot, -1)
             self._inst.give(instance.row)
@@ -815,6 +821,12 @@ class Compositor:
                                        instance.action.name, t))
         if group.orphan:
             self._drop_idle_orphans(instance.actor)
+
+    def _drop_curve_layout(self) -> None:
+        """Forget the curve layout (rows with moving curves are about to change), its rise windows kept in the table."""
+        if self._curve_layout is not None:
+            self._curve_layout.store(self._micro.arrays)
+            self._curve_layout = None
 
     def _drop_idle_orphans(self, actor: _Actor) -> None:
         for group in [g for g in actor.order if g.orphan and not g.instances]:
@@ -989,7 +1001,7 @@ class Compositor:
         nslots = self._slots
         entries = self._current_entries(nslots, nch)
         if self._curve_layout is None:
-            self._curve_layout = _CurveLayout.build(self._by_definition)
+            self._curve_layout = _CurveLayout.build(self._by_definition, self._micro.arrays)
         curves = self._curve_layout
         instance_columns, micro_columns = self._inst.arrays, self._micro.arrays
         # Every row of the tables, free ones too (nothing reads them): cheaper than gathering the live ones.
@@ -1002,10 +1014,10 @@ class Compositor:
 
         # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
         tau = age[owner]
-        for trigger, rows in curves.triggers:          # one call for the noises, one per other trigger curve
+        for (trigger, rows), windows in zip(curves.triggers, curves.trigger_windows):   # one call for the noises
             age_rows = tau[rows]
-            rise = trigger.latest_rise(micro_columns["trigger_scanned"][rows], age_rows,
-                                       micro_columns["trigger_seed"][rows])
+            _, rise = trigger.latest_rise_windowed(micro_columns["trigger_scanned"][rows], age_rows,
+                                                   micro_columns["trigger_seed"][rows], windows)
             seen = ~np.isnan(rise)
             if seen.any():
                 micro_columns["trigger_last"][rows[seen]] = rise[seen]
@@ -1018,7 +1030,7 @@ class Compositor:
         val = micro_columns["constant"].copy()
         for curve, rows in curves.curves:
             if isinstance(curve, _Impulses):
-                val[rows] = _impulse_values(curve, u[rows], rows, micro_columns)
+                val[rows] = _impulse_values(curve, u[rows], rows, micro_columns, curves.impulse_windows)
             else:
                 val[rows] = curve.value(u[rows], micro_columns["seed"][rows])
         val *= env
@@ -1078,9 +1090,20 @@ class _CurveLayout:
 
     triggers: tuple[tuple[Curve | NoiseEdges, np.ndarray], ...]
     curves: tuple[tuple[Curve | _Impulses, np.ndarray], ...]
+    # the rows' rise windows while the layout lasts (kept in the table's columns between layouts)
+    trigger_windows: tuple[RiseWindows, ...] = ()
+    impulse_windows: RiseWindows | None = None
+
+    def store(self, micro_columns: dict) -> None:
+        """Put the rise windows back in the table's columns."""
+        for (_, rows), windows in zip(self.triggers, self.trigger_windows):
+            _store_windows(micro_columns, "trigger", rows, windows)
+        for curve, rows in self.curves:
+            if isinstance(curve, _Impulses):
+                _store_windows(micro_columns, "impulse", rows, self.impulse_windows)
 
     @classmethod
-    def build(cls, by_definition: dict[MicroActionDef, set[int]]) -> "_CurveLayout":
+    def build(cls, by_definition: dict[MicroActionDef, set[int]], micro_columns: dict) -> "_CurveLayout":
         by_trigger: dict[Curve, list[np.ndarray]] = {}
         by_curve: dict[Curve, list[np.ndarray]] = {}
         for micro, rows in by_definition.items():
@@ -1107,7 +1130,18 @@ class _CurveLayout:
                                  lambda cs, counts: NoiseEdges([c.edge_curve() for c in cs], counts))
         curves = noises_merged(groups(by_curve), lambda c: isinstance(c, Impulse) and c.params[3] > 0, _Impulses)
         curves = noises_merged(curves, lambda c: type(c) is Noise, NoiseEdges)
-        return cls(triggers, curves)
+        impulses = [rows for c, rows in curves if isinstance(c, _Impulses)]
+        return cls(triggers, curves, tuple(_load_windows(micro_columns, "trigger", rows) for _, rows in triggers),
+                   _load_windows(micro_columns, "impulse", impulses[0]) if impulses else None)
+
+
+def _load_windows(micro_columns: dict, use: str, rows: np.ndarray) -> RiseWindows:
+    return RiseWindows(*(micro_columns[f"{use}_{name}"][rows] for name in ("lo", "hi", "k", "edge")))
+
+
+def _store_windows(micro_columns: dict, use: str, rows: np.ndarray, windows: RiseWindows) -> None:
+    for name in ("lo", "hi", "k", "edge"):
+        micro_columns[f"{use}_{name}"][rows] = getattr(windows, name)
 
 
 class _Entries:
@@ -1183,7 +1217,8 @@ class _Impulses:
         self.duration = np.repeat(np.array([c.params[3] for c in curves], dtype=float), counts)
 
 
-def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_columns: dict) -> np.ndarray:
+def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_columns: dict,
+                    windows: RiseWindows) -> np.ndarray:
     """``curve.value(t, seed)`` of each row's impulse curve, looking only at the
     grid samples since each row's last look: an impulse is 1 while its newest
     rise is at most its duration old, and the newest rise only changes where
@@ -1193,8 +1228,8 @@ def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_
     scanned = micro_columns["impulse_scanned"][rows]
     again = ~(t >= scanned)                 # never looked (NaN) or went back
     newest = np.where(again, -np.inf, micro_columns["impulse_last"][rows])
-    sample, _ = impulses.edges.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t,
-                                                  micro_columns["seed"][rows])
+    sample, _ = impulses.edges.latest_rise_windowed(np.where(again, since, np.maximum(scanned, since)), t,
+                                                    micro_columns["seed"][rows], windows)
     newest = np.where(np.isnan(sample), newest, sample)
     micro_columns["impulse_scanned"][rows] = t
     micro_columns["impulse_last"][rows] = newest

@@ -14,11 +14,12 @@ import bisect
 import math
 import unicodedata
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from aria.actions.noise import perlin, perlin_at
+from aria.actions.noise import gradients, perlin, perlin_at, perlin_from, slope_bounds
 from aria.limits import MIN_CURVE_PERIOD
 
 ArrayLike = float | np.ndarray
@@ -84,6 +85,14 @@ class Curve:
         return scan_latest_rise(lambda times, rows: curve.value(times, seed[rows][:, None]),
                                 t0, t1, curve.grid_step())
 
+    def latest_rise_windowed(self, t0: np.ndarray, t1: np.ndarray, seed: np.ndarray,
+                             windows: "RiseWindows") -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`latest_rise_sample`, looked up in ``windows`` (see :func:`latest_rise_windowed`)."""
+        curve = self.edge_curve()
+        seed = np.broadcast_to(np.asarray(seed, dtype=np.uint64), np.shape(t0))
+        return latest_rise_windowed(lambda times, rows: curve.value(times, seed[rows][:, None]),
+                                    t0, t1, curve.grid_step(), windows)
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}{self.params}"
 
@@ -133,6 +142,107 @@ def scan_latest_rise(value: Callable[[np.ndarray, np.ndarray], np.ndarray], t0: 
         hi[rows] = top - chunk
         todo[rows] = ~found & (hi[rows] >= k_first[rows])
     return sample, result
+
+
+# Windows of rising samples (latest_rise_windowed): each row's rises this many samples
+# ahead are found in one scan shared with the other rows due, and kept; at most RISE_KEPT.
+RISE_AHEAD = 2048
+RISE_KEPT = 8
+
+
+@dataclass(eq=False)
+class RiseWindows:
+    """Runtime state of many rows' rising-edge look-ups: for row i, every
+    rising sample index in [lo[i], hi[i]) is in k[i] (ascending, padded with
+    inf) with its edge in edge[i]. A cache only: a fresh one (every window
+    empty) gives the same answers."""
+
+    lo: np.ndarray
+    hi: np.ndarray
+    k: np.ndarray
+    edge: np.ndarray
+
+    @classmethod
+    def empty(cls, rows: int) -> "RiseWindows":
+        return cls(np.zeros(rows), np.zeros(rows), np.full((rows, RISE_KEPT), np.inf),
+                   np.full((rows, RISE_KEPT), np.nan))
+
+
+Rises = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+def latest_rise_windowed(value: Callable[[np.ndarray, np.ndarray], np.ndarray], t0: np.ndarray, t1: np.ndarray,
+                         h: ArrayLike, windows: RiseWindows, rises: Rises | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`scan_latest_rise`'s answers (the same samples, the same edges),
+    looked up in ``windows``; rows whose window does not cover (t0, t1], or
+    will not for long, are scanned ahead (RISE_AHEAD samples past t1) together
+    and their windows replaced. Frame after frame most frames scan nothing.
+    ``rises(rows, lo, hi)``, where given, is :func:`_rises_between` for these
+    curves found another way (the same answers)."""
+    h = np.asarray(h, dtype=float)
+    k_last = np.floor(np.asarray(t1, dtype=float) / h)
+    k_first = np.maximum(np.floor(np.asarray(t0, dtype=float) / h) + 1.0, k_last - MAX_RISE_SAMPLES)
+    asked = k_last >= k_first
+    stale = asked & ((k_first < windows.lo) | (windows.hi - k_last < RISE_AHEAD // 4))
+    short = None
+    if stale.any():
+        rows = np.flatnonzero(stale)
+        lo, hi = k_first[rows], k_last[rows] + RISE_AHEAD
+        if rises is None:
+            k, edge, hi = _rises_between(value, rows, lo, hi, h[rows] if h.ndim else h)
+        else:
+            k, edge, hi = rises(rows, lo, hi)
+        windows.lo[rows], windows.hi[rows], windows.k[rows], windows.edge[rows] = lo, hi, k, edge
+        short = rows[hi <= k_last[rows]]           # more than RISE_KEPT rises in (t0, t1]: scanned as ever
+    count = (windows.k <= k_last[:, None]).sum(axis=1)
+    pick = np.maximum(count - 1, 0)[:, None]
+    k = np.take_along_axis(windows.k, pick, axis=1)[:, 0]
+    found = (count > 0) & (k >= k_first)
+    sample = np.where(found, k, np.nan)
+    result = np.where(found, np.take_along_axis(windows.edge, pick, axis=1)[:, 0], np.nan)
+    if short is not None and len(short):
+        sample[short], result[short] = scan_latest_rise(lambda times, some: value(times, short[some]),
+                                                        np.asarray(t0, dtype=float)[short],
+                                                        np.broadcast_to(t1, k_last.shape)[short],
+                                                        h[short] if h.ndim else h)
+    return sample, result
+
+
+def _rises_between(value: Callable[[np.ndarray, np.ndarray], np.ndarray], rows: np.ndarray, lo: np.ndarray,
+                   hi: np.ndarray, h: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The first RISE_KEPT rising sample indices in [lo, hi) of each of ``rows``
+    (padded with inf), their edges, and hi lowered to the next rise where there
+    are more: sampled as :func:`scan_latest_rise` samples, a block of rows at a time."""
+    k = np.full((len(rows), RISE_KEPT), np.inf)
+    edge = np.full((len(rows), RISE_KEPT), np.nan)
+    hi = hi.copy()
+    h = np.broadcast_to(h, lo.shape)
+    width = int(np.max(hi - lo))
+    block = max(1, (1 << 14) // (width + 1))      # a block of samples that stays in the cache
+    for begin in range(0, len(rows), block):
+        part = slice(begin, begin + block)
+        step = h[part][:, None]
+        index = (lo[part] - 1.0)[:, None] + np.arange(width + 1)
+        samples = value(index * step, rows[part])
+        before, now, index = samples[:, :-1], samples[:, 1:], index[:, 1:]
+        r, c = np.nonzero((before <= 0.0) & (now > 0.0) & (index < hi[part][:, None]))
+        _keep_rises(r + begin, index[r, c], before[r, c], now[r, c], h, k, edge, hi)
+    return k, edge, hi
+
+
+def _keep_rises(row: np.ndarray, index: np.ndarray, v0: np.ndarray, v1: np.ndarray, h: np.ndarray,
+                k: np.ndarray, edge: np.ndarray, hi: np.ndarray) -> None:
+    """Write rising samples (``row`` ascending, each row's ``index`` ascending;
+    v0, v1: the samples before and at each) into k, edge and hi as
+    :func:`_rises_between` returns them."""
+    rank = np.arange(len(row)) - np.searchsorted(row, row)      # each rise's place in its row
+    frac = -v0 / np.where(v1 > v0, v1 - v0, 1.0)
+    kept = rank < RISE_KEPT
+    r, place = row[kept], rank[kept]
+    k[r, place] = index[kept]
+    edge[r, place] = (index[kept] - 1.0 + frac[kept]) * h[r]
+    over = rank == RISE_KEPT                            # the window ends at the first rise not kept
+    hi[row[over]] = index[over]
 
 
 class Constant(Curve):
@@ -343,16 +453,105 @@ class NoiseEdges:
 
     def latest_rise_sample(self, t0: np.ndarray, t1: np.ndarray,
                            seed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        seed = np.asarray(seed, dtype=np.uint64)
+        return scan_latest_rise(self._sampler(np.asarray(seed, dtype=np.uint64)), t0, t1, self.h)
 
+    def latest_rise(self, t0: np.ndarray, t1: np.ndarray, seed: np.ndarray) -> np.ndarray:
+        return self.latest_rise_sample(t0, t1, seed)[1]
+
+    def latest_rise_windowed(self, t0: np.ndarray, t1: np.ndarray, seed: np.ndarray,
+                             windows: RiseWindows) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`latest_rise_sample`, looked up in ``windows`` (see :func:`latest_rise_windowed`)."""
+        seed = np.asarray(seed, dtype=np.uint64)
+        return latest_rise_windowed(self._sampler(seed), t0, t1, self.h, windows,
+                                    lambda rows, lo, hi: self._rises_by_kind(seed, rows, lo, hi))
+
+    def _rises_by_kind(self, seed: np.ndarray, rows: np.ndarray, lo: np.ndarray,
+                       hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`_rises_between`: rows with many samples a cell by pieces, the others sampled whole."""
+        pieced = self.period[rows] / self.h[rows] >= self.SAMPLED_CELL
+        if pieced.all():
+            return self._rises_between(seed, rows, lo, hi)
+        k = np.full((len(rows), RISE_KEPT), np.inf)
+        edge = np.full((len(rows), RISE_KEPT), np.nan)
+        hi = hi.copy()
+        for part, rises in ((pieced, lambda *a: self._rises_between(seed, *a)),
+                            (~pieced, lambda *a: _rises_between(self._sampler(seed), *a, self.h[rows[~pieced]]))):
+            if part.any():
+                k[part], edge[part], hi[part] = rises(rows[part], lo[part], hi[part])
+        return k, edge, hi
+
+    # Pieces of a lattice cell whose ends bound the noise between them, and their slope bounds.
+    PIECES = 64
+    SLOPES = slope_bounds(PIECES)
+    _ENDS = (np.arange(PIECES + 1) / PIECES, None)
+    _ENDS = (_ENDS[0], _ENDS[0] ** 3 * (_ENDS[0] * (_ENDS[0] * 6.0 - 15.0) + 10.0))
+    # Rows with fewer grid samples a cell than this are sampled whole (the pieces would save little).
+    SAMPLED_CELL = 512
+
+    def _rises_between(self, seed: np.ndarray, rows: np.ndarray, lo: np.ndarray,
+                       hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`_rises_between` for these rows, sampling only where a rise can
+        be: each lattice cell is cut into PIECES pieces, the noise at their ends
+        and its slope bound (noise.slope_bounds) show the pieces where it keeps
+        one sign, and the grid samples of the others (and one either side) are
+        the only ones taken, with the same formula, so the same samples."""
+        # (The rise needs a sample ≤ 0 then one > 0; on a piece whose ends' sum passes the most
+        # its slope can take away, every point keeps the sign of that sum.)
+        h, period = self.h[rows], self.period[rows]
+        offset, amplitude, seeds = self.offset[rows], self.amplitude[rows], seed[rows]
+        k = np.full((len(rows), RISE_KEPT), np.inf)
+        edge = np.full((len(rows), RISE_KEPT), np.nan)
+        hi = hi.copy()
+        first = np.floor((lo - 1.0) * h / period)
+        cells = int(np.max(np.floor((hi - 1.0) * h / period) - first)) + 1
+        grads = gradients(seeds[:, None], first[:, None] + np.arange(cells + 1))
+        g0, g1 = grads[:, :-1, None], grads[:, 1:, None]
+        # the noise at the pieces' ends, (rows, cells, pieces + 1) (within the margin: no need to be exact)
+        f, fade = self._ENDS
+        at_ends = offset[:, None, None] + amplitude[:, None, None] * (2.0 * (g0 * f + fade * (g1 * (f - 1.0) - g0 * f)))
+        slope_a, slope_b = self.SLOPES
+        reach = amplitude[:, None, None] * (np.abs(g0) * slope_a + np.abs(g1) * slope_b) / self.PIECES
+        margin = 2e-9 * (np.abs(offset) + amplitude + 1.0)[:, None, None]
+        doubt = np.abs(at_ends[:, :, :-1] + at_ends[:, :, 1:]) <= reach + margin
+        r, piece = np.nonzero(doubt.reshape(len(rows), -1))        # (row, piece) where the sign is in doubt
+        if not len(r):
+            return k, edge, hi
+        # each doubtful piece's samples (x = k·h / period), two either side, within [lo, hi)
+        scale = period[r] / h[r]
+        start = np.maximum(np.floor((first[r] + piece / self.PIECES) * scale) - 2.0, lo[r])
+        stop = np.minimum(np.ceil((first[r] + (piece + 1) / self.PIECES) * scale) + 2.0, hi[r] - 1.0)
+        keep = stop >= start
+        r, start, stop = r[keep], start[keep], stop[keep]
+        if not len(r):
+            return k, edge, hi
+        # merged into runs (pieces come in order, so do their stops), each from the sample before
+        new = np.ones(len(r), dtype=bool)
+        new[1:] = (r[1:] != r[:-1]) | (start[1:] > stop[:-1] + 1.0)
+        last = np.append(np.flatnonzero(new)[1:] - 1, len(r) - 1)
+        r, start, stop = r[new], start[new] - 1.0, stop[last]
+        lengths = (stop - start + 1.0).astype(np.intp)
+        run_start = np.cumsum(lengths) - lengths
+        offsets = np.arange(int(lengths.sum())) - np.repeat(run_start, lengths)
+        r = np.repeat(r, lengths)
+        index = np.repeat(start, lengths) + offsets
+        # Noise.value's formula, with the gradients looked up in the cells' table
+        x = index * h[r] / period[r]
+        cell = np.floor(x)
+        column = (cell - first[r]).astype(np.intp)
+        values = offset[r] + amplitude[r] * perlin_from(x, cell, grads[r, column], grads[r, column + 1])
+        after = np.flatnonzero(offsets[1:] > 0) + 1       # each sample but a run's first, after its neighbour
+        v0, v1 = values[after - 1], values[after]
+        r, index = r[after], index[after]
+        rising = (v0 <= 0.0) & (v1 > 0.0)
+        _keep_rises(r[rising], index[rising], v0[rising], v1[rising], h, k, edge, hi)
+        return k, edge, hi
+
+    def _sampler(self, seed: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
         def value(times: np.ndarray, rows: np.ndarray) -> np.ndarray:
             # Noise.value's formula, row by row with each row's parameters
             return (self.offset[rows][:, None] + self.amplitude[rows][:, None]
                     * perlin(times / self.period[rows][:, None], seed[rows][:, None]))
-        return scan_latest_rise(value, t0, t1, self.h)
-
-    def latest_rise(self, t0: np.ndarray, t1: np.ndarray, seed: np.ndarray) -> np.ndarray:
-        return self.latest_rise_sample(t0, t1, seed)[1]
+        return value
 
 
 class RiseTable:

@@ -33,11 +33,39 @@ def gradients(seed: np.ndarray, lattice: np.ndarray) -> np.ndarray:
     return bits.astype(np.float64) * (2.0 / 2.0**53) - 1.0
 
 
+def slope_bounds(pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B), one of each for each of ``pieces`` equal pieces of a cell: where
+    f is in piece j, |d perlin / dx| ≤ |g0|·A[j] + |g1|·B[j] (g0, g1 the cell's
+    gradients). Perlin is 2·(g0·f·(1 − fade) + g1·(f − 1)·fade), so its slope is
+    2·(g0·(1 − fade − f·fade') + g1·(fade + (f − 1)·fade')); the two factors'
+    largest sizes on a fine grid, plus what they can do between its points."""
+    f = np.linspace(0.0, 1.0, pieces * 512 + 1)
+    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
+    slope = 30.0 * f * f * (f - 1.0) * (f - 1.0)
+    spacing_error = 40.0 / (pieces * 512)        # the factors' own slopes stay under 40
+    bounds = []
+    for factor in (1.0 - fade - f * slope, fade + (f - 1.0) * slope):
+        size = np.abs(factor)
+        edges = np.maximum(size[:-1], size[1:]).reshape(pieces, 512).max(axis=1)
+        bounds.append(2.0 * (edges + spacing_error) + 1e-6)
+    return bounds[0], bounds[1]
+
+
+def perlin_from(x: np.ndarray, cell: np.ndarray, g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
+    """:func:`perlin` at ``x`` in lattice cell ``cell`` (its floor) with the cell's
+    gradients g0, g1 already looked up: the same operations, so the same numbers."""
+    f = x - cell
+    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
+    a = g0 * f
+    b = g1 * (f - 1.0)
+    # The raw lerp stays within ±0.5 for gradients in ±1; scale to ±1.
+    return 2.0 * (a + fade * (b - a))
+
+
 def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     """1-D Perlin noise in [−1, 1]; zero at integer x."""
     x = np.asarray(x, dtype=float)
     cell = np.floor(x)
-    f = x - cell
     seed = np.asarray(seed, dtype=np.uint64)
     g0 = g1 = None
     if x.ndim == 2 and x.shape[1] > 4 and (seed.ndim == 0 or (seed.ndim == 2 and seed.shape[1] == 1)):
@@ -54,11 +82,7 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     if g0 is None:
         g0 = gradients(seed, cell)
         g1 = gradients(seed, cell + 1.0)
-    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
-    a = g0 * f
-    b = g1 * (f - 1.0)
-    # The raw lerp stays within ±0.5 for gradients in ±1; scale to ±1.
-    return 2.0 * (a + fade * (b - a))
+    return perlin_from(x, cell, g0, g1)
 
 
 _MASK = (1 << 64) - 1
