@@ -321,7 +321,8 @@ class Compositor:
                for name, shape, fill in (("lo", (), 0.0), ("hi", (), 0.0), ("k", (RISE_KEPT,), np.inf),
                                          ("edge", (RISE_KEPT,), np.nan))},
         })
-        self._by_definition: dict[MicroActionDef, set[int]] = {}
+        # id of each running micro-action definition → (it, its rows); by id: its hash costs more than the rest
+        self._by_definition: dict[int, tuple[MicroActionDef, set[int]]] = {}
         # rebuilt when a micro-action with a trigger or a curve other than a constant starts or ends
         self._curve_layout: _CurveLayout | None = None
         self._entries = _Entries(0, 0)
@@ -658,7 +659,8 @@ class Compositor:
         self._instances[instance_id] = instance
         group.instances[instance] = None
         group.active = instance
-        self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
+        if self._listeners:       # (none can be added before this frame hands its events out)
+            self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
         self._schedule_fall_and_end(instance)
 
     def _attach(self, instances: list[_Instance]) -> None:
@@ -722,7 +724,7 @@ class Compositor:
         for instance in instances:
             instance.micro_rows = [next(next_rows) for _ in instance.action.micro]
             for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
-                self._by_definition.setdefault(micro, set()).add(micro_row)
+                self._by_definition.setdefault(id(micro), (micro, set()))[1].add(micro_row)
         for name in ("tstart", "tin", "tdur", "tout"):
             micro_columns[name][micro_rows] = [getattr(micro, name) for micro in micros]
         micro_columns["constant"][micro_rows] = [micro.curve.params[0] if isinstance(micro.curve, Constant) else 0.0
@@ -764,6 +766,9 @@ class Compositor:
             # Stopped at level 0 (e.g. superseded in the frame it started) it has nothing to fade.
             fade = instance.tout if instance.stop_level > 0 else 0.0
             end = min(natural, instance.stopped_at + fade)
+            # (no fall to schedule: a stopped instance is no group's active one, so its release does nothing)
+            self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
+            return
         self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
         self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
 
@@ -809,16 +814,17 @@ class Compositor:
             for micro_row in instance.micro_rows:
                 self._micro.give(micro_row)
             for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
-                rows = self._by_definition.get(micro)
-                if rows is not None:
-                    rows.discard(micro_row)
-                    if not rows:
-                        del self._by_definition[micro]
+                found = self._by_definition.get(id(micro))
+                if found is not None:
+                    found[1].discard(micro_row)
+                    if not found[1]:
+                        del self._by_definition[id(micro)]
             self._entries.drop(instance)
             self._count_slot(instance.group.slot, -1)
             self._inst.give(instance.row)
-        self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
-                                       instance.action.name, t))
+        if self._listeners:
+            self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
+                                           instance.action.name, t))
         if group.orphan:
             self._drop_idle_orphans(instance.actor)
 
@@ -1103,10 +1109,10 @@ class _CurveLayout:
                 _store_windows(micro_columns, "impulse", rows, self.impulse_windows)
 
     @classmethod
-    def build(cls, by_definition: dict[MicroActionDef, set[int]], micro_columns: dict) -> "_CurveLayout":
+    def build(cls, by_definition: dict[int, tuple[MicroActionDef, set[int]]], micro_columns: dict) -> "_CurveLayout":
         by_trigger: dict[Curve, list[np.ndarray]] = {}
         by_curve: dict[Curve, list[np.ndarray]] = {}
-        for micro, rows in by_definition.items():
+        for micro, rows in by_definition.values():
             if not _moves(micro):
                 continue
             rows = np.fromiter(sorted(rows), np.int64, len(rows))
