@@ -1006,6 +1006,7 @@ class Compositor:
         nch = len(self.channels)
         nslots = self._slots
         entries = self._current_entries(nslots, nch)
+        entries.flush()
         if self._curve_layout is None:
             self._curve_layout = _CurveLayout.build(self._by_definition, self._micro.arrays)
         curves = self._curve_layout
@@ -1169,6 +1170,7 @@ class _Entries:
         self.pair_instance = np.zeros(0, np.int64)     # each pair's instance row
         self.pair_slot_channel = np.zeros(0, np.int64)
         self.dead = 0                                  # entries in the trash
+        self._dropped: list[tuple[int, int, int, int]] = []     # spans of instances ended since the last flush
 
     def append(self, instances: list[_Instance], instance_columns: dict, micro_columns: dict) -> None:
         if not instances:
@@ -1199,12 +1201,22 @@ class _Entries:
         self.pair_slot_channel = np.concatenate([self.pair_slot_channel, slot[pair_owner] * nch + pairs % nch])
 
     def drop(self, instance: _Instance) -> None:
-        """The ended instance's entries and pairs go to the trash."""
-        entry_start, entry_end, pair_start, pair_end = instance.entries
-        self.slot_channel[entry_start:entry_end] = self.trash
-        self.pair_slot_channel[pair_start:pair_end] = self.trash
-        self.dead += entry_end - entry_start
+        """The ended instance's entries and pairs go to the trash (at the next :meth:`flush`)."""
+        if instance.entries[1] > instance.entries[0] or instance.entries[3] > instance.entries[2]:
+            self._dropped.append(instance.entries)
+            self.dead += instance.entries[1] - instance.entries[0]
         instance.entries = (0, 0, 0, 0)
+
+    def flush(self) -> None:
+        """Send the entries and pairs dropped since the last flush to the trash, all in one go
+        (a frame at 1000 actors ends a hundred instances)."""
+        if not self._dropped:
+            return
+        spans = np.array(self._dropped, dtype=np.int64).reshape(-1, 2, 2)   # (entries, pairs) × (start, end)
+        self._dropped = []
+        for column, span in ((self.slot_channel, spans[:, 0]), (self.pair_slot_channel, spans[:, 1])):
+            lengths = span[:, 1] - span[:, 0]
+            column[np.repeat(span[:, 0] - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())] = self.trash
 
 
 def _unique_with_inverse(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
