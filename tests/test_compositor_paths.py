@@ -300,7 +300,7 @@ def test_noise_rises_found_by_pieces_equal_every_sample_scanned():
     from aria.actions.curves import NoiseEdges, _rises_between
     rng = np.random.default_rng(13)
     for curve in (Noise(1, 1, -0.15), Noise(2.3, 0.35, 0.0), Noise(1, 1, -0.999), Noise(0.6, 1, 0.3),
-                  Noise(0.05, 0.7, 0.1), Noise(4.0, 0.001, 0.0)):
+                  Noise(0.05, 0.7, 0.1), Noise(4.0, 0.001, 0.0), Noise(1, -0.8, 0.1), Noise(1.5, -1.2, -0.3)):
         rows = NoiseEdges([curve], [200])
         seeds = rng.integers(0, 2**63, 200, dtype=np.uint64)
         lo = np.floor(rng.uniform(-2e3, 1e5, 200))

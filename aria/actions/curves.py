@@ -19,7 +19,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from aria.actions.noise import gradients, perlin, perlin_at, perlin_from, slope_bounds
+from aria.actions.noise import curvature_bounds, gradients, perlin, perlin_at, perlin_from
 from aria.limits import MIN_CURVE_PERIOD
 
 ArrayLike = float | np.ndarray
@@ -183,7 +183,10 @@ def latest_rise_windowed(value: Callable[[np.ndarray, np.ndarray], np.ndarray], 
     k_last = np.floor(np.asarray(t1, dtype=float) / h)
     k_first = np.maximum(np.floor(np.asarray(t0, dtype=float) / h) + 1.0, k_last - MAX_RISE_SAMPLES)
     asked = k_last >= k_first
-    stale = asked & ((k_first < windows.lo) | (windows.hi - k_last < RISE_AHEAD // 4))
+    # Due: the window misses part of the look, or ends soon; how soon depends on the row (1/16 to 1/4 of
+    # RISE_AHEAD before its end), so rows that started together are refreshed in different frames.
+    soon = (RISE_AHEAD // 64) * (1 + np.arange(len(k_last)) % 16)
+    stale = asked & ((k_first < windows.lo) | (windows.hi - k_last < soon))
     short = None
     if stale.any():
         rows = np.flatnonzero(stale)
@@ -480,23 +483,49 @@ class NoiseEdges:
                 k[part], edge[part], hi[part] = rises(rows[part], lo[part], hi[part])
         return k, edge, hi
 
-    # Pieces of a lattice cell whose ends bound the noise between them, and their slope bounds.
+    # Pieces of a lattice cell whose ends bound the noise between them, and their curvature bounds.
     PIECES = 64
-    SLOPES = slope_bounds(PIECES)
-    _ENDS = (np.arange(PIECES + 1) / PIECES, None)
-    _ENDS = (_ENDS[0], _ENDS[0] ** 3 * (_ENDS[0] * (_ENDS[0] * 6.0 - 15.0) + 10.0))
+    CURVATURES = curvature_bounds(PIECES)
+    # perlin at a piece's end f is 2·(g0·F + g1·G): F = f·(1 − fade), G = (f − 1)·fade
+    _FADES = (lambda f: f * f * f * (f * (f * 6.0 - 15.0) + 10.0))(np.arange(PIECES + 1) / PIECES)
+    _ENDS = (2.0 * np.arange(PIECES + 1) / PIECES * (1.0 - _FADES), 2.0 * (np.arange(PIECES + 1) / PIECES - 1.0) * _FADES)
     # Rows with fewer grid samples a cell than this are sampled whole (the pieces would save little).
     SAMPLED_CELL = 512
+
+    def _doubtful_pieces(self, grads: np.ndarray, offset: np.ndarray,
+                         amplitude: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(row, piece) of the pieces (numbered across the cells of ``grads``,
+        each row's gradients at its cells' lattice points) where the noise may
+        change sign, rows ascending, pieces ascending in each row; a block of
+        rows at a time so that the arrays stay in the cache."""
+        cells = grads.shape[1] - 1
+        ends_g0, ends_g1 = self._ENDS
+        bend_a, bend_b = (bound / (8.0 * self.PIECES ** 2) for bound in self.CURVATURES)
+        block = max(1, 4096 // (cells * self.PIECES))
+        found = []
+        for begin in range(0, len(grads), block):
+            part = slice(begin, begin + block)
+            g0, g1 = grads[part, :-1, None], grads[part, 1:, None]
+            size = np.abs(amplitude[part])[:, None, None]
+            # the noise at the pieces' ends, (rows, cells, pieces + 1), near enough (the margin covers rounding)
+            at_ends = offset[part, None, None] + amplitude[part, None, None] * (g0 * ends_g0 + g1 * ends_g1)
+            # between its ends the noise strays from their chord by at most curvature · width² / 8
+            reach = size * (np.abs(g0) * bend_a + np.abs(g1) * bend_b) + 1e-9 * (size + np.abs(offset[part, None, None]) + 1.0)
+            left, right = at_ends[:, :, :-1], at_ends[:, :, 1:]
+            doubt = (np.minimum(left, right) <= reach) & (np.maximum(left, right) >= -reach)
+            r, piece = np.nonzero(doubt.reshape(len(g0), -1))
+            found.append((r + begin, piece))
+        return np.concatenate([r for r, _ in found]), np.concatenate([p for _, p in found])
 
     def _rises_between(self, seed: np.ndarray, rows: np.ndarray, lo: np.ndarray,
                        hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:func:`_rises_between` for these rows, sampling only where a rise can
         be: each lattice cell is cut into PIECES pieces, the noise at their ends
-        and its slope bound (noise.slope_bounds) show the pieces where it keeps
+        and its curvature bound (noise.curvature_bounds) show the pieces where it keeps
         one sign, and the grid samples of the others (and one either side) are
         the only ones taken, with the same formula, so the same samples."""
-        # (The rise needs a sample ≤ 0 then one > 0; on a piece whose ends' sum passes the most
-        # its slope can take away, every point keeps the sign of that sum.)
+        # (The rise needs a sample ≤ 0 then one > 0; on a piece whose ends are both further from 0,
+        # on one side, than the noise can bend away from their chord, every point keeps that sign.)
         h, period = self.h[rows], self.period[rows]
         offset, amplitude, seeds = self.offset[rows], self.amplitude[rows], seed[rows]
         k = np.full((len(rows), RISE_KEPT), np.inf)
@@ -505,15 +534,7 @@ class NoiseEdges:
         first = np.floor((lo - 1.0) * h / period)
         cells = int(np.max(np.floor((hi - 1.0) * h / period) - first)) + 1
         grads = gradients(seeds[:, None], first[:, None] + np.arange(cells + 1))
-        g0, g1 = grads[:, :-1, None], grads[:, 1:, None]
-        # the noise at the pieces' ends, (rows, cells, pieces + 1) (within the margin: no need to be exact)
-        f, fade = self._ENDS
-        at_ends = offset[:, None, None] + amplitude[:, None, None] * (2.0 * (g0 * f + fade * (g1 * (f - 1.0) - g0 * f)))
-        slope_a, slope_b = self.SLOPES
-        reach = amplitude[:, None, None] * (np.abs(g0) * slope_a + np.abs(g1) * slope_b) / self.PIECES
-        margin = 2e-9 * (np.abs(offset) + amplitude + 1.0)[:, None, None]
-        doubt = np.abs(at_ends[:, :, :-1] + at_ends[:, :, 1:]) <= reach + margin
-        r, piece = np.nonzero(doubt.reshape(len(rows), -1))        # (row, piece) where the sign is in doubt
+        r, piece = self._doubtful_pieces(grads, offset, amplitude)
         if not len(r):
             return k, edge, hi
         # each doubtful piece's samples (x = k·h / period), two either side, within [lo, hi)

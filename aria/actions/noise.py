@@ -33,20 +33,21 @@ def gradients(seed: np.ndarray, lattice: np.ndarray) -> np.ndarray:
     return bits.astype(np.float64) * (2.0 / 2.0**53) - 1.0
 
 
-def slope_bounds(pieces: int) -> tuple[np.ndarray, np.ndarray]:
+def curvature_bounds(pieces: int) -> tuple[np.ndarray, np.ndarray]:
     """(A, B), one of each for each of ``pieces`` equal pieces of a cell: where
-    f is in piece j, |d perlin / dx| ≤ |g0|·A[j] + |g1|·B[j] (g0, g1 the cell's
-    gradients). Perlin is 2·(g0·f·(1 − fade) + g1·(f − 1)·fade), so its slope is
-    2·(g0·(1 − fade − f·fade') + g1·(fade + (f − 1)·fade')); the two factors'
-    largest sizes on a fine grid, plus what they can do between its points."""
-    f = np.linspace(0.0, 1.0, pieces * 512 + 1)
-    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
-    slope = 30.0 * f * f * (f - 1.0) * (f - 1.0)
-    spacing_error = 40.0 / (pieces * 512)        # the factors' own slopes stay under 40
+    f is in piece j, |d² perlin / dx²| ≤ |g0|·A[j] + |g1|·B[j] (g0, g1 the
+    cell's gradients). Perlin is 2·(g0·F + g1·G) with F = f·(1 − fade) and
+    G = (f − 1)·fade; the bounds are |F''| and |G''| at their largest on a fine
+    grid, plus what they can do between its points (their own slopes stay under 400)."""
+    fine = 256
+    f = np.linspace(0.0, 1.0, pieces * fine + 1)
+    fade1 = 30.0 * f * f * (f - 1.0) * (f - 1.0)                   # fade'
+    fade2 = 60.0 * f * (f - 1.0) * (2.0 * f - 1.0)                 # fade''
+    spacing_error = 400.0 / (pieces * fine)
     bounds = []
-    for factor in (1.0 - fade - f * slope, fade + (f - 1.0) * slope):
-        size = np.abs(factor)
-        edges = np.maximum(size[:-1], size[1:]).reshape(pieces, 512).max(axis=1)
+    for second in (-2.0 * fade1 - f * fade2, 2.0 * fade1 + (f - 1.0) * fade2):     # F'', G''
+        size = np.abs(second)
+        edges = np.maximum(size[:-1], size[1:]).reshape(pieces, fine).max(axis=1)
         bounds.append(2.0 * (edges + spacing_error) + 1e-6)
     return bounds[0], bounds[1]
 
