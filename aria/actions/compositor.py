@@ -1170,6 +1170,7 @@ class _Entries:
         self.pair_instance = np.zeros(0, np.int64)     # each pair's instance row
         self.pair_slot_channel = np.zeros(0, np.int64)
         self.dead = 0                                  # entries in the trash
+        self._buffers: dict[str, np.ndarray] = {}      # each column's buffer (the column is its first part)
         self._dropped: list[tuple[int, int, int, int]] = []     # spans of instances ended since the last flush
 
     def append(self, instances: list[_Instance], instance_columns: dict, micro_columns: dict) -> None:
@@ -1193,12 +1194,23 @@ class _Entries:
         entry_start, pair_start = [len(self.row)] + entry_end[:-1], [len(self.pair_instance)] + pair_end[:-1]
         for instance, spans in zip(instances, zip(entry_start, entry_end, pair_start, pair_end)):
             instance.entries = spans
-        self.row = np.concatenate([self.row, rows[local]])
-        self.weight = np.concatenate([self.weight, weight[local, column]])
-        self.slot_channel = np.concatenate([self.slot_channel, slot[entry_owner] * nch + channel])
-        self.pair = np.concatenate([self.pair, entry_pair + len(self.pair_instance)])
-        self.pair_instance = np.concatenate([self.pair_instance, instance_rows[pair_owner]])
-        self.pair_slot_channel = np.concatenate([self.pair_slot_channel, slot[pair_owner] * nch + pairs % nch])
+        self._extend(("row", rows[local]), ("weight", weight[local, column]),
+                     ("slot_channel", slot[entry_owner] * nch + channel), ("pair", entry_pair + len(self.pair_instance)))
+        self._extend(("pair_instance", instance_rows[pair_owner]), ("pair_slot_channel", slot[pair_owner] * nch + pairs % nch))
+
+    def _extend(self, *columns: tuple[str, np.ndarray]) -> None:
+        """Append to columns of one length (the entries' or the pairs'), each held as the
+        first part of a buffer that doubles when full (appending in most frames copied them all)."""
+        length = len(getattr(self, columns[0][0]))
+        end = length + len(columns[0][1])
+        for name, values in columns:
+            buffer = self._buffers.get(name)
+            if buffer is None or len(buffer) < end:
+                grown = np.empty(max(64, 2 * end), dtype=values.dtype)
+                grown[:length] = getattr(self, name)
+                buffer = self._buffers[name] = grown
+            buffer[length:end] = values
+            setattr(self, name, buffer[:end])
 
     def drop(self, instance: _Instance) -> None:
         """The ended instance's entries and pairs go to the trash (at the next :meth:`flush`)."""
