@@ -110,7 +110,7 @@ class GroupState:
     running: tuple[RunningAction, ...]
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class _Instance:
     id: int
     actor: "_Actor"
