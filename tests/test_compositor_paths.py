@@ -309,3 +309,26 @@ def test_noise_rises_found_by_pieces_equal_every_sample_scanned():
         got = rows._rises_between(seeds, np.arange(200), lo, hi)
         for a, b in zip(got, expected):
             np.testing.assert_array_equal(a, b, err_msg=repr(curve))
+
+
+def test_envelopes_from_their_parts_equal_the_envelopes():
+    # The vectorised path evaluates envelopes from each row's times made once (envelope_parts): the same
+    # numbers as envelope and action_envelope, at phase edges, zero and subnormal phases, and -0 included.
+    from aria.actions.envelopes import action_envelope_from, envelope_from, envelope_parts
+    rng = np.random.default_rng(14)
+    n = 50000
+
+    def times() -> np.ndarray:
+        return np.where(rng.random(n) < 0.3, 0.0, np.where(rng.random(n) < 0.1, rng.choice([1e-308, 5e-324]), rng.uniform(0, 2, n)))
+    tin, tdur, tout = times(), times(), times()
+    which = rng.random(n)
+    u = np.where(which < 0.1, tin, np.where(which < 0.2, tin + tdur + tout, np.where(which < 0.25, tin + tdur,
+                 np.where(which < 0.3, rng.choice([0.0, -0.0], n), rng.uniform(-1, 5, n)))))
+    stop_age = np.where(rng.random(n) < 0.5, np.inf, np.where(rng.random(n) < 0.2, u, rng.uniform(0, 4, n)))
+    stop_level = rng.uniform(0, 1, n)
+    total, divisor, falls, forever = envelope_parts(tin, tdur, tout)
+    for got, expected in ((envelope_from(u, tin, total, divisor, forever), envelope(u, tin, tdur, tout)),
+                          (action_envelope_from(u, tin, total, divisor, falls, forever, stop_age, stop_level),
+                           action_envelope(u, tin, tdur, tout, stop_age, stop_level))):
+        np.testing.assert_array_equal(got, expected)
+        assert np.array_equal(np.signbit(got), np.signbit(expected))

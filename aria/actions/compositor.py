@@ -35,7 +35,8 @@ import numpy as np
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
 from aria.actions.curves import RISE_KEPT, Constant, Curve, Impulse, Noise, NoiseEdges, RiseTable, RiseWindows
-from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at, envelope_length
+from aria.actions.envelopes import (action_envelope_at, action_envelope_from, envelope_at, envelope_from,
+                                    envelope_length, envelope_parts)
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
@@ -306,6 +307,9 @@ class Compositor:
             "tout": ((), np.float64, 0.0), "intensity": ((), np.float64, 0.0),
             "stop_age": ((), np.float64, np.inf), "stop_level": ((), np.float64, 0.0),
             "slot": ((), np.int64, 0), "level": ((), np.float64, 0.0),
+            # envelopes.envelope_parts of its times
+            "total": ((), np.float64, 0.0), "divisor": ((), np.float64, 1.0), "falls": ((), np.float64, 0.0),
+            "forever": ((), np.bool_, False),
         })
         self._micro = _Rows({
             "inst": ((), np.int64, 0), "seed": ((), np.uint64, 0), "trigger_seed": ((), np.uint64, 0),
@@ -316,6 +320,7 @@ class Compositor:
             # the definition's times, and a constant curve's value (others are overwritten each frame)
             "tstart": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
             "tout": ((), np.float64, 0.0), "constant": ((), np.float64, 0.0),
+            "total": ((), np.float64, 0.0), "divisor": ((), np.float64, 1.0), "forever": ((), np.bool_, False),
             # the rises found ahead for its trigger and its impulse curve (curves.RiseWindows; empty: none yet)
             **{f"{use}_{name}": (shape, np.float64, fill) for use in ("trigger", "impulse")
                for name, shape, fill in (("lo", (), 0.0), ("hi", (), 0.0), ("k", (RISE_KEPT,), np.inf),
@@ -678,6 +683,7 @@ class Compositor:
                              ("stop_level", [i.stop_level for i in instances]),
                              ("slot", [i.group.slot for i in instances]), ("level", [i.level for i in instances])):
             instance_columns[name][rows] = values
+        _set_envelope_parts(instance_columns, rows, ("total", "divisor", "falls", "forever"))
         owners, seeds, channels, weights = [], [], [], []
         for instance, row in zip(instances, rows):
             instance.row = row
@@ -727,6 +733,7 @@ class Compositor:
                 self._by_definition.setdefault(id(micro), (micro, set()))[1].add(micro_row)
         for name in ("tstart", "tin", "tdur", "tout"):
             micro_columns[name][micro_rows] = [getattr(micro, name) for micro in micros]
+        _set_envelope_parts(micro_columns, micro_rows, ("total", "divisor", None, "forever"))
         micro_columns["constant"][micro_rows] = [micro.curve.params[0] if isinstance(micro.curve, Constant) else 0.0
                                                  for micro in micros]
 
@@ -1013,8 +1020,9 @@ class Compositor:
         instance_columns, micro_columns = self._inst.arrays, self._micro.arrays
         # Every row of the tables, free ones too (nothing reads them): cheaper than gathering the live ones.
         age = t - instance_columns["start"]
-        ae = action_envelope(age, instance_columns["tin"], instance_columns["tdur"], instance_columns["tout"],
-                             instance_columns["stop_age"], instance_columns["stop_level"])
+        ae = action_envelope_from(age, instance_columns["tin"], instance_columns["total"], instance_columns["divisor"],
+                                  instance_columns["falls"], instance_columns["forever"],
+                                  instance_columns["stop_age"], instance_columns["stop_level"])
         instance_columns["level"][:] = ae
         strength = ae * instance_columns["intensity"]
         owner = micro_columns["inst"]
@@ -1032,7 +1040,8 @@ class Compositor:
             tau[rows] = age_rows - micro_columns["trigger_last"][rows]
         armed = ~np.isnan(tau)                           # no trigger yet: no influence
         u = np.where(armed, tau, -1.0) - micro_columns["tstart"]
-        env = envelope(u, micro_columns["tin"], micro_columns["tdur"], micro_columns["tout"]) * armed
+        env = envelope_from(u, micro_columns["tin"], micro_columns["total"], micro_columns["divisor"],
+                            micro_columns["forever"]) * armed
         # One call per distinct curve; the constants are a column.
         val = micro_columns["constant"].copy()
         for curve, rows in curves.curves:
@@ -1081,6 +1090,14 @@ class Compositor:
             used[list(self._slot_use)] = True
             self._busy_columns = (order, order[:, used[order].any(axis=0)])
         return self._busy_columns[1]
+
+
+def _set_envelope_parts(columns: dict, rows: list[int], names: tuple[str | None, ...]) -> None:
+    """Write envelopes.envelope_parts of the rows' times into the columns ``names`` (None: not kept)."""
+    parts = envelope_parts(columns["tin"][rows], columns["tdur"][rows], columns["tout"][rows])
+    for name, values in zip(names, parts):
+        if name is not None:
+            columns[name][rows] = values
 
 
 def _moves(micro: MicroActionDef) -> bool:

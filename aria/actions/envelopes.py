@@ -82,3 +82,40 @@ def action_envelope_at(age: float, tin: float, tdur: float, tout: float,
         return natural
     falling = stop_level * min(max(1.0 - since / tout, 0.0), 1.0) if tout > 0 else 0.0
     return min(natural, falling)
+
+
+# The same two vectorised functions for the compositor's many-actors path, from
+# each row's times made once when it starts (a frame then costs a few numpy
+# calls instead of some forty); tested equal to the ones above.
+TINY = 5e-324    # the smallest float above 0: x / TINY is ≥ 1 for any x > 0, 0 for x = 0, < 0 for x < 0
+
+
+def envelope_parts(tin: np.ndarray, tdur: np.ndarray, tout: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(total, fall divisor, has a fall, forever) of each row's times, for
+    :func:`envelope_from` and :func:`action_envelope_from`: total is summed as
+    :func:`envelope` sums it; a zero tout divides as TINY (the same clipped slopes)."""
+    tin, tdur, tout = (np.asarray(x, dtype=float) for x in (tin, tdur, tout))
+    return (tin + tdur + tout, np.where(tout > 0, tout, TINY), (tout > 0).astype(float),
+            (tin == 0) & (tdur == 0) & (tout == 0))
+
+
+def envelope_from(u: np.ndarray, tin: np.ndarray, total: np.ndarray, divisor: np.ndarray,
+                  forever: np.ndarray) -> np.ndarray:
+    """:func:`envelope` at ``u`` from :func:`envelope_parts` (the same numbers)."""
+    # A zero tin rises at once: u / 0 is inf, or NaN at u = 0, which fmin passes over.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        level = np.fmin(u / tin, (total - u) / divisor)
+    np.clip(level, 0.0, 1.0, out=level)
+    return np.where(forever, u >= 0, level)
+
+
+def action_envelope_from(age: np.ndarray, tin: np.ndarray, total: np.ndarray, divisor: np.ndarray,
+                         falls: np.ndarray, forever: np.ndarray, stop_age: np.ndarray,
+                         stop_level: np.ndarray) -> np.ndarray:
+    """:func:`action_envelope` from :func:`envelope_parts` (the same numbers)."""
+    natural = envelope_from(age, tin, total, divisor, forever)
+    since = age - stop_age
+    with np.errstate(over="ignore"):
+        falling = np.clip(1.0 - since / divisor, 0.0, 1.0)
+    falling = stop_level * falling * falls
+    return np.where(since >= 0, np.minimum(natural, falling), natural)
