@@ -26,7 +26,9 @@ def composite_groups(g: np.ndarray, coverage: np.ndarray, transparency: np.ndarr
     # Each group is v ← keep·v + o·g, keep = 1 − o·k (over) or 1 (add): both factors for
     # every group at once, then two operations a group (the same numbers as the formulas above).
     add_on = opacity * g
-    keep = np.where(additive, 1.0, 1.0 - opacity * coverage)
+    keep = 1.0 - opacity * coverage
+    if additive.any():
+        keep = np.where(additive, 1.0, keep)
     if base is None:
         v = np.zeros(g.shape[:-2] + g.shape[-1:])
     else:

@@ -340,7 +340,8 @@ class Compositor:
         self._plain_state = False
         self._to_attach: list[_Instance] = []      # started in this frame, rows to come
         self._plain_scratch: tuple[list[float], list[float]] = ([], [])
-        self._busy_columns: tuple[object, np.ndarray | None] = (None, None)   # (order, its busy columns)
+        # (order, its busy columns, and where those are every actor's same run of slots: (first, stride, count))
+        self._busy_columns: tuple[object, np.ndarray | None, tuple[int, int, int] | None] = (None, None, None)
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -745,7 +746,7 @@ class Compositor:
         else:
             del self._slot_use[slot]
         if count == (1 if change > 0 else 0):
-            self._busy_columns = (None, None)
+            self._busy_columns = (None, None, None)
 
     def _draw_seeds(self, n: int) -> np.ndarray:
         """The next ``n`` (curve seed, trigger seed) pairs, drawn a thousand at a
@@ -1059,11 +1060,17 @@ class Compositor:
         per_pair = np.minimum(np.bincount(entries.pair, env[entries.row], minlength=len(entries.pair_instance)), 1.0)
         coverage = np.bincount(entries.pair_slot_channel, per_pair * ae[entries.pair_instance],
                                minlength=size)[:size].reshape(nslots + 1, nch)
-        coverage = np.minimum(coverage, 1.0)
-        order = self._busy_order(nslots)
+        coverage = np.minimum(coverage, 1.0, out=coverage if coverage.dtype == np.float64 else None)  # (no entries: ints)
+        order, run = self._busy_order(nslots)
         transparency = self._slot_transparency[order]
         additive = self._slot_additive[order]
-        return composite_groups(g[order], coverage[order], transparency, additive)
+        if run is None:
+            return composite_groups(g[order], coverage[order], transparency, additive)
+        first, stride, count = run
+        shape = (len(order), stride, nch)
+        return composite_groups(g[first: first + len(order) * stride].reshape(shape)[:, :count],
+                                coverage[first: first + len(order) * stride].reshape(shape)[:, :count],
+                                transparency, additive)
 
     def _current_entries(self, nslots: int, nch: int) -> "_Entries":
         """The entries, made afresh when the slots or channels changed (their
@@ -1075,9 +1082,11 @@ class Compositor:
                            self._micro.arrays)
         return entries
 
-    def _busy_order(self, nslots: int) -> np.ndarray:
+    def _busy_order(self, nslots: int) -> tuple[np.ndarray, tuple[int, int, int] | None]:
         """Each actor's group slots in composition order (the empty slot pads), without the
-        columns whose groups run nothing in any actor (they would leave v as it is)."""
+        columns whose groups run nothing in any actor (they would leave v as it is); and,
+        where actor a's are slots first + a·stride + k for k < count (actors added one
+        after another, in file order), those three numbers, so that they are a view."""
         if self._order_matrix is None:
             width = max((len(a.order) for a in self._actors), default=0)
             matrix = np.full((len(self._actors), width), nslots, dtype=np.int64)   # nslots: empty slot
@@ -1088,8 +1097,23 @@ class Compositor:
         if self._busy_columns[0] is not order:
             used = np.zeros(nslots + 1, dtype=bool)
             used[list(self._slot_use)] = True
-            self._busy_columns = (order, order[:, used[order].any(axis=0)])
-        return self._busy_columns[1]
+            busy = order[:, used[order].any(axis=0)]
+            self._busy_columns = (order, busy, _regular_run(busy, nslots + 1))
+        return self._busy_columns[1], self._busy_columns[2]
+
+
+def _regular_run(order: np.ndarray, slots: int) -> tuple[int, int, int] | None:
+    """(first, stride, count) where ``order[a, k]`` is first + a·stride + k for every
+    actor a and column k < count, and the runs fit in ``slots`` rows; else None."""
+    actors, count = order.shape
+    if not actors or not count:
+        return None
+    first = int(order[0, 0])
+    stride = int(order[1, 0]) - first if actors > 1 else count
+    if stride < count or first + actors * stride > slots:
+        return None
+    expected = first + stride * np.arange(actors)[:, None] + np.arange(count)[None, :]
+    return (first, stride, count) if np.array_equal(order, expected) else None
 
 
 def _set_envelope_parts(columns: dict, rows: list[int], names: tuple[str | None, ...]) -> None:
