@@ -1030,26 +1030,24 @@ class Compositor:
 
         # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
         tau = age[owner]
-        for (trigger, rows), windows in zip(curves.triggers, curves.trigger_windows):   # one call for the noises
+        for (trigger, rows), windows, seeds in zip(curves.triggers, curves.trigger_windows, curves.trigger_seeds):
             age_rows = tau[rows]
-            _, rise = trigger.latest_rise_windowed(micro_columns["trigger_scanned"][rows], age_rows,
-                                                   micro_columns["trigger_seed"][rows], windows)
-            seen = ~np.isnan(rise)
-            if seen.any():
-                micro_columns["trigger_last"][rows[seen]] = rise[seen]
+            _, rise = trigger.latest_rise_windowed(micro_columns["trigger_scanned"][rows], age_rows, seeds, windows)
+            last = np.where(np.isnan(rise), micro_columns["trigger_last"][rows], rise)    # NaN: no new rise
+            micro_columns["trigger_last"][rows] = last
             micro_columns["trigger_scanned"][rows] = age_rows
-            tau[rows] = age_rows - micro_columns["trigger_last"][rows]
+            tau[rows] = age_rows - last
         armed = ~np.isnan(tau)                           # no trigger yet: no influence
         u = np.where(armed, tau, -1.0) - micro_columns["tstart"]
         env = envelope_from(u, micro_columns["tin"], micro_columns["total"], micro_columns["divisor"],
                             micro_columns["forever"]) * armed
         # One call per distinct curve; the constants are a column.
         val = micro_columns["constant"].copy()
-        for curve, rows in curves.curves:
+        for (curve, rows), seeds in zip(curves.curves, curves.curve_seeds):
             if isinstance(curve, _Impulses):
-                val[rows] = _impulse_values(curve, u[rows], rows, micro_columns, curves.impulse_windows)
+                val[rows] = _impulse_values(curve, u[rows], rows, seeds, micro_columns, curves.impulse_windows)
             else:
-                val[rows] = curve.value(u[rows], micro_columns["seed"][rows])
+                val[rows] = curve.value(u[rows], seeds)
         val *= env
 
         # Scatter the (row, channel, weight) entries into groups' sums (g) and coverage; the
@@ -1141,6 +1139,9 @@ class _CurveLayout:
     # the rows' rise windows while the layout lasts (kept in the table's columns between layouts)
     trigger_windows: tuple[RiseWindows, ...] = ()
     impulse_windows: RiseWindows | None = None
+    # the rows' seeds, gathered once (a row keeps its seeds while the layout lasts)
+    trigger_seeds: tuple[np.ndarray, ...] = ()
+    curve_seeds: tuple[np.ndarray, ...] = ()
 
     def store(self, micro_columns: dict) -> None:
         """Put the rise windows back in the table's columns."""
@@ -1180,7 +1181,9 @@ class _CurveLayout:
         curves = noises_merged(curves, lambda c: type(c) is Noise, NoiseEdges)
         impulses = [rows for c, rows in curves if isinstance(c, _Impulses)]
         return cls(triggers, curves, tuple(_load_windows(micro_columns, "trigger", rows) for _, rows in triggers),
-                   _load_windows(micro_columns, "impulse", impulses[0]) if impulses else None)
+                   _load_windows(micro_columns, "impulse", impulses[0]) if impulses else None,
+                   tuple(micro_columns["trigger_seed"][rows] for _, rows in triggers),
+                   tuple(micro_columns["seed"][rows] for _, rows in curves))
 
 
 def _load_windows(micro_columns: dict, use: str, rows: np.ndarray) -> RiseWindows:
@@ -1288,7 +1291,7 @@ class _Impulses:
         self.duration = np.repeat(np.array([c.params[3] for c in curves], dtype=float), counts)
 
 
-def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_columns: dict,
+def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, seeds: np.ndarray, micro_columns: dict,
                     windows: RiseWindows) -> np.ndarray:
     """``curve.value(t, seed)`` of each row's impulse curve, looking only at the
     grid samples since each row's last look: an impulse is 1 while its newest
@@ -1300,7 +1303,7 @@ def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_
     again = ~(t >= scanned)                 # never looked (NaN) or went back
     newest = np.where(again, -np.inf, micro_columns["impulse_last"][rows])
     sample, _ = impulses.edges.latest_rise_windowed(np.where(again, since, np.maximum(scanned, since)), t,
-                                                    micro_columns["seed"][rows], windows)
+                                                    seeds, windows)
     newest = np.where(np.isnan(sample), newest, sample)
     micro_columns["impulse_scanned"][rows] = t
     micro_columns["impulse_last"][rows] = newest

@@ -162,6 +162,13 @@ class RiseWindows:
     k: np.ndarray
     edge: np.ndarray
 
+    def __post_init__(self) -> None:
+        rows = np.arange(len(self.lo))
+        # How soon before its end a row's window is refreshed: 1/16 to 1/4 of RISE_AHEAD by row, so
+        # that rows that started together are refreshed in different frames.
+        self.soon = (RISE_AHEAD // 64) * (1 + rows % 16)
+        self.first_of_row = rows * RISE_KEPT          # each row's first place in k and edge, flattened
+
     @classmethod
     def empty(cls, rows: int) -> "RiseWindows":
         return cls(np.zeros(rows), np.zeros(rows), np.full((rows, RISE_KEPT), np.inf),
@@ -183,10 +190,8 @@ def latest_rise_windowed(value: Callable[[np.ndarray, np.ndarray], np.ndarray], 
     k_last = np.floor(np.asarray(t1, dtype=float) / h)
     k_first = np.maximum(np.floor(np.asarray(t0, dtype=float) / h) + 1.0, k_last - MAX_RISE_SAMPLES)
     asked = k_last >= k_first
-    # Due: the window misses part of the look, or ends soon; how soon depends on the row (1/16 to 1/4 of
-    # RISE_AHEAD before its end), so rows that started together are refreshed in different frames.
-    soon = (RISE_AHEAD // 64) * (1 + np.arange(len(k_last)) % 16)
-    stale = asked & ((k_first < windows.lo) | (windows.hi - k_last < soon))
+    # due: the window misses part of the look, or ends soon (RiseWindows.soon)
+    stale = asked & ((k_first < windows.lo) | (windows.hi - k_last < windows.soon))
     short = None
     if stale.any():
         rows = np.flatnonzero(stale)
@@ -198,11 +203,11 @@ def latest_rise_windowed(value: Callable[[np.ndarray, np.ndarray], np.ndarray], 
         windows.lo[rows], windows.hi[rows], windows.k[rows], windows.edge[rows] = lo, hi, k, edge
         short = rows[hi <= k_last[rows]]           # more than RISE_KEPT rises in (t0, t1]: scanned as ever
     count = (windows.k <= k_last[:, None]).sum(axis=1)
-    pick = np.maximum(count - 1, 0)[:, None]
-    k = np.take_along_axis(windows.k, pick, axis=1)[:, 0]
+    pick = windows.first_of_row + np.maximum(count - 1, 0)      # the latest rise not after t1
+    k = windows.k.reshape(-1)[pick]
     found = (count > 0) & (k >= k_first)
     sample = np.where(found, k, np.nan)
-    result = np.where(found, np.take_along_axis(windows.edge, pick, axis=1)[:, 0], np.nan)
+    result = np.where(found, windows.edge.reshape(-1)[pick], np.nan)
     if short is not None and len(short):
         sample[short], result[short] = scan_latest_rise(lambda times, some: value(times, short[some]),
                                                         np.asarray(t0, dtype=float)[short],
