@@ -334,6 +334,7 @@ class Compositor:
         self._slot_use: dict[int, int] = {}          # group slot → attached instances running in it
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._plain_statics: dict[tuple[int, int], tuple] = {}    # see _plain_static
         self.compositions = 0
         # Where levels and trigger states live: the instances' plain rows (True)
         # or the arrays (False); handed over when the path changes.
@@ -880,27 +881,40 @@ class Compositor:
         """The instance's micro-actions for the plain path, their trigger state
         taken from the tables where it has rows there."""
         micro_columns = self._micro.arrays
-        rows = []
-        touched: dict[int, None] = {}       # global channels in first-use order
-        shared = False
+        channels, disjoint, static = self._plain_static(instance.actor, instance.action)
         seeds = instance.seeds.tolist()     # Python ints: numpy scalars cost more than the rest of a row
-        for i, micro in enumerate(instance.action.micro):
-            channels, weights = self._weights(instance.actor, micro.expression)
+        rows = []
+        for i, (micro, fixed) in enumerate(zip(instance.action.micro, static)):
             seed, trigger_seed = seeds[i]
             state = ((float(micro_columns["trigger_last"][instance.micro_rows[i]]),
                       float(micro_columns["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
-            entries = tuple(zip(channels.tolist(), weights.tolist()))
-            shared = shared or any(c in touched for c, _ in entries)
-            touched.update(dict.fromkeys(c for c, _ in entries))
             trigger = None if micro.trigger is None else RiseTable(micro.trigger, trigger_seed)
-            rows.append(_PlainRow(
-                entries, micro.curve.scalar(seed), trigger,
-                micro.trigger.edge_curve().grid_step() if trigger is not None else 0.0,
-                micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
-                micro.tin == 0 and micro.tdur == 0 and micro.tout == 0, *state))
-        instance.plain = _PlainView(tuple(touched), rows, not shared)
+            rows.append(_PlainRow(fixed[0], micro.curve.scalar(seed), trigger, *fixed[1:], *state))
+        instance.plain = _PlainView(channels, rows, disjoint)
         return instance.plain
+
+    def _plain_static(self, actor: _Actor, action: ActionDef) -> tuple[tuple[int, ...], bool, list[tuple]]:
+        """What the plain views of one actor's instances of ``action`` share (made once):
+        the channels they touch, whether no two micro-actions share one, and each
+        micro-action's _PlainRow fields but its curve, trigger and trigger state."""
+        key = (id(actor.expressions), id(action))
+        found = self._plain_statics.get(key)
+        if found is None:
+            touched: dict[int, None] = {}       # global channels in first-use order
+            shared = False
+            static = []
+            for micro in action.micro:
+                channels, weights = self._weights(actor, micro.expression)
+                entries = tuple(zip(channels.tolist(), weights.tolist()))
+                shared = shared or any(c in touched for c, _ in entries)
+                touched.update(dict.fromkeys(c for c, _ in entries))
+                static.append((entries, micro.trigger.edge_curve().grid_step() if micro.trigger is not None else 0.0,
+                               micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
+                               micro.tin == 0 and micro.tdur == 0 and micro.tout == 0))
+            # (the expressions and the action ride along so that their ids stay theirs)
+            found = self._plain_statics[key] = (tuple(touched), not shared, static, actor.expressions, action)
+        return found[0], found[1], found[2]
 
     def _store_plain_state(self) -> None:
         """Hand the plain path's levels and trigger states to the tables, giving
@@ -926,6 +940,8 @@ class Compositor:
             for group in actor.order:
                 instances = group.instances
                 if not instances:
+                    continue
+                if len(instances) == 1 and self._plain_alone(group, t, v):
                     continue
                 touched = None if len(instances) == 1 else {}
                 for instance in instances:
@@ -955,10 +971,53 @@ class Compositor:
             sums = self._plain_scratch = ([0.0] * nch, [0.0] * nch)
         return sums
 
+    def _plain_alone(self, group: _Group, t: float, v: list[float]) -> bool:
+        """Fold a group's only instance straight into ``v`` where no two of its
+        micro-actions share a channel (False where they do): its g and coverage on
+        a channel are one row's, so the scratch lists would add nothing to them
+        (0 + x is x; a channel no row touches this frame keeps v as it is)."""
+        for instance in group.instances:
+            view = instance.plain if instance.plain is not None else self._plain_rows(instance)
+        if not view.disjoint:
+            return False
+        ae, live = self._plain_values(instance, view, t)
+        o = 1.0 - group.transparency
+        if group.mode == ADD:
+            for val, _, entries in live:
+                for channel, weight in entries:
+                    v[channel] += o * (val * weight)
+        else:
+            for val, e, entries in live:
+                keep = 1.0 - o * (e * ae)           # e · ae ≤ 1: the coverage, already clipped
+                for channel, weight in entries:
+                    v[channel] = o * (val * weight) + keep * v[channel]
+        return True
+
     @staticmethod
     def _plain_instance(instance: _Instance, view: _PlainView, t: float, g: list[float],
                         coverage: list[float]) -> None:
         """Add one instance's contribution at ``t`` to ``g`` and its coverage to ``coverage``."""
+        ae, live = Compositor._plain_values(instance, view, t)
+        if view.disjoint:
+            for val, e, entries in live:
+                row_cover = e * ae                  # e ≤ 1: the coverage, already clipped
+                for channel, weight in entries:
+                    g[channel] += val * weight
+                    coverage[channel] += row_cover
+            return
+        cover: dict[int, float] = {}
+        for val, e, entries in live:
+            for channel, weight in entries:
+                g[channel] += val * weight
+                cover[channel] = cover.get(channel, 0.0) + e
+        for channel, c in cover.items():
+            coverage[channel] += (c if c < 1.0 else 1.0) * ae
+
+    @staticmethod
+    def _plain_values(instance: _Instance, view: _PlainView,
+                      t: float) -> tuple[float, list[tuple[float, float, tuple[tuple[int, float], ...]]]]:
+        """The instance's action envelope at ``t`` (kept as its level) and, for each of its
+        micro-actions with influence, (value, envelope, entries): value is envelope × curve × strength."""
         age = t - instance.start
         if instance.holding(age):
             ae = 1.0
@@ -967,7 +1026,7 @@ class Compositor:
                                     instance.stopped_at - instance.start, instance.stop_level)
         instance.level = ae
         strength = ae * instance.intensity
-        cover = None if view.disjoint else {}
+        live = []
         for row in view.rows:
             tau = age
             trigger = row.trigger
@@ -996,19 +1055,8 @@ class Compositor:
                     e = envelope_at(u, row.tin, row.tdur, row.tout)
                     if e == 0.0:
                         continue
-            val = e * row.curve(u) * strength
-            if cover is None:
-                row_cover = e * ae                  # e ≤ 1: the coverage, already clipped
-                for channel, weight in row.entries:
-                    g[channel] += val * weight
-                    coverage[channel] += row_cover
-            else:
-                for channel, weight in row.entries:
-                    g[channel] += val * weight
-                    cover[channel] = cover.get(channel, 0.0) + e
-        if cover:
-            for channel, c in cover.items():
-                coverage[channel] += (c if c < 1.0 else 1.0) * ae
+            live.append((e * row.curve(u) * strength, e, row.entries))
+        return ae, live
 
     def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
