@@ -205,6 +205,7 @@ class _PlainRow:
     forever: bool                # all four times 0: 1 from its start on
     trigger_last: float          # these two: the trigger state, while the plain path holds it
     trigger_scanned: float
+    constant: float | None = None    # a constant curve's value: its call's answer, without the call
 
 
 @dataclass(eq=False, slots=True)
@@ -890,7 +891,8 @@ class Compositor:
                       float(micro_columns["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
             trigger = None if micro.trigger is None else RiseTable(micro.trigger, trigger_seed)
-            rows.append(_PlainRow(fixed[0], micro.curve.scalar(seed), trigger, *fixed[1:], *state))
+            rows.append(_PlainRow(fixed[0], micro.curve.scalar(seed), trigger, *fixed[1:], *state,
+                                  micro.curve.params[0] if type(micro.curve) is Constant else None))
         instance.plain = _PlainView(channels, rows, disjoint)
         return instance.plain
 
@@ -1019,11 +1021,14 @@ class Compositor:
         """The instance's action envelope at ``t`` (kept as its level) and, for each of its
         micro-actions with influence, (value, envelope, entries): value is envelope × curve × strength."""
         age = t - instance.start
-        if instance.holding(age):
+        tin, tdur, tout = instance.tin, instance.tdur, instance.tout
+        # instance.holding(age), inlined (the call costs about what a small instance's rows do)
+        if instance.stopped_at == math.inf and age >= 0 and (
+                (tin == 0 and tdur == 0 and tout == 0)
+                or (age >= tin and tin + tdur + tout - age >= tout and tin + tdur + tout - age > 0)):
             ae = 1.0
         else:
-            ae = action_envelope_at(age, instance.tin, instance.tdur, instance.tout,
-                                    instance.stopped_at - instance.start, instance.stop_level)
+            ae = action_envelope_at(age, tin, tdur, tout, instance.stopped_at - instance.start, instance.stop_level)
         instance.level = ae
         strength = ae * instance.intensity
         live = []
@@ -1055,7 +1060,8 @@ class Compositor:
                     e = envelope_at(u, row.tin, row.tdur, row.tout)
                     if e == 0.0:
                         continue
-            live.append((e * row.curve(u) * strength, e, row.entries))
+            constant = row.constant
+            live.append((e * (row.curve(u) if constant is None else constant) * strength, e, row.entries))
         return ae, live
 
     def _composite_arrays(self, t: float) -> np.ndarray:
