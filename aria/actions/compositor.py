@@ -1109,7 +1109,10 @@ class Compositor:
         size = (nslots + 1) * nch
         g = np.bincount(entries.slot_channel, (val * strength[owner])[entries.row] * entries.weight,
                         minlength=size)[:size].reshape(nslots + 1, nch)
-        per_pair = np.minimum(np.bincount(entries.pair, env[entries.row], minlength=len(entries.pair_instance)), 1.0)
+        if entries.single:          # each pair one entry: its coverage is that entry's envelope (≤ 1)
+            per_pair = env[entries.pair_row]
+        else:
+            per_pair = np.minimum(np.bincount(entries.pair, env[entries.row], minlength=len(entries.pair_instance)), 1.0)
         coverage = np.bincount(entries.pair_slot_channel, per_pair * ae[entries.pair_instance],
                                minlength=size)[:size].reshape(nslots + 1, nch)
         coverage = np.minimum(coverage, 1.0, out=coverage if coverage.dtype == np.float64 else None)  # (no entries: ints)
@@ -1268,6 +1271,9 @@ class _Entries:
         self.pair_instance = np.zeros(0, np.int64)     # each pair's instance row
         self.pair_slot_channel = np.zeros(0, np.int64)
         self.dead = 0                                  # entries in the trash
+        # while every pair has one entry (a pair's coverage is then its entry's envelope): each pair's micro row
+        self.single = True
+        self.pair_row = np.zeros(0, np.int64)
         self._buffers: dict[str, np.ndarray] = {}      # each column's buffer (the column is its first part)
         self._dropped: list[tuple[int, int, int, int]] = []     # spans of instances ended since the last flush
 
@@ -1294,7 +1300,13 @@ class _Entries:
             instance.entries = spans
         self._extend(("row", rows[local]), ("weight", weight[local, column]),
                      ("slot_channel", slot[entry_owner] * nch + channel), ("pair", entry_pair + len(self.pair_instance)))
-        self._extend(("pair_instance", instance_rows[pair_owner]), ("pair_slot_channel", slot[pair_owner] * nch + pairs % nch))
+        pair_row = np.zeros(len(pairs), np.int64)
+        if len(pairs) == len(local):        # one entry a pair (the micro-actions of each instance share no channel)
+            pair_row[entry_pair] = rows[local]
+        else:
+            self.single = False
+        self._extend(("pair_instance", instance_rows[pair_owner]), ("pair_slot_channel", slot[pair_owner] * nch + pairs % nch),
+                     ("pair_row", pair_row))
 
     def _extend(self, *columns: tuple[str, np.ndarray]) -> None:
         """Append to columns of one length (the entries' or the pairs'), each held as the
