@@ -34,8 +34,9 @@ import numpy as np
 
 from aria.actions.actionfile import ALL_GROUP, ActionDef, ActionFile, GroupDef, MicroActionDef
 from aria.actions.compositing import ADD, BLEND_MODES, OVER, composite_groups
-from aria.actions.curves import Constant, Curve, Impulse, Noise, NoiseEdges, RiseTable
-from aria.actions.envelopes import action_envelope, action_envelope_at, envelope, envelope_at, envelope_length
+from aria.actions.curves import RISE_KEPT, Constant, Curve, Impulse, Noise, NoiseEdges, RiseTable, RiseWindows
+from aria.actions.envelopes import (action_envelope_at, action_envelope_from, envelope_at, envelope_from,
+                                    envelope_length, envelope_parts)
 from aria.errors import FileError, Problem
 from aria.expressions.created import ExpressionTable
 from aria.expressions.library import ChannelSet
@@ -110,7 +111,7 @@ class GroupState:
     running: tuple[RunningAction, ...]
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class _Instance:
     id: int
     actor: "_Actor"
@@ -204,6 +205,7 @@ class _PlainRow:
     forever: bool                # all four times 0: 1 from its start on
     trigger_last: float          # these two: the trigger state, while the plain path holds it
     trigger_scanned: float
+    constant: float | None = None    # a constant curve's value: its call's answer, without the call
 
 
 @dataclass(eq=False, slots=True)
@@ -306,6 +308,9 @@ class Compositor:
             "tout": ((), np.float64, 0.0), "intensity": ((), np.float64, 0.0),
             "stop_age": ((), np.float64, np.inf), "stop_level": ((), np.float64, 0.0),
             "slot": ((), np.int64, 0), "level": ((), np.float64, 0.0),
+            # envelopes.envelope_parts of its times
+            "total": ((), np.float64, 0.0), "divisor": ((), np.float64, 1.0), "falls": ((), np.float64, 0.0),
+            "forever": ((), np.bool_, False),
         })
         self._micro = _Rows({
             "inst": ((), np.int64, 0), "seed": ((), np.uint64, 0), "trigger_seed": ((), np.uint64, 0),
@@ -316,21 +321,29 @@ class Compositor:
             # the definition's times, and a constant curve's value (others are overwritten each frame)
             "tstart": ((), np.float64, 0.0), "tin": ((), np.float64, 0.0), "tdur": ((), np.float64, 0.0),
             "tout": ((), np.float64, 0.0), "constant": ((), np.float64, 0.0),
+            "total": ((), np.float64, 0.0), "divisor": ((), np.float64, 1.0), "forever": ((), np.bool_, False),
+            # the rises found ahead for its trigger and its impulse curve (curves.RiseWindows; empty: none yet)
+            **{f"{use}_{name}": (shape, np.float64, fill) for use in ("trigger", "impulse")
+               for name, shape, fill in (("lo", (), 0.0), ("hi", (), 0.0), ("k", (RISE_KEPT,), np.inf),
+                                         ("edge", (RISE_KEPT,), np.nan))},
         })
-        self._by_definition: dict[MicroActionDef, set[int]] = {}
+        # id of each running micro-action definition → (it, its rows); by id: its hash costs more than the rest
+        self._by_definition: dict[int, tuple[MicroActionDef, set[int]]] = {}
         # rebuilt when a micro-action with a trigger or a curve other than a constant starts or ends
         self._curve_layout: _CurveLayout | None = None
         self._entries = _Entries(0, 0)
         self._slot_use: dict[int, int] = {}          # group slot → attached instances running in it
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._plain_statics: dict[tuple[int, int], tuple] = {}    # see _plain_static
         self.compositions = 0
         # Where levels and trigger states live: the instances' plain rows (True)
         # or the arrays (False); handed over when the path changes.
         self._plain_state = False
         self._to_attach: list[_Instance] = []      # started in this frame, rows to come
         self._plain_scratch: tuple[list[float], list[float]] = ([], [])
-        self._busy_columns: tuple[object, np.ndarray | None] = (None, None)   # (order, its busy columns)
+        # (order, its busy columns, and where those are every actor's same run of slots: (first, stride, count))
+        self._busy_columns: tuple[object, np.ndarray | None, tuple[int, int, int] | None] = (None, None, None)
 
     # -- actors -------------------------------------------------------------
     def add_actor(self, name: str, actions: ActionFile, expressions: ExpressionTable,
@@ -654,7 +667,8 @@ class Compositor:
         self._instances[instance_id] = instance
         group.instances[instance] = None
         group.active = instance
-        self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
+        if self._listeners:       # (none can be added before this frame hands its events out)
+            self._fired.append(ActionEvent("started", instance_id, actor.name, group.name, action.name, t))
         self._schedule_fall_and_end(instance)
 
     def _attach(self, instances: list[_Instance]) -> None:
@@ -672,6 +686,7 @@ class Compositor:
                              ("stop_level", [i.stop_level for i in instances]),
                              ("slot", [i.group.slot for i in instances]), ("level", [i.level for i in instances])):
             instance_columns[name][rows] = values
+        _set_envelope_parts(instance_columns, rows, ("total", "divisor", "falls", "forever"))
         owners, seeds, channels, weights = [], [], [], []
         for instance, row in zip(instances, rows):
             instance.row = row
@@ -690,13 +705,15 @@ class Compositor:
     def _attach_micro(self, instances: list[_Instance], owners: list[int], seeds: np.ndarray,
                       channels: list[np.ndarray], weights: list[np.ndarray]) -> None:
         """Rows in the micro-action table for the instances' micro-actions (``owners``: each one's instance row)."""
+        micros = [micro for instance in instances for micro in instance.action.micro]
+        if any(map(_moves, micros)):
+            self._drop_curve_layout()
         micro_rows = [self._micro.take() for _ in owners]
         lengths = np.array([len(c) for c in channels])
         if lengths.max() > self._micro.arrays["channel"].shape[1]:
             self._micro.widen("channel", int(lengths.max()), 0)
             self._micro.widen("weight", int(lengths.max()), 0.0)
         micro_columns = self._micro.arrays
-        micros = [micro for instance in instances for micro in instance.action.micro]
         micro_columns["inst"][micro_rows] = owners
         micro_columns["seed"][micro_rows] = seeds[:, 0]
         micro_columns["trigger_seed"][micro_rows] = seeds[:, 1]
@@ -704,6 +721,8 @@ class Compositor:
         micro_columns["trigger_scanned"][micro_rows] = _NOT_SCANNED
         micro_columns["impulse_scanned"][micro_rows] = np.nan
         micro_columns["impulse_last"][micro_rows] = -np.inf
+        for use in ("trigger", "impulse"):
+            micro_columns[f"{use}_hi"][micro_rows] = 0.0              # an empty window
         micro_columns["channel"][micro_rows] = 0
         micro_columns["weight"][micro_rows] = 0.0
         place = np.repeat(np.array(micro_rows), lengths)
@@ -714,13 +733,12 @@ class Compositor:
         for instance in instances:
             instance.micro_rows = [next(next_rows) for _ in instance.action.micro]
             for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
-                self._by_definition.setdefault(micro, set()).add(micro_row)
+                self._by_definition.setdefault(id(micro), (micro, set()))[1].add(micro_row)
         for name in ("tstart", "tin", "tdur", "tout"):
             micro_columns[name][micro_rows] = [getattr(micro, name) for micro in micros]
+        _set_envelope_parts(micro_columns, micro_rows, ("total", "divisor", None, "forever"))
         micro_columns["constant"][micro_rows] = [micro.curve.params[0] if isinstance(micro.curve, Constant) else 0.0
                                                  for micro in micros]
-        if any(map(_moves, micros)):
-            self._curve_layout = None
 
     def _count_slot(self, slot: int, change: int) -> None:
         """Count the attached instances in a group slot; the busy columns change when a slot fills or empties."""
@@ -730,7 +748,7 @@ class Compositor:
         else:
             del self._slot_use[slot]
         if count == (1 if change > 0 else 0):
-            self._busy_columns = (None, None)
+            self._busy_columns = (None, None, None)
 
     def _draw_seeds(self, n: int) -> np.ndarray:
         """The next ``n`` (curve seed, trigger seed) pairs, drawn a thousand at a
@@ -758,6 +776,9 @@ class Compositor:
             # Stopped at level 0 (e.g. superseded in the frame it started) it has nothing to fade.
             fade = instance.tout if instance.stop_level > 0 else 0.0
             end = min(natural, instance.stopped_at + fade)
+            # (no fall to schedule: a stopped instance is no group's active one, so its release does nothing)
+            self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
+            return
         self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
         self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
 
@@ -798,23 +819,30 @@ class Compositor:
         group.instances.pop(instance, None)
         del self._instances[instance.id]
         if instance.row >= 0:
+            if any(map(_moves, instance.action.micro)):
+                self._drop_curve_layout()
             for micro_row in instance.micro_rows:
                 self._micro.give(micro_row)
             for micro, micro_row in zip(instance.action.micro, instance.micro_rows):
-                rows = self._by_definition.get(micro)
-                if rows is not None:
-                    rows.discard(micro_row)
-                    if not rows:
-                        del self._by_definition[micro]
-            if any(map(_moves, instance.action.micro)):
-                self._curve_layout = None
+                found = self._by_definition.get(id(micro))
+                if found is not None:
+                    found[1].discard(micro_row)
+                    if not found[1]:
+                        del self._by_definition[id(micro)]
             self._entries.drop(instance)
             self._count_slot(instance.group.slot, -1)
             self._inst.give(instance.row)
-        self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
-                                       instance.action.name, t))
+        if self._listeners:
+            self._fired.append(ActionEvent("ended", instance.id, instance.actor.name, group.name,
+                                           instance.action.name, t))
         if group.orphan:
             self._drop_idle_orphans(instance.actor)
+
+    def _drop_curve_layout(self) -> None:
+        """Forget the curve layout (rows with moving curves are about to change), its rise windows kept in the table."""
+        if self._curve_layout is not None:
+            self._curve_layout.store(self._micro.arrays)
+            self._curve_layout = None
 
     def _drop_idle_orphans(self, actor: _Actor) -> None:
         for group in [g for g in actor.order if g.orphan and not g.instances]:
@@ -854,27 +882,41 @@ class Compositor:
         """The instance's micro-actions for the plain path, their trigger state
         taken from the tables where it has rows there."""
         micro_columns = self._micro.arrays
-        rows = []
-        touched: dict[int, None] = {}       # global channels in first-use order
-        shared = False
+        channels, disjoint, static = self._plain_static(instance.actor, instance.action)
         seeds = instance.seeds.tolist()     # Python ints: numpy scalars cost more than the rest of a row
-        for i, micro in enumerate(instance.action.micro):
-            channels, weights = self._weights(instance.actor, micro.expression)
+        rows = []
+        for i, (micro, fixed) in enumerate(zip(instance.action.micro, static)):
             seed, trigger_seed = seeds[i]
             state = ((float(micro_columns["trigger_last"][instance.micro_rows[i]]),
                       float(micro_columns["trigger_scanned"][instance.micro_rows[i]]))
                      if instance.row >= 0 else (math.nan, _NOT_SCANNED))
-            entries = tuple(zip(channels.tolist(), weights.tolist()))
-            shared = shared or any(c in touched for c, _ in entries)
-            touched.update(dict.fromkeys(c for c, _ in entries))
             trigger = None if micro.trigger is None else RiseTable(micro.trigger, trigger_seed)
-            rows.append(_PlainRow(
-                entries, micro.curve.scalar(seed), trigger,
-                micro.trigger.edge_curve().grid_step() if trigger is not None else 0.0,
-                micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
-                micro.tin == 0 and micro.tdur == 0 and micro.tout == 0, *state))
-        instance.plain = _PlainView(tuple(touched), rows, not shared)
+            rows.append(_PlainRow(fixed[0], micro.curve.scalar(seed), trigger, *fixed[1:], *state,
+                                  micro.curve.params[0] if type(micro.curve) is Constant else None))
+        instance.plain = _PlainView(channels, rows, disjoint)
         return instance.plain
+
+    def _plain_static(self, actor: _Actor, action: ActionDef) -> tuple[tuple[int, ...], bool, list[tuple]]:
+        """What the plain views of one actor's instances of ``action`` share (made once):
+        the channels they touch, whether no two micro-actions share one, and each
+        micro-action's _PlainRow fields but its curve, trigger and trigger state."""
+        key = (id(actor.expressions), id(action))
+        found = self._plain_statics.get(key)
+        if found is None:
+            touched: dict[int, None] = {}       # global channels in first-use order
+            shared = False
+            static = []
+            for micro in action.micro:
+                channels, weights = self._weights(actor, micro.expression)
+                entries = tuple(zip(channels.tolist(), weights.tolist()))
+                shared = shared or any(c in touched for c, _ in entries)
+                touched.update(dict.fromkeys(c for c, _ in entries))
+                static.append((entries, micro.trigger.edge_curve().grid_step() if micro.trigger is not None else 0.0,
+                               micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
+                               micro.tin == 0 and micro.tdur == 0 and micro.tout == 0))
+            # (the expressions and the action ride along so that their ids stay theirs)
+            found = self._plain_statics[key] = (tuple(touched), not shared, static, actor.expressions, action)
+        return found[0], found[1], found[2]
 
     def _store_plain_state(self) -> None:
         """Hand the plain path's levels and trigger states to the tables, giving
@@ -900,6 +942,8 @@ class Compositor:
             for group in actor.order:
                 instances = group.instances
                 if not instances:
+                    continue
+                if len(instances) == 1 and self._plain_alone(group, t, v):
                     continue
                 touched = None if len(instances) == 1 else {}
                 for instance in instances:
@@ -929,19 +973,65 @@ class Compositor:
             sums = self._plain_scratch = ([0.0] * nch, [0.0] * nch)
         return sums
 
+    def _plain_alone(self, group: _Group, t: float, v: list[float]) -> bool:
+        """Fold a group's only instance straight into ``v`` where no two of its
+        micro-actions share a channel (False where they do): its g and coverage on
+        a channel are one row's, so the scratch lists would add nothing to them
+        (0 + x is x; a channel no row touches this frame keeps v as it is)."""
+        for instance in group.instances:
+            view = instance.plain if instance.plain is not None else self._plain_rows(instance)
+        if not view.disjoint:
+            return False
+        ae, live = self._plain_values(instance, view, t)
+        o = 1.0 - group.transparency
+        if group.mode == ADD:
+            for val, _, entries in live:
+                for channel, weight in entries:
+                    v[channel] += o * (val * weight)
+        else:
+            for val, e, entries in live:
+                keep = 1.0 - o * (e * ae)           # e · ae ≤ 1: the coverage, already clipped
+                for channel, weight in entries:
+                    v[channel] = o * (val * weight) + keep * v[channel]
+        return True
+
     @staticmethod
     def _plain_instance(instance: _Instance, view: _PlainView, t: float, g: list[float],
                         coverage: list[float]) -> None:
         """Add one instance's contribution at ``t`` to ``g`` and its coverage to ``coverage``."""
+        ae, live = Compositor._plain_values(instance, view, t)
+        if view.disjoint:
+            for val, e, entries in live:
+                row_cover = e * ae                  # e ≤ 1: the coverage, already clipped
+                for channel, weight in entries:
+                    g[channel] += val * weight
+                    coverage[channel] += row_cover
+            return
+        cover: dict[int, float] = {}
+        for val, e, entries in live:
+            for channel, weight in entries:
+                g[channel] += val * weight
+                cover[channel] = cover.get(channel, 0.0) + e
+        for channel, c in cover.items():
+            coverage[channel] += (c if c < 1.0 else 1.0) * ae
+
+    @staticmethod
+    def _plain_values(instance: _Instance, view: _PlainView,
+                      t: float) -> tuple[float, list[tuple[float, float, tuple[tuple[int, float], ...]]]]:
+        """The instance's action envelope at ``t`` (kept as its level) and, for each of its
+        micro-actions with influence, (value, envelope, entries): value is envelope × curve × strength."""
         age = t - instance.start
-        if instance.holding(age):
+        tin, tdur, tout = instance.tin, instance.tdur, instance.tout
+        # instance.holding(age), inlined (the call costs about what a small instance's rows do)
+        if instance.stopped_at == math.inf and age >= 0 and (
+                (tin == 0 and tdur == 0 and tout == 0)
+                or (age >= tin and tin + tdur + tout - age >= tout and tin + tdur + tout - age > 0)):
             ae = 1.0
         else:
-            ae = action_envelope_at(age, instance.tin, instance.tdur, instance.tout,
-                                    instance.stopped_at - instance.start, instance.stop_level)
+            ae = action_envelope_at(age, tin, tdur, tout, instance.stopped_at - instance.start, instance.stop_level)
         instance.level = ae
         strength = ae * instance.intensity
-        cover = None if view.disjoint else {}
+        live = []
         for row in view.rows:
             tau = age
             trigger = row.trigger
@@ -970,57 +1060,48 @@ class Compositor:
                     e = envelope_at(u, row.tin, row.tdur, row.tout)
                     if e == 0.0:
                         continue
-            val = e * row.curve(u) * strength
-            if cover is None:
-                row_cover = e * ae                  # e ≤ 1: the coverage, already clipped
-                for channel, weight in row.entries:
-                    g[channel] += val * weight
-                    coverage[channel] += row_cover
-            else:
-                for channel, weight in row.entries:
-                    g[channel] += val * weight
-                    cover[channel] = cover.get(channel, 0.0) + e
-        if cover:
-            for channel, c in cover.items():
-                coverage[channel] += (c if c < 1.0 else 1.0) * ae
+            constant = row.constant
+            live.append((e * (row.curve(u) if constant is None else constant) * strength, e, row.entries))
+        return ae, live
 
     def _composite_arrays(self, t: float) -> np.ndarray:
         nch = len(self.channels)
         nslots = self._slots
         entries = self._current_entries(nslots, nch)
+        entries.flush()
         if self._curve_layout is None:
-            self._curve_layout = _CurveLayout.build(self._by_definition)
+            self._curve_layout = _CurveLayout.build(self._by_definition, self._micro.arrays)
         curves = self._curve_layout
         instance_columns, micro_columns = self._inst.arrays, self._micro.arrays
         # Every row of the tables, free ones too (nothing reads them): cheaper than gathering the live ones.
         age = t - instance_columns["start"]
-        ae = action_envelope(age, instance_columns["tin"], instance_columns["tdur"], instance_columns["tout"],
-                             instance_columns["stop_age"], instance_columns["stop_level"])
+        ae = action_envelope_from(age, instance_columns["tin"], instance_columns["total"], instance_columns["divisor"],
+                                  instance_columns["falls"], instance_columns["forever"],
+                                  instance_columns["stop_age"], instance_columns["stop_level"])
         instance_columns["level"][:] = ae
         strength = ae * instance_columns["intensity"]
         owner = micro_columns["inst"]
 
         # Time since each micro-action (re)started: its action's age, or since its trigger's last rise.
         tau = age[owner]
-        for trigger, rows in curves.triggers:          # one call for the noises, one per other trigger curve
+        for (trigger, rows), windows, seeds in zip(curves.triggers, curves.trigger_windows, curves.trigger_seeds):
             age_rows = tau[rows]
-            rise = trigger.latest_rise(micro_columns["trigger_scanned"][rows], age_rows,
-                                       micro_columns["trigger_seed"][rows])
-            seen = ~np.isnan(rise)
-            if seen.any():
-                micro_columns["trigger_last"][rows[seen]] = rise[seen]
+            _, rise = trigger.latest_rise_windowed(micro_columns["trigger_scanned"][rows], age_rows, seeds, windows)
+            last = np.where(np.isnan(rise), micro_columns["trigger_last"][rows], rise)    # NaN: no new rise
+            micro_columns["trigger_last"][rows] = last
             micro_columns["trigger_scanned"][rows] = age_rows
-            tau[rows] = age_rows - micro_columns["trigger_last"][rows]
+            tau[rows] = age_rows - last
         armed = ~np.isnan(tau)                           # no trigger yet: no influence
         u = np.where(armed, tau, -1.0) - micro_columns["tstart"]
-        env = envelope(u, micro_columns["tin"], micro_columns["tdur"], micro_columns["tout"]) * armed
+        env = envelope_from(u, micro_columns["tin"], micro_columns["total"], micro_columns["divisor"],
+                            micro_columns["forever"]) * armed
         # One call per distinct curve; the constants are a column.
         val = micro_columns["constant"].copy()
-        for curve, rows in curves.curves:
+        for (curve, rows), seeds in zip(curves.curves, curves.curve_seeds):
             if isinstance(curve, _Impulses):
-                val[rows] = _impulse_values(curve, u[rows], rows, micro_columns)
+                val[rows] = _impulse_values(curve, u[rows], rows, seeds, micro_columns, curves.impulse_windows)
             else:
-                val[rows] = curve.value(u[rows], micro_columns["seed"][rows])
+                val[rows] = curve.value(u[rows], seeds)
         val *= env
 
         # Scatter the (row, channel, weight) entries into groups' sums (g) and coverage; the
@@ -1028,14 +1109,23 @@ class Compositor:
         size = (nslots + 1) * nch
         g = np.bincount(entries.slot_channel, (val * strength[owner])[entries.row] * entries.weight,
                         minlength=size)[:size].reshape(nslots + 1, nch)
-        per_pair = np.minimum(np.bincount(entries.pair, env[entries.row], minlength=len(entries.pair_instance)), 1.0)
+        if entries.single:          # each pair one entry: its coverage is that entry's envelope (≤ 1)
+            per_pair = env[entries.pair_row]
+        else:
+            per_pair = np.minimum(np.bincount(entries.pair, env[entries.row], minlength=len(entries.pair_instance)), 1.0)
         coverage = np.bincount(entries.pair_slot_channel, per_pair * ae[entries.pair_instance],
                                minlength=size)[:size].reshape(nslots + 1, nch)
-        coverage = np.minimum(coverage, 1.0)
-        order = self._busy_order(nslots)
+        coverage = np.minimum(coverage, 1.0, out=coverage if coverage.dtype == np.float64 else None)  # (no entries: ints)
+        order, run = self._busy_order(nslots)
         transparency = self._slot_transparency[order]
         additive = self._slot_additive[order]
-        return composite_groups(g[order], coverage[order], transparency, additive)
+        if run is None:
+            return composite_groups(g[order], coverage[order], transparency, additive)
+        first, stride, count = run
+        shape = (len(order), stride, nch)
+        return composite_groups(g[first: first + len(order) * stride].reshape(shape)[:, :count],
+                                coverage[first: first + len(order) * stride].reshape(shape)[:, :count],
+                                transparency, additive)
 
     def _current_entries(self, nslots: int, nch: int) -> "_Entries":
         """The entries, made afresh when the slots or channels changed (their
@@ -1047,9 +1137,11 @@ class Compositor:
                            self._micro.arrays)
         return entries
 
-    def _busy_order(self, nslots: int) -> np.ndarray:
+    def _busy_order(self, nslots: int) -> tuple[np.ndarray, tuple[int, int, int] | None]:
         """Each actor's group slots in composition order (the empty slot pads), without the
-        columns whose groups run nothing in any actor (they would leave v as it is)."""
+        columns whose groups run nothing in any actor (they would leave v as it is); and,
+        where actor a's are slots first + a·stride + k for k < count (actors added one
+        after another, in file order), those three numbers, so that they are a view."""
         if self._order_matrix is None:
             width = max((len(a.order) for a in self._actors), default=0)
             matrix = np.full((len(self._actors), width), nslots, dtype=np.int64)   # nslots: empty slot
@@ -1060,8 +1152,31 @@ class Compositor:
         if self._busy_columns[0] is not order:
             used = np.zeros(nslots + 1, dtype=bool)
             used[list(self._slot_use)] = True
-            self._busy_columns = (order, order[:, used[order].any(axis=0)])
-        return self._busy_columns[1]
+            busy = order[:, used[order].any(axis=0)]
+            self._busy_columns = (order, busy, _regular_run(busy, nslots + 1))
+        return self._busy_columns[1], self._busy_columns[2]
+
+
+def _regular_run(order: np.ndarray, slots: int) -> tuple[int, int, int] | None:
+    """(first, stride, count) where ``order[a, k]`` is first + a·stride + k for every
+    actor a and column k < count, and the runs fit in ``slots`` rows; else None."""
+    actors, count = order.shape
+    if not actors or not count:
+        return None
+    first = int(order[0, 0])
+    stride = int(order[1, 0]) - first if actors > 1 else count
+    if stride < count or first + actors * stride > slots:
+        return None
+    expected = first + stride * np.arange(actors)[:, None] + np.arange(count)[None, :]
+    return (first, stride, count) if np.array_equal(order, expected) else None
+
+
+def _set_envelope_parts(columns: dict, rows: list[int], names: tuple[str | None, ...]) -> None:
+    """Write envelopes.envelope_parts of the rows' times into the columns ``names`` (None: not kept)."""
+    parts = envelope_parts(columns["tin"][rows], columns["tdur"][rows], columns["tout"][rows])
+    for name, values in zip(names, parts):
+        if name is not None:
+            columns[name][rows] = values
 
 
 def _moves(micro: MicroActionDef) -> bool:
@@ -1078,12 +1193,26 @@ class _CurveLayout:
 
     triggers: tuple[tuple[Curve | NoiseEdges, np.ndarray], ...]
     curves: tuple[tuple[Curve | _Impulses, np.ndarray], ...]
+    # the rows' rise windows while the layout lasts (kept in the table's columns between layouts)
+    trigger_windows: tuple[RiseWindows, ...] = ()
+    impulse_windows: RiseWindows | None = None
+    # the rows' seeds, gathered once (a row keeps its seeds while the layout lasts)
+    trigger_seeds: tuple[np.ndarray, ...] = ()
+    curve_seeds: tuple[np.ndarray, ...] = ()
+
+    def store(self, micro_columns: dict) -> None:
+        """Put the rise windows back in the table's columns."""
+        for (_, rows), windows in zip(self.triggers, self.trigger_windows):
+            _store_windows(micro_columns, "trigger", rows, windows)
+        for curve, rows in self.curves:
+            if isinstance(curve, _Impulses):
+                _store_windows(micro_columns, "impulse", rows, self.impulse_windows)
 
     @classmethod
-    def build(cls, by_definition: dict[MicroActionDef, set[int]]) -> "_CurveLayout":
+    def build(cls, by_definition: dict[int, tuple[MicroActionDef, set[int]]], micro_columns: dict) -> "_CurveLayout":
         by_trigger: dict[Curve, list[np.ndarray]] = {}
         by_curve: dict[Curve, list[np.ndarray]] = {}
-        for micro, rows in by_definition.items():
+        for micro, rows in by_definition.values():
             if not _moves(micro):
                 continue
             rows = np.fromiter(sorted(rows), np.int64, len(rows))
@@ -1107,7 +1236,20 @@ class _CurveLayout:
                                  lambda cs, counts: NoiseEdges([c.edge_curve() for c in cs], counts))
         curves = noises_merged(groups(by_curve), lambda c: isinstance(c, Impulse) and c.params[3] > 0, _Impulses)
         curves = noises_merged(curves, lambda c: type(c) is Noise, NoiseEdges)
-        return cls(triggers, curves)
+        impulses = [rows for c, rows in curves if isinstance(c, _Impulses)]
+        return cls(triggers, curves, tuple(_load_windows(micro_columns, "trigger", rows) for _, rows in triggers),
+                   _load_windows(micro_columns, "impulse", impulses[0]) if impulses else None,
+                   tuple(micro_columns["trigger_seed"][rows] for _, rows in triggers),
+                   tuple(micro_columns["seed"][rows] for _, rows in curves))
+
+
+def _load_windows(micro_columns: dict, use: str, rows: np.ndarray) -> RiseWindows:
+    return RiseWindows(*(micro_columns[f"{use}_{name}"][rows] for name in ("lo", "hi", "k", "edge")))
+
+
+def _store_windows(micro_columns: dict, use: str, rows: np.ndarray, windows: RiseWindows) -> None:
+    for name in ("lo", "hi", "k", "edge"):
+        micro_columns[f"{use}_{name}"][rows] = getattr(windows, name)
 
 
 class _Entries:
@@ -1129,6 +1271,11 @@ class _Entries:
         self.pair_instance = np.zeros(0, np.int64)     # each pair's instance row
         self.pair_slot_channel = np.zeros(0, np.int64)
         self.dead = 0                                  # entries in the trash
+        # while every pair has one entry (a pair's coverage is then its entry's envelope): each pair's micro row
+        self.single = True
+        self.pair_row = np.zeros(0, np.int64)
+        self._buffers: dict[str, np.ndarray] = {}      # each column's buffer (the column is its first part)
+        self._dropped: list[tuple[int, int, int, int]] = []     # spans of instances ended since the last flush
 
     def append(self, instances: list[_Instance], instance_columns: dict, micro_columns: dict) -> None:
         if not instances:
@@ -1151,20 +1298,47 @@ class _Entries:
         entry_start, pair_start = [len(self.row)] + entry_end[:-1], [len(self.pair_instance)] + pair_end[:-1]
         for instance, spans in zip(instances, zip(entry_start, entry_end, pair_start, pair_end)):
             instance.entries = spans
-        self.row = np.concatenate([self.row, rows[local]])
-        self.weight = np.concatenate([self.weight, weight[local, column]])
-        self.slot_channel = np.concatenate([self.slot_channel, slot[entry_owner] * nch + channel])
-        self.pair = np.concatenate([self.pair, entry_pair + len(self.pair_instance)])
-        self.pair_instance = np.concatenate([self.pair_instance, instance_rows[pair_owner]])
-        self.pair_slot_channel = np.concatenate([self.pair_slot_channel, slot[pair_owner] * nch + pairs % nch])
+        self._extend(("row", rows[local]), ("weight", weight[local, column]),
+                     ("slot_channel", slot[entry_owner] * nch + channel), ("pair", entry_pair + len(self.pair_instance)))
+        pair_row = np.zeros(len(pairs), np.int64)
+        if len(pairs) == len(local):        # one entry a pair (the micro-actions of each instance share no channel)
+            pair_row[entry_pair] = rows[local]
+        else:
+            self.single = False
+        self._extend(("pair_instance", instance_rows[pair_owner]), ("pair_slot_channel", slot[pair_owner] * nch + pairs % nch),
+                     ("pair_row", pair_row))
+
+    def _extend(self, *columns: tuple[str, np.ndarray]) -> None:
+        """Append to columns of one length (the entries' or the pairs'), each held as the
+        first part of a buffer that doubles when full (appending in most frames copied them all)."""
+        length = len(getattr(self, columns[0][0]))
+        end = length + len(columns[0][1])
+        for name, values in columns:
+            buffer = self._buffers.get(name)
+            if buffer is None or len(buffer) < end:
+                grown = np.empty(max(64, 2 * end), dtype=values.dtype)
+                grown[:length] = getattr(self, name)
+                buffer = self._buffers[name] = grown
+            buffer[length:end] = values
+            setattr(self, name, buffer[:end])
 
     def drop(self, instance: _Instance) -> None:
-        """The ended instance's entries and pairs go to the trash."""
-        entry_start, entry_end, pair_start, pair_end = instance.entries
-        self.slot_channel[entry_start:entry_end] = self.trash
-        self.pair_slot_channel[pair_start:pair_end] = self.trash
-        self.dead += entry_end - entry_start
+        """The ended instance's entries and pairs go to the trash (at the next :meth:`flush`)."""
+        if instance.entries[1] > instance.entries[0] or instance.entries[3] > instance.entries[2]:
+            self._dropped.append(instance.entries)
+            self.dead += instance.entries[1] - instance.entries[0]
         instance.entries = (0, 0, 0, 0)
+
+    def flush(self) -> None:
+        """Send the entries and pairs dropped since the last flush to the trash, all in one go
+        (a frame at 1000 actors ends a hundred instances)."""
+        if not self._dropped:
+            return
+        spans = np.array(self._dropped, dtype=np.int64).reshape(-1, 2, 2)   # (entries, pairs) × (start, end)
+        self._dropped = []
+        for column, span in ((self.slot_channel, spans[:, 0]), (self.pair_slot_channel, spans[:, 1])):
+            lengths = span[:, 1] - span[:, 0]
+            column[np.repeat(span[:, 0] - np.cumsum(lengths) + lengths, lengths) + np.arange(lengths.sum())] = self.trash
 
 
 def _unique_with_inverse(keys: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
@@ -1183,7 +1357,8 @@ class _Impulses:
         self.duration = np.repeat(np.array([c.params[3] for c in curves], dtype=float), counts)
 
 
-def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_columns: dict) -> np.ndarray:
+def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, seeds: np.ndarray, micro_columns: dict,
+                    windows: RiseWindows) -> np.ndarray:
     """``curve.value(t, seed)`` of each row's impulse curve, looking only at the
     grid samples since each row's last look: an impulse is 1 while its newest
     rise is at most its duration old, and the newest rise only changes where
@@ -1193,8 +1368,8 @@ def _impulse_values(impulses: _Impulses, t: np.ndarray, rows: np.ndarray, micro_
     scanned = micro_columns["impulse_scanned"][rows]
     again = ~(t >= scanned)                 # never looked (NaN) or went back
     newest = np.where(again, -np.inf, micro_columns["impulse_last"][rows])
-    sample, _ = impulses.edges.latest_rise_sample(np.where(again, since, np.maximum(scanned, since)), t,
-                                                  micro_columns["seed"][rows])
+    sample, _ = impulses.edges.latest_rise_windowed(np.where(again, since, np.maximum(scanned, since)), t,
+                                                    seeds, windows)
     newest = np.where(np.isnan(sample), newest, sample)
     micro_columns["impulse_scanned"][rows] = t
     micro_columns["impulse_last"][rows] = newest

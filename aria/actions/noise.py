@@ -33,11 +33,40 @@ def gradients(seed: np.ndarray, lattice: np.ndarray) -> np.ndarray:
     return bits.astype(np.float64) * (2.0 / 2.0**53) - 1.0
 
 
+def curvature_bounds(pieces: int) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B), one of each for each of ``pieces`` equal pieces of a cell: where
+    f is in piece j, |d² perlin / dx²| ≤ |g0|·A[j] + |g1|·B[j] (g0, g1 the
+    cell's gradients). Perlin is 2·(g0·F + g1·G) with F = f·(1 − fade) and
+    G = (f − 1)·fade; the bounds are |F''| and |G''| at their largest on a fine
+    grid, plus what they can do between its points (their own slopes stay under 400)."""
+    fine = 256
+    f = np.linspace(0.0, 1.0, pieces * fine + 1)
+    fade1 = 30.0 * f * f * (f - 1.0) * (f - 1.0)                   # fade'
+    fade2 = 60.0 * f * (f - 1.0) * (2.0 * f - 1.0)                 # fade''
+    spacing_error = 400.0 / (pieces * fine)
+    bounds = []
+    for second in (-2.0 * fade1 - f * fade2, 2.0 * fade1 + (f - 1.0) * fade2):     # F'', G''
+        size = np.abs(second)
+        edges = np.maximum(size[:-1], size[1:]).reshape(pieces, fine).max(axis=1)
+        bounds.append(2.0 * (edges + spacing_error) + 1e-6)
+    return bounds[0], bounds[1]
+
+
+def perlin_from(x: np.ndarray, cell: np.ndarray, g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
+    """:func:`perlin` at ``x`` in lattice cell ``cell`` (its floor) with the cell's
+    gradients g0, g1 already looked up: the same operations, so the same numbers."""
+    f = x - cell
+    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
+    a = g0 * f
+    b = g1 * (f - 1.0)
+    # The raw lerp stays within ±0.5 for gradients in ±1; scale to ±1.
+    return 2.0 * (a + fade * (b - a))
+
+
 def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     """1-D Perlin noise in [−1, 1]; zero at integer x."""
     x = np.asarray(x, dtype=float)
     cell = np.floor(x)
-    f = x - cell
     seed = np.asarray(seed, dtype=np.uint64)
     g0 = g1 = None
     if x.ndim == 2 and x.shape[1] > 4 and (seed.ndim == 0 or (seed.ndim == 2 and seed.shape[1] == 1)):
@@ -54,11 +83,7 @@ def perlin(x: np.ndarray, seed: np.ndarray | int = 0) -> np.ndarray:
     if g0 is None:
         g0 = gradients(seed, cell)
         g1 = gradients(seed, cell + 1.0)
-    fade = f * f * f * (f * (f * 6.0 - 15.0) + 10.0)
-    a = g0 * f
-    b = g1 * (f - 1.0)
-    # The raw lerp stays within ±0.5 for gradients in ±1; scale to ±1.
-    return 2.0 * (a + fade * (b - a))
+    return perlin_from(x, cell, g0, g1)
 
 
 _MASK = (1 << 64) - 1
