@@ -7,9 +7,11 @@ nine, costs more than the whole stage), and 4× multisampling quadruples the
 clear, the depth test and the resolve. Aliasing shows where a surface ends
 against what lies behind it, so only there: each frame the edges between a
 triangle that faces the camera and one that faces away are found with numpy from the vertices already posed on the
-CPU, and drawn as antialiased lines in the surface's colour, blended over the
-frame with the depth test on. The line's outer half covers the stair-stepped
-border pixels in proportion to their coverage. The set, drawn once per camera
+CPU, and drawn as lines in the surface's colour, blended over the frame with
+the depth test on: plain lines three pixels wide whose fragment shader knows
+both ends, so each pixel's alpha is its coverage by a one-pixel line along the
+edge (GL's smooth lines cost llvmpipe twice as much). The line's outer half
+covers the stair-stepped border pixels in proportion to their coverage. The set, drawn once per camera
 into a cached image, is multisampled there (:class:`aria.stage.renderer.Renderer`).
 A multisampled framebuffer (a GPU's, or ``--samples 4``) needs neither."""
 
@@ -66,3 +68,27 @@ def silhouette(positions: np.ndarray, triangles: np.ndarray, table: EdgeTable, e
     front = (uy * vz - uz * vy) * ex + (uz * vx - ux * vz) * ey + (ux * vy - uy * vx) * ez > 0
     faces = table.faces[table.shared]
     return table.vertices[table.shared[front[faces[:, 0]] != front[faces[:, 1]]]]
+
+
+
+LINE_FLOATS = 16     # position, normal, colour, material, the other end, which end
+
+
+def outline_lines(lines: np.ndarray, vertices: np.ndarray, attributes: np.ndarray) -> np.ndarray:
+    """The vertex data of the silhouette edges ``lines`` ((k, 2) vertex
+    indices) drawn as lines, (2k, 16) float32: each end has its posed
+    ``vertices`` (position, normal), its static ``attributes`` (colour,
+    material), the other end's position and +1 (first end) or -1. With both
+    ends, the ``outline`` shader (aria.stage.shading) gives every fragment of
+    a plain two-pixel line its coverage of a smooth one-pixel line: one
+    primitive per edge, where llvmpipe's smooth lines cost two triangles and
+    its slow path each."""
+    ends = lines.reshape(-1)
+    others = lines[:, ::-1].reshape(-1)
+    out = np.empty((len(ends), LINE_FLOATS), np.float32)
+    out[:, 0:6] = vertices[ends]
+    out[:, 6:12] = attributes[ends]
+    out[:, 12:15] = vertices[others, :3]
+    out[0::2, 15] = 1.0
+    out[1::2, 15] = -1.0
+    return out

@@ -15,15 +15,17 @@ import moderngl
 import numpy as np
 
 from aria.expressions.rig import RigPose
-from aria.stage.antialias import EdgeTable, edge_table, silhouette
+from aria.stage.antialias import LINE_FLOATS, EdgeTable, edge_table, outline_lines, silhouette
 from aria.stage.assets import ActorAsset
 from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery, open_floor
-from aria.stage.shading import build_programs
+from aria.stage.shading import MESH_VARIANTS, build_programs
 from aria.stage.shadows import FloorShadows, caster_nodes
 
-GL_LINE_SMOOTH = 0x0B20   # not among moderngl's flags
+# Plain wide lines are widened along x or y, not across: three pixels hold the one-pixel
+# coverage ramp either side of a diagonal edge (aria.stage.shading's outline variant).
+OUTLINE_WIDTH = 3.0
 HEAD_SIZE = 0.4      # metres: a cartoon singer's head, for choosing the level of detail
 
 @dataclass
@@ -36,8 +38,9 @@ class _GpuMesh:
     index: moderngl.Buffer
     vaos: dict[str, moderngl.VertexArray]   # one per shader program (aria.stage.shading)
     edges: EdgeTable | None = None    # for the antialiased outline (aria.stage.antialias)
-    outline: moderngl.Buffer | None = None   # its line indices, written every frame
+    outline: moderngl.Buffer | None = None   # its lines' vertices, written every frame
     outline_vao: moderngl.VertexArray | None = None
+    attributes: np.ndarray | None = None     # colour + material per vertex, for the outline
     vertices: np.ndarray | None = None       # what the vertex buffer holds (stage space)
     posed: bool = False               # the vertex buffer holds the actor's current pose
     textured: object = None           # aria.stage.toon.TexturedParts: textured / MToon triangles
@@ -45,7 +48,8 @@ class _GpuMesh:
     def release(self) -> None:
         if self.textured is not None:
             self.textured.release()
-        for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic, self.static, self.index):
+        for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic,
+                    self.static, self.index):
             if obj is not None:
                 obj.release()
 
@@ -129,21 +133,25 @@ class Renderer:
 
     def _upload_mesh(self, asset: ActorAsset, outline: bool = True) -> _GpuMesh:
         dynamic = self.ctx.buffer(np.hstack([asset.positions, asset.normals]).astype("f4").tobytes(), dynamic=True)
-        static = self.ctx.buffer(np.hstack([asset.colors, asset.material]).astype("f4").tobytes())
+        attributes = np.hstack([asset.colors, asset.material]).astype("f4")
+        static = self.ctx.buffer(attributes.tobytes())
         # every triangle may be textured (drawn by aria.stage.toon): GL buffers cannot be empty
         index = self.ctx.buffer(asset.indices.astype("u4").tobytes() or bytes(12))
         vaos = {name: self.ctx.vertex_array(program, [
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
-        ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()}
+        ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()
+            if name in MESH_VARIANTS}
         mesh = _GpuMesh(asset, dynamic, static, index, vaos, textured=self._textured_parts(asset, dynamic, static))
         if outline:
             mesh.edges = edge_table(asset.indices)
-            mesh.outline = self.ctx.buffer(reserve=max(8, mesh.edges.vertices.nbytes), dynamic=True)
-            mesh.outline_vao = self.ctx.vertex_array(self.programs["vertex"], [
-                (dynamic, "3f 3f", "in_position", "in_normal"),
-                (static, "3f 3f", "in_color", "in_material"),
-            ], index_buffer=mesh.outline, index_element_size=4)
+            mesh.attributes = attributes
+            edges = max(1, len(mesh.edges.shared))
+            mesh.outline = self.ctx.buffer(reserve=edges * 2 * LINE_FLOATS * 4, dynamic=True)
+            mesh.outline_vao = self.ctx.vertex_array(self.programs["outline"], [
+                (mesh.outline, "3f 3f 3f 3f 3f 1f", "in_position", "in_normal", "in_color", "in_material",
+                 "in_other", "in_end"),
+            ])
         return mesh
 
     def _textured_parts(self, asset: ActorAsset, dynamic: moderngl.Buffer, static: moderngl.Buffer) -> object:
@@ -262,26 +270,28 @@ class Renderer:
         for gpu in placed:
             self._draw(gpu)
         if self.antialias and fbo.samples <= 1 and placed:
-            self._draw_outlines(placed, camera)
+            self._draw_outlines(placed, camera, size)
 
-    def _draw_outlines(self, placed: list[_GpuActor], camera: Camera) -> None:
-        """Smooth lines along every actor's silhouette (aria.stage.antialias)."""
+    def _draw_outlines(self, placed: list[_GpuActor], camera: Camera, size: tuple[int, int]) -> None:
+        """Antialiased lines along every actor's silhouette: plain lines three
+        pixels wide whose alpha is a smooth line's coverage (aria.stage.antialias)."""
         ctx = self.ctx
         eye = np.asarray(camera.eye, np.float32)
+        self.programs["outline"]["viewport"].value = tuple(float(v) for v in size)
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         ctx.depth_mask = False
         ctx.depth_func = "<="
-        ctx.enable_direct(GL_LINE_SMOOTH)
+        ctx.line_width = OUTLINE_WIDTH
         for gpu in placed:
             mesh = gpu.mesh
             if mesh.edges is None or mesh.vertices is None:
                 continue
             lines = silhouette(mesh.vertices[:, :3], mesh.asset.indices, mesh.edges, eye)
             if len(lines):
-                mesh.outline.write(lines.tobytes())
-                mesh.outline_vao.render(moderngl.LINES, vertices=lines.size)
-        ctx.disable_direct(GL_LINE_SMOOTH)
+                mesh.outline.write(outline_lines(lines, mesh.vertices, mesh.attributes).tobytes())
+                mesh.outline_vao.render(moderngl.LINES, vertices=2 * len(lines))
+        ctx.line_width = 1.0
         ctx.depth_func = "<"
         ctx.depth_mask = True
         ctx.disable(moderngl.BLEND)

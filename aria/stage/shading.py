@@ -71,6 +71,14 @@ in vec3 in_position;                    // stage space: posed on the CPU (aria.s
 in vec3 in_normal;
 in vec3 in_color;
 in vec3 in_material;                    // gloss, emission, two-sided
+#ifdef OUTLINE
+// A silhouette edge drawn as a plain wide line (aria.stage.antialias.outline_lines):
+// each end knows the other, so the fragment shader knows how far it lies from the edge.
+uniform vec2 viewport;                  // pixels
+in vec3 in_other;                       // the edge's other end (stage space)
+in float in_end;                        // +1 at the edge's first end, -1 at its second
+flat out vec4 v_ends;                   // both ends on screen, pixels, first end first
+#endif
 #ifdef VERTEX_LIT
 out vec3 v_lit;
 #ifdef TWO_SIDED
@@ -110,12 +118,28 @@ void main() {
     v_material = in_material.xy;
 #endif
     gl_Position = view_proj * vec4(in_position, 1.0);
+#ifdef OUTLINE
+    vec4 other = view_proj * vec4(in_other, 1.0);
+    vec2 here = (gl_Position.xy / gl_Position.w * 0.5 + 0.5) * viewport;
+    vec2 there = (other.xy / max(other.w, 1e-4) * 0.5 + 0.5) * viewport;
+    v_ends = in_end > 0.0 ? vec4(here, there) : vec4(there, here);
+#endif
 }
 """
 
 FRAGMENT_SHADER = """
 out vec4 frag;
-#ifdef VERTEX_LIT
+#ifdef OUTLINE
+in vec3 v_lit;
+flat in vec4 v_ends;
+// alpha: the share of the pixel a one-pixel-wide line along the edge covers
+void main() {
+    vec2 along = v_ends.zw - v_ends.xy;
+    vec2 to_pixel = gl_FragCoord.xy - v_ends.xy;
+    float across = abs(along.x * to_pixel.y - along.y * to_pixel.x) * inversesqrt(max(dot(along, along), 1e-8));
+    frag = vec4(v_lit, 1.0 - min(across, 1.0));
+}
+#elif defined(VERTEX_LIT)
 in vec3 v_lit;
 #ifdef TWO_SIDED
 in vec3 v_lit_back;
@@ -152,7 +176,10 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "pixel": (),
     "vertex": ("VERTEX_LIT",),
     "vertex_two_sided": ("VERTEX_LIT", "TWO_SIDED"),
+    "outline": ("VERTEX_LIT", "OUTLINE"),
 }
+# the variants that draw a mesh's triangles (the outline draws lines of its own vertex data)
+MESH_VARIANTS = ("pixel", "vertex", "vertex_two_sided")
 
 
 def source(body: str, defines: tuple[str, ...]) -> str:
