@@ -214,8 +214,10 @@ def test_a_normal_map_shades_a_flat_surface_in_stripes(exported_giggio, tmp_path
     change = striped.sum(axis=2) - flat.sum(axis=2)
     # the stripes leaning towards the key light shade about as the flat surface
     # does, those leaning away go dark: every row across the face crosses
-    # separate dark stripes, where the flat head is even
-    rows = range(int(0.15 * change.shape[0]), int(0.65 * change.shape[0]), 8)
+    # separate dark stripes, where the flat head is even (from a fifth of the way down:
+    # higher up the forehead between the hair holds two stripes, and one pixel of
+    # outline at the hairline was counted as a third)
+    rows = range(int(0.2 * change.shape[0]), int(0.65 * change.shape[0]), 8)
     stripes = []
     for row in rows:
         darker = np.flatnonzero(change[row] < -45)
