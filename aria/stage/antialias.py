@@ -30,6 +30,8 @@ class EdgeTable:
     faces: np.ndarray         # (e, 2) triangle indices; −1 where an edge borders one triangle only
     corners: np.ndarray       # (3, t) the triangles' vertex indices, corner by corner
     shared: np.ndarray        # indices of the edges between two triangles
+    shared_faces: np.ndarray  # (2, s) the two triangles of each shared edge (contiguous rows: gathered per frame)
+    shared_vertices: np.ndarray   # (s, 2) the shared edges' vertex indices
 
 
 def edge_table(triangles: np.ndarray) -> EdgeTable:
@@ -49,8 +51,10 @@ def edge_table(triangles: np.ndarray) -> EdgeTable:
     shared = np.append(starts[1:], len(pairs)) - starts > 1
     second[shared] = face[starts[shared] + 1]
     faces = np.stack([face[starts], second], 1)
-    return EdgeTable(pairs[starts].astype(np.uint32), faces, np.ascontiguousarray(tris.T.astype(np.intp)),
-                     np.nonzero(second >= 0)[0])
+    vertices = pairs[starts].astype(np.uint32)
+    shared_edges = np.nonzero(second >= 0)[0]
+    return EdgeTable(vertices, faces, np.ascontiguousarray(tris.T.astype(np.intp)), shared_edges,
+                     np.ascontiguousarray(faces[shared_edges].T), vertices[shared_edges])
 
 
 def silhouette(positions: np.ndarray, triangles: np.ndarray, table: EdgeTable, eye: np.ndarray) -> np.ndarray:
@@ -66,8 +70,8 @@ def silhouette(positions: np.ndarray, triangles: np.ndarray, table: EdgeTable, e
     # (u × v) · (eye − a) > 0: the triangle faces the eye
     ex, ey, ez = eye[0] - ax, eye[1] - ay, eye[2] - az
     front = (uy * vz - uz * vy) * ex + (uz * vx - ux * vz) * ey + (ux * vy - uy * vx) * ez > 0
-    faces = table.faces[table.shared]
-    return table.vertices[table.shared[front[faces[:, 0]] != front[faces[:, 1]]]]
+    first, second = table.shared_faces
+    return table.shared_vertices[front[first] != front[second]]
 
 
 
