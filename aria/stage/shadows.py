@@ -126,13 +126,12 @@ class FloorShadows:
         program = self.program
         # one light direction for all (the spot is far: per actor it differs by a few degrees,
         # and the quads must be fitted with the light the shader uses)
-        light = np.asarray(spot_position, float) - np.concatenate(bodies)[:, :3].mean(axis=0)
+        spheres = np.concatenate(bodies)
+        light = np.asarray(spot_position, float) - spheres[:, :3].mean(axis=0)
         light /= np.linalg.norm(light)
-        rects = np.concatenate([floor_rects(spheres, light) for spheres in bodies])
-        low, high = np.array(floor[:2]), np.array(floor[2:])
-        rects = np.hstack([np.clip(rects[:, :2], low, high), np.clip(rects[:, 2:], low, high)])
-        rows = [np.concatenate(bodies), rects]
-        instances = np.hstack(rows).astype("f4")
+        instances = np.empty((len(spheres), 8), np.float32)
+        instances[:, :4] = spheres
+        instances[:, 4:] = np.clip(floor_rects(spheres, light), floor[:2] * 2, floor[2:] * 2)
         if len(instances) * 32 > self._instances.size:
             self._instances.orphan(len(instances) * 32)
         self._instances.write(instances.tobytes())
