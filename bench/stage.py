@@ -11,7 +11,9 @@ console adds (goal: ≤ 3 ms).
 
 Last, the stage against its floor: 2 actors at 1280×720 with the HUD, frame
 for frame beside the same frame of an empty scene (clear, HUD, read-back), the
-two alternating in one loop so the machine's load falls on both alike.
+two alternating in one loop so the machine's load falls on both alike; beside
+them the stage drawing nothing (show stepped, actors posed, the set copied),
+what the stage costs before it draws a triangle.
 
 Run: .venv/bin/python bench/stage.py [--frames N] [--samples S]
 ``stage p95 ms 2 actors 1280x720: X`` (goal: ≤ 16.7 on llvmpipe, two cores)
@@ -96,23 +98,30 @@ def run(ctx, n: int, size: tuple[int, int], frames: int, samples: int,
 
 def against_empty(ctx, frames: int, samples: int, size: tuple[int, int] = (1280, 720)) -> dict[str, np.ndarray]:
     """Milliseconds per frame of 2 actors with the HUD (antialiased outlines on, as by
-    default, and off) and of an empty scene with the HUD, the three alternating;
+    default, and off), of the same stage drawing nothing (its show stepped and posed,
+    the set copied in) and of an empty scene with the HUD, the four alternating;
     wall-clock times, and the process's CPU time (all its threads: llvmpipe's too),
     which other processes on a loaded machine disturb far less."""
     actors = cast(2)
     show = Show(actors, seed=11)
     show.body.play(actors[1].name, "dance")
     hud = Hud(ctx)
-    out: dict[str, list[float]] = {k: [] for k in ("stage", "plain", "empty", "stage cpu", "plain cpu", "empty cpu")}
+    kinds = ("stage", "plain", "bare", "empty")
+    out: dict[str, list[float]] = {k: [] for kind in kinds for k in (kind, kind + " cpu")}
     with OffscreenStage(actors, size=size, samples=samples, ctx=ctx) as stage:
         r, target = stage.renderer, stage.target
         for i in range(frames + 10):
             t = i / 60
-            for kind in ("stage", "plain", "empty"):
+            for kind in kinds:
                 t0, c0 = time.perf_counter(), time.process_time()
                 if kind == "empty":
                     target.use()
                     ctx.clear(0.0, 0.0, 0.0, 1.0)
+                elif kind == "bare":        # the stage's own floor: the show stepped and posed, the set copied
+                    frame = show.step(t)
+                    r.prepare(frame.actors, frame.poses)
+                    target.use()
+                    ctx.copy_framebuffer(target.fbo, r._background(stage.camera("stage"), target.fbo))
                 else:
                     r.antialias = kind == "stage"
                     frame = show.step(t)
@@ -157,6 +166,10 @@ def main(argv: list[str] | None = None) -> int:
           + ("" if args.samples <= 1 else " (multisampled: no outlines either way)"))
     print(f"CPU time of the process (every thread): stage med {med['stage cpu']:.2f}, "
           f"empty scene med {med['empty cpu']:.2f} ms, ratio {med['stage cpu'] / med['empty cpu']:.2f}")
+    b95 = np.percentile(best["bare"], 95)
+    print(f"the stage drawing nothing (show stepped, actors posed, the set copied, HUD, read-back): med "
+          f"{med['bare']:.2f} p95 {b95:.2f} ms, CPU med {med['bare cpu']:.2f} ms; / empty-scene p95 {b95 / e95:.2f} "
+          "(the ratio's floor before any drawing)")
     print(f"stage without antialiasing / empty-scene p95 ratio: {p95 / e95:.2f}")
     print(f"stage / empty-scene p95 ratio: {f95 / e95:.2f}")
     return 0
