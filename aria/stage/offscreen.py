@@ -99,15 +99,12 @@ class RenderTarget:
         self.ctx.viewport = (0, 0) + self.size
 
     def read(self) -> np.ndarray:
-        """The image, top row first (GL rows come back bottom-up): a view of
-        the RGBA pixels without their alpha. Mesa reads four components with a
-        copy and three through a conversion (1.5 ms against 0.35 ms at 1280×720
-        on llvmpipe)."""
+        """The image, top row first (GL rows come back bottom-up)."""
         if self.samples:
             self.ctx.copy_framebuffer(self.resolved, self.fbo)
-        data = self.resolved.read(components=4, alignment=1)
+        data = self.resolved.read(components=3, alignment=1)
         w, h = self.size
-        return np.frombuffer(data, np.uint8).reshape(h, w, 4)[::-1, :, :3]
+        return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]
 
     def read_start(self) -> None:
         """Start reading the image into a pixel-buffer object; :meth:`read_finish` waits for it."""
