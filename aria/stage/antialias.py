@@ -10,9 +10,10 @@ triangle that faces the camera and one that faces away are found with numpy from
 CPU, and drawn as lines in the surface's colour, blended over the frame with
 the depth test on: plain lines three pixels wide whose fragment shader knows
 both ends, so each pixel's alpha is its coverage by a one-pixel line along the
-edge (GL's smooth lines cost llvmpipe twice as much). The line's outer half
-covers the stair-stepped border pixels in proportion to their coverage. The set, drawn once per camera
-into a cached image, is multisampled there (:class:`aria.stage.renderer.Renderer`).
+edge (GL's smooth lines cost llvmpipe more: 3.6 against 3.0 ms CPU for the
+outline pass of the bench frame). The line's outer half covers the
+stair-stepped border pixels in proportion to their coverage. The set, drawn
+once per camera into a cached image, is multisampled there (:class:`aria.stage.renderer.Renderer`).
 A multisampled framebuffer (a GPU's, or ``--samples 4``) needs neither."""
 
 from __future__ import annotations
@@ -74,7 +75,6 @@ def silhouette(positions: np.ndarray, triangles: np.ndarray, table: EdgeTable, e
     return table.shared_vertices[front[first] != front[second]]
 
 
-
 LINE_FLOATS = 16     # position, normal, colour, material, the other end, which end
 
 
@@ -84,9 +84,9 @@ def outline_lines(lines: np.ndarray, vertices: np.ndarray, attributes: np.ndarra
     ``vertices`` (position, normal), its static ``attributes`` (colour,
     material), the other end's position and +1 (first end) or -1. With both
     ends, the ``outline`` shader (aria.stage.shading) gives every fragment of
-    a plain two-pixel line its coverage of a smooth one-pixel line: one
-    primitive per edge, where llvmpipe's smooth lines cost two triangles and
-    its slow path each."""
+    a plain wide line its coverage by a one-pixel line along the edge: one
+    primitive per edge, where llvmpipe draws a smooth line as two triangles
+    through its slow path."""
     ends = lines.reshape(-1)
     others = lines[:, ::-1].reshape(-1)
     out = np.empty((len(ends), LINE_FLOATS), np.float32)

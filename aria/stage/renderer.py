@@ -20,7 +20,7 @@ from aria.stage.assets import ActorAsset
 from aria.stage.gltf import GltfError
 from aria.stage.scene import Camera, Lights, Placement, StageLayout
 from aria.stage.scenery import build_scenery, open_floor
-from aria.stage.shading import MESH_VARIANTS, build_programs
+from aria.stage.shading import LINE_VARIANTS, build_programs
 from aria.stage.shadows import FloorShadows, caster_nodes
 
 # Plain wide lines are widened along x or y, not across: three pixels hold the one-pixel
@@ -48,8 +48,7 @@ class _GpuMesh:
     def release(self) -> None:
         if self.textured is not None:
             self.textured.release()
-        for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic,
-                    self.static, self.index):
+        for obj in (*self.vaos.values(), self.outline_vao, self.outline, self.dynamic, self.static, self.index):
             if obj is not None:
                 obj.release()
 
@@ -141,7 +140,7 @@ class Renderer:
             (dynamic, "3f 3f", "in_position", "in_normal"),
             (static, "3f 3f", "in_color", "in_material"),
         ], index_buffer=index, index_element_size=4) for name, program in self.programs.items()
-            if name in MESH_VARIANTS}
+            if name not in LINE_VARIANTS}
         mesh = _GpuMesh(asset, dynamic, static, index, vaos, textured=self._textured_parts(asset, dynamic, static))
         if outline:
             mesh.edges = edge_table(asset.indices)

@@ -1,4 +1,4 @@
-"""The stage's GLSL: one lighting model, compiled in three variants.
+"""The stage's GLSL: one lighting model, compiled in four variants.
 
 - ``pixel``: diffuse light per vertex, highlight and rim per pixel, two-sided
   shells lit on both faces. Close-ups and the cached set (drawn once per
@@ -8,6 +8,9 @@
   rasteriser (llvmpipe) each interpolated value costs set-up per triangle and
   work per pixel block; an actor drawn small, from its far level of detail,
   looks the same either way and costs half (bench/stage.py).
+- ``outline``: the antialiased silhouette lines of a plain framebuffer
+  (aria.stage.antialias), lit per vertex; each fragment's alpha is its
+  coverage by a one-pixel line between the edge's two ends.
 
 The light: a warm key spot with a soft edge, a cool fill, a rim from behind,
 a sky/floor ambient. Diffuse light wraps past the terminator, and what it
@@ -178,8 +181,8 @@ VARIANTS: dict[str, tuple[str, ...]] = {
     "vertex_two_sided": ("VERTEX_LIT", "TWO_SIDED"),
     "outline": ("VERTEX_LIT", "OUTLINE"),
 }
-# the variants that draw a mesh's triangles (the outline draws lines of its own vertex data)
-MESH_VARIANTS = ("pixel", "vertex", "vertex_two_sided")
+# variants that draw lines of their own vertex data, not a mesh's triangles
+LINE_VARIANTS = ("outline",)
 
 
 def source(body: str, defines: tuple[str, ...]) -> str:
