@@ -1,10 +1,12 @@
 """Video with sound through the ffmpeg binary that imageio-ffmpeg ships:
 raw RGB frames on a pipe, a WAV beside it, one MP4 out (H.264 + AAC) in a
 single pass. A writer thread keeps the pipe busy while the next frame is
-drawn, so encoding overlaps rendering."""
+drawn, so encoding overlaps rendering; a pool of frame buffers lets the
+renderer read pixels straight into memory the pipe is fed from."""
 
 from __future__ import annotations
 
+import fcntl
 import queue
 import re
 import subprocess
@@ -17,6 +19,14 @@ import numpy as np
 
 class EncodeError(RuntimeError):
     pass
+
+
+# Bytes per pixel of the raw formats the writer takes. rgb0 is what a GL
+# renderer reads back without converting (RGBA, the fourth byte ignored): on
+# llvmpipe an RGB read costs ~1.4 ms a 1280x720 frame, an RGBA read ~0.1 ms,
+# and ffmpeg's conversion to yuv420p gives the same picture from either.
+PIXEL_BYTES = {"rgb24": 3, "rgb0": 4}
+PIPE_BYTES = 1 << 20        # the pipe to ffmpeg (Linux's unprivileged maximum; 64 KiB by default)
 
 
 def ffmpeg_exe() -> str:
@@ -34,17 +44,23 @@ class MuxedVideoWriter:
 
     def __init__(self, path: str | Path, size: tuple[int, int], fps: float, audio: str | Path | None = None,
                  preset: str = "superfast", crf: int = 23, audio_bitrate: str = "128k", threads: int = 1,
-                 bottom_up: bool = False, tune: str | None = None):
+                 bottom_up: bool = False, tune: str | None = None, pixels: str = "rgb24"):
         """``bottom_up``: frames come as OpenGL reads them, bottom row first
-        (ffmpeg flips them, sparing a copy of every frame here)."""
+        (ffmpeg flips them, sparing a copy of every frame here). ``pixels``:
+        ``rgb24`` takes (h, w, 3) images, ``rgb0`` (h, w, 4) ones whose
+        fourth byte is ignored (what GL reads back as RGBA without a conversion)."""
         w, h = size
         if w % 2 or h % 2:
             raise ValueError(f"video size must be even, not {w}x{h}")
+        if pixels not in PIXEL_BYTES:
+            raise ValueError(f"pixels must be one of {', '.join(PIXEL_BYTES)}, not {pixels!r}")
         self.path = Path(path)
         self.size = (w, h)
+        self.pixels = pixels
+        self.channels = PIXEL_BYTES[pixels]
         self.frames = 0
         cmd = [ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error",
-               "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-"]
+               "-f", "rawvideo", "-pix_fmt", pixels, "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-"]
         if audio is not None:
             cmd += ["-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:a", "aac", "-b:a", audio_bitrate]
         else:
@@ -58,7 +74,11 @@ class MuxedVideoWriter:
         cmd += [
                 "-threads", str(threads), "-movflags", "+faststart", str(self.path)]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-        self._queue: queue.Queue[memoryview | None] = queue.Queue(maxsize=3)
+        widen_pipe(self._proc.stdin)
+        self._queue: queue.Queue[tuple[np.ndarray, bool] | None] = queue.Queue(maxsize=3)
+        # Buffers of the pool (frame_buffer) come back here once their frame is in the pipe.
+        self._free: queue.Queue[np.ndarray] = queue.Queue()
+        self._pooled = 0
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._pump, name="video-encoder", daemon=True)
         self._thread.start()
@@ -66,30 +86,56 @@ class MuxedVideoWriter:
     def _pump(self) -> None:
         assert self._proc.stdin is not None
         while True:
-            data = self._queue.get()
-            if data is None:
+            item = self._queue.get()
+            if item is None:
                 break
+            data, pooled = item
             try:
-                self._proc.stdin.write(data)
+                if self._error is None:     # after an error the queue is drained, so write never blocks
+                    self._proc.stdin.write(memoryview(data).cast("B"))
             except (BrokenPipeError, OSError) as exc:
                 self._error = exc
-                break
+            finally:
+                if pooled:
+                    self._free.put(data)
         try:
             self._proc.stdin.close()
         except OSError:
             pass
 
-    def write(self, image: np.ndarray) -> None:
-        """One frame, (h, w, 3) uint8, top row first (bottom row first with
-        ``bottom_up``). The array must not change afterwards (it is sent as is,
-        from the writer thread): the stage returns a fresh one every frame."""
+    def frame_buffer(self) -> np.ndarray:
+        """An (h, w, channels) uint8 buffer to fill and hand to :meth:`write`,
+        from a pool: it comes back to the pool once its frame is in the pipe,
+        so the pixels go from the renderer to ffmpeg with no copy here. Waits
+        while every buffer is in flight (the queue's three, one being written
+        to the pipe, one being filled)."""
+        try:
+            return self._free.get_nowait()
+        except queue.Empty:
+            if self._pooled < self._queue.maxsize + 2:
+                self._pooled += 1
+                w, h = self.size
+                return np.empty((h, w, self.channels), np.uint8)
+        while True:
+            try:
+                return self._free.get(timeout=0.5)
+            except queue.Empty:
+                if self._error is not None or not self._thread.is_alive():
+                    raise EncodeError(f"ffmpeg stopped: {self._stderr()}") from None
+
+    def write(self, image: np.ndarray, pooled: bool = False) -> None:
+        """One frame, (h, w, channels) uint8, top row first (bottom row first
+        with ``bottom_up``). The array must not change afterwards (it is sent
+        as is, from the writer thread): the stage returns a fresh one every
+        frame. ``pooled``: ``image`` came from :meth:`frame_buffer` and goes back to its pool."""
         h, w = image.shape[:2]
-        if (w, h) != self.size or image.ndim != 3 or image.shape[2] != 3:
-            raise ValueError(f"frame is {w}x{h}, the video is {self.size[0]}x{self.size[1]}")
+        if (w, h) != self.size or image.ndim != 3 or image.shape[2] != self.channels:
+            raise ValueError(f"frame is {w}x{h}x{image.shape[2] if image.ndim == 3 else 1}, "
+                             f"the video is {self.size[0]}x{self.size[1]}x{self.channels}")
         if self._error is not None:
             raise EncodeError(f"ffmpeg stopped: {self._stderr()}")
         data = np.ascontiguousarray(image, dtype=np.uint8)      # no copy when it already is
-        self._queue.put(memoryview(data).cast("B"))
+        self._queue.put((data, pooled and data is image))
         self.frames += 1
 
     def _stderr(self) -> str:
@@ -123,6 +169,15 @@ class MuxedVideoWriter:
             self.close()
         else:
             self.abort()
+
+
+def widen_pipe(pipe) -> None:
+    """Give the pipe to ffmpeg :data:`PIPE_BYTES` where the system allows it
+    (Linux): a frame of several MB then crosses in a few writes, not one per 64 KiB."""
+    try:
+        fcntl.fcntl(pipe.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def mux_audio(video: str | Path, audio: str | Path, output: str | Path, audio_bitrate: str = "128k") -> None:

@@ -228,17 +228,19 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
         bar = Progress(frames, options.fps, stream) if progress is None else None
         with OffscreenStage(production.actors, size=options.size, layout=layout, samples=options.samples) as stage, \
                 MuxedVideoWriter(silent, options.size, options.fps, preset=options.preset,
-                                 crf=options.crf, bottom_up=True) as video:
+                                 crf=options.crf, bottom_up=True, pixels="rgb0") as video:
             def step(i: int) -> tuple:
                 frame = production.show.step(i / options.fps)
                 return frame, options.camera or production.camera
 
             # A pipeline: while the stage draws and reads back frame i, the show steps
             # frame i + 1; ffmpeg encodes (and flips GL's bottom-up rows) on its own.
+            # The pixels are read as GL holds them (RGBA) into the writer's pooled
+            # buffers, which go to ffmpeg's pipe as they are.
             stage.submit(*step(0))
             for i in range(frames):
                 upcoming = step(i + 1) if i + 1 < frames else None
-                video.write(stage.collect())
+                video.write(stage.collect_into(video.frame_buffer()), pooled=True)
                 if upcoming is not None:
                     stage.submit(*upcoming)
                 if bar is not None:

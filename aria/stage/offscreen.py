@@ -119,6 +119,19 @@ class RenderTarget:
             self._finish()
         self.resolved.read_into(self._pixels, components=3, alignment=1)
 
+    def read_rgba_into(self, out: np.ndarray) -> np.ndarray:
+        """The image into ``out``, (h, w, 4) uint8, RGBA bottom row first, and
+        ``out``. RGBA is the renderbuffer's own layout: llvmpipe copies it
+        (~0.1 ms at 1280x720) where an RGB read converts every pixel (~1.4 ms);
+        a CPU rasteriser reads synchronously, so a pixel-buffer object would
+        only add a copy."""
+        if self.samples:
+            self.ctx.copy_framebuffer(self.resolved, self.fbo)
+        if self._finish is not None:
+            self._finish()          # without the GIL, as in read_start
+        self.resolved.read_into(out, components=4, alignment=1)
+        return out
+
     def flush(self) -> None:
         """Hand the queued drawing to the driver now (a CPU rasteriser starts on its threads)."""
         if self._flush is not None:
@@ -203,6 +216,11 @@ class OffscreenStage:
         """The submitted frame's image, (height, width, 3) uint8, bottom row first."""
         self.target.read_start()
         return self.target.read_finish()
+
+    def collect_into(self, out: np.ndarray) -> np.ndarray:
+        """The submitted frame's image read into ``out`` ((height, width, 4)
+        uint8, RGBA, bottom row first: the fourth byte is not the picture's)."""
+        return self.target.read_rgba_into(out)
 
     def release(self) -> None:
         self.renderer.release()

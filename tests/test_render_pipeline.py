@@ -1,0 +1,55 @@
+"""``aria render``'s frame path: pixels read back as GL holds them (RGBA,
+bottom row first) into the video writer's pooled buffers, and piped to
+ffmpeg as ``rgb0``: the same pictures as RGB images handed over one by one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aria.performing.encode import EncodeError, MuxedVideoWriter, read_frames
+from aria.show import Show
+from aria.stage.offscreen import OffscreenStage
+
+
+def test_rgba_reads_into_pooled_buffers_encode_the_same_video(ctx, giggio, tmp_path):
+    show_a, show_b = Show([giggio], seed=3), Show([giggio], seed=3)
+    size = (160, 120)
+    with OffscreenStage([giggio], size=size, samples=0, ctx=ctx) as stage:
+        with MuxedVideoWriter(tmp_path / "rgb.mp4", size, fps=30) as video:
+            rgb = [stage.render(show_a.step(i / 30)) for i in range(8)]
+            for image in rgb:
+                video.write(image)
+        buffers = set()
+        with MuxedVideoWriter(tmp_path / "rgb0.mp4", size, fps=30, bottom_up=True, pixels="rgb0") as video:
+            for i in range(8):
+                stage.submit(show_b.step(i / 30))
+                out = video.frame_buffer()
+                buffers.add(id(out))
+                image = stage.collect_into(out)
+                assert image is out and image.shape == (120, 160, 4)
+                np.testing.assert_array_equal(image[::-1, :, :3], rgb[i])     # bottom row first, RGB then a byte
+                video.write(image, pooled=True)
+    assert len(buffers) <= 5, "the pool holds the queue's frames, one in the pipe and one being filled"
+    np.testing.assert_array_equal(read_frames(tmp_path / "rgb.mp4", size), read_frames(tmp_path / "rgb0.mp4", size))
+    assert not np.array_equal(rgb[0], rgb[7]), "the face moved"
+
+
+def test_frames_must_have_the_writers_channels(tmp_path):
+    with MuxedVideoWriter(tmp_path / "a.mp4", (16, 8), fps=30, pixels="rgb0") as video:
+        assert video.frame_buffer().shape == (8, 16, 4)
+        with pytest.raises(ValueError, match="16x8x3"):
+            video.write(np.zeros((8, 16, 3), np.uint8))
+        video.write(np.zeros((8, 16, 4), np.uint8))
+    with pytest.raises(ValueError, match="rgb24, rgb0"):
+        MuxedVideoWriter(tmp_path / "b.mp4", (16, 8), fps=30, pixels="yuv420p")
+
+
+def test_a_writer_whose_ffmpeg_died_says_so_instead_of_waiting_for_buffers(tmp_path):
+    video = MuxedVideoWriter(tmp_path / "c.mp4", (16, 8), fps=30, pixels="rgb0")
+    video._proc.kill()
+    video._proc.wait()
+    with pytest.raises(EncodeError):
+        for _ in range(20):       # more than the pool holds: the dead pipe must surface, not block
+            video.write(video.frame_buffer(), pooled=True)
+    video.abort()
