@@ -4,6 +4,8 @@ ffmpeg as ``rgb0``: the same pictures as RGB images handed over one by one."""
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -53,3 +55,15 @@ def test_a_writer_whose_ffmpeg_died_says_so_instead_of_waiting_for_buffers(tmp_p
         for _ in range(20):       # more than the pool holds: the dead pipe must surface, not block
             video.write(video.frame_buffer(), pooled=True)
     video.abort()
+
+
+def test_the_render_asks_llvmpipe_for_one_thread_unless_told(monkeypatch):
+    from aria.performing.render import claim_rasteriser_threads
+    monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    claim_rasteriser_threads(None)
+    assert "LP_NUM_THREADS" not in os.environ
+    claim_rasteriser_threads(1)
+    assert os.environ["LP_NUM_THREADS"] == "1"
+    monkeypatch.setenv("LP_NUM_THREADS", "4")
+    claim_rasteriser_threads(1)
+    assert os.environ["LP_NUM_THREADS"] == "4", "the user's setting stands"

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import sys
 import tempfile
 import threading
@@ -50,6 +51,7 @@ class RenderOptions:
     vmc_out: tuple[str, int] | None = None  # stream every frame as VMC too (aria.broadcast.vmc)
     vmc_profile: str = "bundled"
     recast: tuple[tuple[str, str], ...] = ()   # (role, actor): another actor in a cast member's role
+    rasteriser_threads: int | None = 1    # llvmpipe's (LP_NUM_THREADS) unless set; None: llvmpipe's default
 
 
 @dataclass
@@ -172,6 +174,17 @@ class AudioThread:
         return self._result
 
 
+def claim_rasteriser_threads(threads: int | None) -> None:
+    """``LP_NUM_THREADS`` for llvmpipe, unless the environment already says.
+    llvmpipe reads it once, when the process makes its first GL context, so
+    this counts in a process that has none yet (``aria render``'s own). One
+    thread: the encoder keeps about a core busy, so on two cores a second
+    rasteriser thread has no core of its own; in interleaved renders one
+    thread used 0.5-2.4 ms less CPU a frame than two (docs/perform.md)."""
+    if threads is not None:
+        os.environ.setdefault("LP_NUM_THREADS", str(threads))
+
+
 def duration(production: Production, clock, events) -> float:
     """The whole performance: to the last note and its tail, or, when the
     recording stops conducting first (the music holds), to the last event
@@ -189,6 +202,7 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     from aria.stage.offscreen import OffscreenStage
 
     began = time.perf_counter()
+    claim_rasteriser_threads(options.rasteriser_threads)
     events, header = open_recording(options.baton)
     anticipation = header.get("anticipation") if isinstance(header.get("anticipation"), (int, float)) else None
     cameras: list[tuple[float, str]] = []

@@ -66,7 +66,9 @@ def _gl_function(name: str) -> "ctypes._CFuncPtr | None":
     ctypes: it lets go of the GIL while it runs, so other threads (the video
     writer, the sound) go on while the driver works. None where no GL library
     is found."""
-    for library in ("libOpenGL.so.0", "libGL.so.1", ctypes.util.find_library("GL")):
+    # find_library runs ldconfig (~20 ms a call): only when the usual names fail
+    for library in ("libOpenGL.so.0", "libGL.so.1", None):
+        library = library or ctypes.util.find_library("GL")
         try:
             return getattr(ctypes.CDLL(library), name) if library else None
         except (OSError, AttributeError):
