@@ -180,11 +180,23 @@ def widen_pipe(pipe) -> None:
         pass
 
 
-def mux_audio(video: str | Path, audio: str | Path, output: str | Path, audio_bitrate: str = "128k") -> None:
-    """``video``'s stream as it is with ``audio`` encoded as AAC beside it, into ``output``."""
+def encode_audio(audio: str | Path, output: str | Path, audio_bitrate: str = "128k") -> None:
+    """``audio`` (a WAV) encoded as AAC into ``output`` (.m4a): done while the
+    frames are drawn, it leaves :func:`mux_audio` only streams to copy."""
+    done = subprocess.run([ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error", "-i", str(audio),
+                           "-c:a", "aac", "-b:a", audio_bitrate, str(output)], capture_output=True, text=True)
+    if done.returncode != 0:
+        raise EncodeError(f"ffmpeg could not encode the sound ({done.returncode}): {done.stderr.strip()}")
+
+
+def mux_audio(video: str | Path, audio: str | Path, output: str | Path, audio_bitrate: str = "128k",
+              encoded: bool = False) -> None:
+    """``video``'s stream as it is with ``audio`` encoded as AAC beside it, into
+    ``output``; ``encoded``: ``audio`` is AAC already (:func:`encode_audio`) and is copied too."""
+    sound = ["-c:a", "copy"] if encoded else ["-c:a", "aac", "-b:a", audio_bitrate]
     done = subprocess.run([ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error", "-i", str(video),
-                           "-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:v", "copy", "-c:a", "aac",
-                           "-b:a", audio_bitrate, "-movflags", "+faststart", str(output)],
+                           "-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:v", "copy", *sound,
+                           "-movflags", "+faststart", str(output)],
                           capture_output=True, text=True)
     if done.returncode != 0:
         raise EncodeError(f"ffmpeg could not mux the sound ({done.returncode}): {done.stderr.strip()}")

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
-from aria.performing.encode import MuxedVideoWriter, mux_audio
+from aria.performing.encode import MuxedVideoWriter, encode_audio, mux_audio
 from aria.intelligence.devices.log import EventFeeder, shifted_to_zero
 from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
 
@@ -148,11 +148,14 @@ def render_audio(production: Production, clock, seconds: float,
 
 
 class AudioThread:
-    """``render()`` (samples, synth, notes) on a thread, the samples written to the WAV ``wav``."""
+    """``render()`` (samples, synth, notes) on a thread, the samples written to
+    the WAV ``wav`` and encoded beside it as AAC (``encoded``, .m4a): while the
+    frames are drawn, so that the mux at the end only copies streams."""
 
     def __init__(self, render: Callable[[], tuple[np.ndarray, str, int]], wav: Path):
         from aria.music.synth import write_wav
         self.wav = wav
+        self.encoded = wav.with_suffix(".m4a")
         self._result: tuple[str, int] | None = None
         self._error: BaseException | None = None
 
@@ -160,6 +163,7 @@ class AudioThread:
             try:
                 samples, which, notes = render()
                 write_wav(self.wav, samples, RATE)
+                encode_audio(self.wav, self.encoded)
                 self._result = (which, notes)
             except BaseException as exc:       # re-raised by join, in the caller's thread
                 self._error = exc
@@ -167,7 +171,7 @@ class AudioThread:
         self._thread.start()
 
     def join(self) -> tuple[str, int]:
-        """(synth, notes) once the WAV is written."""
+        """(synth, notes) once the WAV is written and encoded."""
         self._thread.join()
         if self._error is not None:
             raise self._error
@@ -266,7 +270,7 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
         which, notes = "none", 0
         if sound is not None:
             which, notes = sound.join()
-            mux_audio(silent, sound.wav, output)
+            mux_audio(silent, sound.encoded, output, encoded=True)
             (stream if stream is not None else sys.stderr).write(warned.getvalue())
     return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras,
                         voices[0] if voices else None,
