@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import io
 import math
+import os
 import sys
 import tempfile
 import threading
@@ -23,7 +24,7 @@ import numpy as np
 
 from aria.intelligence.devices.sources import FileSource, SourceError, open_source
 from aria.performing.baton import recording_rule
-from aria.performing.encode import MuxedVideoWriter, mux_audio
+from aria.performing.encode import MuxedVideoWriter, encode_audio, mux_audio
 from aria.intelligence.devices.log import EventFeeder, shifted_to_zero
 from aria.performing.production import DEFAULT_LOG, Production, conducted_clock
 
@@ -51,6 +52,7 @@ class RenderOptions:
     vmc_out: tuple[str, int] | None = None  # stream every frame as VMC too (aria.broadcast.vmc)
     vmc_profile: str = "bundled"
     recast: tuple[tuple[str, str], ...] = ()   # (role, actor): another actor in a cast member's role
+    rasteriser_threads: int | None = 1    # llvmpipe's (LP_NUM_THREADS) unless set; None: llvmpipe's default
 
 
 @dataclass
@@ -147,11 +149,14 @@ def render_audio(production: Production, clock, seconds: float,
 
 
 class AudioThread:
-    """``render()`` (samples, synth, notes) on a thread, the samples written to the WAV ``wav``."""
+    """``render()`` (samples, synth, notes) on a thread, the samples written to
+    the WAV ``wav`` and encoded beside it as AAC (``encoded``, .m4a): while the
+    frames are drawn, so that the mux at the end only copies streams."""
 
     def __init__(self, render: Callable[[], tuple[np.ndarray, str, int]], wav: Path):
         from aria.music.synth import write_wav
         self.wav = wav
+        self.encoded = wav.with_suffix(".m4a")
         self._result: tuple[str, int] | None = None
         self._error: BaseException | None = None
 
@@ -159,6 +164,7 @@ class AudioThread:
             try:
                 samples, which, notes = render()
                 write_wav(self.wav, samples, RATE)
+                encode_audio(self.wav, self.encoded)
                 self._result = (which, notes)
             except BaseException as exc:       # re-raised by join, in the caller's thread
                 self._error = exc
@@ -166,11 +172,22 @@ class AudioThread:
         self._thread.start()
 
     def join(self) -> tuple[str, int]:
-        """(synth, notes) once the WAV is written."""
+        """(synth, notes) once the WAV is written and encoded."""
         self._thread.join()
         if self._error is not None:
             raise self._error
         return self._result
+
+
+def claim_rasteriser_threads(threads: int | None) -> None:
+    """``LP_NUM_THREADS`` for llvmpipe, unless the environment already says.
+    llvmpipe reads it once, when the process makes its first GL context, so
+    this counts in a process that has none yet (``aria render``'s own). One
+    thread: the encoder keeps about a core busy, so on two cores a second
+    rasteriser thread has no core of its own; in interleaved renders one
+    thread used 0.5-2.4 ms less CPU a frame than two (docs/perform.md)."""
+    if threads is not None:
+        os.environ.setdefault("LP_NUM_THREADS", str(threads))
 
 
 def duration(production: Production, clock, events) -> float:
@@ -190,6 +207,7 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
     from aria.stage.offscreen import OffscreenStage
 
     began = time.perf_counter()
+    claim_rasteriser_threads(options.rasteriser_threads)
     events, header = open_recording(options.baton)
     anticipation = header.get("anticipation") if isinstance(header.get("anticipation"), (int, float)) else None
     beat_rule, _ = recording_rule(options.baton, header)     # what the recorded conductor beat
@@ -230,17 +248,19 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
         bar = Progress(frames, options.fps, stream) if progress is None else None
         with OffscreenStage(production.actors, size=options.size, layout=layout, samples=options.samples) as stage, \
                 MuxedVideoWriter(silent, options.size, options.fps, preset=options.preset,
-                                 crf=options.crf, bottom_up=True) as video:
+                                 crf=options.crf, bottom_up=True, pixels="rgb0") as video:
             def step(i: int) -> tuple:
                 frame = production.show.step(i / options.fps)
                 return frame, options.camera or production.camera
 
             # A pipeline: while the stage draws and reads back frame i, the show steps
             # frame i + 1; ffmpeg encodes (and flips GL's bottom-up rows) on its own.
+            # The pixels are read as GL holds them (RGBA) into the writer's pooled
+            # buffers, which go to ffmpeg's pipe as they are.
             stage.submit(*step(0))
             for i in range(frames):
                 upcoming = step(i + 1) if i + 1 < frames else None
-                video.write(stage.collect())
+                video.write(stage.collect_into(video.frame_buffer()), pooled=True)
                 if upcoming is not None:
                     stage.submit(*upcoming)
                 if bar is not None:
@@ -252,7 +272,7 @@ def render(score: str | Path | None, output: str | Path, options: RenderOptions 
         which, notes = "none", 0
         if sound is not None:
             which, notes = sound.join()
-            mux_audio(silent, sound.wav, output)
+            mux_audio(silent, sound.encoded, output, encoded=True)
             (stream if stream is not None else sys.stderr).write(warned.getvalue())
     return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras,
                         voices[0] if voices else None,

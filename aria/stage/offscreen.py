@@ -66,7 +66,9 @@ def _gl_function(name: str) -> "ctypes._CFuncPtr | None":
     ctypes: it lets go of the GIL while it runs, so other threads (the video
     writer, the sound) go on while the driver works. None where no GL library
     is found."""
-    for library in ("libOpenGL.so.0", "libGL.so.1", ctypes.util.find_library("GL")):
+    # find_library runs ldconfig (~20 ms a call): only when the usual names fail
+    for library in ("libOpenGL.so.0", "libGL.so.1", None):
+        library = library or ctypes.util.find_library("GL")
         try:
             return getattr(ctypes.CDLL(library), name) if library else None
         except (OSError, AttributeError):
@@ -118,6 +120,19 @@ class RenderTarget:
             # it): waited for here without it, the video writer and the sound thread run meanwhile.
             self._finish()
         self.resolved.read_into(self._pixels, components=3, alignment=1)
+
+    def read_rgba_into(self, out: np.ndarray) -> np.ndarray:
+        """The image into ``out``, (h, w, 4) uint8, RGBA bottom row first, and
+        ``out``. RGBA is the renderbuffer's own layout: llvmpipe copies it
+        (~0.1 ms at 1280x720) where an RGB read converts every pixel (~1.4 ms);
+        a CPU rasteriser reads synchronously, so a pixel-buffer object would
+        only add a copy."""
+        if self.samples:
+            self.ctx.copy_framebuffer(self.resolved, self.fbo)
+        if self._finish is not None:
+            self._finish()          # without the GIL, as in read_start
+        self.resolved.read_into(out, components=4, alignment=1)
+        return out
 
     def flush(self) -> None:
         """Hand the queued drawing to the driver now (a CPU rasteriser starts on its threads)."""
@@ -203,6 +218,11 @@ class OffscreenStage:
         """The submitted frame's image, (height, width, 3) uint8, bottom row first."""
         self.target.read_start()
         return self.target.read_finish()
+
+    def collect_into(self, out: np.ndarray) -> np.ndarray:
+        """The submitted frame's image read into ``out`` ((height, width, 4)
+        uint8, RGBA, bottom row first: the fourth byte is not the picture's)."""
+        return self.target.read_rgba_into(out)
 
     def release(self) -> None:
         self.renderer.release()
