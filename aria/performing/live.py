@@ -26,7 +26,8 @@ from typing import TYPE_CHECKING
 
 from aria.intelligence.conductor.meter import BeatRule
 from aria.intelligence.conductor.session import Conductor
-from aria.intelligence.conductor.status import BatonTrace, ConductingStatus, conducting_status, source_words
+from aria.intelligence.conductor.status import (BatonTrace, ConductingStatus, conducted_place, conducting_status,
+                                                source_words)
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
 from aria.performing.baton import Baton
@@ -91,12 +92,19 @@ class Router:
 
 def production_status(production: Production, now: float, source: str, device_lost: bool = False,
                       hovering: bool = False) -> ConductingStatus:
-    """The conductor's status in ``production`` at ``now``: its follower's
-    beats, the tempo (the last beat's, else the clock's) and the score's bar:beat."""
+    """The conductor's status in ``production`` at ``now``, in the beats the
+    follower counts (Mattinata's 6/8: dotted quarters, two a bar) from
+    before the first beat on: its beats, the tempo (the last beat's, else
+    the clock's quarters in those beats) and the bar with its conducted beat."""
     beats = production.conductor.beats
-    bpm = beats[-1].bpm if beats else production.clock.bpm_at(now)
-    return conducting_status(beats, now, bpm, production.position(production.clock.beat_at(now)), source,
-                             device_lost=device_lost, hovering=hovering, autonomous=not production.conducted)
+    at = production.clock.beat_at(now)
+    # the follower's grid now: a machine's clock (MIDI) swaps the score's beats for quarter notes
+    place, unit = conducted_place(production.conductor.follower.grid, at)
+    bpm = beats[-1].bpm if beats else production.clock.bpm_at(now) / unit
+    bar, in_bar = production.position(at)
+    return conducting_status(beats, now, bpm, (bar, in_bar if place is None else place), source,
+                             device_lost=device_lost, hovering=hovering, autonomous=not production.conducted,
+                             unit=unit)
 
 
 class ConsoleInputs:

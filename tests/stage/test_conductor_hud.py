@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from aria.intelligence.conductor.follower import Beat
-from aria.intelligence.conductor.status import (HINT_HOVER, HINT_WAITING, BatonTrace, conducting_status)
+from aria.intelligence.conductor.status import (BEAT_SIGNS, HINT_HOVER, HINT_WAITING, BatonTrace, conducted_place,
+                                               conducting_status)
 from aria.console.logic import device_statuses
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.pointer import MouseBaton
@@ -33,11 +34,11 @@ def test_waiting_following_lost_and_the_hints():
     period = 60 / 90
     waiting = conducting_status([], 1.0, 0.0, (1, 1), "mouse drag")
     assert (waiting.state, waiting.hint, waiting.flash) == ("waiting", HINT_WAITING, 0.0)
-    assert waiting.lines() == ["waiting  mouse drag", "  --- bpm   bar 1:1", HINT_WAITING]
+    assert waiting.lines() == ["waiting  mouse drag", "\u2669 = ---   bar 1:1", HINT_WAITING]
     beats = beats_at([2.0, 2.0 + period, 2.0 + 2 * period])
     on_the_beat = conducting_status(beats, beats[-1].time, 90.0, (3, 2), "mouse drag")
     assert (on_the_beat.state, on_the_beat.hint, on_the_beat.flash) == ("following", "", 1.0)
-    assert on_the_beat.lines()[1] == " 90.0 bpm   bar 3:2"
+    assert on_the_beat.lines()[1] == "\u2669 = 90.0   bar 3:2"
     assert on_the_beat.ictuses == tuple(b.ictus for b in beats)
     between = conducting_status(beats, beats[-1].time + period / 2, 90.0, (3, 2), "x")
     assert between.state == "following" and between.flash < 0.05
@@ -53,6 +54,22 @@ def test_waiting_following_lost_and_the_hints():
     assert hover.hint == HINT_HOVER
     autonomous = conducting_status([], 1.0, 80.0, (1, 1), "the score's tempo", autonomous=True)
     assert (autonomous.state, autonomous.hint) == ("following", "")
+
+
+def test_the_tempo_is_a_metronome_mark_in_the_conducted_beat():
+    beats = beats_at([2.0, 2.5, 3.0], bpm=53.3)
+    dotted = conducting_status(beats, 3.0, 53.3, (3, 2), "mouse drag", unit=1.5)
+    assert dotted.lines()[1] == "\u2669. = 53.3   bar 3:2"
+    assert conducting_status(beats, 3.0, 92.0, (3, 2), "x").lines()[1] == "\u2669 = 92.0   bar 3:2"
+    assert conducting_status(beats, 3.0, 40.0, (1, 2), "x", unit=2.0).lines()[1] == "\U0001D15E = 40.0   bar 1:2"
+    assert conducting_status([], 1.0, 0.0, (1, 1), "x", unit=1.5).lines()[1] == "\u2669. = ---   bar 1:1"
+    # a bar of 4/4 in five beats: no note value, beats a minute
+    assert conducting_status(beats, 3.0, 75.0, (1, 4), "x", unit=0.8).lines()[1] == " 75.0 bpm   bar 1:4"
+    # the HUD's font draws every note sign (not the "?" of an unknown character)
+    from aria.stage.hud import text_image
+    unknown = text_image(["?"])
+    for sign in BEAT_SIGNS.values():
+        assert not np.array_equal(text_image([sign[0]]), unknown), sign
 
 
 def test_the_trace_keeps_the_last_seconds_of_samples_and_the_source():
@@ -139,8 +156,11 @@ def test_the_hud_drawn_over_the_conducted_stage(conducted, ctx):
     production, trace, frames = conducted
     t, frame, status = frames["following"]
     assert status.state == "following" and 80 < status.bpm < 110
-    bar, beat, _ = production.score.bar_beat(production.clock.beat_at(t))
-    assert (status.bar, status.beat) == (bar, int(beat)) and bar >= 6
+    q = production.clock.beat_at(t)
+    bar, _, _ = production.score.bar_beat(q)
+    # the bundled log beats quarter notes: Mattinata's 6/8 bar (3 quarters) counts 1-3
+    assert (status.bar, status.beat, status.unit) == (bar, 1 + int((q - 3.0 * (bar - 1)) // 1.0), 1.0) and bar >= 6
+    assert status.lines()[1].startswith("\u2669 = ")
     with OffscreenStage(production.actors, size=SIZE, layout=production.layout(), samples=0, ctx=ctx) as stage:
         plain = stage.render(frame, "stage")
         hud = ConductorHud(stage.ctx, lambda now: production_status(production, now, "log"), trace, now=lambda: t)
@@ -170,3 +190,53 @@ def test_before_the_first_beat_it_says_what_to_do(conducted):
     production, _, frames = conducted
     _, _, status = frames["waiting"]
     assert status.state == "waiting" and status.hint == HINT_WAITING
+
+
+def test_mattinata_is_shown_in_its_conducted_beats_before_and_after_the_first(aria_cache):
+    """Mattinata's 6/8 is followed in 2 dotted quarters: the HUD says so
+    throughout. Waiting: no tempo yet, bar 1:1, in dotted quarters; tapped
+    once a second: 60 dotted quarters a minute (the clock's 90 quarters),
+    the counter 1, 2, 1, 2 (not 1-6 nor 1-3); played at the score's tempo
+    (no conductor): 80 quarters a minute are 53.3 dotted quarters, before
+    any beat."""
+    from aria.performing.production import Production
+
+    production = Production(None)
+    t = 0.0
+    production.show.step(t)
+    waiting = production_status(production, 0.5, "space bar")
+    assert (waiting.state, waiting.unit, waiting.bar, waiting.beat) == ("waiting", 1.5, 1, 1)
+    assert waiting.lines()[1] == "\u2669. = ---   bar 1:1"
+    seen = []
+    for k in range(12):
+        tap = 1.0 + k
+        production.conductor.handle(Event(tap, "keyboard", "tap", {}))
+        while t < tap + 0.999:
+            t = round(t + 1 / FPS, 6)
+            production.show.step(t)
+            if t > tap + 0.1:
+                seen.append((production_status(production, t, "space bar"), production.clock.beat_at(t)))
+    late = [(s, q) for s, q in seen if s.state == "following" and q > 6.0]
+    assert len(late) > 150
+    for status, q in late:
+        assert status.unit == 1.5 and status.bpm == pytest.approx(60.0, abs=1.0)
+        bar, _, _ = production.score.bar_beat(q)
+        assert (status.bar, status.beat) == (bar, 1 if (q - 3.0 * (bar - 1)) % 3.0 < 1.5 else 2), q
+    assert {s.beat for s, _ in late} == {1, 2}
+    assert late[-1][0].lines()[1].startswith("\u2669. = 60.")
+    assert production.clock.bpm_at(t) == pytest.approx(90.0, abs=1.5)
+    score = Production(None, conducted=False, prepared=production.prepared)
+    score.start_autonomous(0.0)
+    for i in range(1, 60):
+        score.show.step(i / FPS)
+    played = production_status(score, 59 / FPS, "the score's tempo")
+    assert played.state == "following" and played.unit == 1.5
+    assert played.bpm == pytest.approx(80.0 / 1.5, abs=0.05) and played.lines()[1].startswith("\u2669. = 53.3")
+
+
+def test_the_conducted_place_in_the_bar():
+    from aria.intelligence.conductor.meter import BeatGrid, beat_grid
+    grid = beat_grid([(0.0, 3.0, 6, 8, 80.0), (3.0, 4.0, 4, 4, 80.0)])
+    assert [conducted_place(grid, q) for q in (0.0, 1.4, 1.5, 2.99, 3.0, 4.2, 6.5)] == [
+        (1, 1.5), (1, 1.5), (2, 1.5), (2, 1.5), (1, 1.0), (2, 1.0), (4, 1.0)]
+    assert conducted_place(BeatGrid(), 2.5) == (None, 1.0)

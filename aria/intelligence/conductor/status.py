@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from aria.intelligence.conductor.follower import Beat
+from aria.intelligence.conductor.meter import BeatGrid
 from aria.intelligence.devices.events import Event
 
 TRACE_SECONDS = 2.5      # how much of the baton's path the HUD shows
@@ -22,6 +23,9 @@ FLASH_SECONDS = 0.18     # a beat's flash fades over this long
 HINT_WAITING = "waiting for the conductor - drag the mouse or tap the space bar"
 HINT_HOVER = "hold the left button down and drag to conduct"
 BATON_KINDS = frozenset({"sample", "tap", "beat", "clock", "tempo", "start"})
+# a conducted beat's note value as the HUD writes it (its pixel font draws these), by quarter notes
+BEAT_SIGNS = {4.0: "\U0001D15D", 3.0: "\U0001D15E.", 2.0: "\U0001D15E", 1.5: "\u2669.", 1.0: "\u2669",
+              0.75: "\u266A.", 0.5: "\u266A", 0.25: "\U0001D161"}
 
 
 class BatonTrace:
@@ -61,10 +65,14 @@ class ConductingStatus:
     flash: float             # 1 at a beat's sound time, fading to 0
     hint: str = ""           # what to do, when nobody is being followed
     ictuses: tuple[float, ...] = ()   # ictus times of the recent beats (for the trace's marks)
+    unit: float = 1.0        # one conducted beat in quarter notes: ``bpm`` counts these, ``beat`` too
 
     def lines(self) -> list[str]:
         tempo = f"{self.bpm:5.1f}" if self.bpm > 0 else "  ---"
-        lines = [f"{self.state}  {self.source}", f"{tempo} bpm   bar {self.bar}:{self.beat}"]
+        sign = next((s for q, s in BEAT_SIGNS.items() if abs(q - self.unit) < 1e-6), None)
+        # a metronome mark (dotted quarter = 53); a beat no note value is (5 in a 4/4 bar): beats a minute
+        tempo = f"{sign} = {tempo.strip()}" if sign is not None else f"{tempo} bpm"
+        lines = [f"{self.state}  {self.source}", f"{tempo}   bar {self.bar}:{self.beat}"]
         if self.hint:
             lines.append(self.hint)
         return lines
@@ -77,11 +85,22 @@ def source_words(source: str | None, default: str) -> str:
     return {"mouse": "mouse drag", "keyboard": "space bar"}.get(source, source)
 
 
+def conducted_place(grid: BeatGrid, position: float) -> tuple[int | None, float]:
+    """At clock ``position`` (quarter notes): the conducted beat of the bar
+    it is in (1-based; None for an empty grid, which has no bars) and how
+    many quarter notes that beat lasts (what a quarter-note tempo is
+    divided by to be the conductor's)."""
+    index = math.floor(grid.count(position) + 1e-9)
+    placed = grid.place(index)
+    return (None if placed is None else placed[0] + 1), grid.step(index)
+
+
 def conducting_status(beats: Sequence[Beat], now: float, bpm: float, position: tuple[int, int],
                       source: str, device_lost: bool = False, hovering: bool = False,
-                      autonomous: bool = False) -> ConductingStatus:
+                      autonomous: bool = False, unit: float = 1.0) -> ConductingStatus:
     """The status at ``now``: ``beats`` the follower's beats so far,
-    ``bpm`` and ``position`` (bar, beat of the bar) read off the clock and
+    ``bpm`` (conducted beats of ``unit`` quarter notes a minute) and
+    ``position`` (bar, conducted beat of the bar) read off the clock and
     score by the caller, ``source`` the baton in words, ``device_lost`` when
     its device is reconnecting, ``hovering`` when the mouse moves without a
     button held (which conducts nothing), ``autonomous`` when the score's own
@@ -95,7 +114,7 @@ def conducting_status(beats: Sequence[Beat], now: float, bpm: float, position: t
         first -= 1
     heard = beats[first:known] if first < known else beats[max(0, known - 1):known]
     if autonomous and not heard:
-        return ConductingStatus("following", bpm, position[0], position[1], source, 0.0)
+        return ConductingStatus("following", bpm, position[0], position[1], source, 0.0, unit=unit)
     if device_lost:
         state = "lost"
     elif not heard:
@@ -113,4 +132,4 @@ def conducting_status(beats: Sequence[Beat], now: float, bpm: float, position: t
         hint = HINT_HOVER if hovering else HINT_WAITING
     bar, beat = position
     recent = tuple(b.ictus for b in heard if now - b.ictus <= TRACE_SECONDS)
-    return ConductingStatus(state, bpm, bar, beat, source, round(flash, 4), hint, recent)
+    return ConductingStatus(state, bpm, bar, beat, source, round(flash, 4), hint, recent, unit)
