@@ -56,6 +56,17 @@ def cast_role(text: str) -> tuple[str, str]:
     return role.strip(), actor.strip()
 
 
+def _baton_note(spec: str) -> str:
+    """What ``aria perform`` says at start-up about how this recording is
+    replayed (a log whose header names no beat: one ictus a quarter note),
+    or ""; a source that cannot be opened raises SourceError, as render would."""
+    from aria.intelligence.devices.sources import open_source
+    from aria.performing.baton import recording_rule
+    if not spec.startswith("log:"):
+        return ""           # only an Aria log's header can lack its beat (a live source: render refuses it)
+    return recording_rule(spec, open_source(spec).header)[1]
+
+
 def run(args: argparse.Namespace) -> int:
     from aria.intelligence.devices.sources import SourceError
     from aria.performing.encode import EncodeError
@@ -76,6 +87,9 @@ def run(args: argparse.Namespace) -> int:
                             preset=args.preset, crf=args.crf, voices=not args.no_voices, stems=args.stems,
                             vmc_out=args.vmc_out, vmc_profile=args.vmc_profile, recast=tuple(args.recast))
     try:
+        note = _baton_note(args.baton)
+        if note:
+            print(f"aria render: conductor: {args.baton} ({note})", file=sys.stderr, flush=True)
         result = render(args.score, args.output, options)
     except SourceError as exc:
         print(f"aria render: {exc}", file=sys.stderr)
