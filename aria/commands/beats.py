@@ -10,7 +10,8 @@ import time
 
 from aria.commands.arguments import FINITE, SECONDS, bounded, same_file, writable_file
 from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
-from aria.intelligence.conductor.pattern import meter_beats
+from aria.intelligence.conductor.meter import NOTE_VALUES, BeatRule, meter_grid, note_value_of, parse_meter
+from aria.intelligence.conductor.pattern import MOST_BEATS
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
 from aria.intelligence.devices.log import LogWriter, replay
@@ -29,11 +30,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--anticipation", type=bounded(float, *ANTICIPATION_RANGE), metavar="S",
                         help="seconds the conductor leads the sound (overrides the profile and a log's header)")
     parser.add_argument("--meter", type=_meter, metavar="N/D",
-                        help="the score's meter (2/4, 3/4, 4/4, 6/8 …): each place in the bar is judged by its own "
-                             "strokes, against half tempo (default: the --accompany MIDI file's, else the profile's)")
+                        help="the score's meter (2/4, 3/4, 4/4, 6/8 …), conducted as the shows conduct it (6/8 in 2 "
+                             "dotted quarters, slow in 6; N alone: N quarters): each ictus is that beat on the clock, "
+                             "each place in the bar is judged by its own strokes (default: the --accompany MIDI "
+                             "file's, else the profile's)")
     parser.add_argument("--tempo", type=bounded(float, 1.0, 1000.0), metavar="BPM",
-                        help="the score's tempo: a prior against half and double tempo (default: the --accompany "
-                             "MIDI file's, else the profile's)")
+                        help="the score's tempo mark, quarter notes a minute as a MIDI file's (in the beats of "
+                             "--meter: a prior against half and double tempo; the printed tempos are those beats a "
+                             "minute; default: the --accompany MIDI file's, else the profile's)")
+    beat = parser.add_mutually_exclusive_group()
+    beat.add_argument("--beat", choices=tuple(NOTE_VALUES), metavar="NOTE",
+                      help="every beat this note value instead of the meter's rule, as a performance file's "
+                           f"[conductor] beat ({', '.join(NOTE_VALUES)}; needs a meter)")
+    beat.add_argument("--beats-per-bar", type=bounded(int, 1, MOST_BEATS), metavar="N",
+                      help="every bar in N equal beats, as a performance file's [conductor] beats_per_bar "
+                           "(needs a meter)")
     parser.add_argument("--json", action="store_true", help='print {"beats": [...], "tempo": [...], "dynamics": [...]}')
     parser.add_argument("--seconds", type=SECONDS, metavar="S", help="live sources: stop after S seconds")
     parser.add_argument("--speed", type=FINITE, metavar="X",
@@ -48,52 +59,72 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--soundfont", metavar="SF2", help="soundfont for FluidSynth (default $ARIA_SOUNDFONT)")
 
 
-def _meter(text: str) -> int:
-    """``--meter``: beats per bar from ``3/4`` (or ``3``)."""
+def _meter(text: str) -> tuple[int, int, bool]:
+    """``--meter``: (numerator, denominator, whether it was a bare number of beats) from ``6/8`` (or ``3``)."""
     try:
-        return meter_beats(text)
+        numerator, denominator = parse_meter(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+    return numerator, denominator, "/" not in text
 
 
-def _score_meter(path: str) -> tuple[int | None, float | None]:
-    """The meter (beats per bar) and the tempo (in those beats per minute:
-    a 6/8 is beaten in eighths) that the accompaniment's MIDI file opens
-    with, for the follower; (None, None) where it says nothing or cannot be
-    read (reading it for the music says why)."""
+def _score_meter(path: str) -> tuple[tuple[int, int] | None, float | None]:
+    """The meter (numerator, denominator) and the tempo (quarter notes a
+    minute) that the accompaniment's MIDI file opens with, for the
+    follower; (None, None) where it says nothing or cannot be read (reading
+    it for the music says why)."""
     import mido
     try:
         midi = mido.MidiFile(path)
     except (OSError, EOFError, ValueError, KeyError, IndexError):
         return None, None
     meter = tempo = None
-    unit = 4
     for message in mido.merge_tracks(midi.tracks):
         if message.type == "time_signature" and meter is None:
             try:
-                meter, unit = meter_beats(message.numerator), message.denominator
+                meter = parse_meter(f"{message.numerator}/{message.denominator}")
             except ValueError:
                 continue
         elif message.type == "set_tempo" and tempo is None:
-            tempo = mido.tempo2bpm(message.tempo)
+            tempo = min(1000.0, max(1.0, mido.tempo2bpm(message.tempo)))
         if meter is not None and tempo is not None:
             break
-    if tempo is not None:
-        tempo = min(1000.0, max(1.0, tempo * unit / 4.0))
     return meter, tempo
 
 
-def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> FollowerSettings:
-    """The follower's meter and tempo prior: ``--meter``/``--tempo``, else
-    the ``--accompany`` MIDI file's, else what the profile said."""
+def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> tuple[FollowerSettings, str]:
+    """The follower's beats and tempo prior: ``--meter``/``--tempo``, else
+    the ``--accompany`` MIDI file's, else what the profile said; with a
+    meter each ictus is the beat the shows give it
+    (:func:`aria.intelligence.conductor.meter.conducted_beat`, under
+    ``--beat``/``--beats-per-bar``) and the tempo is in those beats. Also
+    the line that says how it is counted ("" without a meter). A ValueError
+    is a usage error."""
     meter, tempo = _score_meter(args.accompany) if args.accompany else (None, None)
-    meter = args.meter if args.meter is not None else meter
+    bare = False
+    if args.meter is not None:
+        *meter, bare = args.meter
     tempo = args.tempo if args.tempo is not None else tempo
-    if meter is not None:
-        settings = dataclasses.replace(settings, meter=meter)
+    if meter is None:
+        if args.beat is not None or args.beats_per_bar is not None:
+            raise ValueError("--beat and --beats-per-bar need --meter N/D (or an --accompany MIDI file's time "
+                             "signature)")
+        return (settings if tempo is None else dataclasses.replace(settings, expected_bpm=tempo)), ""
+    numerator, denominator = meter
+    per_bar = args.beats_per_bar if args.beats_per_bar is not None else (numerator if bare and args.beat is None
+                                                                         else None)
+    grid = meter_grid(numerator, denominator, tempo, BeatRule(beat=args.beat, beats_per_bar=per_bar))
+    # the meter is the grid's bars now (a profile's meter was a number of beats, without a score)
+    settings = dataclasses.replace(settings, grid=grid, meter=None)
     if tempo is not None:
-        settings = dataclasses.replace(settings, expected_bpm=tempo)
-    return settings
+        settings = dataclasses.replace(settings, expected_bpm=min(1000.0, max(1.0, tempo / grid.step(0))))
+    unit = note_value_of(grid.step(0))
+    if unit is None:
+        each = f"{grid.step(0):g} quarter notes"
+    else:
+        each = f"{'an' if unit[0] in 'aeiou' else 'a'} {unit.replace('-', ' ')}"
+    return settings, (f"{numerator}/{denominator} in {grid.bar_beats[0]}, each beat {each} "
+                      "(the tempo column counts them a minute)")
 
 
 def _usage_error(args: argparse.Namespace) -> str | None:
@@ -159,7 +190,13 @@ def run(args: argparse.Namespace) -> int:
     settings = profile.conductor if profile is not None else FollowerSettings()
     if args.anticipation is not None:
         settings = dataclasses.replace(settings, anticipation=args.anticipation)
-    settings = _told_the_score(settings, args)
+    try:
+        settings, counted = _told_the_score(settings, args)
+    except ValueError as exc:
+        print(f"aria beats: {exc}", file=sys.stderr)
+        return 2
+    if counted:
+        print(f"aria beats: {counted}", file=sys.stderr)
     try:
         source = open_source(args.baton, profile)
     except SourceError as exc:

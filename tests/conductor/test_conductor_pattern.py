@@ -175,8 +175,9 @@ def test_aria_beats_takes_the_meter_and_tempo(tmp_path):
 
 def test_the_meter_and_tempo_come_from_the_accompaniments_score(tmp_path, capsys):
     """``--accompany MIDI``: the file's time signature and tempo are the
-    follower's meter and prior (a 6/8 beaten in eighths: its tempo doubled
-    from quarters), and the command line still wins."""
+    follower's meter and prior (the meter and its quarter-note tempo, as
+    the shows conduct them: tests/conductor/test_beats_meter.py), and the
+    command line still wins."""
     import argparse
     import json
 
@@ -194,7 +195,7 @@ def test_the_meter_and_tempo_come_from_the_accompaniments_score(tmp_path, capsys
         mido.MidiFile(tracks=[track]).save(str(path))
         return str(path)
 
-    assert _score_meter(midi(tmp_path / "a.mid", 6, 8, 60)) == (6, pytest.approx(120.0))
+    assert _score_meter(midi(tmp_path / "a.mid", 6, 8, 60)) == ((6, 8), pytest.approx(60.0))
     assert _score_meter(str(tmp_path / "missing.mid")) == (None, None)
     take = camera_take(HumanConducting(bpm=140, meter="4/4", bars=8, rebound=0.4, normalise="bbox",
                                        shape=SMALL_INNER[4], seed=3))

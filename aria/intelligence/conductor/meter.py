@@ -216,3 +216,34 @@ def beat_grid(bars: Iterable[tuple[float, float, int, int, float | None]],
         return BeatGrid()
     positions.append(max(end, positions[-1] + EPS))
     return BeatGrid(tuple(positions), tuple(places), tuple(bar_beats))
+
+
+def parse_meter(text: str) -> tuple[int, int]:
+    """A meter as a command line writes it: ``"6/8"`` → (6, 8); a bare
+    number of beats is that many quarters (``"3"`` → (3, 4)). A numerator
+    from 1 to :data:`MOST_BEATS` and a denominator 1, 2, 4, 8, 16 or 32,
+    else a ValueError that says so."""
+    top, slash, bottom = str(text).strip().partition("/")
+    try:
+        numerator, denominator = int(top), int(bottom) if slash else 4
+    except ValueError:
+        raise ValueError(f"meter must look like 3/4, got {text!r}") from None
+    if not 1 <= numerator <= MOST_BEATS or denominator not in (1, 2, 4, 8, 16, 32):
+        raise ValueError(f"meter must look like 3/4 with 1 to {MOST_BEATS} beats over 1, 2, 4, 8, 16 or 32, "
+                         f"got {text!r}")
+    return numerator, denominator
+
+
+def meter_grid(numerator: int, denominator: int, bpm: float | None = None,
+               rule: BeatRule = BeatRule()) -> BeatGrid:
+    """The beats of a piece in one meter throughout, from 0 (a grid of one
+    bar: past its end the beats and their places go on alike), at ``bpm``
+    quarter notes a minute (None: unknown), under ``rule`` — what a
+    follower that knows a meter but no score counts."""
+    return beat_grid([(0.0, numerator * 4.0 / denominator, numerator, denominator, bpm)], rule)
+
+
+def note_value_of(quarters: float) -> str | None:
+    """The name in :data:`NOTE_VALUES` of a beat ``quarters`` long, None
+    when it is no single note value (a 4/4 bar in 5)."""
+    return next((name for name, q in NOTE_VALUES.items() if abs(q - quarters) < EPS), None)

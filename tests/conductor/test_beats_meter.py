@@ -1,0 +1,107 @@
+"""``aria beats --meter``: the meter is conducted as the shows conduct it
+(6/8 in 2 dotted quarters, slow in 6), so the clock an accompaniment plays
+on counts the same beats; ``--beat`` / ``--beats-per-bar`` override the rule
+as a performance file's ``[conductor]`` does; ``--tempo`` is the score's
+quarter-note mark, the prior in those beats."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+
+import pytest
+
+from aria.commands import beats as beats_command
+from aria.commands.beats import _score_meter, _told_the_score
+from aria.intelligence.conductor.follower import FollowerSettings
+from aria.intelligence.conductor.session import Conductor
+from aria.intelligence.conductor.simulate import Conducting, simulate
+from aria.intelligence.devices.events import Event
+
+from core_fixtures import PROJECT
+
+
+def told(*flags: str) -> tuple[FollowerSettings, str]:
+    parser = argparse.ArgumentParser()
+    beats_command.add_arguments(parser)
+    return _told_the_score(FollowerSettings(anticipation=0.1), parser.parse_args(["--baton", "csv:x", *flags]))
+
+
+def counted(settings: FollowerSettings) -> tuple[float, int, float | None]:
+    grid = settings.grid
+    return grid.step(0), grid.bar_beats[0], settings.expected_bpm
+
+
+def test_the_meter_is_conducted_as_the_shows_conduct_it():
+    dotted, line = told("--meter", "6/8", "--tempo", "80")
+    assert counted(dotted) == (1.5, 2, pytest.approx(80 / 1.5)) and dotted.meter is None
+    assert line == "6/8 in 2, each beat a dotted quarter (the tempo column counts them a minute)"
+    assert counted(told("--meter", "6/8")[0]) == (1.5, 2, None)            # no tempo: not slow
+    # eighths at 100 a minute (quarters at 50): a dotted beat at 33 is beaten in its parts
+    assert counted(told("--meter", "6/8", "--tempo", "50")[0]) == (0.5, 6, pytest.approx(100.0))
+    assert counted(told("--meter", "3/4", "--tempo", "96")[0]) == (1.0, 3, pytest.approx(96.0))
+    assert counted(told("--meter", "2/2", "--tempo", "120")[0]) == (2.0, 2, pytest.approx(60.0))
+    assert counted(told("--meter", "3")[0]) == (1.0, 3, None)               # a bare number: that many quarters
+    assert counted(told("--meter", "6")[0]) == (1.0, 6, None)
+    # the performance file's [conductor], on the command line
+    assert counted(told("--meter", "6/8", "--tempo", "80", "--beat", "eighth")[0]) == (0.5, 6, pytest.approx(160.0))
+    bars, line = told("--meter", "4/4", "--beats-per-bar", "2")
+    assert counted(bars) == (2.0, 2, None) and "4/4 in 2, each beat a half" in line
+    assert "each beat 0.8 quarter notes" in told("--meter", "4/4", "--beats-per-bar", "5")[1]
+    # no meter: the follower counts quarter notes, --tempo is its prior as it was
+    plain, line = told("--tempo", "90")
+    assert (plain.grid, plain.expected_bpm, line) == (None, 90.0, "")
+    with pytest.raises(ValueError, match="need --meter"):
+        told("--beat", "eighth")
+
+
+def test_a_conductor_beating_six_eight_in_two_moves_the_clock_a_bar_in_two(tmp_path):
+    """The clock an --accompany file plays on: a simulated conductor beats
+    6/8 in 2 at 60 a minute; each downbeat finds the clock at its bar
+    (3 quarters a bar), as a show's does; told six beats a bar it ran a
+    quarter note an ictus, two bars in the time of three."""
+    settings, _ = told("--meter", "6/8", "--tempo", "80")
+    perf = simulate(Conducting(bpm=60, meter="6/8", beats=2, bars=12, rate_hz=100, lead=0.1, jitter=0.01, seed=5))
+    conductor = Conductor(settings)
+    for t, p in zip(perf.t, perf.pos):
+        conductor.handle(Event(float(t), "baton", "sample", {"pos": [float(v) for v in p]}))
+    clock = conductor.clock
+    errors = [abs(clock.beat_at(perf.sound_beats[2 * bar]) - 3.0 * bar) for bar in range(2, 11)]
+    assert max(errors) < 0.2, errors
+    assert [round(b.bpm) for b in conductor.beats[-6:]] == [60] * 6
+
+
+def test_the_accompaniments_time_signature_is_conducted_alike(tmp_path):
+    import mido
+    track = mido.MidiTrack([mido.MetaMessage("time_signature", numerator=6, denominator=8),
+                            mido.MetaMessage("set_tempo", tempo=mido.bpm2tempo(60))])
+    mido.MidiFile(tracks=[track]).save(str(tmp_path / "a.mid"))
+    assert _score_meter(str(tmp_path / "a.mid")) == ((6, 8), pytest.approx(60.0))
+    settings, line = told("--accompany", str(tmp_path / "a.mid"), "--wav", str(tmp_path / "a.wav"))
+    assert counted(settings) == (1.5, 2, pytest.approx(40.0)) and line.startswith("6/8 in 2")
+    # the command line still wins, and the override applies to the file's meter
+    assert counted(told("--accompany", str(tmp_path / "a.mid"), "--beat", "eighth")[0]) == (0.5, 6,
+                                                                                          pytest.approx(120.0))
+
+
+@pytest.mark.parametrize("flags, words", [
+    (["--beat", "crotchet", "--meter", "6/8"], "argument --beat: invalid choice: 'crotchet'"),
+    (["--beats-per-bar", "13", "--meter", "6/8"], "argument --beats-per-bar: must be at least 1 and at most 12"),
+    (["--beats-per-bar", "2", "--beat", "half", "--meter", "4/4"], "not allowed with argument"),
+    (["--meter", "6/7"], "--meter: meter must look like 3/4"),
+    (["--beat", "eighth"], "aria beats: --beat and --beats-per-bar need --meter N/D"),
+])
+def test_bad_beats_are_one_usage_error(flags, words):
+    done = subprocess.run([sys.executable, "-m", "aria", "beats", "--baton",
+                           f"log:{PROJECT / 'devices/logs/baton-default.jsonl'}", *flags],
+                          capture_output=True, text=True, timeout=120, cwd=PROJECT)
+    assert done.returncode == 2 and words in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_the_command_says_how_it_counts(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "aria", "beats", "--baton",
+                           f"log:{PROJECT / 'devices/logs/baton-default.jsonl'}", "--meter", "6/8", "--json"],
+                          capture_output=True, text=True, timeout=120, cwd=PROJECT)
+    assert done.returncode == 0
+    assert "aria beats: 6/8 in 2, each beat a dotted quarter (the tempo column counts them a minute)" in done.stderr
