@@ -105,3 +105,16 @@ def test_the_command_says_how_it_counts(tmp_path):
                           capture_output=True, text=True, timeout=120, cwd=PROJECT)
     assert done.returncode == 0
     assert "aria beats: 6/8 in 2, each beat a dotted quarter (the tempo column counts them a minute)" in done.stderr
+
+
+def test_a_meter_alone_is_a_grid_that_goes_on():
+    from aria.intelligence.conductor.meter import meter_grid, note_value_of, parse_meter
+    assert [parse_meter(t) for t in ("6/8", " 3/4 ", "3", "12/8", "2/2")] == [(6, 8), (3, 4), (3, 4), (12, 8), (2, 2)]
+    for bad in ("three", "6/7", "0/4", "13/8", "3/0", "/4", ""):
+        with pytest.raises(ValueError, match="meter must look like 3/4"):
+            parse_meter(bad)
+    grid = meter_grid(6, 8, 80.0)
+    # one bar, and past its end the beats and their places go on alike (bar 11's second beat)
+    assert grid.positions == (0.0, 1.5, 3.0) and grid.beat(21) == 31.5 and grid.place(21) == (1, 2)
+    assert grid.count(30.0) == 20.0 and meter_grid(6, 8, 50.0).place(13) == (1, 6)
+    assert (note_value_of(1.5), note_value_of(0.5), note_value_of(0.8)) == ("dotted-quarter", "eighth", None)
