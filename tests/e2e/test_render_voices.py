@@ -76,6 +76,7 @@ def test_the_mix_is_at_minus_16_lufs_under_minus_1_dbfs(sung_render):
 
 
 def test_the_same_render_sings_the_same_samples(sung_render, tmp_path):
+    from aria.intelligence.conductor.meter import recorded_rule
     from aria.performing.production import Production
     from aria.performing.render import open_recording
     from aria.voice.sing import sing_production
@@ -83,7 +84,8 @@ def test_the_same_render_sings_the_same_samples(sung_render, tmp_path):
     result, folder = sung_render
     events, header = open_recording(RenderOptions().baton)
     production = Production(None, seed=0, fps=FPS, conducted=True, start_bar=7,
-                            anticipation=header.get("anticipation"))
+                            anticipation=header.get("anticipation"),
+                            beat_rule=recorded_rule(header))        # as `aria render` reads the log
     again = sing_production(production, events, SECONDS, FPS, seed=0).stems["Giggio"]
     first = sing_production(production, events, SECONDS, FPS, seed=0).stems["Giggio"]
     assert np.array_equal(again, first)
