@@ -57,6 +57,7 @@ class MusicalClock:
     def __init__(self, start_beat: float = 0.0):
         self._lock = threading.RLock()
         self._t: list[float] = [-math.inf]
+        self._b: list[float] = [float(start_beat)]   # the segments' b0, for time_of's bisection
         self._seg: list[Segment] = [Segment(-math.inf, float(start_beat), 0.0)]
         self._committed = -math.inf
         self._epoch = 0           # the segment of the latest locate: the history before it is another run
@@ -96,7 +97,15 @@ class MusicalClock:
         with self._lock:
             moved = False   # before the first beat the clock waits: that is not "being at" a beat
             first = min(self._epoch, len(self._seg) - 1)
-            for i in range(first, len(self._seg)):
+            # Since the locate the beat never goes down, so the segments ending well before
+            # ``beat`` are skipped by bisection: a frame's scheduling costs the same at the
+            # end of a performance as at its start (walking them all grew with every beat).
+            start = bisect.bisect_left(self._b, beat - 1e-9 * max(1.0, abs(beat)), first) - 1
+            if start > first:
+                moved = self._b[start] > self._b[first]     # a segment moved in between
+            else:
+                start = first
+            for i in range(start, len(self._seg)):
                 s = self._seg[i]
                 end_t = self._seg[i + 1].t0 if i + 1 < len(self._seg) else math.inf
                 if s.rate > 0.0:
@@ -122,14 +131,17 @@ class MusicalClock:
         self._committed = now
         cut = bisect.bisect_right(self._t, now)
         del self._t[cut:]
+        del self._b[cut:]
         del self._seg[cut:]
         return now
 
     def _append(self, t0: float, b0: float, rate: float) -> None:
         if self._t and self._t[-1] == t0:
             self._t.pop()
+            self._b.pop()
             self._seg.pop()
         self._t.append(t0)
+        self._b.append(b0)
         self._seg.append(Segment(t0, b0, max(0.0, rate)))
 
     def locate(self, now: float, beat: float) -> bool:
@@ -201,11 +213,12 @@ class MusicalClock:
         if not math.isfinite(reach):
             return
         now = self._committed
-        if reach <= now:
-            self._append(now, self.beat_at(now), 0.0)
+        if reach <= now:        # already past it: stop now, the plan after now dropped (it was left
+            self._append(self._commit(now), self.beat_at(now), 0.0)     # after the stop, out of order)
             return
         cut = bisect.bisect_right(self._t, reach)
         del self._t[cut:]
+        del self._b[cut:]
         del self._seg[cut:]
         self._append(reach, beat, 0.0)
 
