@@ -42,12 +42,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from aria.performing.soak import HourRecord, Season, p99_by_day, summary_line  # noqa: E402
 
 HEADER = f"{'day':>3} {'hour':>4} {'visitors':>8} {'frames':>7} {'RSS MB':>7} {'fds':>4} {'threads':>7} " \
-         f"{'p99 ms':>7} {'cpu p99':>7} {'drift beats':>11} {'exc':>4} {'wall s':>7}"
+         f"{'p99 ms':>7} {'cpu p99':>7} {'best p99':>8} {'perf p99':>8} {'drift beats':>11} {'exc':>4} " \
+         f"{'wall s':>7} {'ref ms':>6}  slowest 1 % of the probe's frames"
 
 
 def row(r: HourRecord) -> str:
     return (f"{r.day:>3} {r.hour:>4} {r.visitors:>8} {r.frames:>7} {r.rss_mb:>7.1f} {r.fds:>4} {r.threads:>7} "
-            f"{r.p99_ms:>7.2f} {r.cpu_p99_ms:>7.2f} {r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f}")
+            f"{r.p99_ms:>7.2f} {r.cpu_p99_ms:>7.2f} {r.best_p99_ms:>8.2f} {r.performing_p99_ms:>8.2f} "
+            f"{r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f} {r.reference_ms:>6.3f}  {r.slow_frames}")
 
 
 def plot(records: list[HourRecord], path: Path, title: str) -> None:
@@ -64,6 +66,8 @@ def plot(records: list[HourRecord], path: Path, title: str) -> None:
     axes[1].set_ylabel("count")
     axes[2].plot(hours, [r.p99_ms for r in records], color="tab:red", label="wall")
     axes[2].plot(hours, [r.cpu_p99_ms for r in records], color="tab:brown", label="frame thread CPU")
+    axes[2].plot(hours, [r.best_p99_ms for r in records], color="black", label="CPU, each frame's best of the repeats")
+    axes[2].set_yscale("log")
     axes[2].legend(loc="upper right")
     axes[2].set_ylabel("p99 frame ms")
     axes[3].plot(hours, [r.visitors for r in records], drawstyle="steps-mid", color="tab:purple")
@@ -89,18 +93,23 @@ def main() -> int:
                     help="frames a simulated second the rest of the time (default 0.05)")
     ap.add_argument("--probe", type=float, default=60.0,
                     help="seconds at the end of each hour stepped at the full rate for its p99 (default 60)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="the probe minute timed this many times, forked copies of the kiosk (default 3)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--plot", type=Path, default=Path("out/soak.png"), help="the PNG plot (default out/soak.png)")
     args = ap.parse_args()
     if args.quick:
         args.days, args.hours = 1, 2.0
     season = Season(days=args.days, hours=args.hours, visitors_per_hour=args.visitors, fps=args.fps,
-                    idle_fps=args.idle_fps, seed=args.seed, stay=tuple(args.stay), probe=args.probe)
+                    idle_fps=args.idle_fps, seed=args.seed, stay=tuple(args.stay), probe=args.probe,
+                    repeats=args.repeats)
     print(f"simulated: {args.days} days x {args.hours:g} opening hours on a virtual clock; visitors "
           f"~{args.visitors:g}/hour (seed {args.seed}), each conducting {args.stay[0]:g}-{args.stay[1]:g} s at "
           f"{args.fps:g} fps; the rest "
           f"of each hour (walk-away wait, bow, attract loop) at {args.idle_fps:g} frames/simulated s, but its "
-          f"last {args.probe:g} s at {args.fps:g} fps (the hour's p99); frames computed, not drawn", flush=True)
+          f"first {args.probe:g} s of an attract loop near its end at {args.fps:g} fps (the hour's p99; best p99: "
+          f"each of those frames' least CPU time over {args.repeats} runs of the same frames); frames computed, "
+          f"not drawn", flush=True)
     print(HEADER, flush=True)
     began = time.perf_counter()
     stopping = []       # SIGTERM or Ctrl-C: the table, the plot and the summary of the hours done
@@ -116,11 +125,12 @@ def main() -> int:
     print(f"wall time {time.perf_counter() - began:.0f} s for {sum(r.frames for r in records)} frames, "
           f"{sum(r.visitors for r in records)} visitors; "
           f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
-    for what, cpu in (("p99", False), ("cpu p99", True)):
-        hourly = [r.cpu_p99_ms if cpu else r.p99_ms for r in records[1:] or records]
+    for what, field in (("p99", "p99_ms"), ("cpu p99", "cpu_p99_ms"), ("best p99", "best_p99_ms"),
+                        ("visitors' cpu p99", "performing_p99_ms")):
+        hourly = [getattr(r, field) for r in records[1:] or records]
         hourly = [v for v in hourly if v == v] or [math.nan]
         steps = [abs(b - a) / a * 100 for a, b in zip(hourly, hourly[1:]) if a > 0]
-        by_day = p99_by_day(records, cpu=cpu)
+        by_day = p99_by_day(records, field=field)
         print(f"{what}: hourly {min(hourly):.2f}-{max(hourly):.2f} ms, largest hour-to-hour change "
               f"{max(steps, default=0):.0f} %; trend (median of each day's hours): first day {by_day[0]:.2f} ms, "
               f"last day {by_day[-1]:.2f} ms, ratio {by_day[-1] / by_day[0]:.2f}")

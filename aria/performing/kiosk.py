@@ -29,8 +29,17 @@ reference cycles (hooks hold bound methods of their owners), so a replaced
 one is freed only by the cyclic garbage collector, whose full collections
 come rarely in a process holding the actors and scores: left to itself the
 kiosk grew about 1.3 MB a performance. The kiosk freezes what it loaded at
-start (:func:`gc.freeze`, so collections skip it) and collects at every
-change of state, a millisecond or so."""
+start (:func:`gc.freeze`, so collections skip it) and collects after every
+change of state.
+
+Frame time: a frame does the same work whatever happens in it. What a change
+of state used to do inside its frame (build the next production, collect
+the last one, about 15 ms against a frame's 2–3) is done between frames
+(:meth:`Kiosk.between_frames`, one piece per gap): the next visitor's and
+the next attract loop's productions are built ahead, and a change of state
+only swaps one in. In a frame loop that calls it (``LiveShow.run``, the
+soak), the collector's automatic runs are replaced by the same collections
+between frames (:meth:`Kiosk.schedule_collections`)."""
 
 from __future__ import annotations
 
@@ -39,10 +48,10 @@ import math
 from pathlib import Path
 
 from aria.intelligence.conductor.session import Conductor
-from aria.intelligence.devices.log import read_log
+from aria.intelligence.devices.log import EventFeeder, read_log
 from aria.performing.kiosk_profile import KioskProfile
 from aria.intelligence.devices.log import shifted_to_zero
-from aria.performing.production import DEFAULT_LOG
+from aria.performing.production import DEFAULT_LOG, Production
 from aria.show import Frame
 
 END_HOLD = 3.0          # seconds after the last note before going back to the start
@@ -92,6 +101,9 @@ class Kiosk:
         self.on_state: list = []    # hooks(state, t): the state file, the tests
         self.on_error: list = []    # hooks(text): a device lost, a part crashed
         self._crashes = 0
+        self._spares: dict[str, Production] = {}    # built between frames: "visitor", "attract"
+        self._collect_due = False
+        self._collector_was_on: bool | None = None  # schedule_collections: gc's automatic runs were on
         gc.collect()
         gc.freeze()         # the actors, scores and models stay: collections skip them
         self._enter("waiting", self.since)
@@ -104,23 +116,66 @@ class Kiosk:
         self.ended_at = None
         self.history.append((t, state))
         del self.history[:-HISTORY]
-        gc.collect()        # the production just replaced (its cycles) goes now, not at a rare full collection
+        self._collect_due = True    # the production just replaced (its cycles) goes after this frame
         self.live.say(f"kiosk: {state}" + (f" ({why})" if why else ""))
         for hook in self.on_state:
             hook(state, t)
 
     # -- transitions ------------------------------------------------------------------
+    # -- between frames -------------------------------------------------------------------
+    def between_frames(self) -> None:
+        """One piece of the work that would lengthen a frame, in the gap
+        after one: the collection a change of state asked for, else a
+        production built ahead; then the young generations' collection when
+        one is due (with :meth:`schedule_collections`)."""
+        if self._collect_due:
+            self._collect_due = False
+            gc.collect()
+        else:
+            for kind in ("visitor", "attract"):
+                if kind not in self._spares:
+                    self._spares[kind] = self._build(kind)
+                    break
+        if self._collector_was_on is not None:
+            collect_young()
+
+    def schedule_collections(self) -> None:
+        """The collector's automatic runs off: :meth:`between_frames` runs the
+        same collections (by the same counts) where they cost no frame time."""
+        if self._collector_was_on is None:
+            self._collector_was_on = gc.isenabled()
+            gc.disable()
+
+    def close(self) -> None:
+        if self._collector_was_on:
+            gc.enable()
+        self._collector_was_on = None
+        self._spares.clear()
+
+    def _build(self, kind: str) -> Production:
+        anticipation = self.attract_anticipation if kind == "attract" else None
+        return self.live.new_production(conducted=True, anticipation=anticipation)
+
+    def _production(self, kind: str) -> Production:
+        """The production for a change of state: the one built ahead (or, in a
+        loop that never calls :meth:`between_frames`, one built now)."""
+        production = self._spares.pop(kind, None) or self._build(kind)
+        if kind == "attract":
+            offset = self.live.clock.now() + 0.05
+            production.add_feeder(EventFeeder(self.attract_events, production.conductor.handle, offset=offset,
+                                              name=self.attract_name))
+        return production
+
+    # -- transitions ------------------------------------------------------------------
     def back_to_start(self, t: float, why: str) -> None:
-        self.live.play(self.live.new_production(conducted=True))
+        self.live.play(self._production("visitor"))
         self._enter("waiting", t, why)
 
     def attract(self, t: float, why: str) -> None:
         live = self.live
         if self.state == "waiting":
             why += f"; the performance had reached beat {live.production.clock.beat_at(t):.1f}"
-        production = live.new_production(conducted=True, events=self.attract_events, events_name=self.attract_name,
-                                         anticipation=self.attract_anticipation)
-        live.play(production)
+        live.play(self._production("attract"))
         # live input goes to a watcher meanwhile: its first beat means a visitor
         live.router.switch(Conductor(live.production.settings))
         self._enter("attract", t, why)
@@ -161,7 +216,7 @@ class Kiosk:
                            self.profile, self.live.baton.spec)
 
     def visitor(self, t: float) -> None:
-        self.live.play(self.live.new_production(conducted=True), replay_recent=True)
+        self.live.play(self._production("visitor"), replay_recent=True)
         self._enter("performing", t, "a conductor")
 
     # -- once per frame ---------------------------------------------------------------------
@@ -220,3 +275,17 @@ class Kiosk:
     def _error(self, text: str) -> None:
         for hook in self.on_error:
             hook(text)
+
+
+def collect_young() -> int | None:
+    """The collection the collector would run by itself now (its counts
+    against its thresholds: the young generation, with the middle or the
+    old one when their turn has come), or none; returns the generation."""
+    counts, thresholds = gc.get_count(), gc.get_threshold()
+    if thresholds[0] <= 0 or counts[0] < thresholds[0]:
+        return None
+    generation = 0
+    if counts[1] >= thresholds[1]:
+        generation = 2 if counts[2] >= thresholds[2] else 1
+    gc.collect(generation)
+    return generation

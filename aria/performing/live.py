@@ -139,6 +139,7 @@ class LiveShow:
         self.on_production: list[Callable[[Production], None]] = []   # told of each production on stage
         self.frame_outputs: list[Callable[[Frame], None]] = []         # every frame (VMC out)
         self.frame_hooks: list[Callable[[Frame], None]] = []
+        self.between_frame_hooks: list[Callable[[], None]] = []     # kiosk: work kept out of frames
         self.kiosk: "Kiosk | None" = None
         self.caption: "Caption | None" = None
         self.state_file: "StateFile | None" = None   # kiosk: what `aria kiosk status` reads
@@ -340,15 +341,22 @@ class LiveShow:
             self.state_file = StateFile(profile.state_dir)
             self.watchdog = Watchdog()
             self.kiosk = Kiosk(self, profile)
-            self.kiosk.on_state.append(self.state_file.on_state)
-            self.kiosk.on_error.append(self.state_file.error)
-            self.frame_hooks += [self.kiosk.tick, self.watchdog.frame, self.state_file.tick]
+            self.kiosk.on_state.append(self.state_file.changed)     # written between frames
+            self.kiosk.on_error.append(self.state_file.error_noted)
+            self.kiosk.schedule_collections()
+            self.frame_hooks += [self.kiosk.tick, self.watchdog.frame]
+            self.between_frame_hooks += [self.kiosk.between_frames, self.state_file.tick]
             self.watchdog.ready("kiosk: " + self.kiosk.state)
             if self.caption is not None:
                 self.frame_hooks.append(self._show_caption)
 
     def _show_caption(self, frame: Frame) -> None:
         self.caption.show(*self.kiosk.caption(frame.time))
+
+    def between_frames(self) -> None:
+        """After a frame (drawn, or stepped): the work that must not lengthen one."""
+        for hook in self.between_frame_hooks:
+            hook()
 
     def step(self, t: float) -> Frame:
         """One frame at ``t`` without a window (a soak, a test): what the
@@ -374,6 +382,7 @@ class LiveShow:
                 if o.seconds is not None and self.clock.now() - started >= o.seconds:
                     break
                 window.draw_frame()
+                self.between_frames()
                 drawn += 1
         except Exception as exc:
             if self.state_file is not None:      # the service manager restarts us; status tells why
@@ -406,6 +415,8 @@ class LiveShow:
             self._held_since = None
 
     def close(self) -> None:
+        if self.kiosk is not None:
+            self.kiosk.close()
         self.supervisor.stop()
         self.hub.stop()
         self.production.stop(self.clock.now())

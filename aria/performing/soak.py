@@ -208,10 +208,21 @@ class HeadlessKiosk:
         # The frame loop's own CPU time per timed frame: what the kiosk costs,
         # apart from what other processes on the machine take from it.
         self.frame_cpu_ms: collections.deque[float] = collections.deque(maxlen=1 << 18)
+        # What each timed frame was: the kiosk's state and what happened in it
+        # (a change of state, a glance, a collection): what the slowest frames were doing.
+        self.frame_tags: collections.deque[tuple[str, str]] = collections.deque(maxlen=1 << 18)
+        self.collections_in_frames = 0      # the collector run inside a frame (it should not be)
+        self._in_frame = False
+        gc.callbacks.append(self._on_collection)
 
     @property
     def kiosk(self):
         return self.live.kiosk
+
+    def _on_collection(self, phase: str, info: dict) -> None:
+        if phase == "start" and self._in_frame:
+            self.collections_in_frames += 1
+            self._collected.append(f"gc{info['generation']}")
 
     def step(self, dt: float, timed: bool = False) -> None:
         """One frame ``dt`` seconds after the last: the device read, then the
@@ -219,6 +230,9 @@ class HeadlessKiosk:
         ``timed``: a frame at the full rate, its time kept in ``frame_ms``
         (the large idle steps are not frames a visitor sees)."""
         self.clock.t += dt
+        kiosk = self.kiosk
+        state, changes, glances, self._collected = kiosk.state, kiosk.history[-1], kiosk.glances, []
+        self._in_frame = True
         began, began_cpu = time.perf_counter(), time.thread_time()
         try:
             self.runner.step()
@@ -226,14 +240,24 @@ class HeadlessKiosk:
         except Exception as exc:          # noqa: BLE001 — counted, reported: the harness measures them
             self.exceptions += 1
             self.last_exception = f"{type(exc).__name__}: {exc}"
+        self._in_frame = False
         if timed:
             self.frame_ms.append((time.perf_counter() - began) * 1e3)
             self.frame_cpu_ms.append((time.thread_time() - began_cpu) * 1e3)
+            happened = ([f"to {kiosk.state}"] if kiosk.history[-1] != changes else []) + \
+                (["glance"] if kiosk.glances != glances else []) + self._collected
+            self.frame_tags.append((state, ",".join(happened)))
         self.frames += 1
+        try:
+            self.live.between_frames()    # as the window's loop does after drawing: not the frame's time
+        except Exception as exc:          # noqa: BLE001
+            self.exceptions += 1
+            self.last_exception = f"{type(exc).__name__}: {exc}"
 
     def clear_frame_times(self) -> None:
         self.frame_ms.clear()
         self.frame_cpu_ms.clear()
+        self.frame_tags.clear()
 
     def run_for(self, seconds: float, fps: float) -> None:
         end = self.clock.t + seconds
@@ -289,6 +313,8 @@ class HeadlessKiosk:
                        on_frame)
 
     def close(self) -> None:
+        if self._on_collection in gc.callbacks:
+            gc.callbacks.remove(self._on_collection)
         self.live.close()
         if self._state_dir is not None:
             self._state_dir.cleanup()
@@ -369,11 +395,23 @@ class HourRecord:
     rss_mb: float
     fds: int
     threads: int
-    p99_ms: float                  # the probe minute's frames (the same scene every hour)
+    p99_ms: float                  # the probe minute's frames (the same minute of the attract loop every hour)
     drift_beats: float
     exceptions: int
     seconds: float
     cpu_p99_ms: float = math.nan   # the same frames' CPU time in the frame thread: load on the machine left out
+    # The probe minute run ``repeats`` times (copies of the kiosk, forked: the same frames),
+    # each frame's least CPU time: what the frame costs, the machine's moments left out.
+    best_p99_ms: float = math.nan
+    performing_p99_ms: float = math.nan     # CPU p99 of the hour's visitors' frames (nan: none)
+    slow_frames: str = ""          # what the probe frames at and above the CPU p99 were doing
+    # A fixed piece of work (Python and small numpy, like a frame's) timed after each probe
+    # frame: its median CPU time says how fast the machine ran the kiosk's thread that minute.
+    reference_ms: float = math.nan
+
+
+LOOP_WAIT = 100.0       # seconds before the probe within which an attract loop starts (a loop is ~75 s)
+WAIT_FPS = 2.0          # frames a simulated second while waiting for the loop's start
 
 
 @dataclass
@@ -392,11 +430,12 @@ class Season:
     records: list[HourRecord] = field(default_factory=list)
     drift_probe: float = 20.0      # seconds into each attract loop where the beat is compared
     stay: tuple[float, float] = (20.0, 60.0)    # how long a visitor conducts, seconds (uniform)
-    # The last ``probe`` seconds of every hour are stepped at the full rate on whatever
-    # the stage shows then (the attract loop, mostly): the hour's p99 is over these
-    # frames, the same work every hour, so hours compare like for like (visitors'
-    # frames differ in number and kind from hour to hour). 0: the visitors' frames.
+    # Near the end of every hour, the first ``probe`` seconds of an attract loop are stepped
+    # at the full rate: the hour's p99 is over these frames, the same work every hour (the
+    # same seconds of the same replay), so hours compare like for like (visitors' frames
+    # differ in number and kind from hour to hour: they are reported apart). 0: no probe.
     probe: float = 60.0
+    repeats: int = 1               # the probe minute timed this many times (forked copies): best_p99_ms
 
     def run(self, report: Callable[[HourRecord], None] | None = None,
             stop: Callable[[], bool] = lambda: False) -> list[HourRecord]:
@@ -412,27 +451,9 @@ class Season:
                 for hour in range(math.ceil(self.hours)):
                     if stop():
                         return self.records
-                    began = time.perf_counter()
-                    kiosk.clear_frame_times()
-                    frames0, exc0 = kiosk.frames, kiosk.exceptions
                     hour_end = day_start + min(self.hours, hour + 1) * 3600.0
-                    here = [v for v in plan if day_start + v.arrival < hour_end
-                            and day_start + v.arrival >= hour_end - 3600.0]
-                    for v in here:
-                        self._idle_until(kiosk, day_start + v.arrival, probe)
-                        kiosk.visit(v, self.fps, on_frame=probe, away_fps=self.idle_fps)
-                    if self.probe > 0:
-                        self._idle_until(kiosk, hour_end - self.probe, probe)
-                        kiosk.clear_frame_times()
-                        self._probe_until(kiosk, hour_end, probe)
-                    else:
-                        self._idle_until(kiosk, hour_end, probe)
-                    gc.collect()
-                    record = HourRecord(day + 1, hour + 1, len(here), kiosk.frames - frames0, rss_mb(), open_fds(),
-                                        thread_count(),
-                                        _p99(kiosk.frame_ms),
-                                        probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began,
-                                        _p99(kiosk.frame_cpu_ms))
+                    here = [v for v in plan if hour_end - 3600.0 <= day_start + v.arrival < hour_end]
+                    record = self._hour(kiosk, day_start, hour_end, here, probe, day + 1, hour + 1)
                     self.records.append(record)
                     if report is not None:
                         report(record)
@@ -440,11 +461,78 @@ class Season:
             kiosk.close()
         return self.records
 
-    def _probe_until(self, kiosk: HeadlessKiosk, t: float, probe: "_AttractDrift") -> None:
+    def _hour(self, kiosk: HeadlessKiosk, day_start: float, hour_end: float, here: list[Visitor],
+              probe: "_AttractDrift", day: int, hour: int) -> HourRecord:
+        began = time.perf_counter()
+        kiosk.clear_frame_times()
+        frames0, exc0 = kiosk.frames, kiosk.exceptions
+        for v in here:
+            self._idle_until(kiosk, day_start + v.arrival, probe)
+            kiosk.visit(v, self.fps, on_frame=probe, away_fps=self.idle_fps)
+        performing = [ms for ms, (state, _) in zip(kiosk.frame_cpu_ms, kiosk.frame_tags) if state == "performing"]
+        kiosk.clear_frame_times()
+        best = self._probe(kiosk, hour_end, probe) if self.probe > 0 else None
+        slow = slow_frames(kiosk.frame_cpu_ms, kiosk.frame_tags)
+        wall, cpu = _p99(kiosk.frame_ms), _p99(kiosk.frame_cpu_ms)
+        self._idle_until(kiosk, hour_end, probe)
+        gc.collect()
+        reference = float(np.median(self._reference)) if best is not None and self._reference else math.nan
+        return HourRecord(day, hour, len(here), kiosk.frames - frames0, rss_mb(), open_fds(), thread_count(),
+                          wall, probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began, cpu,
+                          _p99(best) if best is not None else math.nan, _p99(performing), slow, reference)
+
+    def _probe(self, kiosk: HeadlessKiosk, hour_end: float, probe: "_AttractDrift") -> np.ndarray | None:
+        """The first ``probe`` seconds of an attract loop starting near the
+        hour's end, at the full rate (timed, in ``kiosk``'s frame times);
+        returns each frame's least CPU time over ``repeats`` runs, or None
+        when no loop started in time (a visitor late in the hour)."""
+        self._idle_until(kiosk, hour_end - self.probe - LOOP_WAIT, probe)
+        if not self._until_loop_starts(kiosk, hour_end - self.probe + 30.0, probe):
+            return None
+        runs = [self._forked_probe(kiosk) for _ in range(self.repeats - 1)]
+        kiosk.clear_frame_times()
+        self._reference = []
+        self._probe_for(kiosk, probe, reference=self._reference)
+        runs = [r for r in runs if len(r) == len(kiosk.frame_cpu_ms)] + [np.asarray(kiosk.frame_cpu_ms)]
+        return np.min(np.array(runs), axis=0)
+
+    def _until_loop_starts(self, kiosk: HeadlessKiosk, limit: float, probe: "_AttractDrift") -> bool:
+        """Steps (untimed) until the attract loop starts again; False if it has not by ``limit``."""
+        waiting_from = kiosk.clock.t
+        while kiosk.clock.t < limit:
+            if kiosk.kiosk.state == "attract" and kiosk.kiosk.since > waiting_from:
+                return True
+            kiosk.step(1.0 / WAIT_FPS)
+            probe()
+        return False
+
+    def _forked_probe(self, kiosk: HeadlessKiosk, timeout: float = 300.0) -> np.ndarray:
+        """The probe's frames timed in a copy of the kiosk (:func:`os.fork`:
+        the same state, so the same frames); empty if the copy fails."""
+        r, w = os.pipe()
+        pid = os.fork()
+        if pid == 0:            # the copy: time the frames, send them, leave without cleaning up
+            try:
+                os.close(r)
+                kiosk.clear_frame_times()
+                self._probe_for(kiosk, lambda: None)
+                data = np.asarray(kiosk.frame_cpu_ms, dtype=np.float64).tobytes()
+                while data:
+                    data = data[os.write(w, data):]
+            finally:
+                os._exit(0)
+        os.close(w)
+        return _read_child(r, pid, timeout)
+
+    def _probe_for(self, kiosk: HeadlessKiosk, probe: Callable[[], None], reference: list | None = None) -> None:
         dt = 1.0 / self.fps
-        while kiosk.clock.t + dt <= t + 1e-9:
+        for _ in range(int(round(self.probe * self.fps))):
             kiosk.step(dt, timed=True)
             probe()
+            if reference is not None:
+                began = time.thread_time()
+                reference_work()
+                reference.append((time.thread_time() - began) * 1e3)
 
     def _idle_until(self, kiosk: HeadlessKiosk, t: float, probe: "_AttractDrift") -> None:
         dt = 1.0 / self.idle_fps
@@ -454,6 +542,47 @@ class Season:
         if t > kiosk.clock.t:
             kiosk.step(t - kiosk.clock.t)
             probe()
+
+
+def reference_work() -> float:
+    """The same work every call (~0.6 ms here): a Python loop and small numpy
+    operations, as a frame's mix is."""
+    total = 0
+    for i in range(3000):
+        total += i * i
+    a = np.arange(2000.0)
+    for _ in range(20):
+        a = np.sin(a) + 1.0
+    return total + float(a[0])
+
+
+def _read_child(fd: int, pid: int, timeout: float) -> np.ndarray:
+    import select
+    import signal
+    chunks = []
+    deadline = time.monotonic() + timeout
+    with os.fdopen(fd, "rb") as f:
+        while True:
+            ready, _, _ = select.select([f], [], [], max(0.0, deadline - time.monotonic()))
+            chunk = os.read(f.fileno(), 1 << 16) if ready else None
+            if not chunk:
+                break
+            chunks.append(chunk)
+    if chunk is None:             # timed out (a lock another thread held at the fork): no repeat
+        os.kill(pid, signal.SIGKILL)
+        chunks = []
+    os.waitpid(pid, 0)
+    data = b"".join(chunks)
+    return np.frombuffer(data[:len(data) // 8 * 8], dtype=np.float64)
+
+
+def slow_frames(cpu_ms: collections.deque[float], tags: collections.deque[tuple[str, str]]) -> str:
+    """What the frames at and above the p99 CPU time were: ``state[/what happened]×count``."""
+    if not cpu_ms:
+        return ""
+    p99 = np.percentile(cpu_ms, 99)
+    seen = collections.Counter("/".join(x for x in tag if x) for ms, tag in zip(cpu_ms, tags) if ms >= p99)
+    return " ".join(f"{what}x{n}" for what, n in seen.most_common())
 
 
 class _AttractDrift:
@@ -486,18 +615,19 @@ class _AttractDrift:
         return worst
 
 
-def _p99(values: collections.deque[float]) -> float:
-    return float(np.percentile(values, 99)) if values else math.nan
+def _p99(values) -> float:
+    return float(np.percentile(values, 99)) if len(values) else math.nan
 
 
-def p99_by_day(records: list[HourRecord], cpu: bool = False) -> list[float]:
+def p99_by_day(records: list[HourRecord], cpu: bool = False, field: str | None = None) -> list[float]:
     """The median of each simulated day's hourly p99 frame times (hours with
-    no probe left out), wall or (``cpu``) the frame thread's CPU time: a
-    slowdown over days shows here through the noise of single hours on a
-    shared machine."""
+    no probe left out), wall or (``cpu``) the frame thread's CPU time, or
+    the record's ``field``: a slowdown over days shows here through the
+    noise of single hours on a shared machine."""
+    field = field or ("cpu_p99_ms" if cpu else "p99_ms")
     days: dict[int, list[float]] = {}
     for r in records:
-        value = r.cpu_p99_ms if cpu else r.p99_ms
+        value = getattr(r, field)
         if value == value:
             days.setdefault(r.day, []).append(value)
     return [float(np.median(v)) for _, v in sorted(days.items())] or [math.nan]

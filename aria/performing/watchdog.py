@@ -109,17 +109,29 @@ class StateFile:
         return dt.date.fromtimestamp(self.clock()).isoformat()
 
     def on_state(self, state: str, t: float = 0.0) -> None:
+        self.changed(state, t)
+        self.write()
+
+    def changed(self, state: str, t: float = 0.0) -> None:
+        """As :meth:`on_state`, the file written by the next :meth:`tick`
+        (the frame loop's, between frames: a write does not lengthen a frame)."""
         if state == "performing":
             if self._today() != self.day:
                 self.day, self.visitors_today = self._today(), 0
             self.visitors_today += 1
             self.visitors_total += 1
         self.state = state
-        self.write()
+        self._written = -float("inf")
 
     def error(self, text: str) -> None:
-        self.last_error, self.last_error_at = text, self.clock()
+        self.error_noted(text)
         self.write()
+
+    def error_noted(self, text: str) -> None:
+        """As :meth:`error`, written by the next :meth:`tick` (a device lost
+        mid-frame; an exception that ends the loop is written at once)."""
+        self.last_error, self.last_error_at = text, self.clock()
+        self._written = -float("inf")
 
     def tick(self, *_: object) -> None:
         if self.clock() - self._written >= self.every:
