@@ -56,3 +56,36 @@ def test_no_collection_loading_or_writing_inside_a_frame(monkeypatch):
     finally:
         kiosk.close()
     assert gc.isenabled()
+
+
+def test_a_frame_late_in_the_attract_loop_does_the_work_of_an_early_one():
+    """Counted, not timed: the Python calls of each frame of an attract loop.
+    The clock's ``time_of`` walked every segment since the start, so the
+    frames that schedule (notes, cues, singing) cost more with every beat:
+    late in the loop they made the p99, and an hour's p99 depended on which
+    part of the loop its minute fell in."""
+    import cProfile
+    import pstats
+
+    import numpy as np
+
+    kiosk = HeadlessKiosk(idle=0.5)
+    try:
+        assert kiosk.run_until(lambda: kiosk.kiosk.state == "attract", 10.0, 60.0)
+        start = kiosk.kiosk.since
+        calls: list[tuple[float, int]] = []
+        while kiosk.clock.t - start < 62.0:
+            profile = cProfile.Profile()
+            profile.enable()
+            kiosk.step(0.1)
+            profile.disable()
+            calls.append((kiosk.clock.t - start, sum(s[1] for s in pstats.Stats(profile).stats.values())))
+        assert kiosk.kiosk.state == "attract" and kiosk.kiosk.since == start
+        early = [n for t, n in calls if 5.0 <= t < 20.0]
+        late = [n for t, n in calls if 45.0 <= t < 60.0]
+        # the busiest frames (a beat, a note scheduled) late and early: within 10 %
+
+        late_top, early_top = np.percentile(late, 95), np.percentile(early, 95)
+        assert late_top < 1.1 * early_top, (early_top, late_top)
+    finally:
+        kiosk.close()
