@@ -85,7 +85,6 @@ def test_a_frame_late_in_the_attract_loop_does_the_work_of_an_early_one():
         late = [n for t, n in calls if 45.0 <= t < 60.0]
         # the busiest frames (a beat, a note scheduled) late and early: within 10 %
         # (with the old walk over the segments: 2960 calls late against 2260 early)
-
         late_top, early_top = np.percentile(late, 95), np.percentile(early, 95)
         assert late_top < 1.1 * early_top, (early_top, late_top)
     finally:
