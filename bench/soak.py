@@ -17,12 +17,18 @@ waiting stage) is stepped at ``--idle-fps`` frames a simulated second. The
 same kiosk code runs either way (productions, conductor, state machine, IFP
 server thread, device runner); the larger steps only compute fewer frames.
 Frames are computed, not drawn (no GL): frame time is the show's step plus
-the kiosk's work, over the full-rate frames only (an hour without visitors
-has no p99: nan).
+the kiosk's work. The hour's p99 is over a probe: the first ``--probe``
+seconds of an attract loop near the hour's end at the full rate, the same
+frames every hour (an hour ending with a visitor on stage has none: nan),
+timed ``--repeats`` times (forked copies of the kiosk, the same frames).
 
-Per simulated hour: RSS, open file descriptors, threads, the p99 frame
-time (wall, and the frame thread's CPU time, which leaves out what other
-processes on a shared machine take), and the musical-clock drift (the beat the attract replay reaches 20 s
+Per simulated hour: RSS, open file descriptors, threads, the probe's p99
+frame time (wall; the frame thread's CPU time, which leaves out what other
+processes on a shared machine take; and "best": the p99 of each frame's
+least CPU time over the repeats, which leaves out the moments the machine
+ran the same work slower), the CPU p99 of the visitors' frames, what the
+probe's slowest 1 % of frames were doing, a reference workload's CPU time,
+and the musical-clock drift (the beat the attract replay reaches 20 s
 into each loop, against the first loop's). Goals: RSS growth ≤ 5 % after the
 first hour, descriptors and threads flat, no exceptions, p99 flat within
 10 % hour to hour. The last line is
@@ -43,13 +49,13 @@ from aria.performing.soak import HourRecord, Season, p99_by_day, summary_line  #
 
 HEADER = f"{'day':>3} {'hour':>4} {'visitors':>8} {'frames':>7} {'RSS MB':>7} {'fds':>4} {'threads':>7} " \
          f"{'p99 ms':>7} {'cpu p99':>7} {'best p99':>8} {'perf p99':>8} {'drift beats':>11} {'exc':>4} " \
-         f"{'wall s':>7} {'ref ms':>6}  slowest 1 % of the probe's frames"
+         f"{'wall s':>7} {'ref ms':>6} {'calls p99':>9}  slowest 1 % of the probe's frames"
 
 
 def row(r: HourRecord) -> str:
     return (f"{r.day:>3} {r.hour:>4} {r.visitors:>8} {r.frames:>7} {r.rss_mb:>7.1f} {r.fds:>4} {r.threads:>7} "
             f"{r.p99_ms:>7.2f} {r.cpu_p99_ms:>7.2f} {r.best_p99_ms:>8.2f} {r.performing_p99_ms:>8.2f} "
-            f"{r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f} {r.reference_ms:>6.3f}  {r.slow_frames}")
+            f"{r.drift_beats:>11.2e} {r.exceptions:>4} {r.seconds:>7.1f} {r.reference_ms:>6.3f} {r.calls_p99:>9.0f}  {r.slow_frames}")
 
 
 def plot(records: list[HourRecord], path: Path, title: str) -> None:
@@ -126,14 +132,15 @@ def main() -> int:
           f"{sum(r.visitors for r in records)} visitors; "
           f"clock drift at most {max(r.drift_beats for r in records):.1e} beats")
     for what, field in (("p99", "p99_ms"), ("cpu p99", "cpu_p99_ms"), ("best p99", "best_p99_ms"),
-                        ("visitors' cpu p99", "performing_p99_ms")):
+                        ("visitors' cpu p99", "performing_p99_ms"), ("calls p99", "calls_p99")):
         hourly = [getattr(r, field) for r in records[1:] or records]
         hourly = [v for v in hourly if v == v] or [math.nan]
         steps = [abs(b - a) / a * 100 for a, b in zip(hourly, hourly[1:]) if a > 0]
         by_day = p99_by_day(records, field=field)
-        print(f"{what}: hourly {min(hourly):.2f}-{max(hourly):.2f} ms, largest hour-to-hour change "
-              f"{max(steps, default=0):.0f} %; trend (median of each day's hours): first day {by_day[0]:.2f} ms, "
-              f"last day {by_day[-1]:.2f} ms, ratio {by_day[-1] / by_day[0]:.2f}")
+        unit = "" if field == "calls_p99" else " ms"
+        print(f"{what}: hourly {min(hourly):.2f}-{max(hourly):.2f}{unit}, largest hour-to-hour change "
+              f"{max(steps, default=0):.0f} %; trend (median of each day's hours): first day {by_day[0]:.2f}{unit}, "
+              f"last day {by_day[-1]:.2f}{unit}, ratio {by_day[-1] / by_day[0]:.2f}")
     plot(records, args.plot, f"kiosk soak: {args.days:g} days x {args.hours:g} h (simulated)")
     print(f"plot: {args.plot}")
     print(summary_line(records, args.days if args.hours >= 12 or args.days > 1 else args.hours / 12))

@@ -159,7 +159,9 @@ class Kiosk:
     def _production(self, kind: str) -> Production:
         """The production for a change of state: the one built ahead (or, in a
         loop that never calls :meth:`between_frames`, one built now)."""
-        production = self._spares.pop(kind, None) or self._build(kind)
+        production = self._spares.pop(kind, None)
+        if production is None:
+            production = self._build(kind)
         if kind == "attract":
             offset = self.live.clock.now() + 0.05
             production.add_feeder(EventFeeder(self.attract_events, production.conductor.handle, offset=offset,

@@ -22,8 +22,10 @@ rate while a visitor conducts; the rest of each hour — the wait after they
 walk away, the attract loop, the waiting stage — is stepped at ``idle_fps``
 frames a simulated second (the same code with larger steps: every event of
 the attract replay is delivered, fewer frames are computed), but for the
-last minute of every hour, stepped at the full rate: its frames give the
-hour's p99 frame time, the same scene's work every hour."""
+first minute of an attract loop near every hour's end, stepped at the full
+rate: its frames give the hour's p99 frame time, the same frames every hour
+(timed ``repeats`` times, in forked copies of the kiosk, for each frame's
+least CPU time: what the frame costs, apart from the machine's moments)."""
 
 from __future__ import annotations
 
@@ -408,6 +410,9 @@ class HourRecord:
     # A fixed piece of work (Python and small numpy, like a frame's) timed after each probe
     # frame: its median CPU time says how fast the machine ran the kiosk's thread that minute.
     reference_ms: float = math.nan
+    # The probe's Python calls per frame (counted in another forked copy): the work itself, which
+    # no load on the machine can change: its p99 flat means every hour's frames do the same work.
+    calls_p99: float = math.nan
 
 
 LOOP_WAIT = 100.0       # seconds before the probe within which an attract loop starts (a loop is ~75 s)
@@ -479,7 +484,8 @@ class Season:
         reference = float(np.median(self._reference)) if best is not None and self._reference else math.nan
         return HourRecord(day, hour, len(here), kiosk.frames - frames0, rss_mb(), open_fds(), thread_count(),
                           wall, probe.take(), kiosk.exceptions - exc0, time.perf_counter() - began, cpu,
-                          _p99(best) if best is not None else math.nan, _p99(performing), slow, reference)
+                          _p99(best) if best is not None else math.nan, _p99(performing), slow, reference,
+                          _p99(self._calls) if best is not None else math.nan)
 
     def _probe(self, kiosk: HeadlessKiosk, hour_end: float, probe: "_AttractDrift") -> np.ndarray | None:
         """The first ``probe`` seconds of an attract loop starting near the
@@ -490,6 +496,7 @@ class Season:
         if not self._until_loop_starts(kiosk, hour_end - self.probe + 30.0, probe):
             return None
         runs = [self._forked_probe(kiosk) for _ in range(self.repeats - 1)]
+        self._calls = self._forked_probe(kiosk, count=True) if self.repeats > 1 else np.zeros(0)
         kiosk.clear_frame_times()
         self._reference = []
         self._probe_for(kiosk, probe, reference=self._reference)
@@ -506,17 +513,19 @@ class Season:
             probe()
         return False
 
-    def _forked_probe(self, kiosk: HeadlessKiosk, timeout: float = 300.0) -> np.ndarray:
-        """The probe's frames timed in a copy of the kiosk (:func:`os.fork`:
-        the same state, so the same frames); empty if the copy fails."""
+    def _forked_probe(self, kiosk: HeadlessKiosk, count: bool = False, timeout: float = 300.0) -> np.ndarray:
+        """The probe's frames timed (``count``: their Python calls counted) in
+        a copy of the kiosk (:func:`os.fork`: the same state, so the same
+        frames); empty if the copy fails."""
         r, w = os.pipe()
         pid = os.fork()
         if pid == 0:            # the copy: time the frames, send them, leave without cleaning up
             try:
                 os.close(r)
                 kiosk.clear_frame_times()
-                self._probe_for(kiosk, lambda: None)
-                data = np.asarray(kiosk.frame_cpu_ms, dtype=np.float64).tobytes()
+                calls: list[float] = []
+                self._probe_for(kiosk, lambda: None, calls=calls if count else None)
+                data = np.asarray(calls if count else kiosk.frame_cpu_ms, dtype=np.float64).tobytes()
                 while data:
                     data = data[os.write(w, data):]
             finally:
@@ -524,10 +533,18 @@ class Season:
         os.close(w)
         return _read_child(r, pid, timeout)
 
-    def _probe_for(self, kiosk: HeadlessKiosk, probe: Callable[[], None], reference: list | None = None) -> None:
+    def _probe_for(self, kiosk: HeadlessKiosk, probe: Callable[[], None], reference: list | None = None,
+                   calls: list | None = None) -> None:
+        import cProfile
         dt = 1.0 / self.fps
         for _ in range(int(round(self.probe * self.fps))):
+            if calls is not None:
+                profile = cProfile.Profile()
+                profile.enable()
             kiosk.step(dt, timed=True)
+            if calls is not None:
+                profile.disable()
+                calls.append(sum(entry.callcount for entry in profile.getstats()))
             probe()
             if reference is not None:
                 began = time.thread_time()

@@ -1,8 +1,8 @@
 """A kiosk frame does the same work whatever happens in it: building the
 next production, collecting the last one, writing the state file and the
 collector's own runs happen between frames, not inside the frame of a
-visitor's start, a bow or an attract restart (each cost ~15 ms against a
-frame's 2–3 ms, and decided the hour's p99)."""
+visitor's start, a bow or an attract restart (together 15–16 ms of CPU
+against a frame's 2–3 ms, in the frame a visitor sees first)."""
 
 from __future__ import annotations
 
