@@ -7,7 +7,7 @@ clients connecting and dropping — arriving at random (seeded).
     .venv/bin/python bench/soak.py                 # 7 days of 12 opening hours
     .venv/bin/python bench/soak.py --quick         # 1 day of 2 hours
     .venv/bin/python bench/soak.py --days 2 --hours 6 --visitors 3 --plot out/soak.png
-    .venv/bin/python bench/soak.py --plot docs/kiosk-soak.png     # the figure in docs/kiosk.md (21 min here)
+    .venv/bin/python bench/soak.py --plot docs/kiosk-soak.png     # the figure in docs/kiosk.md (45 min here)
 
 What is simulated, exactly (printed at the start): every opening hour has
 its visitors (Poisson arrivals, ``--visitors`` an hour), each conducting
