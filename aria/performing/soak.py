@@ -10,7 +10,9 @@ times (:func:`season_plan`):
 
 - **simulated** batons (the conducting simulator, seeded), **recorded** logs
   (``devices/logs/``), and **taps**, each visitor walking away after a while
-  (often mid-piece);
+  (often mid-piece); batons and taps beat the score's conducted beat
+  (:class:`VisitorBeat`: Mattinata's 6/8 in 2 dotted quarters) at the
+  score's tempo in it, up to 25 % faster or slower (seeded);
 - a baton on a **device** plug-in that is unplugged and plugged back in mid-
   performance, read through the real :class:`DeviceRunner` (stepped on the
   frame loop, its backoff on the virtual clock);
@@ -46,6 +48,8 @@ from pathlib import Path
 
 import numpy as np
 
+from aria.intelligence.conductor.follower import FollowerSettings
+from aria.intelligence.conductor.meter import BeatGrid
 from aria.intelligence.devices.base import Adapter, DeviceLost
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.log import read_log
@@ -106,20 +110,51 @@ def day_plan(hours: float, visitors_per_hour: float, seed: int, stay: tuple[floa
         t += length + gap
 
 
-def visitor_events(v: Visitor, source: str = "visitor") -> list[Event]:
-    """The visitor's device events, times from 0 (their arrival) to ``stay``."""
-    from aria.intelligence.conductor.simulate import Conducting, simulate
+@dataclass(frozen=True)
+class VisitorBeat:
+    """The beat a visitor conducts: ``per_bar`` beats a bar of ``quarters``
+    quarter notes each, ``bpm`` of them a minute (the score's tempo in them);
+    each visitor takes it :data:`TEMPO_SPREAD` faster or slower."""
+
+    bpm: float = 100.0
+    per_bar: int = 4
+    quarters: float = 1.0
+
+
+TEMPO_SPREAD = 0.25     # a visitor's tempo: the score's, up to this fraction faster or slower
+UNMARKED_BPM = 100.0    # quarter notes a minute of a score with no tempo mark
+
+
+def visitor_beat(settings: FollowerSettings) -> VisitorBeat:
+    """What a visitor beats for a production's follower ``settings``: its
+    grid's first conducted beat (Mattinata's 6/8: 2 dotted quarters a bar)
+    at the score's tempo in those beats (its prior); no grid, 4/4 quarters."""
+    grid = settings.grid if settings.grid is not None else BeatGrid()
+    placed = grid.place(0)
+    step = grid.step(0)
+    bpm = settings.expected_bpm if settings.expected_bpm is not None else UNMARKED_BPM / step
+    return VisitorBeat(bpm, placed[1] if placed is not None else 4, step)
+
+
+def visitor_events(v: Visitor, source: str = "visitor", beat: VisitorBeat = VisitorBeat()) -> list[Event]:
+    """The visitor's device events, times from 0 (their arrival) to ``stay``:
+    taps and simulated strokes on ``beat`` at a tempo of the visitor's own
+    (seeded); a recorded log as it was recorded."""
+    from aria.intelligence.conductor.simulate import IN_BEATS, Conducting, simulate
     rng = random.Random(v.seed)
-    if v.kind == "tap":
-        period = 60.0 / rng.uniform(70, 130)
-        return [Event(i * period, source, "tap", {}) for i in range(int(v.stay / period))]
     if v.kind == "recorded":
         logs = sorted(p for p in LOGS.glob("*.jsonl") if "baton" in p.name)
         events = [e for e in _recorded(str(rng.choice(logs))) if e.t <= v.stay]
         return [dataclasses.replace(e, source=source) for e in events]
-    bpm = rng.uniform(70, 130)
-    bars = max(1, int(v.stay / (4 * 60.0 / bpm)))
-    p = simulate(Conducting(bpm=bpm, bars=bars, rate_hz=50, rubato=0.05, rest=0.5, seed=v.seed))
+    bpm = beat.bpm * rng.uniform(1.0 - TEMPO_SPREAD, 1.0 + TEMPO_SPREAD)
+    if v.kind == "tap":
+        period = 60.0 / bpm
+        return [Event(i * period, source, "tap", {}) for i in range(int(v.stay / period))]
+    bars = max(1, int(v.stay / (beat.per_bar * 60.0 / bpm)))
+    # a bar the simulator has no pattern for (5/8 in 5) is beaten as equal strokes: its count is right
+    beats = beat.per_bar if beat.per_bar in IN_BEATS else 1
+    p = simulate(Conducting(bpm=bpm, bars=bars * beat.per_bar // beats, rate_hz=50, rubato=0.05, rest=0.5,
+                            seed=v.seed, beats=beats))
     return [Event(float(t), source, "sample", {"pos": [float(x), float(y), float(z)]})
             for t, (x, y, z) in zip(p.t, p.pos) if t <= v.stay]
 
@@ -203,6 +238,10 @@ class HeadlessKiosk:
         self.runner = self.live.hub.add(self.baton, sleep=lambda s: None)   # stepped here, not in a thread
         self.live.start_parts()
         self.live.begin()
+        # what visitors beat: the score's conducted beat under the performance's own rule (what a
+        # visitor's production follows; the attract log's may differ)
+        production = self.live.production
+        self.visitor_beat = visitor_beat(production.performance.follower_settings(production.score))
         self.frames = 0
         self.exceptions = 0
         self.last_exception = ""
@@ -285,7 +324,7 @@ class HeadlessKiosk:
         through the window's mouse/keyboard path otherwise), walks away, and
         the kiosk is stepped (at ``away_fps``, default ``fps``) until it is
         back in its attract loop."""
-        events = visitor_events(v)
+        events = visitor_events(v, beat=self.visitor_beat)
         start = self.clock.t + 1.0 / fps
         if v.kind == "device":
             self.baton.feed(events, start)
