@@ -16,6 +16,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from aria.actions.compositor import Compositor, GroupState, Overrides
+from aria.intelligence.conductor.meter import BeatGrid
+from aria.intelligence.conductor.status import conducted_place, tempo_mark
 
 
 # -- groups and actions -------------------------------------------------------
@@ -120,26 +122,36 @@ class Clock(Protocol):
 
 @dataclass(frozen=True)
 class Tempo:
-    bpm: float
-    beat: float          # beats since the start (the clock's position)
+    bpm: float           # conducted beats a minute (``unit`` quarter notes each)
+    beat: float          # the clock's position, quarter notes since the start
     bar: int             # 1-based
-    beat_in_bar: int     # 1-based
-    phase: float         # 0..1 within the beat: the pulse the console shows
+    beat_in_bar: int     # 1-based, in conducted beats (Mattinata's 6/8: 1 or 2)
+    phase: float         # 0..1 within the conducted beat: the pulse the console shows
+    unit: float = 1.0    # one conducted beat in quarter notes (1.5: a dotted quarter)
 
     def text(self) -> str:
-        return f"{self.bpm:5.1f} BPM   bar {self.bar}  beat {self.beat_in_bar}"
+        # the conductor's HUD's metronome mark, in words: ImGui's font has no note signs
+        return f"{tempo_mark(self.bpm, self.unit, words=True)}   bar {self.bar}:{self.beat_in_bar}"
 
 
 def tempo_readout(clock: Clock, t: float, beats_per_bar: int | None = None,
-                  position: Callable[[float], tuple[int, int]] | None = None) -> Tempo:
-    """Tempo and position from a musical clock at time ``t``: ``position``
-    (beat → the score's bar and beat of the bar) when given, else bars of
-    the clock's meter (``beats_per_bar``, else 4)."""
-    per_bar = int(beats_per_bar or getattr(clock, "beats_per_bar", 4) or 4)
+                  position: Callable[[float], tuple[int, int]] | None = None,
+                  grid: BeatGrid | None = None) -> Tempo:
+    """Tempo and position from a musical clock at time ``t``, in the beats
+    of ``grid`` (the follower's conducted beats, as the conductor's HUD
+    counts them; None: quarter notes): the bar is ``position``'s (beat →
+    the score's bar and beat of the bar) when given, else the grid's bars
+    (a bar of one meter throughout), else bars of the clock's meter
+    (``beats_per_bar``, else 4)."""
     beat = float(clock.beat_at(t))
-    whole = math.floor(beat + 1e-9)
+    grid = grid if grid is not None else BeatGrid()
+    count = grid.count(beat)
+    whole = math.floor(count + 1e-9)
+    place, unit = conducted_place(grid, beat)
+    placed = grid.place(whole)
+    per_bar = placed[1] if placed is not None else int(beats_per_bar or getattr(clock, "beats_per_bar", 4) or 4)
     bar, in_bar = position(beat) if position is not None else (whole // per_bar + 1, whole % per_bar + 1)
-    return Tempo(float(clock.bpm_at(t)), beat, bar, in_bar, beat - whole)
+    return Tempo(float(clock.bpm_at(t)) / unit, beat, bar, in_bar if place is None else place, count - whole, unit)
 
 
 @dataclass(frozen=True)

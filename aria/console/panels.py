@@ -28,6 +28,7 @@ from aria.actions.compositing import BLEND_MODES
 from aria.console import logic
 from aria.console.camera_preview import camera_previews, draw_preview
 from aria.console.overlay import ImGuiLayer
+from aria.intelligence.conductor.meter import BeatGrid
 from aria.show import ClipCatalogue
 
 DRAG_TYPE = "ARIA_GROUP"
@@ -47,15 +48,20 @@ class OperatorConsole:
     list of device runners / objects with ``name`` and ``state``."""
 
     def __init__(self, show: Any, clock: logic.Clock | None = None, devices: Iterable[Any] | None = None,
-                 beats_per_bar: int | None = None, position: Callable[[float], tuple[int, int]] | None = None):
+                 beats_per_bar: int | None = None, position: Callable[[float], tuple[int, int]] | None = None,
+                 grid: Callable[[], BeatGrid] | None = None):
         """``position``: beat → the score's (bar, beat of the bar), so the
-        console counts bars as the score and the conductor's HUD do."""
+        console counts bars as the score and the conductor's HUD do;
+        ``grid``: the follower's conducted beats now (its grid changes when a
+        machine's clock conducts), so the tempo is in the beats the HUD shows."""
         self.show = show
         self.compositor = show.compositor
         self.clock = clock
         self.devices = devices
         self.beats_per_bar = beats_per_bar
         self.position = position
+        self.grid = grid
+        self.tempo: logic.Tempo | None = None      # the tempo readout last shown
         self.meter = logic.PerformanceMeter()
         self.open_panels: dict[str, bool] = {}
         self.time_scales: dict[str, float] = {}
@@ -138,7 +144,9 @@ class OperatorConsole:
         if self.clock is None:
             imgui.text_disabled("no musical clock")
             return
-        tempo = logic.tempo_readout(self.clock, self.frame_time(), self.beats_per_bar, self.position)
+        tempo = logic.tempo_readout(self.clock, self.frame_time(), self.beats_per_bar, self.position,
+                                    self.grid() if self.grid is not None else None)
+        self.tempo = tempo
         imgui.text(tempo.text())
         # a pulse that empties over each beat, in quarter steps: the beat is
         # felt, not read, and the panel's pixels change only four times a beat
@@ -293,9 +301,10 @@ class ConsoleOverlay(ImGuiLayer):
 
     def __init__(self, ctx: moderngl.Context, show: Any, clock: logic.Clock | None = None,
                  devices: Iterable[Any] | None = None, visible: bool = True, open_actors: Iterable[str] = (),
-                 position: Callable[[float], tuple[int, int]] | None = None):
+                 position: Callable[[float], tuple[int, int]] | None = None,
+                 grid: Callable[[], BeatGrid] | None = None):
         super().__init__(ctx, visible)
-        self.console = OperatorConsole(show, clock, devices, position=position)
+        self.console = OperatorConsole(show, clock, devices, position=position, grid=grid)
         for name in open_actors:
             self.console.open_panels[name] = True
 

@@ -24,7 +24,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from aria.intelligence.conductor.meter import BeatRule
+from aria.intelligence.conductor.meter import BeatGrid, BeatRule
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.conductor.status import (BatonTrace, ConductingStatus, conducted_place, conducting_status,
                                                 source_words)
@@ -203,7 +203,7 @@ class LiveShow:
         if self.overlay is not None:
             from aria.console.panels import OperatorConsole
             self.overlay.console = OperatorConsole(production.show, production.clock, self.inputs,
-                                                   position=production.position)
+                                                   position=production.position, grid=self.conducted_grid)
         for hook in self.on_production:      # the accompaniment's output, the voices, IFP
             hook(production)
 
@@ -275,6 +275,10 @@ class LiveShow:
         bind_pointer(self.window.window, self.clock.now, self.mouse.press, self.mouse.release, self.mouse.motion,
                      self.mouse.key)
 
+    def conducted_grid(self) -> BeatGrid:
+        """The beats the follower on stage counts now (the console's tempo is in them, as the HUD's)."""
+        return self.production.conductor.follower.grid
+
     def _console(self) -> None:
         try:
             from aria.console.attach import attach_console
@@ -285,7 +289,7 @@ class LiveShow:
         p = self.production
         visible = False
         self.overlay = ConsoleOverlay(self.window.ctx, p.show, clock=p.clock, devices=self.inputs,
-                                      visible=visible, position=p.position)
+                                      visible=visible, position=p.position, grid=self.conducted_grid)
         if self.options.kiosk:
             self.overlay.toggle_key = None      # only the typed sequence shows it
         attach_console(self.window, self.overlay)

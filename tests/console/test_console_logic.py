@@ -128,7 +128,33 @@ def test_tempo_readout_from_the_musical_clock():
     assert (tempo.bar, tempo.beat_in_bar) == (2, 1) and tempo.phase == pytest.approx(0.5)
     assert logic.tempo_readout(clock, 2.25, beats_per_bar=3).bar == 2
     assert logic.tempo_readout(clock, 2.25, beats_per_bar=3).beat_in_bar == 2
-    assert "120.0 BPM" in tempo.text()
+    assert tempo.unit == 1.0 and tempo.text() == "quarter = 120.0   bar 2:1"
+
+
+def test_tempo_readout_counts_the_conducted_beats_as_the_hud_does():
+    """Mattinata's 6/8 in 2: the tempo in dotted quarters a minute, the bar's
+    beats 1 and 2 (not the printed eighths 1-6 nor quarters 1-4), with the
+    note value, and the pulse over the dotted quarter."""
+    from aria.intelligence.conductor.meter import meter_grid
+    from aria.intelligence.conductor.status import ConductingStatus, conducted_place
+    from aria.performing.production import Production
+    clock = MusicalClock()
+    clock.start(0.0, 0.75)                      # 80 quarters a minute: 53.3 dotted quarters
+    grid = meter_grid(6, 8, 80.0)
+    tempo = logic.tempo_readout(clock, 7.5 * 0.75, grid=grid)       # quarter 7.5: conducted beat 5
+    assert tempo.bpm == pytest.approx(80 / 1.5) and tempo.unit == 1.5
+    assert (tempo.bar, tempo.beat_in_bar) == (3, 2) and tempo.phase == pytest.approx(0.0)
+    assert logic.tempo_readout(clock, 8.25 * 0.75, grid=grid).phase == pytest.approx(0.5)
+    assert tempo.text() == "dotted quarter = 53.3   bar 3:2"
+    # the score's own bars and grid, as the live show hands them: the HUD's words, bar for bar
+    p = Production("mattinata")
+    grid = p.performance.beat_grid(p.score)
+    for quarters in (0.0, 1.6, 4.0, 20.0, 31.0):
+        tempo = logic.tempo_readout(clock, quarters * 0.75, position=p.position, grid=grid)
+        place, unit = conducted_place(grid, quarters)
+        hud = ConductingStatus("following", 80 / unit, p.position(quarters)[0], place, "mouse", 0.0, unit=unit)
+        assert tempo.beat_in_bar in (1, 2) and tempo.unit == unit == 1.5, quarters
+        assert hud.lines()[1].split("=")[1] == tempo.text().split("=")[1], quarters
 
 
 class Flaky(Adapter):

@@ -215,3 +215,32 @@ def test_after_the_test_engine_a_closed_pipe_is_an_error_not_a_crash(stage, tmp_
         for _ in range(64):
             child.stdin.write(b"\0" * 65536)
             child.stdin.flush()
+
+
+def test_the_tempo_panel_counts_the_conducted_beats(giggio, valquiria):
+    """Given the follower's grid (Mattinata's 6/8 in 2), the console's tempo
+    is in dotted quarters a minute and its bar:beat in those beats, as the
+    conductor's HUD shows them; without one, quarter notes as before."""
+    from aria.clock import MusicalClock
+    from aria.intelligence.conductor.meter import meter_grid
+    clock = MusicalClock()
+    clock.start(0.0, 0.75)                       # 80 quarters a minute
+    grid = meter_grid(6, 8, 80.0)
+    stage = Stage([giggio, valquiria])
+    stage.t = 7.5 * 0.75 - 1 / 30                # the frame at quarter 7.5: conducted beat 5, bar 3 beat 2
+    stage.console = OperatorConsole(stage.show, clock, grid=lambda: grid)
+    plain = OperatorConsole(Show([giggio], seed=7), clock)
+    seen = {}
+
+    def gui() -> None:
+        stage.gui()
+        plain.build(stage.t)
+
+    def test(ctx):
+        ctx.yield_(1)
+        seen["tempo"], seen["plain"] = stage.console.tempo, plain.tempo
+
+    drive(gui, test)
+    assert seen["tempo"].text().startswith("dotted quarter = 53.3   bar "), seen["tempo"]
+    assert seen["tempo"].beat_in_bar in (1, 2) and seen["tempo"].unit == 1.5
+    assert seen["plain"].text().startswith("quarter = 80.0   bar "), seen["plain"]

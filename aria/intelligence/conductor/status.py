@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from aria.intelligence.conductor.follower import Beat
-from aria.intelligence.conductor.meter import BeatGrid
+from aria.intelligence.conductor.meter import BeatGrid, note_value_of
 from aria.intelligence.devices.events import Event
 
 TRACE_SECONDS = 2.5      # how much of the baton's path the HUD shows
@@ -68,14 +68,23 @@ class ConductingStatus:
     unit: float = 1.0        # one conducted beat in quarter notes: ``bpm`` counts these, ``beat`` too
 
     def lines(self) -> list[str]:
-        tempo = f"{self.bpm:5.1f}" if self.bpm > 0 else "  ---"
-        sign = next((s for q, s in BEAT_SIGNS.items() if abs(q - self.unit) < 1e-6), None)
-        # a metronome mark (dotted quarter = 53); a beat no note value is (5 in a 4/4 bar): beats a minute
-        tempo = f"{sign} = {tempo.strip()}" if sign is not None else f"{tempo} bpm"
-        lines = [f"{self.state}  {self.source}", f"{tempo}   bar {self.bar}:{self.beat}"]
+        lines = [f"{self.state}  {self.source}", f"{tempo_mark(self.bpm, self.unit)}   bar {self.bar}:{self.beat}"]
         if self.hint:
             lines.append(self.hint)
         return lines
+
+
+def tempo_mark(bpm: float, unit: float, words: bool = False) -> str:
+    """``bpm`` beats of ``unit`` quarter notes a minute as a metronome mark
+    (``♩. = 53.3``; ``words``: ``dotted quarter = 53.3``, for a font without
+    the note signs); a beat no note value is (5 in a 4/4 bar): ``53.3 bpm``."""
+    tempo = f"{bpm:5.1f}" if bpm > 0 else "  ---"
+    if words:
+        name = note_value_of(unit)
+        sign = None if name is None else name.replace("-", " ")
+    else:
+        sign = next((s for q, s in BEAT_SIGNS.items() if abs(q - unit) < 1e-6), None)
+    return f"{sign} = {tempo.strip()}" if sign is not None else f"{tempo} bpm"
 
 
 def source_words(source: str | None, default: str) -> str:
