@@ -91,7 +91,9 @@ class Kiosk:
         a = attract.header.get("anticipation")
         self.attract_anticipation = float(a) if isinstance(a, (int, float)) else None
         # the beat the log's conductor beat (its header; "score": the performance's own)
-        rule, _ = recording_rule(str(log_path), attract.header)
+        rule, note = recording_rule(str(log_path), attract.header)
+        if note:        # at start-up, as ``aria perform`` says of a log it replays: how this one is followed
+            live.say(f"kiosk: {self.attract_name} ({note})")
         self.attract_rule = rule if rule is not None else live.production.performance.beat_rule
         self.idle = live.options.idle
         self.state = "waiting"
