@@ -49,7 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from aria.intelligence.conductor.follower import FollowerSettings
-from aria.intelligence.conductor.meter import BeatGrid
+from aria.intelligence.conductor.meter import NOTE_VALUES, BeatGrid, recorded_rule
 from aria.intelligence.devices.base import Adapter, DeviceLost
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.log import read_log
@@ -144,8 +144,12 @@ def visitor_events(v: Visitor, source: str = "visitor", beat: VisitorBeat = Visi
     rng = random.Random(v.seed)
     if v.kind == "recorded":
         logs = sorted(p for p in LOGS.glob("*.jsonl") if "baton" in p.name)
-        events = [e for e in _recorded(str(rng.choice(logs))) if e.t <= v.stay]
-        return [dataclasses.replace(e, source=source) for e in events]
+        recorded, unit = _recorded(str(rng.choice(logs)))
+        # a log beaten in another note value (the bundled one: quarters) is played
+        # slower or faster, so that each of its ictuses is one of this score's beats
+        stretch = beat.quarters / unit if unit else 1.0
+        events = [dataclasses.replace(e, t=e.t * stretch, source=source) for e in recorded]
+        return [e for e in events if e.t <= v.stay]
     bpm = beat.bpm * rng.uniform(1.0 - TEMPO_SPREAD, 1.0 + TEMPO_SPREAD)
     if v.kind == "tap":
         period = 60.0 / bpm
@@ -160,8 +164,13 @@ def visitor_events(v: Visitor, source: str = "visitor", beat: VisitorBeat = Visi
 
 
 @functools.lru_cache(maxsize=8)
-def _recorded(path: str) -> tuple[Event, ...]:
-    return tuple(shifted_to_zero(read_log(path).events))
+def _recorded(path: str) -> tuple[tuple[Event, ...], float | None]:
+    """A log's events from 0, and the note value (quarter notes) its
+    conductor beat, when its header names one."""
+    log = read_log(path)
+    rule = recorded_rule(log.header)
+    unit = NOTE_VALUES[rule.beat] if rule is not None and rule.beat is not None else None
+    return tuple(shifted_to_zero(log.events)), unit
 
 
 class ScriptedBaton(Adapter):

@@ -60,3 +60,28 @@ def test_the_headless_kiosk_gives_its_visitors_the_scores_beat():
         assert abs(kiosk.visitor_beat.bpm - 53.333) < 1e-2
     finally:
         kiosk.close()
+
+
+def test_a_recorded_visitor_beaten_in_quarters_is_played_at_the_scores_beat():
+    """The bundled log's conductor beat quarters at about 92 a minute (its
+    header says so); as a visitor to Mattinata (in 2 dotted quarters) it is
+    played 1.5 times slower, so the follower hears about 61 beats a minute,
+    inside its prior, not 92 dotted quarters (1.7 times the score's 53)."""
+    settings = Production("mattinata").settings
+    beat = visitor_beat(settings)
+    stay = 60.0
+    plain = visitor_events(Visitor(0.0, "recorded", stay, seed=1), beat=VisitorBeat(100.0, 4, 1.0))
+    stretched = visitor_events(Visitor(0.0, "recorded", stay, seed=1), beat=beat)
+    assert plain and stretched
+    assert abs(stretched[-1].t - 1.5 * [e for e in plain if e.t <= stay / 1.5][-1].t) < 1e-9
+    tempi = []
+    for events in (plain, stretched):
+        conductor = Conductor(settings)
+        for e in events:
+            conductor.handle(e)
+        ictuses = [b.ictus for b in conductor.beats]
+        assert len(ictuses) > 10
+        tempi.append(float(np.median(60.0 / np.diff(ictuses))))     # ictuses a minute
+    low, high = prior_range(settings.bpm_range, settings.expected_bpm)
+    assert low < tempi[1] < high and abs(tempi[1] - beat.bpm) / beat.bpm < 0.25, tempi
+    assert tempi[0] > beat.bpm * 1.4, tempi        # unstretched: far above the score's tempo
