@@ -258,3 +258,28 @@ def test_a_live_show_follows_in_two_and_its_recording_says_so(tmp_path, aria_cac
     again = conducted_clock([e for e in log.events], Production(None, beat_rule=baton.beat_rule).settings)
     # the same history up to the show's close (which stops its clock)
     assert [again.beat_at(t) for t in perf.sound_beats[:10]] == [played.beat_at(t) for t in perf.sound_beats[:10]]
+
+
+def test_a_full_first_bar_that_its_beats_do_not_divide_is_no_pickup():
+    """A first bar as long as its meter is a whole bar, however the rule
+    beats it: a 5/8 (or 3/8) score replayed from a log that counted quarter
+    notes, ``[conductor] beat = "quarter"``, 4/4 beaten in dotted quarters.
+    It was taken for a pickup (shorter than its beats), its beats counted back
+    from bar 2: the downbeat of bar 1 was gone and every beat of the bar half a
+    quarter late."""
+    five = beat_grid([(0.0, 2.5, 5, 8, 90.0), (2.5, 2.5, 5, 8, 90.0)], QUARTERS)
+    assert five.positions == (0.0, 1.0, 2.0, 2.5, 3.5, 4.5, 5.0)
+    assert [five.place(i) for i in range(6)] == [(0, 3), (1, 3), (2, 3), (0, 3), (1, 3), (2, 3)]
+    three = beat_grid([(0.0, 1.5, 3, 8, 90.0), (1.5, 1.5, 3, 8, 90.0)], QUARTERS)
+    assert three.positions[:3] == (0.0, 1.0, 1.5) and three.place(0) == (0, 2)
+    dotted = beat_grid([(0.0, 4.0, 4, 4, 90.0), (4.0, 4.0, 4, 4, 90.0)], BeatRule(beat="dotted-quarter"))
+    assert dotted.positions[:4] == (0.0, 1.5, 3.0, 4.0)
+    # a real pickup still counts back from the downbeat: an eighth before a 5/8 bar in quarters has none
+    pickup = beat_grid([(0.0, 0.5, 5, 8, 90.0), (0.5, 2.5, 5, 8, 90.0)], QUARTERS)
+    assert pickup.positions[0] == 0.5 and pickup.place(0) == (0, 3)
+    # taps at 60 on the 5/8 score in quarters: the first tap is bar 1's downbeat
+    c = Conductor(FollowerSettings(anticipation=0.0, grid=five, initial_bpm=60.0))
+    times = [1.0 + k for k in range(6)]
+    for e in taps(times):
+        c.handle(e)
+    assert [b.position for b in c.beats] == [0.0, 1.0, 2.0, 2.5, 3.5, 4.5]

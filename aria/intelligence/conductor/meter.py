@@ -202,7 +202,8 @@ def beat_grid(bars: Iterable[tuple[float, float, int, int, float | None]],
         unit = conducted_beat(numerator, denominator, bpm, rule)
         step = unit.quarters
         end = start + length
-        if k == 0 and length < unit.per_bar * step - EPS:
+        # a pickup is shorter than its meter (not than its beats: a 5/8 in quarters is 3 beats of 2.5)
+        if k == 0 and length < numerator * 4.0 / denominator - EPS:
             count = math.floor(length / step + EPS)
             where = [(end - j * step, unit.per_bar - j) for j in range(count, 0, -1)]
         else:
