@@ -7,6 +7,7 @@ quarter-note mark, the prior in those beats."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import subprocess
 import sys
 
@@ -15,6 +16,7 @@ import pytest
 from aria.commands import beats as beats_command
 from aria.commands.beats import _score_meter, _told_the_score
 from aria.intelligence.conductor.follower import FollowerSettings
+from aria.intelligence.conductor.meter import BeatRule
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.conductor.simulate import Conducting, simulate
 from aria.intelligence.devices.events import Event
@@ -118,3 +120,25 @@ def test_a_meter_alone_is_a_grid_that_goes_on():
     assert grid.positions == (0.0, 1.5, 3.0) and grid.beat(21) == 31.5 and grid.place(21) == (1, 2)
     assert grid.count(30.0) == 20.0 and meter_grid(6, 8, 50.0).place(13) == (1, 6)
     assert (note_value_of(1.5), note_value_of(0.5), note_value_of(0.8)) == ("dotted-quarter", "eighth", None)
+
+
+def test_a_meter_whose_beats_differ_goes_on_bar_by_bar():
+    """``aria beats --meter 5/8 --beat quarter``: each bar two quarters and
+    an eighth, every bar (and 4/4 in dotted quarters: 1.5, 1.5, 1). Past the
+    one bar the grid holds, its beats went on at the last one's length: bar
+    2 in eighths, the clock half a quarter an ictus behind from then on."""
+    from aria.intelligence.conductor.meter import meter_grid
+    settings, line = told("--meter", "5/8", "--beat", "quarter")
+    assert line.startswith("5/8 in 3")
+    conductor = Conductor(dataclasses.replace(settings, anticipation=0.0, initial_bpm=60.0))
+    for k in range(9):
+        conductor.handle(Event(1.0 + k, "key", "tap"))
+    assert [b.position for b in conductor.beats] == [0.0, 1.0, 2.0, 2.5, 3.5, 4.5, 5.0, 6.0, 7.0]
+    grid = settings.grid
+    assert [grid.step(i) for i in range(-3, 6)] == [1.0, 1.0, 0.5, 1.0, 1.0, 0.5, 1.0, 1.0, 0.5]
+    assert grid.beat(-1) == -0.5 and grid.count(-0.5) == -1.0 and grid.count(4.0) == 4.5
+    assert [grid.place(i) for i in (2, 3, 7)] == [(2, 3), (0, 3), (1, 3)]
+    dotted = meter_grid(4, 4, None, BeatRule(beat="dotted-quarter"))
+    assert [dotted.beat(i) for i in range(7)] == [0.0, 1.5, 3.0, 4.0, 5.5, 7.0, 8.0]
+    # an even meter goes on as before, and its grid is the same as it was
+    assert meter_grid(6, 8, 80.0).beat(21) == 31.5 and meter_grid(6, 8, 80.0).count(-3.0) == -2.0

@@ -28,6 +28,7 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Iterable, Mapping
+import dataclasses
 from dataclasses import dataclass
 
 from aria.intelligence.conductor.pattern import MOST_BEATS
@@ -126,37 +127,55 @@ class BeatGrid:
     bar), ``places[i]`` its place in its bar (0 the downbeat) of
     ``bar_beats[i]`` beats. Fractions of a beat are on the line between two;
     before the first and after the last the beats go on at the nearest
-    beat's length. An empty grid is a beat per quarter note from 0 with no
+    beat's length (with ``repeats``, the one bar it holds goes on bar by
+    bar). An empty grid is a beat per quarter note from 0 with no
     bars (what a follower told no score counts)."""
 
     positions: tuple[float, ...] = ()
     places: tuple[int, ...] = ()
     bar_beats: tuple[int, ...] = ()
+    repeats: bool = False   # the grid is one bar that goes on both ways, bar by bar (a meter without a score)
 
     def _interval(self, u: float) -> int:
         return min(max(math.floor(u), 0), len(self.positions) - 2)
+
+    def _cycle(self, u: float) -> tuple[int, float]:
+        """(bars before, beat in its bar) of beat ``u`` of a repeating grid."""
+        n = len(self.positions) - 1
+        k = math.floor(u / n)
+        return k, u - k * n
 
     def beat(self, u: float) -> float:
         """The clock position (quarter notes) of conducted beat ``u``."""
         p = self.positions
         if len(p) < 2:
             return float(u)
+        bars = 0
+        if self.repeats:
+            bars, u = self._cycle(u)
         i = self._interval(u)
-        return p[i] + (u - i) * (p[i + 1] - p[i])
+        return bars * (p[-1] - p[0]) + p[i] + (u - i) * (p[i + 1] - p[i])
 
     def count(self, q: float) -> float:
         """Conducted beats at clock position ``q`` (the inverse of :meth:`beat`)."""
         p = self.positions
         if len(p) < 2:
             return float(q)
+        before = 0
+        if self.repeats:
+            bar = p[-1] - p[0]
+            bars = math.floor((q - p[0]) / bar)
+            before, q = bars * (len(p) - 1), q - bars * bar
         i = min(max(bisect.bisect_right(p, q) - 1, 0), len(p) - 2)
-        return i + (q - p[i]) / (p[i + 1] - p[i])
+        return before + i + (q - p[i]) / (p[i + 1] - p[i])
 
     def step(self, u: float) -> float:
         """Quarter notes in conducted beat ``u``."""
         p = self.positions
         if len(p) < 2:
             return 1.0
+        if self.repeats:
+            u = self._cycle(u)[1]
         i = self._interval(u)
         return p[i + 1] - p[i]
 
@@ -238,10 +257,12 @@ def parse_meter(text: str) -> tuple[int, int]:
 def meter_grid(numerator: int, denominator: int, bpm: float | None = None,
                rule: BeatRule = BeatRule()) -> BeatGrid:
     """The beats of a piece in one meter throughout, from 0 (a grid of one
-    bar: past its end the beats and their places go on alike), at ``bpm``
+    bar that repeats: past its end the bars, their beats and places go on alike), at ``bpm``
     quarter notes a minute (None: unknown), under ``rule`` — what a
     follower that knows a meter but no score counts."""
-    return beat_grid([(0.0, numerator * 4.0 / denominator, numerator, denominator, bpm)], rule)
+    bar = beat_grid([(0.0, numerator * 4.0 / denominator, numerator, denominator, bpm)], rule)
+    # bar by bar both ways: a beat shorter than the rest (5/8 in quarters) comes in every bar
+    return dataclasses.replace(bar, repeats=True)
 
 
 def note_value_of(quarters: float) -> str | None:
