@@ -67,3 +67,25 @@ def test_the_render_asks_llvmpipe_for_one_thread_unless_told(monkeypatch):
     monkeypatch.setenv("LP_NUM_THREADS", "4")
     claim_rasteriser_threads(1)
     assert os.environ["LP_NUM_THREADS"] == "4", "the user's setting stands"
+
+
+def test_a_render_leaves_the_environment_as_it_found_it(monkeypatch, tmp_path):
+    """The one-thread claim is the render's own: after it (done, or failed
+    on a missing log) the process's environment, and every program it
+    starts later (a test's ``aria perform``, another render told
+    ``rasteriser_threads=None``), is as before; it kept LP_NUM_THREADS=1."""
+    from aria.errors import FileError
+    from aria.performing.render import RenderOptions, render
+    monkeypatch.delenv("LP_NUM_THREADS", raising=False)
+    with pytest.raises(FileError):
+        render(None, tmp_path / "a.mp4", RenderOptions(baton=f"log:{tmp_path / 'missing.jsonl'}"))
+    assert "LP_NUM_THREADS" not in os.environ
+    seen = []
+    result = render(None, tmp_path / "b.mp4", RenderOptions(size=(64, 36), seconds=0.2, audio=False),
+                    progress=lambda i, n: seen.append(os.environ.get("LP_NUM_THREADS")))
+    assert result.frames == 6 and seen[0] == "1", "the claim stands while the render draws"
+    assert "LP_NUM_THREADS" not in os.environ
+    monkeypatch.setenv("LP_NUM_THREADS", "3")
+    with pytest.raises(FileError):
+        render(None, tmp_path / "c.mp4", RenderOptions(baton=f"log:{tmp_path / 'missing.jsonl'}"))
+    assert os.environ["LP_NUM_THREADS"] == "3"

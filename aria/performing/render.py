@@ -203,11 +203,25 @@ def duration(production: Production, clock, events) -> float:
 
 def render(score: str | Path | None, output: str | Path, options: RenderOptions = RenderOptions(),
            progress: Callable[[int, int], None] | None = None, stream=None) -> RenderResult:
-    """Render ``score`` (the default performance when None) to ``output``."""
+    """Render ``score`` (the default performance when None) to ``output``.
+    The rasteriser's thread count is claimed for the render only: the
+    environment is as it was afterwards (programs started later, a test's)."""
+    before = os.environ.get("LP_NUM_THREADS")
+    claim_rasteriser_threads(options.rasteriser_threads)
+    try:
+        return _render(score, output, options, progress, stream)
+    finally:
+        if before is None:
+            os.environ.pop("LP_NUM_THREADS", None)
+        else:
+            os.environ["LP_NUM_THREADS"] = before
+
+
+def _render(score: str | Path | None, output: str | Path, options: RenderOptions,
+            progress: Callable[[int, int], None] | None, stream) -> RenderResult:
     from aria.stage.offscreen import OffscreenStage
 
     began = time.perf_counter()
-    claim_rasteriser_threads(options.rasteriser_threads)
     events, header = open_recording(options.baton)
     anticipation = header.get("anticipation") if isinstance(header.get("anticipation"), (int, float)) else None
     beat_rule, _ = recording_rule(options.baton, header)     # what the recorded conductor beat
