@@ -10,7 +10,7 @@ import time
 
 from aria.commands.arguments import FINITE, SECONDS, bounded, same_file, writable_file
 from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
-from aria.intelligence.conductor.meter import NOTE_VALUES, BeatRule, meter_grid, note_value_of, parse_meter
+from aria.intelligence.conductor.meter import NOTE_VALUES, QUARTERS, BeatRule, meter_grid, note_value_of, parse_meter
 from aria.intelligence.conductor.pattern import MOST_BEATS
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
@@ -101,9 +101,8 @@ def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> tup
     the line that says how it is counted ("" without a meter). A ValueError
     is a usage error."""
     meter, tempo = _score_meter(args.accompany) if args.accompany else (None, None)
-    bare = False
     if args.meter is not None:
-        *meter, bare = args.meter
+        meter = args.meter[:2]
     tempo = args.tempo if args.tempo is not None else tempo
     if meter is None:
         if args.beat is not None or args.beats_per_bar is not None:
@@ -111,9 +110,7 @@ def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> tup
                              "signature)")
         return (settings if tempo is None else dataclasses.replace(settings, expected_bpm=tempo)), ""
     numerator, denominator = meter
-    per_bar = args.beats_per_bar if args.beats_per_bar is not None else (numerator if bare and args.beat is None
-                                                                         else None)
-    grid = meter_grid(numerator, denominator, tempo, BeatRule(beat=args.beat, beats_per_bar=per_bar))
+    grid = meter_grid(numerator, denominator, tempo, _beat_rule(args))
     # the meter is the grid's bars now (a profile's meter was a number of beats, without a score)
     settings = dataclasses.replace(settings, grid=grid, meter=None)
     if tempo is not None:
@@ -125,6 +122,22 @@ def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> tup
         each = f"{'an' if unit[0] in 'aeiou' else 'a'} {unit.replace('-', ' ')}"
     return settings, (f"{numerator}/{denominator} in {grid.bar_beats[0]}, each beat {each} "
                       "(the tempo column counts them a minute)")
+
+
+def _beat_rule(args: argparse.Namespace) -> BeatRule:
+    """The rule a meter is conducted by: ``--beat``, ``--beats-per-bar``, a
+    bare ``--meter N`` (N beats a bar), else the meter's own."""
+    bare = args.meter is not None and args.meter[2]
+    per_bar = args.beats_per_bar if args.beats_per_bar is not None else (args.meter[0] if bare and args.beat is None
+                                                                         else None)
+    return BeatRule(beat=args.beat, beats_per_bar=per_bar)
+
+
+def _recorded_beat(settings: FollowerSettings, args: argparse.Namespace) -> dict:
+    """What a ``--record`` log's header says it was followed in (as ``aria
+    perform``'s does): with a meter its rule, without one a quarter note an
+    ictus. A header naming none is a log from before the meter was counted."""
+    return (_beat_rule(args) if settings.grid is not None else QUARTERS).header()
 
 
 def _usage_error(args: argparse.Namespace) -> str | None:
@@ -209,7 +222,8 @@ def run(args: argparse.Namespace) -> int:
     writer = None
     if args.record:
         try:
-            writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats"})
+            writer = LogWriter(args.record, {"source": args.baton, "recorded_by": "aria beats",
+                                             **_recorded_beat(settings, args)})
         except OSError as exc:
             print(f"aria beats: cannot write {args.record}: {exc.strerror or exc}", file=sys.stderr)
             return 1

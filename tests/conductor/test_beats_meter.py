@@ -142,3 +142,26 @@ def test_a_meter_whose_beats_differ_goes_on_bar_by_bar():
     assert [dotted.beat(i) for i in range(7)] == [0.0, 1.5, 3.0, 4.0, 5.5, 7.0, 8.0]
     # an even meter goes on as before, and its grid is the same as it was
     assert meter_grid(6, 8, 80.0).beat(21) == 31.5 and meter_grid(6, 8, 80.0).count(-3.0) == -2.0
+
+
+def test_a_recording_says_the_beat_it_was_followed_in(tmp_path, capsys):
+    """``aria beats --record``: the log's header names its beat, as ``aria
+    perform``'s does, so a show or a render replays it so. It named none,
+    which is what a log made before the score's meter was counted says:
+    a take conducted in 6/8 in 2 was replayed one ictus a quarter note,
+    Mattinata at two thirds of its tempo."""
+    from aria.intelligence.conductor.meter import QUARTERS
+    from aria.intelligence.devices.log import read_log
+    from aria.performing.baton import recording_rule
+    parser = argparse.ArgumentParser()
+    beats_command.add_arguments(parser)
+    log = f"log:{PROJECT / 'devices/logs/baton-default.jsonl'}"
+    expected = {"in-two.jsonl": (["--meter", "6/8"], None), "in-six.jsonl": (["--meter", "6/8", "--beat", "eighth"],
+                                                                             BeatRule(beat="eighth")),
+                "bars.jsonl": (["--meter", "3"], BeatRule(beats_per_bar=3)), "plain.jsonl": ([], QUARTERS)}
+    for name, (flags, rule) in expected.items():
+        args = parser.parse_args(["--baton", log, *flags, "--record", str(tmp_path / name), "--json"])
+        assert beats_command.run(args) == 0
+        recorded = f"log:{tmp_path / name}"
+        assert recording_rule(recorded, read_log(tmp_path / name).header) == (rule, ""), name
+    capsys.readouterr()
