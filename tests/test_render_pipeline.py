@@ -89,3 +89,20 @@ def test_a_render_leaves_the_environment_as_it_found_it(monkeypatch, tmp_path):
     with pytest.raises(FileError):
         render(None, tmp_path / "c.mp4", RenderOptions(baton=f"log:{tmp_path / 'missing.jsonl'}"))
     assert os.environ["LP_NUM_THREADS"] == "3"
+
+
+def test_an_aborted_writer_lets_its_thread_and_pipe_go(tmp_path):
+    """An interrupted render aborts its writer while frames wait in the
+    queue (ffmpeg behind): the writer's thread ends and the pipe is closed.
+    The end-of-frames mark was dropped when the queue was full, so the
+    thread, once it had drained the queue, waited for ever (1 abort in 3
+    here), holding the pipe and the frame buffers."""
+    import signal
+    for round_ in range(8):
+        video = MuxedVideoWriter(tmp_path / f"d{round_}.mp4", (1920, 1080), fps=30, pixels="rgb0")
+        os.kill(video._proc.pid, signal.SIGSTOP)          # ffmpeg stops reading: the queue fills
+        for _ in range(4):                                  # one in the pipe, three queued
+            video.write(video.frame_buffer(), pooled=True)
+        video.abort()
+        video._thread.join(5.0)
+        assert not video._thread.is_alive() and video._proc.stdin.closed, round_

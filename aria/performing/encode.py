@@ -156,10 +156,13 @@ class MuxedVideoWriter:
         """Stop without finishing the file (an interrupted render)."""
         self._proc.kill()
         self._proc.wait()
+        # The end mark waits for room: with ffmpeg gone every write fails at once and the
+        # thread drains the queue without writing (dropped when full, the thread waited for ever).
         try:
-            self._queue.put_nowait(None)
+            self._queue.put(None, timeout=10.0)
         except queue.Full:
             pass
+        self._thread.join(timeout=10.0)
 
     def __enter__(self) -> "MuxedVideoWriter":
         return self
