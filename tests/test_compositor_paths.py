@@ -332,3 +332,24 @@ def test_envelopes_from_their_parts_equal_the_envelopes():
                            action_envelope(u, tin, tdur, tout, stop_age, stop_level))):
         np.testing.assert_array_equal(got, expected)
         assert np.array_equal(np.signbit(got), np.signbit(expected))
+
+
+def test_a_reused_micro_row_forgets_the_rise_window_of_the_one_before():
+    # A micro-action row given back and taken by the next instance kept its rise window's start (only its end
+    # was reset): an impulse with a TimeStart scans negative times at its start, the new row's first look lay
+    # inside the old window, and the old seed's rises were read as the new one's (seed 9: 1 → 0 at 0.47 s).
+    text = "ActionGroup G 0\n  Action a 0 0 0\n    feliz 0.3 0 0 0 impulso 0.2 1 0.0 0.5\n"
+    times = np.arange(0, 2, 1 / 60)
+    commands = [(0.0, "execute", ("A", "G", "a", Overrides())), (0.05, "execute", ("A", "G", "a", Overrides()))]
+    differing = 0
+    for seed in range(12):
+        frames = []
+        for plain_limit in (10**9, -1):
+            comp = Compositor(seed=seed, plain_limit=plain_limit)
+            comp.add_actor("A", actions(text), plain_expressions())
+            for at, method, args in commands:
+                getattr(comp, method)(*args, at=at)
+            frames.append(np.array([comp.evaluate(float(t)) for t in times]))
+        differing += not np.array_equal(frames[0], frames[1])
+        assert np.abs(frames[0]).max() > 0
+    assert differing == 0

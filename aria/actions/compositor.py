@@ -721,8 +721,9 @@ class Compositor:
         micro_columns["trigger_scanned"][micro_rows] = _NOT_SCANNED
         micro_columns["impulse_scanned"][micro_rows] = np.nan
         micro_columns["impulse_last"][micro_rows] = -np.inf
-        for use in ("trigger", "impulse"):
-            micro_columns[f"{use}_hi"][micro_rows] = 0.0              # an empty window
+        for use in ("trigger", "impulse"):      # an empty window (a reused row's would answer for the old seed)
+            micro_columns[f"{use}_lo"][micro_rows] = 0.0
+            micro_columns[f"{use}_hi"][micro_rows] = 0.0
         micro_columns["channel"][micro_rows] = 0
         micro_columns["weight"][micro_rows] = 0.0
         place = np.repeat(np.array(micro_rows), lengths)
