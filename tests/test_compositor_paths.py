@@ -353,3 +353,55 @@ def test_a_reused_micro_row_forgets_the_rise_window_of_the_one_before():
         differing += not np.array_equal(frames[0], frames[1])
         assert np.abs(frames[0]).max() > 0
     assert differing == 0
+
+
+def burst_action_file(rng: np.random.Generator) -> str:
+    """Impulses with long durations and TimeStarts, noises, sines at the period limits, triggers."""
+    def curve() -> str:
+        kind = int(rng.integers(0, 4))
+        if kind == 0:
+            return (f"impulso {rng.choice([0.01, 0.05, 0.3, 1.0, 50.0, 5000.0])} {rng.choice([1, -1, 0.5])} "
+                    f"{rng.uniform(-0.3, 0.5):.3f} {rng.choice([0.05, 0.5, 1.5, 3.0])}")
+        if kind == 1:
+            return f"ruido {rng.choice([0.01, 0.2, 1.0, 900.0])} {rng.choice([1, -0.7])} {rng.uniform(-0.5, 0.5):.3f}"
+        return f"sin {rng.choice([0.01, 0.5, 1000.0])} 1 0" if kind == 2 else "constante 0.7"
+    lines = []
+    for g in range(3):
+        lines.append(f"ActionGroup G{g} {rng.choice([0.0, 0.3])}")
+        for a in range(2):
+            lines.append(f"  Action a{a} {rng.choice(['0 0 0', '0.1 0.5 0.2', '0 1.5 0'])}")
+            for _ in range(int(rng.integers(1, 4))):
+                micro = (f"    {rng.choice(['feliz', 'triste', 'rotx', 'pisca'])} {rng.choice([0.0, 0.3, 1.2])} "
+                         f"{rng.choice(['0 0 0', '0.1 0.4 0.1'])} {curve()}")
+                if rng.random() < 0.4:
+                    micro += f" triggered_by impulso {rng.choice([0.05, 0.4, 2.0])} 1 {rng.uniform(0, 0.4):.3f}"
+                lines.append(micro)
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("case", [0, 1, 2, 3, 4, 15])     # 15 failed before the reused rows' windows were emptied
+@pytest.mark.parametrize("base", [0.0, 1e6])
+def test_bursts_of_executions_composite_the_same_on_both_paths(case, base):
+    # The same group executed again within a few frames (its rows given back and taken again in one frame),
+    # stop_all just after, jumps of 3 and 40 s, at the start of a show and after 11.6 days of kiosk uptime.
+    rng = np.random.default_rng(9000 + case)
+    text = burst_action_file(rng)
+    actors = [f"A{i}" for i in range(int(rng.integers(1, 12)))]
+    steps = rng.choice([1 / 60, 1 / 60, 1 / 30, 0.004], 400)
+    steps[rng.random(len(steps)) < 0.01] = rng.choice([3.0, 40.0])
+    times = base + np.cumsum(steps)
+    commands = []
+    for _ in range(int(rng.integers(20, 80))):
+        at = base + float(rng.uniform(0, times[-1] - base))
+        for j in range(int(rng.integers(1, 4))):
+            commands.append((at + j * float(rng.choice([0.0, 0.01, 0.05])), "execute",
+                             (str(rng.choice(actors)), f"G{rng.integers(0, 3)}", f"a{rng.integers(0, 2)}", Overrides())))
+        if rng.random() < 0.3:
+            commands.append((at + 0.02, "stop_all", (str(rng.choice(actors)),)))
+    commands.sort(key=lambda c: c[0])
+    plain, _ = run(text, commands, actors, times, plain_limit=10**9)
+    arrays, _ = run(text, commands, actors, times, plain_limit=-1)
+    mixed, _ = run(text, commands, actors, times, plain_limit=3)
+    np.testing.assert_allclose(arrays, plain, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(mixed, plain, rtol=1e-9, atol=1e-12)
+    assert np.abs(plain).max() > 0
