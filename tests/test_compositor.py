@@ -227,3 +227,29 @@ def test_time_runs_forward_only(tabela_i3, expressions):
     comp.evaluate(1.0)
     with pytest.raises(ValueError, match="forward"):
         comp.evaluate(0.5)
+
+
+def test_reloaded_action_files_are_freed_once_their_instances_end():
+    # The plain path's per-action cache (Compositor._plain_statics) held every action it had seen, so each
+    # reload of an action file kept the old file alive for the rest of the show (50 reloads: 50 files).
+    import gc
+    import weakref
+
+    from core_fixtures import plain_expressions
+    text = "ActionGroup G 0\n  Action a 0 0.1 0\n    feliz 0 0 0 0 ruido 1 1 0\n"
+    comp = Compositor(seed=1)
+    comp.add_actor("A", actions(text), plain_expressions())
+    t, alive, moved = 0.0, [], 0.0
+    for _ in range(50):
+        reloaded = actions(text)
+        alive.append(weakref.ref(next(iter(reloaded.all_actions()))))
+        comp.replace_actions("A", reloaded, at=t)
+        comp.execute("A", "G", "a", at=t)
+        for _ in range(10):
+            t += 0.05
+            moved = max(moved, float(np.abs(comp.evaluate(t)).max()))
+        del reloaded
+    gc.collect()
+    assert moved > 0
+    # the file in use, and the one before (execute reads the definition when called, before the reload applies)
+    assert sum(ref() is not None for ref in alive) <= 2

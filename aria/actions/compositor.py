@@ -566,6 +566,7 @@ class Compositor:
                     group.orphan = False
             self._drop_idle_orphans(a)
             self._order_matrix = None
+            self._forget_plain_statics(a.expressions, actions)
         self._enqueue(at, apply)
 
     # -- queries (any thread) --------------------------------------------------
@@ -918,6 +919,13 @@ class Compositor:
             # (the expressions and the action ride along so that their ids stay theirs)
             found = self._plain_statics[key] = (tuple(touched), not shared, static, actor.expressions, action)
         return found[0], found[1], found[2]
+
+    def _forget_plain_statics(self, expressions: ExpressionTable, kept: ActionFile) -> None:
+        """Drop the plain-path cache of the actions that left with a reloaded file (it held
+        them, and so the old file, for the rest of the show); one still running makes its again."""
+        current = {id(action) for action in kept.all_actions()}
+        self._plain_statics = {key: found for key, found in self._plain_statics.items()
+                               if found[3] is not expressions or key[1] in current}
 
     def _store_plain_state(self) -> None:
         """Hand the plain path's levels and trigger states to the tables, giving
