@@ -159,6 +159,12 @@ class Kiosk:
         self._collector_was_on = None
         self._spares.clear()
 
+    def drop_spares(self) -> None:
+        """Forget the productions built ahead (the actors were reloaded: they
+        hold the old ones); the next gaps between frames build them again."""
+        self._spares.clear()
+        self._collect_due = True
+
     def _build(self, kind: str) -> Production:
         if kind == "attract":       # the attract log's own anticipation and beat
             return self.live.new_production(conducted=True, anticipation=self.attract_anticipation,

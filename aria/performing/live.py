@@ -28,6 +28,7 @@ from aria.intelligence.conductor.meter import BeatGrid, BeatRule
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.conductor.status import (BatonTrace, ConductingStatus, conducted_place, conducting_status,
                                                 source_words)
+from aria.errors import FileError
 from aria.intelligence.devices.events import Event
 from aria.intelligence.devices.hub import DeviceHub
 from aria.performing.baton import Baton
@@ -187,6 +188,32 @@ class LiveShow:
             production.add_feeder(EventFeeder(events, production.conductor.handle, offset=offset, name=events_name))
         return production
 
+    def reload_actors(self) -> list[str]:
+        """R: the actors read again from their files, for the show on stage
+        (the window's models and clips, and the actions) and for every
+        production to come (the kiosk's next visitor and attract loop: the
+        ones it built ahead are dropped, and built again between frames).
+        A broken file is reported (one line, returned and said) and the old one stays."""
+        problems = self.window.reload_actors() if self.window is not None else []
+        if self._prepared is None:
+            return problems
+        self._prepared, reloaded = self._prepared.reloaded()
+        by_folder = {a.folder: a for a in self._prepared.actors.values()}
+        for actor in self.production.actors:      # the stage's actions (its expressions stay until the next)
+            new = by_folder.get(actor.folder)
+            if new is not None and new.actions != actor.actions:
+                try:
+                    self.production.show.compositor.replace_actions(actor.name, new.actions)
+                except FileError as exc:     # an expression the stage's actor lacks (a new one)
+                    reloaded.append(str(exc))
+        for problem in reloaded:
+            if problem not in problems:
+                problems.append(problem)
+                self.say(problem)
+        if self.kiosk is not None:
+            self.kiosk.drop_spares()
+        return problems
+
     def play(self, production: Production, replay_recent: bool = False) -> None:
         """Put ``production`` on stage now (the window draws it from the next frame)."""
         old = self.production
@@ -233,6 +260,7 @@ class LiveShow:
                                       hud=self.options.hud and not self.options.kiosk)
         self.window.clock = self.clock          # one time base: window, devices, conductor, scheduler
         self.window.on_frame = self._on_frame
+        self.window.on_reload = self.reload_actors      # R: the next productions' actors too
         if self.options.kiosk:
             from aria.stage.caption import Caption
             self.caption = Caption(self.window.ctx)

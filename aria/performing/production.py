@@ -67,6 +67,28 @@ class Prepared:
                 raise KeyError(f"--cast {role}=…: {path.name} has no cast member {role!r} (cast: {', '.join(roles)})")
         return cls(path, actors, performance, parsed, tracks)
 
+    def reloaded(self) -> tuple["Prepared", list[str]]:
+        """The same score with every actor read again from its files (actor,
+        expressions, actions, clips): what R asks for, for the productions to
+        come. An actor whose files are broken keeps its old definition and
+        clips; its problem is returned (one line each)."""
+        from aria.stage.clips import load_actor_clips
+        actors = ActorCache()
+        clips = {}
+        problems = []
+        for key, old in self.actors.items():
+            try:
+                new = load_actor(old.folder, old.actions_path)
+                new_clips = load_actor_clips(new)
+            except FileError as exc:
+                problems.append(str(exc))
+                actors[key] = old
+                if old.name in self.clips:
+                    clips[old.name] = self.clips[old.name]
+                continue
+            actors[key], clips[new.name] = new, new_clips
+        return dataclasses.replace(self, actors=actors, clips=clips), problems
+
 
 def _actor_for(role: str, actor: str) -> ActorDefinition:
     """The actor to play ``role``; one that is not there is a KeyError, one

@@ -83,6 +83,8 @@ class StageWindow:
         self._fullscreen = monitor is not None
         glfw.set_key_callback(self.window, self._on_key)
         self.on_frame: Callable[[Frame], None] | None = None
+        # what R does in place of reload_actors (a live show: that, and the productions to come)
+        self.on_reload: Callable[[], object] | None = None
         # Drawn over the stage after the HUD, in order (the operator console, the editor);
         # each has draw(size) and release(); the window releases them when it closes.
         self.overlays: list[Overlay] = []
@@ -102,7 +104,7 @@ class StageWindow:
         elif key == glfw.KEY_F:
             self.toggle_fullscreen()
         elif key == glfw.KEY_R:
-            self.reload_actors()
+            (self.on_reload or self.reload_actors)()
 
     def reload_actors(self) -> list[str]:
         """Re-read every actor's model and clips files; a broken file is
