@@ -106,3 +106,60 @@ def test_an_aborted_writer_lets_its_thread_and_pipe_go(tmp_path):
         video.abort()
         video._thread.join(5.0)
         assert not video._thread.is_alive() and video._proc.stdin.closed, round_
+
+
+def _chatty_ffmpeg(tmp_path, code: int):
+    """A stand-in for ffmpeg that writes 1 MB of warnings to stderr before it
+    reads its frames (more than a pipe holds), then its last word, and exits ``code``."""
+    import sys
+    script = tmp_path / "ffmpeg"
+    script.write_text(f"#!{sys.executable}\n"
+                      "import sys\n"
+                      "for i in range(16384):\n"
+                      "    sys.stderr.write(f'[warning] frame {i:6d}: ' + 'x' * 40 + '\\n')\n"
+                      "sys.stderr.flush()\n"
+                      "frames = sys.stdin.buffer.read()\n"
+                      f"sys.stderr.write(f'read {{len(frames)}} bytes; exit {code}\\n')\n"
+                      f"sys.exit({code})\n")
+    script.chmod(0o755)
+    return str(script)
+
+
+def _write_in_a_thread(tmp_path, frames: int):
+    """The writer fed ``frames`` frames and closed, in a thread; (thread, outcome)."""
+    import threading
+    outcome: dict = {}
+    video = MuxedVideoWriter(tmp_path / "d.mp4", (16, 8), fps=30, pixels="rgb0")
+
+    def feed() -> None:
+        try:
+            for _ in range(frames):
+                video.write(video.frame_buffer(), pooled=True)
+            video.close()
+            outcome["done"] = True
+        except EncodeError as exc:
+            outcome["error"] = str(exc)
+    thread = threading.Thread(target=feed, daemon=True)
+    thread.start()
+    thread.join(timeout=60.0)       # not a timing: a writer that never drains ffmpeg's stderr hangs for ever
+    if thread.is_alive():
+        video._proc.kill()
+    return thread, outcome
+
+
+def test_an_ffmpeg_that_writes_megabytes_to_stderr_does_not_hang_the_render(tmp_path, monkeypatch):
+    monkeypatch.setattr("aria.performing.encode.ffmpeg_exe", lambda: _chatty_ffmpeg(tmp_path, 0))
+    thread, outcome = _write_in_a_thread(tmp_path, 30)
+    assert not thread.is_alive(), "the writer hung on ffmpeg's full stderr pipe"
+    assert outcome == {"done": True}
+
+
+def test_a_failing_ffmpeg_reports_its_last_messages(tmp_path, monkeypatch):
+    monkeypatch.setattr("aria.performing.encode.ffmpeg_exe", lambda: _chatty_ffmpeg(tmp_path, 3))
+    thread, outcome = _write_in_a_thread(tmp_path, 30)
+    assert not thread.is_alive()
+    message = outcome["error"]
+    assert message.startswith("ffmpeg failed (3): ") and message.endswith(f"read {30 * 16 * 8 * 4} bytes; exit 3")
+    assert len(message) <= 8192 + 100, "the last few KB, not the megabyte"
+    assert "[warning] frame  16383" in message and "[warning] frame      0" not in message
+    assert message.partition(": ")[2].startswith("[warning] frame"), "from a whole line"

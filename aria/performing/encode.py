@@ -27,6 +27,44 @@ class EncodeError(RuntimeError):
 # and ffmpeg's conversion to yuv420p gives the same picture from either.
 PIXEL_BYTES = {"rgb24": 3, "rgb0": 4}
 PIPE_BYTES = 1 << 20        # the pipe to ffmpeg (Linux's unprivileged maximum; 64 KiB by default)
+STDERR_KEPT = 8192          # bytes of ffmpeg's last messages kept for an error (its reason comes last)
+
+
+class StderrTail:
+    """A child's stderr read to its end in a thread of its own, its last
+    ``keep`` bytes kept: a program that writes more than a pipe holds (64
+    KiB: ffmpeg warning on every frame) would otherwise block on it, and
+    stop reading the frames written to it, for ever."""
+
+    def __init__(self, stream, keep: int = STDERR_KEPT):
+        self._stream = stream
+        self._keep = keep
+        self._tail = bytearray()
+        self._cut = False           # the first messages were dropped
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._drain, name="ffmpeg-stderr", daemon=True)
+        self._thread.start()
+
+    def _drain(self) -> None:
+        try:
+            while chunk := self._stream.read1(65536):
+                with self._lock:
+                    self._tail += chunk
+                    if len(self._tail) > self._keep:
+                        del self._tail[:-self._keep]
+                        self._cut = True
+        except (OSError, ValueError):        # closed under us: what was read stays
+            pass
+
+    def text(self, wait: float = 5.0) -> str:
+        """The last messages, once the stream has ended (the program exited)
+        or after ``wait`` seconds (it is still running: what it said so far)."""
+        self._thread.join(timeout=wait)
+        with self._lock:
+            tail, cut = bytes(self._tail), self._cut
+        if cut:             # from the first whole line kept
+            tail = tail.partition(b"\n")[2] or tail
+        return tail.decode("utf-8", "replace").strip()
 
 
 def ffmpeg_exe() -> str:
@@ -74,6 +112,7 @@ class MuxedVideoWriter:
         cmd += [
                 "-threads", str(threads), "-movflags", "+faststart", str(self.path)]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+        self._messages = StderrTail(self._proc.stderr)
         widen_pipe(self._proc.stdin)
         self._queue: queue.Queue[tuple[np.ndarray, bool] | None] = queue.Queue(maxsize=3)
         # Buffers of the pool (frame_buffer) come back here once their frame is in the pipe.
@@ -139,10 +178,7 @@ class MuxedVideoWriter:
         self.frames += 1
 
     def _stderr(self) -> str:
-        try:
-            return (self._proc.stderr.read() or b"").decode("utf-8", "replace").strip() if self._proc.stderr else ""
-        except (OSError, ValueError):
-            return ""
+        return self._messages.text()
 
     def close(self) -> None:
         if self._thread.is_alive():
