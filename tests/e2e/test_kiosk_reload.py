@@ -81,3 +81,17 @@ def test_a_broken_file_keeps_the_old_actor_and_says_so(tmp_path, monkeypatch):
         assert _giggio(kiosk.live.production).actions.find_action("triste").tdur == 5.0
     finally:
         kiosk.close()
+
+
+def test_r_in_the_window_does_what_the_live_show_asks():
+    """The key reaches ``on_reload`` (LiveShow.open_window sets it to its
+    reload_actors), not only the window's own reload; no display needed."""
+    import glfw
+
+    from aria.stage.window import StageWindow
+    window = StageWindow.__new__(StageWindow)       # the key handler alone: no glfw window here
+    calls = []
+    window.on_reload = lambda: calls.append("live")
+    window._on_key(None, glfw.KEY_R, 0, glfw.PRESS, 0)
+    window._on_key(None, glfw.KEY_R, 0, glfw.RELEASE, 0)
+    assert calls == ["live"]
