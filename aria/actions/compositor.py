@@ -29,6 +29,7 @@ import random
 import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -208,6 +209,30 @@ class _PlainRow:
     constant: float | None = None    # a constant curve's value: its call's answer, without the call
 
 
+class _PlainStatic(NamedTuple):
+    """A micro-action's _PlainRow fields that an actor's instances of its action share."""
+
+    entries: tuple[tuple[int, float], ...]
+    trigger_step: float
+    tstart: float
+    tin: float
+    tdur: float
+    tout: float
+    total: float
+    forever: bool
+
+
+class _PlainStatics(NamedTuple):
+    """What the plain views of one actor's instances of one action share (see _plain_static)."""
+
+    channels: tuple[int, ...]
+    disjoint: bool
+    micro: list[_PlainStatic]
+    # the expressions and the action ride along so that their ids (the cache's key) stay theirs
+    expressions: ExpressionTable
+    action: ActionDef
+
+
 @dataclass(eq=False, slots=True)
 class _PlainView:
     """An instance as the plain path sees it: its micro-actions and the channels they touch."""
@@ -335,7 +360,7 @@ class Compositor:
         self._slot_use: dict[int, int] = {}          # group slot → attached instances running in it
         self._order_matrix: np.ndarray | None = None
         self._weights_cache: dict[tuple[int, str], tuple[np.ndarray, np.ndarray]] = {}
-        self._plain_statics: dict[tuple[int, int], tuple] = {}    # see _plain_static
+        self._plain_statics: dict[tuple[int, int], _PlainStatics] = {}    # see _plain_static
         self.compositions = 0
         # Where levels and trigger states live: the instances' plain rows (True)
         # or the arrays (False); handed over when the path changes.
@@ -889,16 +914,23 @@ class Compositor:
         rows = []
         for i, (micro, fixed) in enumerate(zip(instance.action.micro, static)):
             seed, trigger_seed = seeds[i]
-            state = ((float(micro_columns["trigger_last"][instance.micro_rows[i]]),
-                      float(micro_columns["trigger_scanned"][instance.micro_rows[i]]))
-                     if instance.row >= 0 else (math.nan, _NOT_SCANNED))
-            trigger = None if micro.trigger is None else RiseTable(micro.trigger, trigger_seed)
-            rows.append(_PlainRow(fixed[0], micro.curve.scalar(seed), trigger, *fixed[1:], *state,
-                                  micro.curve.params[0] if type(micro.curve) is Constant else None))
+            if instance.row >= 0:
+                micro_row = instance.micro_rows[i]
+                last = float(micro_columns["trigger_last"][micro_row])
+                scanned = float(micro_columns["trigger_scanned"][micro_row])
+            else:
+                last, scanned = math.nan, _NOT_SCANNED
+            rows.append(_PlainRow(
+                entries=fixed.entries, curve=micro.curve.scalar(seed),
+                trigger=None if micro.trigger is None else RiseTable(micro.trigger, trigger_seed),
+                trigger_step=fixed.trigger_step, tstart=fixed.tstart, tin=fixed.tin, tdur=fixed.tdur,
+                tout=fixed.tout, total=fixed.total, forever=fixed.forever,
+                trigger_last=last, trigger_scanned=scanned,
+                constant=micro.curve.params[0] if type(micro.curve) is Constant else None))
         instance.plain = _PlainView(channels, rows, disjoint)
         return instance.plain
 
-    def _plain_static(self, actor: _Actor, action: ActionDef) -> tuple[tuple[int, ...], bool, list[tuple]]:
+    def _plain_static(self, actor: _Actor, action: ActionDef) -> tuple[tuple[int, ...], bool, list[_PlainStatic]]:
         """What the plain views of one actor's instances of ``action`` share (made once):
         the channels they touch, whether no two micro-actions share one, and each
         micro-action's _PlainRow fields but its curve, trigger and trigger state."""
@@ -913,19 +945,20 @@ class Compositor:
                 entries = tuple(zip(channels.tolist(), weights.tolist()))
                 shared = shared or any(c in touched for c, _ in entries)
                 touched.update(dict.fromkeys(c for c, _ in entries))
-                static.append((entries, micro.trigger.edge_curve().grid_step() if micro.trigger is not None else 0.0,
-                               micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
-                               micro.tin == 0 and micro.tdur == 0 and micro.tout == 0))
-            # (the expressions and the action ride along so that their ids stay theirs)
-            found = self._plain_statics[key] = (tuple(touched), not shared, static, actor.expressions, action)
-        return found[0], found[1], found[2]
+                static.append(_PlainStatic(
+                    entries, micro.trigger.edge_curve().grid_step() if micro.trigger is not None else 0.0,
+                    micro.tstart, micro.tin, micro.tdur, micro.tout, micro.tin + micro.tdur + micro.tout,
+                    micro.tin == 0 and micro.tdur == 0 and micro.tout == 0))
+            found = self._plain_statics[key] = _PlainStatics(tuple(touched), not shared, static,
+                                                             actor.expressions, action)
+        return found.channels, found.disjoint, found.micro
 
     def _forget_plain_statics(self, expressions: ExpressionTable, kept: ActionFile) -> None:
         """Drop the plain-path cache of the actions that left with a reloaded file (it held
         them, and so the old file, for the rest of the show); one still running makes its again."""
         current = {id(action) for action in kept.all_actions()}
         self._plain_statics = {key: found for key, found in self._plain_statics.items()
-                               if found[3] is not expressions or key[1] in current}
+                               if found.expressions is not expressions or key[1] in current}
 
     def _store_plain_state(self) -> None:
         """Hand the plain path's levels and trigger states to the tables, giving
@@ -987,8 +1020,8 @@ class Compositor:
         micro-actions share a channel (False where they do): its g and coverage on
         a channel are one row's, so the scratch lists would add nothing to them
         (0 + x is x; a channel no row touches this frame keeps v as it is)."""
-        for instance in group.instances:
-            view = instance.plain if instance.plain is not None else self._plain_rows(instance)
+        (instance,) = group.instances       # the caller checked: exactly one
+        view = instance.plain if instance.plain is not None else self._plain_rows(instance)
         if not view.disjoint:
             return False
         ae, live = self._plain_values(instance, view, t)
@@ -1213,9 +1246,9 @@ class _CurveLayout:
         """Put the rise windows back in the table's columns."""
         for (_, rows), windows in zip(self.triggers, self.trigger_windows):
             _store_windows(micro_columns, "trigger", rows, windows)
-        for curve, rows in self.curves:
-            if isinstance(curve, _Impulses):
-                _store_windows(micro_columns, "impulse", rows, self.impulse_windows)
+        impulse_rows = _impulse_rows(self.curves)
+        if impulse_rows is not None:
+            _store_windows(micro_columns, "impulse", impulse_rows, self.impulse_windows)
 
     @classmethod
     def build(cls, by_definition: dict[int, tuple[MicroActionDef, set[int]]], micro_columns: dict) -> "_CurveLayout":
@@ -1245,11 +1278,20 @@ class _CurveLayout:
                                  lambda cs, counts: NoiseEdges([c.edge_curve() for c in cs], counts))
         curves = noises_merged(groups(by_curve), lambda c: isinstance(c, Impulse) and c.params[3] > 0, _Impulses)
         curves = noises_merged(curves, lambda c: type(c) is Noise, NoiseEdges)
-        impulses = [rows for c, rows in curves if isinstance(c, _Impulses)]
+        impulse_rows = _impulse_rows(curves)
         return cls(triggers, curves, tuple(_load_windows(micro_columns, "trigger", rows) for _, rows in triggers),
-                   _load_windows(micro_columns, "impulse", impulses[0]) if impulses else None,
+                   _load_windows(micro_columns, "impulse", impulse_rows) if impulse_rows is not None else None,
                    tuple(micro_columns["trigger_seed"][rows] for _, rows in triggers),
                    tuple(micro_columns["seed"][rows] for _, rows in curves))
+
+
+def _impulse_rows(curves: tuple[tuple[Curve | _Impulses, np.ndarray], ...]) -> np.ndarray | None:
+    """The rows of the layout's one _Impulses (None without impulses of some duration).
+    build merges every such impulse into a single _Impulses, so that one
+    impulse_windows serves them all; a second one would need windows of its own."""
+    found = [rows for curve, rows in curves if isinstance(curve, _Impulses)]
+    assert len(found) <= 1, "the curve layout holds one _Impulses at most"
+    return found[0] if found else None
 
 
 def _load_windows(micro_columns: dict, use: str, rows: np.ndarray) -> RiseWindows:
