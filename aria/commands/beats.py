@@ -10,7 +10,8 @@ import time
 
 from aria.commands.arguments import FINITE, SECONDS, bounded, same_file, writable_file
 from aria.intelligence.conductor.follower import ANTICIPATION_RANGE, FollowerSettings
-from aria.intelligence.conductor.meter import NOTE_VALUES, QUARTERS, BeatRule, meter_grid, note_value_of, parse_meter
+from aria.intelligence.conductor.meter import (NOTE_VALUES, QUARTERS, BeatGrid, BeatRule, meter_changes_grid, meter_grid,
+                                               note_value_of, parse_meter)
 from aria.intelligence.conductor.pattern import MOST_BEATS
 from aria.intelligence.conductor.session import Conductor
 from aria.intelligence.devices.base import DeviceRunner
@@ -68,49 +69,83 @@ def _meter(text: str) -> tuple[int, int, bool]:
     return numerator, denominator, "/" not in text
 
 
-def _score_meter(path: str) -> tuple[tuple[int, int] | None, float | None]:
-    """The meter (numerator, denominator) and the tempo (quarter notes a
-    minute) that the accompaniment's MIDI file opens with, for the
-    follower; (None, None) where it says nothing or cannot be read (reading
-    it for the music says why)."""
+@dataclasses.dataclass(frozen=True)
+class _ScoreMeters:
+    """What an accompaniment's MIDI file says of its meter and tempo, in quarter notes."""
+
+    changes: tuple[tuple[float, int, int], ...]     # (position, numerator, denominator), each time signature
+    tempos: tuple[tuple[float, float], ...]         # (position, quarter notes a minute), each set_tempo
+    end: float                                      # where the file ends
+
+    def meter(self) -> tuple[int, int] | None:
+        return self.changes[0][1:] if self.changes else None
+
+    def tempo(self) -> float | None:
+        return self.tempos[0][1] if self.tempos else None
+
+    def changing(self) -> bool:
+        """Whether the meter changes (a time signature that repeats the last is none)."""
+        return any(a[1:] != b[1:] for a, b in zip(self.changes, self.changes[1:]))
+
+
+def _score_meters(path: str) -> _ScoreMeters | None:
+    """The time signatures and tempo marks of the accompaniment's MIDI
+    file, at their ticks over its ticks_per_beat; None where it cannot be
+    read (reading it for the music says why)."""
     import mido
     try:
         midi = mido.MidiFile(path)
+        messages = list(mido.merge_tracks(midi.tracks))
     except (OSError, EOFError, ValueError, KeyError, IndexError):
-        return None, None
-    meter = tempo = None
-    for message in mido.merge_tracks(midi.tracks):
-        if message.type == "time_signature" and meter is None:
+        return None
+    changes, tempos = [], []
+    tick = 0
+    for message in messages:
+        tick += message.time
+        q = tick / midi.ticks_per_beat
+        if message.type == "time_signature":
             try:
                 meter = parse_meter(f"{message.numerator}/{message.denominator}")
             except ValueError:
                 continue
-        elif message.type == "set_tempo" and tempo is None:
-            tempo = min(1000.0, max(1.0, mido.tempo2bpm(message.tempo)))
-        if meter is not None and tempo is not None:
-            break
-    return meter, tempo
+            if changes and changes[-1][0] == q:     # two at one tick: the later one is the meter
+                changes.pop()
+            changes.append((q, *meter))
+        elif message.type == "set_tempo":
+            tempos.append((q, min(1000.0, max(1.0, mido.tempo2bpm(message.tempo)))))
+    return _ScoreMeters(tuple(changes), tuple(tempos), tick / midi.ticks_per_beat)
+
+
+def _score_meter(path: str) -> tuple[tuple[int, int] | None, float | None]:
+    """The meter (numerator, denominator) and the tempo (quarter notes a
+    minute) that the accompaniment's MIDI file opens with; (None, None)
+    where it says nothing or cannot be read."""
+    found = _score_meters(path)
+    return (None, None) if found is None else (found.meter(), found.tempo())
 
 
 def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> tuple[FollowerSettings, str]:
     """The follower's beats and tempo prior: ``--meter``/``--tempo``, else
-    the ``--accompany`` MIDI file's, else what the profile said; with a
-    meter each ictus is the beat the shows give it
+    the ``--accompany`` MIDI file's (every time signature at its bar, as a
+    score's meter changes), else what the profile said; with a meter each
+    ictus is the beat the shows give it
     (:func:`aria.intelligence.conductor.meter.conducted_beat`, under
     ``--beat``/``--beats-per-bar``) and the tempo is in those beats. Also
     the line that says how it is counted ("" without a meter). A ValueError
     is a usage error."""
-    meter, tempo = _score_meter(args.accompany) if args.accompany else (None, None)
-    if args.meter is not None:
-        meter = args.meter[:2]
-    tempo = args.tempo if args.tempo is not None else tempo
+    score = _score_meters(args.accompany) if args.accompany else None
+    meter = args.meter[:2] if args.meter is not None else (score.meter() if score is not None else None)
+    tempo = args.tempo if args.tempo is not None else (score.tempo() if score is not None else None)
     if meter is None:
         if args.beat is not None or args.beats_per_bar is not None:
             raise ValueError("--beat and --beats-per-bar need --meter N/D (or an --accompany MIDI file's time "
                              "signature)")
         return (settings if tempo is None else dataclasses.replace(settings, expected_bpm=tempo)), ""
     numerator, denominator = meter
-    grid = meter_grid(numerator, denominator, tempo, _beat_rule(args))
+    if args.meter is None and score.changing():
+        grid = meter_changes_grid(score.changes, score.end, _scaled_marks(score, tempo), _beat_rule(args))
+    else:
+        grid = meter_grid(numerator, denominator, tempo, _beat_rule(args))
     # the meter is the grid's bars now (a profile's meter was a number of beats, without a score)
     settings = dataclasses.replace(settings, grid=grid, meter=None)
     if tempo is not None:
@@ -120,8 +155,29 @@ def _told_the_score(settings: FollowerSettings, args: argparse.Namespace) -> tup
         each = f"{grid.step(0):g} quarter notes"
     else:
         each = f"{'an' if unit[0] in 'aeiou' else 'a'} {unit.replace('-', ' ')}"
-    return settings, (f"{numerator}/{denominator} in {grid.bar_beats[0]}, each beat {each} "
+    later = _meter_changes_line(score, grid) if args.meter is None and score.changing() else ""
+    return settings, (f"{numerator}/{denominator} in {grid.bar_beats[0]}, each beat {each}{later} "
                       "(the tempo column counts them a minute)")
+
+
+def _meter_changes_line(score: _ScoreMeters, grid: BeatGrid) -> str:
+    """``"; 6/8 in 2 from bar 3"`` for each change of meter after the first, its bar counted on ``grid``."""
+    parts = []
+    for (_, *before), (q, numerator, denominator) in zip(score.changes, score.changes[1:]):
+        if [numerator, denominator] == before:
+            continue
+        beat = min(round(grid.count(q)), len(grid.places) - 1)
+        bar = 1 + sum(1 for place in grid.places[:beat] if place == 0)
+        parts.append(f"; {numerator}/{denominator} in {grid.bar_beats[beat]} from bar {bar}")
+    return "".join(parts)
+
+
+def _scaled_marks(score: _ScoreMeters, tempo: float | None) -> tuple[tuple[float, float], ...]:
+    """The file's tempo marks, scaled so that the first is ``tempo`` (``--tempo``; None: as marked)."""
+    first = score.tempo()
+    if tempo is None or first is None:
+        return score.tempos if tempo is None else ((0.0, tempo),)
+    return tuple((q, bpm * tempo / first) for q, bpm in score.tempos)
 
 
 def _beat_rule(args: argparse.Namespace) -> BeatRule:

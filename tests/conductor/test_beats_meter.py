@@ -165,3 +165,97 @@ def test_a_recording_says_the_beat_it_was_followed_in(tmp_path, capsys):
         recorded = f"log:{tmp_path / name}"
         assert recording_rule(recorded, read_log(tmp_path / name).header) == (rule, ""), name
     capsys.readouterr()
+
+
+def _meter_change_midi(path, signatures=((4, 4, 2, 60), (6, 8, 4, 90))) -> str:
+    """A MIDI file of one short note on each downbeat (silence to the next): for
+    each (numerator, denominator, bars, quarter-note bpm) a time signature and a
+    tempo mark, then its bars."""
+    import mido
+    tpb = 480
+    track = mido.MidiTrack()
+    for numerator, denominator, bars, bpm in signatures:
+        track += [mido.MetaMessage("time_signature", numerator=numerator, denominator=denominator),
+                  mido.MetaMessage("set_tempo", tempo=mido.bpm2tempo(bpm))]
+        for _ in range(bars):
+            track += [mido.Message("note_on", note=72, velocity=100, time=0),
+                      mido.Message("note_off", note=72, velocity=0, time=tpb // 4),
+                      mido.MetaMessage("marker", text="", time=numerator * 4 * tpb // denominator - tpb // 4)]
+    mido.MidiFile(tracks=[track], ticks_per_beat=tpb).save(str(path))
+    return str(path)
+
+
+def _onsets(wav: str) -> list[float]:
+    """Seconds from the WAV's start at which a note begins (notes apart by more than 0.3 s)."""
+    import wave
+
+    import numpy as np
+    with wave.open(wav) as f:
+        rate, channels = f.getframerate(), f.getnchannels()
+        x = np.abs(np.frombuffer(f.readframes(f.getnframes()), np.int16).reshape(-1, channels)[:, 0].astype(float))
+    loud = np.flatnonzero(x > 0.1 * x.max())
+    return (loud[np.insert(np.diff(loud) > 0.3 * rate, 0, True)] / rate).tolist()
+
+
+def test_an_accompaniments_meter_change_is_at_its_bar(tmp_path):
+    """``--accompany`` a MIDI file in 4/4 for 2 bars, then 6/8 (at 90 a
+    quarter: in 2): every time signature is on the grid at its tick, as a
+    score's meter change. Taps a second apart, 4 a bar then 2: the clock
+    finds each downbeat at its bar (0, 4, 8, then 3 quarters a bar), and the
+    rendered accompaniment's downbeat notes come at the downbeat taps (0, 4,
+    8, 10, 12, 14 s); read as 4/4 throughout (the first signature only) the
+    6/8 bars took 3 taps each (11, 14, 17 s)."""
+    from aria.intelligence.devices.log import LogWriter
+    from aria.intelligence.conductor.meter import meter_changes_grid
+    score = _meter_change_midi(tmp_path / "change.mid")
+    settings, line = told("--accompany", score, "--wav", str(tmp_path / "a.wav"))
+    assert line == ("4/4 in 4, each beat a quarter; 6/8 in 2 from bar 3 (the tempo column counts them a minute)")
+    grid = settings.grid
+    assert grid.positions == (0, 1, 2, 3, 4, 5, 6, 7, 8, 9.5, 11, 12.5, 14, 15.5, 17, 18.5, 20)
+    assert grid.places == (0, 1, 2, 3) * 2 + (0, 1) * 4 and settings.expected_bpm == pytest.approx(60.0)
+    assert grid == meter_changes_grid([(0.0, 4, 4), (8.0, 6, 8)], 20.0, [(0.0, 60.0), (8.0, 90.0)])
+    taps = [1.0 + k for k in range(18)]
+    conductor = Conductor(dataclasses.replace(settings, anticipation=0.0))
+    for t in taps:
+        conductor.handle(Event(t, "key", "tap"))
+    downbeats = [0, 4, 8, 10, 12, 14]
+    assert [round(conductor.clock.beat_at(taps[k]), 3) for k in downbeats] == [0, 4, 8, 11, 14, 17]
+    # the same through the command, heard: the WAV's notes at the downbeat taps
+    log = tmp_path / "taps.jsonl"
+    writer = LogWriter(log, {"anticipation": 0.0})
+    for t in taps:
+        writer.write(Event(t, "key", "tap"))
+    writer.close()
+    done = subprocess.run([sys.executable, "-m", "aria", "beats", "--baton", f"log:{log}", "--json", "--accompany",
+                           score, "--wav", str(tmp_path / "a.wav")],
+                          capture_output=True, text=True, timeout=120, cwd=PROJECT)
+    assert done.returncode == 0, done.stderr
+    assert "6/8 in 2 from bar 3" in done.stderr and "6 notes on the conducted clock" in done.stderr
+    onsets = _onsets(str(tmp_path / "a.wav"))
+    assert [round(t - onsets[0], 1) for t in onsets] == [taps[k] - taps[0] for k in downbeats], onsets
+
+
+def test_an_accompaniment_in_one_meter_is_counted_as_before(tmp_path):
+    """One time signature (or the same one again later): the one-bar grid
+    that goes on, as ``--meter`` with the file's tempo gives."""
+    once = _meter_change_midi(tmp_path / "once.mid", ((6, 8, 4, 60),))
+    again = _meter_change_midi(tmp_path / "again.mid", ((6, 8, 2, 60), (6, 8, 2, 60)))
+    expected, expected_line = told("--meter", "6/8", "--tempo", "60")
+    for score in (once, again):
+        settings, line = told("--accompany", score, "--wav", str(tmp_path / "a.wav"))
+        assert (settings, line) == (expected, expected_line)
+        assert settings.grid.repeats and settings.grid.positions == (0.0, 1.5, 3.0)
+
+
+def test_a_meter_map_lays_each_meters_bars_from_its_change():
+    """Before the first time signature MIDI's 4/4; a change inside a bar cuts
+    that bar short (its beats as many as begin in it); the last meter's bars
+    reach the end (at least one); each bar is judged slow at its own mark."""
+    from aria.intelligence.conductor.meter import meter_changes_grid
+    late = meter_changes_grid([(4.0, 3, 4)], 7.0)
+    assert late.positions == (0, 1, 2, 3, 4, 5, 6, 7) and late.bar_beats == (4,) * 4 + (3,) * 3
+    cut = meter_changes_grid([(0.0, 4, 4), (6.0, 2, 4)], 6.0)
+    assert cut.positions == (0, 1, 2, 3, 4, 5, 6, 7, 8) and cut.places == (0, 1, 2, 3, 0, 1, 0, 1)
+    # 6/8 at 50 a quarter is slow (in 6), at 90 in 2
+    slow = meter_changes_grid([(0.0, 6, 8)], 3.0, [(0.0, 50.0)])
+    assert slow.bar_beats == (6,) * 6 and meter_changes_grid([(0.0, 6, 8)], 3.0, [(0.0, 90.0)]).bar_beats == (2, 2)

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 import dataclasses
 from dataclasses import dataclass
 
@@ -263,6 +263,37 @@ def meter_grid(numerator: int, denominator: int, bpm: float | None = None,
     bar = beat_grid([(0.0, numerator * 4.0 / denominator, numerator, denominator, bpm)], rule)
     # bar by bar both ways: a beat shorter than the rest (5/8 in quarters) comes in every bar
     return dataclasses.replace(bar, repeats=True)
+
+
+def meter_changes_grid(changes: Sequence[tuple[float, int, int]], end: float,
+                       tempos: Sequence[tuple[float, float]] = (), rule: BeatRule = BeatRule()) -> BeatGrid:
+    """The beats of a piece whose meter changes, as a MIDI file's time
+    signatures say: ``changes`` are ``(position, numerator, denominator)``
+    in quarter notes, in order (before the first, 4/4: MIDI's default).
+    Each meter's bars run from its change to the next (a change inside a
+    bar cuts that bar short), the last meter's to ``end`` (at least one
+    bar: past it its bars go on). ``tempos`` are ``(position, bpm)``
+    quarter-note marks, in order: each bar is conducted at the mark it
+    starts at (the first before it; none: unknown)."""
+    marks = [(0.0, 4, 4)] if not changes or changes[0][0] > EPS else []
+    marks += [(float(q), n, d) for q, n, d in changes]
+    bars: list[tuple[float, float, int, int, float | None]] = []
+    for k, (start, numerator, denominator) in enumerate(marks):
+        bar = numerator * 4.0 / denominator
+        until = marks[k + 1][0] if k + 1 < len(marks) else max(end, start + bar)
+        while start < until - EPS:
+            length = min(bar, until - start) if k + 1 < len(marks) else bar
+            bars.append((start, length, numerator, denominator, _mark_at(tempos, start)))
+            start += length
+    return beat_grid(bars, rule)
+
+
+def _mark_at(tempos: Sequence[tuple[float, float]], position: float) -> float | None:
+    """The quarter-note tempo at ``position`` (the last mark at or before it, else the first)."""
+    if not tempos:
+        return None
+    before = [bpm for q, bpm in tempos if q <= position + EPS]
+    return before[-1] if before else tempos[0][1]
 
 
 def note_value_of(quarters: float) -> str | None:
