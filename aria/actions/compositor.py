@@ -138,17 +138,6 @@ class _Instance:
     def forever(self) -> bool:
         return self.tin == 0 and self.tdur == 0 and self.tout == 0
 
-    def holding(self, age: float) -> bool:
-        """At 1 at ``age`` for sure, as :func:`action_envelope_at` would say
-        (not stopped; forever, or past its rise and before its fall); False
-        where it cannot tell without the call."""
-        if self.stopped_at != math.inf or age < 0:
-            return False
-        if self.tin == 0 and self.tdur == 0 and self.tout == 0:
-            return True
-        remaining = self.tin + self.tdur + self.tout - age
-        return age >= self.tin and remaining >= self.tout and remaining > 0
-
     def natural_level(self, t: float) -> float:
         return envelope_at(t - self.start, self.tin, self.tdur, self.tout)
 
@@ -795,18 +784,15 @@ class Compositor:
             if instance.forever:
                 return
             fall = instance.start + instance.tin + instance.tdur
+            self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
             end = instance.start + envelope_length(instance.tin, instance.tdur, instance.tout)
         else:
-            fall = instance.stopped_at
+            # no fall to schedule: a stopped instance is no group's active one, so its release does nothing
             natural = (math.inf if instance.forever
                        else instance.start + envelope_length(instance.tin, instance.tdur, instance.tout))
             # Stopped at level 0 (e.g. superseded in the frame it started) it has nothing to fade.
             fade = instance.tout if instance.stop_level > 0 else 0.0
             end = min(natural, instance.stopped_at + fade)
-            # (no fall to schedule: a stopped instance is no group's active one, so its release does nothing)
-            self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
-            return
-        self._schedule(fall, lambda t: version == instance.version and self._released(instance, t))
         self._schedule(end, lambda t: version == instance.version and self._end(instance, t))
 
     def _released(self, instance: _Instance, t: float) -> None:
@@ -1064,7 +1050,8 @@ class Compositor:
         micro-actions with influence, (value, envelope, entries): value is envelope × curve × strength."""
         age = t - instance.start
         tin, tdur, tout = instance.tin, instance.tdur, instance.tout
-        # instance.holding(age), inlined (the call costs about what a small instance's rows do)
+        # At 1 for sure (not stopped; forever, or past its rise and before its fall): the envelope call
+        # is skipped, as it costs about what a small instance's rows do
         if instance.stopped_at == math.inf and age >= 0 and (
                 (tin == 0 and tdur == 0 and tout == 0)
                 or (age >= tin and tin + tdur + tout - age >= tout and tin + tdur + tout - age > 0)):
