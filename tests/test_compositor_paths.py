@@ -291,7 +291,7 @@ def test_windowed_rises_equal_the_scan_frame_after_frame():
             np.testing.assert_array_equal(got[0], expected[0])
             np.testing.assert_array_equal(got[1], expected[1])
         found += np.count_nonzero(~np.isnan(expected[1]))
-    assert found > 100
+    assert found > 100      # rises were there to find (about a thousand with this seed), not NaN against NaN
 
 
 def test_noise_rises_found_by_pieces_equal_every_sample_scanned():
@@ -299,6 +299,7 @@ def test_noise_rises_found_by_pieces_equal_every_sample_scanned():
     # (the ends' values and a slope bound rule the others out): exactly the rises of every sample scanned.
     from aria.actions.curves import NoiseEdges, _rises_between
     rng = np.random.default_rng(13)
+    rises = 0
     for curve in (Noise(1, 1, -0.15), Noise(2.3, 0.35, 0.0), Noise(1, 1, -0.999), Noise(0.6, 1, 0.3),
                   Noise(0.05, 0.7, 0.1), Noise(4.0, 0.001, 0.0), Noise(1, -0.8, 0.1), Noise(1.5, -1.2, -0.3)):
         rows = NoiseEdges([curve], [200])
@@ -309,6 +310,8 @@ def test_noise_rises_found_by_pieces_equal_every_sample_scanned():
         got = rows._rises_between(seeds, np.arange(200), lo, hi)
         for a, b in zip(got, expected):
             np.testing.assert_array_equal(a, b, err_msg=repr(curve))
+        rises += np.count_nonzero(np.isfinite(expected[1]))
+    assert rises > 0        # some curves cross zero here: the comparison is not of empty answers only
 
 
 def test_envelopes_from_their_parts_equal_the_envelopes():
@@ -341,7 +344,6 @@ def test_a_reused_micro_row_forgets_the_rise_window_of_the_one_before():
     text = "ActionGroup G 0\n  Action a 0 0 0\n    feliz 0.3 0 0 0 impulso 0.2 1 0.0 0.5\n"
     times = np.arange(0, 2, 1 / 60)
     commands = [(0.0, "execute", ("A", "G", "a", Overrides())), (0.05, "execute", ("A", "G", "a", Overrides()))]
-    differing = 0
     for seed in range(12):
         frames = []
         for plain_limit in (10**9, -1):
@@ -350,9 +352,8 @@ def test_a_reused_micro_row_forgets_the_rise_window_of_the_one_before():
             for at, method, args in commands:
                 getattr(comp, method)(*args, at=at)
             frames.append(np.array([comp.evaluate(float(t)) for t in times]))
-        differing += not np.array_equal(frames[0], frames[1])
+        np.testing.assert_array_equal(frames[0], frames[1], err_msg=f"seed {seed}")
         assert np.abs(frames[0]).max() > 0
-    assert differing == 0
 
 
 def burst_action_file(rng: np.random.Generator) -> str:
