@@ -98,6 +98,8 @@ def _score_meters(path: str) -> _ScoreMeters | None:
         messages = list(mido.merge_tracks(midi.tracks))
     except (OSError, EOFError, ValueError, KeyError, IndexError):
         return None
+    if midi.ticks_per_beat <= 0:        # no time base: nothing to place the marks at
+        return None
     changes, tempos = [], []
     tick = 0
     for message in messages:
@@ -111,7 +113,7 @@ def _score_meters(path: str) -> _ScoreMeters | None:
             if changes and changes[-1][0] == q:     # two at one tick: the later one is the meter
                 changes.pop()
             changes.append((q, *meter))
-        elif message.type == "set_tempo":
+        elif message.type == "set_tempo" and message.tempo > 0:     # a zero tempo says nothing
             tempos.append((q, min(1000.0, max(1.0, mido.tempo2bpm(message.tempo)))))
     return _ScoreMeters(tuple(changes), tuple(tempos), tick / midi.ticks_per_beat)
 

@@ -31,6 +31,8 @@ class Note:
 
 def notes_from_midi(midi: mido.MidiFile) -> list[Note]:
     per_beat = midi.ticks_per_beat
+    if per_beat <= 0:
+        raise ValueError(f"its header gives {per_beat} ticks per beat")
     notes: list[Note] = []
     for track in midi.tracks:
         tick = 0

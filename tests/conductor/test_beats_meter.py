@@ -259,3 +259,25 @@ def test_a_meter_map_lays_each_meters_bars_from_its_change():
     # 6/8 at 50 a quarter is slow (in 6), at 90 in 2
     slow = meter_changes_grid([(0.0, 6, 8)], 3.0, [(0.0, 50.0)])
     assert slow.bar_beats == (6,) * 6 and meter_changes_grid([(0.0, 6, 8)], 3.0, [(0.0, 90.0)]).bar_beats == (2, 2)
+
+
+@pytest.mark.parametrize("ticks_per_beat, tempo, code", [(0, 500000, 1), (480, 0, 0)])
+def test_a_midi_file_with_no_time_base_or_a_zero_tempo_is_no_traceback(tmp_path, ticks_per_beat, tempo, code):
+    # ticks_per_beat 0 divided every tick by zero; a set_tempo of 0 made mido's tempo2bpm divide by zero
+    import mido
+    midi = mido.MidiFile(ticks_per_beat=480)
+    track = mido.MidiTrack([mido.MetaMessage("set_tempo", tempo=tempo),
+                            mido.MetaMessage("time_signature", numerator=6, denominator=8),
+                            mido.Message("note_on", note=60, velocity=80, time=0),
+                            mido.Message("note_off", note=60, time=480)])
+    midi.tracks.append(track)
+    midi.ticks_per_beat = ticks_per_beat
+    path = tmp_path / "odd.mid"
+    midi.save(path)
+    done = subprocess.run([sys.executable, "-m", "aria", "beats", "--baton", f"log:{PROJECT / 'devices/logs/baton-default.jsonl'}",
+                           "--accompany", str(path), "--wav", str(tmp_path / "out.wav")],
+                          capture_output=True, text=True, cwd=PROJECT, timeout=120)
+    assert done.returncode == code, done.stderr
+    assert "Traceback" not in done.stderr
+    if code:
+        assert f"{path}:0: not a valid MIDI file: its header gives 0 ticks per beat" in done.stderr
