@@ -60,11 +60,10 @@ def _baton_note(spec: str) -> str:
     """What ``aria perform`` says at start-up about how this recording is
     replayed (a log whose header names no beat: one ictus a quarter note),
     or ""; a source that cannot be opened raises SourceError, as render would."""
-    from aria.intelligence.devices.sources import open_source
-    from aria.performing.baton import recording_rule
+    from aria.performing.baton import open_baton
     if not spec.startswith("log:"):
         return ""           # only an Aria log's header can lack its beat (a live source: render refuses it)
-    return recording_rule(spec, open_source(spec).header)[1]
+    return open_baton(spec).note
 
 
 def run(args: argparse.Namespace) -> int:

@@ -228,11 +228,10 @@ def encode_audio(audio: str | Path, output: str | Path, audio_bitrate: str = "12
         raise EncodeError(f"ffmpeg could not encode the sound ({done.returncode}): {done.stderr.strip()}")
 
 
-def mux_audio(video: str | Path, audio: str | Path, output: str | Path, audio_bitrate: str = "128k",
-              encoded: bool = False) -> None:
-    """``video``'s stream as it is with ``audio`` encoded as AAC beside it, into
-    ``output``; ``encoded``: ``audio`` is AAC already (:func:`encode_audio`) and is copied too."""
-    sound = ["-c:a", "copy"] if encoded else ["-c:a", "aac", "-b:a", audio_bitrate]
+def mux_audio(video: str | Path, audio: str | Path, output: str | Path) -> None:
+    """``video``'s stream and ``audio`` (AAC already: :func:`encode_audio`),
+    both copied as they are, into ``output``."""
+    sound = ["-c:a", "copy"]
     done = subprocess.run([ffmpeg_exe(), "-y", "-hide_banner", "-loglevel", "error", "-i", str(video),
                            "-i", str(audio), "-map", "0:v:0", "-map", "1:a:0", "-c:v", "copy", *sound,
                            "-movflags", "+faststart", str(output)],

@@ -49,9 +49,8 @@ from pathlib import Path
 
 from aria.intelligence.conductor.meter import BeatGrid
 from aria.intelligence.conductor.session import Conductor
-from aria.intelligence.devices.log import EventFeeder, read_log
+from aria.intelligence.devices.log import read_log, shifted_to_zero
 from aria.performing.kiosk_profile import KioskProfile
-from aria.intelligence.devices.log import shifted_to_zero
 from aria.performing.baton import recording_rule
 from aria.performing.production import DEFAULT_LOG, Production
 from aria.show import Frame
@@ -178,9 +177,7 @@ class Kiosk:
         if production is None:
             production = self._build(kind)
         if kind == "attract":
-            offset = self.live.clock.now() + 0.05
-            production.add_feeder(EventFeeder(self.attract_events, production.conductor.handle, offset=offset,
-                                              name=self.attract_name))
+            self.live.feed(production, self.attract_events, self.attract_name)
         return production
 
     # -- transitions ------------------------------------------------------------------

@@ -172,8 +172,8 @@ class LiveShow:
     def say(self, text: str) -> None:
         print(f"aria perform: {text}", file=self.stream, flush=True)
 
-    def new_production(self, conducted: bool = True, events: list[Event] | None = None, events_name: str = "",
-                       anticipation: float | None = None, beat_rule: BeatRule | None = None) -> Production:
+    def new_production(self, conducted: bool = True, anticipation: float | None = None,
+                       beat_rule: BeatRule | None = None) -> Production:
         """A fresh performance from the start (the actors and the parsed score
         reused); ``anticipation`` and ``beat_rule`` default to the baton's."""
         if anticipation is None:
@@ -183,10 +183,13 @@ class LiveShow:
                                 on_camera=self._camera_cue, prepared=self._prepared,
                                 beat_rule=beat_rule if beat_rule is not None else self.baton.beat_rule)
         self._prepared = production.prepared
-        if events is not None:
-            offset = self.clock.now() + 0.05
-            production.add_feeder(EventFeeder(events, production.conductor.handle, offset=offset, name=events_name))
         return production
+
+    def feed(self, production: Production, events: list[Event], name: str) -> None:
+        """``production`` conducted by recorded ``events``, played from now
+        (a frame's margin later, so its first events are not already past)."""
+        offset = self.clock.now() + 0.05
+        production.add_feeder(EventFeeder(events, production.conductor.handle, offset=offset, name=name))
 
     def reload_actors(self) -> list[str]:
         """R: the actors read again from their files, for the show on stage

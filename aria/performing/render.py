@@ -286,7 +286,7 @@ def _render(score: str | Path | None, output: str | Path, options: RenderOptions
         which, notes = "none", 0
         if sound is not None:
             which, notes = sound.join()
-            mux_audio(silent, sound.encoded, output, encoded=True)
+            mux_audio(silent, sound.encoded, output)
             (stream if stream is not None else sys.stderr).write(warned.getvalue())
     return RenderResult(Path(output), frames, seconds, time.perf_counter() - began, which, notes, cameras,
                         voices[0] if voices else None,
